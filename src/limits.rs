@@ -1,0 +1,84 @@
+//! Every size limit sprite-rig enforces, in one place.
+//!
+//! Limits are checked before any work starts (a PNG's size is read from its header
+//! before a single pixel is decoded), and a breach is reported as a [`LimitError`]
+//! naming the limit, the value that was asked for and the maximum. Through JS the
+//! error's `code` is `LIMIT`.
+
+use std::fmt;
+
+/// Largest accepted image width or height, in pixels.
+pub const MAX_IMAGE_SIDE: u32 = 16_384;
+
+/// Largest accepted image area, in pixels (8192 x 8192; the RGBA buffer is then 256 MiB).
+pub const MAX_IMAGE_PIXELS: u64 = 8192 * 8192;
+
+/// Which documented limit was exceeded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Limit {
+    /// [`MAX_IMAGE_SIDE`]: an image's width or height.
+    ImageSide,
+    /// [`MAX_IMAGE_PIXELS`]: an image's width times height.
+    ImagePixels,
+}
+
+impl Limit {
+    /// The limit's stable name, as used in error messages.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Limit::ImageSide => "image side",
+            Limit::ImagePixels => "image pixels",
+        }
+    }
+}
+
+/// A documented limit was exceeded; nothing was computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LimitError {
+    /// The limit that was exceeded.
+    pub limit: Limit,
+    /// The value that was asked for.
+    pub value: u64,
+    /// The largest value allowed.
+    pub max: u64,
+}
+
+impl fmt::Display for LimitError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} limit exceeded: {} is over the maximum of {}",
+            self.limit.name(),
+            self.value,
+            self.max
+        )
+    }
+}
+
+impl std::error::Error for LimitError {}
+
+/// Checks an image size against [`MAX_IMAGE_SIDE`] and [`MAX_IMAGE_PIXELS`].
+///
+/// # Errors
+/// A [`LimitError`] for the first limit the size exceeds.
+pub fn check_image_size(width: u32, height: u32) -> Result<(), LimitError> {
+    let side = width.max(height);
+    if side > MAX_IMAGE_SIDE {
+        return Err(LimitError {
+            limit: Limit::ImageSide,
+            value: u64::from(side),
+            max: u64::from(MAX_IMAGE_SIDE),
+        });
+    }
+    let pixels = u64::from(width) * u64::from(height);
+    if pixels > MAX_IMAGE_PIXELS {
+        return Err(LimitError {
+            limit: Limit::ImagePixels,
+            value: pixels,
+            max: MAX_IMAGE_PIXELS,
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,427 @@
+//! Stage 1: an RGBA image and its alpha mask.
+//!
+//! [`RgbaImage`] is a validated, straight-alpha RGBA8 buffer (from raw bytes or a PNG).
+//! [`Mask`] keeps the image's alpha channel and a threshold: a pixel is *opaque* when
+//! its alpha is at or above the threshold. Later stages trace the mask's outline at
+//! sub-pixel precision from the alpha values, so the mask keeps them rather than bits.
+//!
+//! Coordinates are image pixels: x to the right, y down, origin at the top-left corner
+//! of the image; pixel `(x, y)` covers the square `[x, x+1) x [y, y+1)` and its centre is
+//! `(x + 0.5, y + 0.5)`.
+
+use crate::limits::{self, LimitError};
+use std::fmt;
+
+/// Alpha threshold used when none is given: opaque means alpha >= 128 of 255.
+pub const DEFAULT_THRESHOLD: u8 = 128;
+
+/// Why an image or mask could not be made. Nothing was allocated for the pixels.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum MaskError {
+    /// Width or height is zero.
+    ZeroSize {
+        /// Requested width in pixels.
+        width: u32,
+        /// Requested height in pixels.
+        height: u32,
+    },
+    /// The image is larger than a documented limit.
+    Limit(LimitError),
+    /// The buffer is not `4 * width * height` bytes (or `width * height` for alpha).
+    BufferLength {
+        /// Bytes the size calls for.
+        expected: u64,
+        /// Bytes given.
+        actual: u64,
+    },
+    /// The threshold is 0, which would make fully transparent pixels opaque.
+    BadThreshold,
+    /// The bytes are not a PNG sprite-rig can decode.
+    Png {
+        /// What the decoder said.
+        message: String,
+    },
+}
+
+impl fmt::Display for MaskError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MaskError::ZeroSize { width, height } => {
+                write!(
+                    f,
+                    "image size {width}x{height} is empty: width and height must be at least 1"
+                )
+            }
+            MaskError::Limit(e) => write!(f, "image too large: {e}"),
+            MaskError::BufferLength { expected, actual } => write!(
+                f,
+                "buffer length {actual} does not match the image size: expected {expected} bytes"
+            ),
+            MaskError::BadThreshold => {
+                write!(f, "alpha threshold must be between 1 and 255, got 0")
+            }
+            MaskError::Png { message } => write!(f, "not a readable PNG: {message}"),
+        }
+    }
+}
+
+impl std::error::Error for MaskError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            MaskError::Limit(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<LimitError> for MaskError {
+    fn from(e: LimitError) -> Self {
+        MaskError::Limit(e)
+    }
+}
+
+/// Checks a size is non-empty and within the limits, and returns the pixel count.
+fn checked_pixels(width: u32, height: u32) -> Result<u64, MaskError> {
+    if width == 0 || height == 0 {
+        return Err(MaskError::ZeroSize { width, height });
+    }
+    limits::check_image_size(width, height)?;
+    Ok(u64::from(width) * u64::from(height))
+}
+
+fn check_len(expected: u64, actual: usize) -> Result<(), MaskError> {
+    let actual = actual as u64;
+    if expected != actual {
+        return Err(MaskError::BufferLength { expected, actual });
+    }
+    Ok(())
+}
+
+/// A rectangle of whole pixels, in image pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub struct PixelRect {
+    /// Left column (inclusive).
+    pub x: u32,
+    /// Top row (inclusive).
+    pub y: u32,
+    /// Number of columns, at least 1.
+    pub width: u32,
+    /// Number of rows, at least 1.
+    pub height: u32,
+}
+
+/// A straight (not premultiplied) RGBA8 image, row-major from the top-left pixel.
+#[derive(Clone, PartialEq, Eq)]
+pub struct RgbaImage {
+    width: u32,
+    height: u32,
+    rgba: Vec<u8>,
+}
+
+impl RgbaImage {
+    /// Wraps an RGBA8 buffer of `4 * width * height` bytes.
+    ///
+    /// # Errors
+    /// [`MaskError::ZeroSize`], [`MaskError::Limit`] or [`MaskError::BufferLength`].
+    pub fn from_rgba(width: u32, height: u32, rgba: Vec<u8>) -> Result<Self, MaskError> {
+        let pixels = checked_pixels(width, height)?;
+        check_len(pixels * 4, rgba.len())?;
+        Ok(Self {
+            width,
+            height,
+            rgba,
+        })
+    }
+
+    /// Decodes a PNG (any bit depth or colour type) into RGBA8.
+    ///
+    /// The size is read from the PNG header and checked against the limits before
+    /// anything is decoded, so a header that claims 100000x100000 pixels is refused at
+    /// once whatever follows it.
+    ///
+    /// # Errors
+    /// [`MaskError::Png`] for bytes that are not a complete PNG, or the size errors of
+    /// [`RgbaImage::from_rgba`].
+    pub fn from_png(bytes: &[u8]) -> Result<Self, MaskError> {
+        let (width, height) = png_header_size(bytes)?;
+        let pixels = checked_pixels(width, height)?;
+        let mut decoder_limits = image::Limits::default();
+        decoder_limits.max_image_width = Some(limits::MAX_IMAGE_SIDE);
+        decoder_limits.max_image_height = Some(limits::MAX_IMAGE_SIDE);
+        // Room for a 16-bit RGBA decode of the largest image plus the RGBA8 copy.
+        decoder_limits.max_alloc = Some(pixels.saturating_mul(8 + 4).saturating_add(1 << 20));
+        let decoder = image::codecs::png::PngDecoder::with_limits(
+            std::io::Cursor::new(bytes),
+            decoder_limits,
+        )
+        .map_err(png_error)?;
+        let decoded = image::DynamicImage::from_decoder(decoder).map_err(png_error)?;
+        let rgba = decoded.into_rgba8();
+        let (w, h) = rgba.dimensions();
+        if (w, h) != (width, height) {
+            return Err(MaskError::Png {
+                message: format!("decoded size {w}x{h} differs from the header's {width}x{height}"),
+            });
+        }
+        Ok(Self {
+            width,
+            height,
+            rgba: rgba.into_raw(),
+        })
+    }
+
+    /// Width in pixels.
+    #[must_use]
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    #[must_use]
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The RGBA8 bytes, row-major from the top-left pixel.
+    #[must_use]
+    pub fn as_rgba(&self) -> &[u8] {
+        &self.rgba
+    }
+
+    /// Consumes the image and returns its RGBA8 bytes.
+    #[must_use]
+    pub fn into_rgba(self) -> Vec<u8> {
+        self.rgba
+    }
+
+    /// The alpha channel, one byte per pixel.
+    #[must_use]
+    pub fn alpha_channel(&self) -> Vec<u8> {
+        self.rgba.chunks_exact(4).map(|p| p[3]).collect()
+    }
+}
+
+impl fmt::Debug for RgbaImage {
+    /// A short summary instead of every byte.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("RgbaImage")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .finish_non_exhaustive()
+    }
+}
+
+fn png_error(e: image::ImageError) -> MaskError {
+    MaskError::Png {
+        message: e.to_string(),
+    }
+}
+
+/// Reads width and height from a PNG's signature and IHDR chunk, without decoding.
+fn png_header_size(bytes: &[u8]) -> Result<(u32, u32), MaskError> {
+    const SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
+    let bad = |message: &str| MaskError::Png {
+        message: message.to_owned(),
+    };
+    if bytes.len() < 8 || bytes[..8] != SIGNATURE {
+        return Err(bad("missing PNG signature"));
+    }
+    // Signature, then chunk length (4), "IHDR" (4), width (4), height (4).
+    let header = bytes
+        .get(8..24)
+        .ok_or_else(|| bad("file ends inside the IHDR header"))?;
+    if &header[4..8] != b"IHDR" {
+        return Err(bad("first chunk is not IHDR"));
+    }
+    let be = |s: &[u8]| u32::from_be_bytes([s[0], s[1], s[2], s[3]]);
+    Ok((be(&header[8..12]), be(&header[12..16])))
+}
+
+/// An alpha mask: the alpha channel of an image plus the threshold that makes a pixel opaque.
+///
+/// ```
+/// use sprite_rig::Mask;
+/// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+/// // A 3x2 image whose middle column is opaque.
+/// let mut rgba = vec![0u8; 3 * 2 * 4];
+/// for y in 0..2 {
+///     rgba[(y * 3 + 1) * 4 + 3] = 255;
+/// }
+/// let mask = Mask::from_rgba(3, 2, &rgba, 128)?;
+/// assert_eq!(mask.opaque_count(), 2);
+/// let bbox = mask.bounding_box().ok_or("empty")?;
+/// assert_eq!((bbox.x, bbox.y, bbox.width, bbox.height), (1, 0, 1, 2));
+/// # Ok(())
+/// # }
+/// ```
+#[derive(Clone, PartialEq, Eq)]
+pub struct Mask {
+    width: u32,
+    height: u32,
+    threshold: u8,
+    alpha: Vec<u8>,
+}
+
+impl Mask {
+    /// Makes the mask of an RGBA8 buffer of `4 * width * height` bytes.
+    ///
+    /// A pixel is opaque when its alpha is at or above `threshold` (1..=255; the usual
+    /// value is [`DEFAULT_THRESHOLD`]).
+    ///
+    /// # Errors
+    /// [`MaskError::ZeroSize`], [`MaskError::Limit`], [`MaskError::BufferLength`] or
+    /// [`MaskError::BadThreshold`].
+    pub fn from_rgba(
+        width: u32,
+        height: u32,
+        rgba: &[u8],
+        threshold: u8,
+    ) -> Result<Self, MaskError> {
+        let pixels = checked_pixels(width, height)?;
+        check_len(pixels * 4, rgba.len())?;
+        check_threshold(threshold)?;
+        let alpha = rgba.chunks_exact(4).map(|p| p[3]).collect();
+        Ok(Self {
+            width,
+            height,
+            threshold,
+            alpha,
+        })
+    }
+
+    /// Decodes a PNG and makes its mask; see [`RgbaImage::from_png`] and [`Mask::from_rgba`].
+    ///
+    /// # Errors
+    /// As [`RgbaImage::from_png`], or [`MaskError::BadThreshold`].
+    pub fn from_png(bytes: &[u8], threshold: u8) -> Result<Self, MaskError> {
+        check_threshold(threshold)?;
+        Self::from_image(&RgbaImage::from_png(bytes)?, threshold)
+    }
+
+    /// Makes the mask of an already validated image.
+    ///
+    /// # Errors
+    /// [`MaskError::BadThreshold`].
+    pub fn from_image(image: &RgbaImage, threshold: u8) -> Result<Self, MaskError> {
+        check_threshold(threshold)?;
+        Ok(Self {
+            width: image.width,
+            height: image.height,
+            threshold,
+            alpha: image.alpha_channel(),
+        })
+    }
+
+    /// Makes a mask from one alpha byte per pixel (handy for synthetic shapes).
+    ///
+    /// # Errors
+    /// As [`Mask::from_rgba`], with `width * height` bytes expected.
+    pub fn from_alpha(
+        width: u32,
+        height: u32,
+        alpha: Vec<u8>,
+        threshold: u8,
+    ) -> Result<Self, MaskError> {
+        let pixels = checked_pixels(width, height)?;
+        check_len(pixels, alpha.len())?;
+        check_threshold(threshold)?;
+        Ok(Self {
+            width,
+            height,
+            threshold,
+            alpha,
+        })
+    }
+
+    /// Width in pixels.
+    #[must_use]
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    #[must_use]
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The threshold: a pixel is opaque when its alpha is at or above it.
+    #[must_use]
+    pub fn threshold(&self) -> u8 {
+        self.threshold
+    }
+
+    /// One alpha byte per pixel, row-major from the top-left pixel.
+    #[must_use]
+    pub fn alpha(&self) -> &[u8] {
+        &self.alpha
+    }
+
+    /// Alpha of pixel `(x, y)`; 0 outside the image, so callers may probe past the edges.
+    #[must_use]
+    pub fn alpha_at(&self, x: i64, y: i64) -> u8 {
+        if x < 0 || y < 0 || x >= i64::from(self.width) || y >= i64::from(self.height) {
+            return 0;
+        }
+        // In bounds: x < width and y < height, so the index is below width * height.
+        self.alpha
+            .get(y as usize * self.width as usize + x as usize)
+            .copied()
+            .unwrap_or(0)
+    }
+
+    /// Whether pixel `(x, y)` is opaque; `false` outside the image.
+    #[must_use]
+    pub fn is_opaque(&self, x: i64, y: i64) -> bool {
+        self.alpha_at(x, y) >= self.threshold
+    }
+
+    /// Number of opaque pixels.
+    #[must_use]
+    pub fn opaque_count(&self) -> u64 {
+        self.alpha.iter().filter(|&&a| a >= self.threshold).count() as u64
+    }
+
+    /// The smallest rectangle holding every opaque pixel, or `None` if there is none.
+    #[must_use]
+    pub fn bounding_box(&self) -> Option<PixelRect> {
+        let w = self.width as usize;
+        let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0usize, 0usize);
+        for (row_index, row) in self.alpha.chunks_exact(w).enumerate() {
+            let first = row.iter().position(|&a| a >= self.threshold);
+            let last = row.iter().rposition(|&a| a >= self.threshold);
+            if let (Some(first), Some(last)) = (first, last) {
+                x0 = x0.min(first);
+                x1 = x1.max(last);
+                y0 = y0.min(row_index);
+                y1 = row_index;
+            }
+        }
+        (x0 != usize::MAX).then(|| PixelRect {
+            x: x0 as u32,
+            y: y0 as u32,
+            width: (x1 - x0 + 1) as u32,
+            height: (y1 - y0 + 1) as u32,
+        })
+    }
+}
+
+impl fmt::Debug for Mask {
+    /// A short summary: the alpha bytes of a real image would fill a screen.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Mask")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .field("threshold", &self.threshold)
+            .field("opaque_count", &self.opaque_count())
+            .finish_non_exhaustive()
+    }
+}
+
+fn check_threshold(threshold: u8) -> Result<(), MaskError> {
+    if threshold == 0 {
+        return Err(MaskError::BadThreshold);
+    }
+    Ok(())
+}
