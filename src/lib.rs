@@ -51,7 +51,7 @@ pub use mask::{Mask, MaskError, PixelRect, RgbaImage, DEFAULT_THRESHOLD};
 /// Declares test functions that run natively under `#[test]` and on `wasm32` under
 /// `#[wasm_bindgen_test]` (in node), so one body is checked on both targets.
 ///
-/// ```ignore
+/// ```text
 /// sprite_rig::both_targets! {
 ///     fn adds() { assert_eq!(1 + 1, 2); }
 /// }

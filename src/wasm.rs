@@ -11,7 +11,7 @@
 //! | `BAD_OPTION` | an option is out of its documented range |
 //! | `LIMIT` | a documented limit (see `limits`) was exceeded |
 
-use crate::mask::{Mask, MaskError, PixelRect, DEFAULT_THRESHOLD};
+use crate::mask::{Mask, MaskError, PixelRect, RgbaImage, DEFAULT_THRESHOLD};
 use js_sys::{Reflect, Uint8Array, Uint8ClampedArray};
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
@@ -33,6 +33,8 @@ export interface MaskInfo {
   /** Smallest rectangle holding every opaque pixel, or null when there is none. */
   bbox: PixelRect | null;
 }
+/** A decoded image: straight-alpha RGBA8, row-major from the top-left pixel. */
+export interface DecodedImage { width: number; height: number; rgba: Uint8Array }
 /** Stable error codes carried by the `code` property of thrown errors. */
 export type ErrorCode = "BAD_ARGUMENT" | "BAD_IMAGE" | "BAD_OPTION" | "LIMIT";
 "#;
@@ -152,6 +154,24 @@ pub fn mask_from_png(
     let png = bytes("png", png)?;
     let mask = Mask::from_png(&png, threshold).map_err(|e| mask_error(&e))?;
     mask_info(&mask)
+}
+
+/// Decodes PNG bytes (any bit depth or colour type) into straight-alpha RGBA8.
+///
+/// The size is checked from the PNG header before decoding. Throws an `Error` with `code`
+/// `BAD_ARGUMENT`, `BAD_IMAGE` or `LIMIT`.
+#[wasm_bindgen(js_name = decodePng, unchecked_return_type = "DecodedImage")]
+pub fn decode_png(
+    #[wasm_bindgen(unchecked_param_type = "Uint8Array")] png: &JsValue,
+) -> Result<JsValue, JsValue> {
+    let png = bytes("png", png)?;
+    let image = RgbaImage::from_png(&png).map_err(|e| mask_error(&e))?;
+    let out = js_sys::Object::new();
+    let set = |key: &str, value: &JsValue| Reflect::set(&out, &JsValue::from_str(key), value);
+    set("width", &JsValue::from(image.width()))?;
+    set("height", &JsValue::from(image.height()))?;
+    set("rgba", &Uint8Array::from(image.as_rgba()).into())?;
+    Ok(out.into())
 }
 
 /// The crate version, for checking which build is loaded.

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# `npm test`: sets up what is missing, then runs every suite. Stops at the first failure.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n=== %s\n' "$*"; }
+started=$(date +%s)
+
+step "setup"
+bash scripts/setup.sh --browser
+
+step "cargo fmt --check"
+cargo fmt --check
+
+step "cargo clippy (native, all targets; wasm32 library and binding layer)"
+cargo clippy --all-targets -- -D warnings
+cargo clippy --target wasm32-unknown-unknown --lib --tests -- -D warnings
+
+step "cargo test (native)"
+cargo test
+
+step "cargo test --target wasm32-unknown-unknown (wasm-bindgen-test in node)"
+cargo test --target wasm32-unknown-unknown
+
+step "build the wasm package"
+bash scripts/build.sh
+
+step "node tests (tests/js)"
+node --test tests/js/
+
+step "browser tests (tests/browser, headless chromium)"
+node --test tests/browser/
+
+printf '\nall suites passed in %ss\n' "$(( $(date +%s) - started ))"
