@@ -41,6 +41,7 @@
 
 pub mod limits;
 pub mod mask;
+pub mod skin;
 
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;

@@ -1,0 +1,476 @@
+//! Stage: skinning — moving mesh vertices with their bones.
+//!
+//! Every bone has a *skinning transform*: an affine map from the rest image (image pixels,
+//! x right, y down) to the posed image, equal to the bone's world pose times the inverse of
+//! its world rest transform. A vertex with influences `(bone_j, w_j)` moves to
+//!
+//! - **linear blend** ([`SkinMode::Linear`]): `p' = Σ w_j · M_j · p`. Fast, but blending two
+//!   rotations shrinks the joint (two bones 90 degrees apart at 50/50 lose `1 - cos 45°` of
+//!   their length at the joint);
+//! - **dual-complex** ([`SkinMode::DualComplex`]): the rigid part of each `M_j` (rotation and
+//!   translation) becomes a 2D dual quaternion (a *dual complex number*) `r + ε d` with
+//!   `r = cos(θ/2) + sin(θ/2) k` and `d = ½ t r`; the blend `Σ w_j (r_j + ε d_j)` (signs
+//!   aligned with the dominant bone) is normalized by `|r|`, which is always a rigid motion,
+//!   so joints keep their area. **Scale and shear:** each `M_j` is split into
+//!   `R_j · U_j + t_j` (rotation times stretch, by polar decomposition); the stretches `U_j`
+//!   are blended linearly and applied first, then the blended rigid motion. With no scale in
+//!   the pose this is exact dual-complex skinning; a single bone with scale is reproduced
+//!   exactly.
+//!
+//! Positions cross as flat `[x0, y0, x1, y1, ...]` arrays and influences as `K` entries
+//! per vertex (`bones` and `values`), which is how the JS API hands them over.
+//!
+//! On `wasm32` with the `simd128` target feature (this project's build enables it), linear
+//! blending runs on explicit 128-bit SIMD (`core::arch::wasm32`); elsewhere it runs the
+//! scalar loop. Both give the same positions within 1e-4 px.
+//!
+//! ```
+//! use glam::{Affine2, Vec2};
+//! use sprite_rig::skin::{skin, Influences, SkinMatrices, SkinMode};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! // Two vertices, one influence each: bone 0 stays, bone 1 turns 90 degrees about (10, 0).
+//! let rest = [5.0, 0.0, 20.0, 0.0];
+//! let influences = Influences::new(1, &[0, 1], &[1.0, 1.0], 2)?;
+//! let pivot = Vec2::new(10.0, 0.0);
+//! let turn = Affine2::from_translation(pivot)
+//!     * Affine2::from_angle(std::f32::consts::FRAC_PI_2)
+//!     * Affine2::from_translation(-pivot);
+//! let matrices = SkinMatrices::new(&[Affine2::IDENTITY, turn])?;
+//! let mut out = [0.0; 4];
+//! skin(SkinMode::Linear, &rest, &influences, &matrices, &mut out)?;
+//! assert!((out[2] - 10.0).abs() < 1e-4 && (out[3] - 10.0).abs() < 1e-4);
+//! # Ok(())
+//! # }
+//! ```
+
+use glam::{Affine2, Mat2, Vec2};
+use std::fmt;
+
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+mod simd;
+
+/// Whether [`skin`] runs linear blending on 128-bit SIMD in this build (`wasm32` with the
+/// `simd128` target feature).
+pub const SIMD: bool = cfg!(all(target_arch = "wasm32", target_feature = "simd128"));
+
+/// Largest number of influences per vertex.
+pub const MAX_INFLUENCES: usize = 8;
+
+/// How blended bone transforms move a vertex.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "camelCase")]
+pub enum SkinMode {
+    /// Linear blend skinning: blend the matrices. The default.
+    #[default]
+    Linear,
+    /// Dual-complex (2D dual-quaternion) skinning: blend rigid motions; no joint collapse.
+    DualComplex,
+}
+
+/// Why skinning could not run. Nothing was written to the output.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SkinError {
+    /// Influences per vertex outside `1..=MAX_INFLUENCES`.
+    BadInfluenceCount(usize),
+    /// `bones` and `values` lengths differ, or are not a multiple of the influence count.
+    InfluenceLength {
+        /// Length of `bones`.
+        bones: usize,
+        /// Length of `values`.
+        values: usize,
+        /// Influences per vertex.
+        k: usize,
+    },
+    /// An influence names a bone that does not exist.
+    BoneOutOfRange {
+        /// Vertex index.
+        vertex: usize,
+        /// The bone index given.
+        bone: u16,
+        /// Number of bones.
+        bones: usize,
+    },
+    /// A weight is negative or not finite.
+    BadWeight {
+        /// Vertex index.
+        vertex: usize,
+        /// The weight given.
+        value: f32,
+    },
+    /// A skinning matrix has a non-finite entry.
+    NonFiniteMatrix {
+        /// Bone index.
+        bone: usize,
+    },
+    /// More bones than a `u16` bone index can name.
+    TooManyBones(usize),
+    /// Position or output arrays do not fit the vertex count.
+    PositionLength {
+        /// Floats expected (2 per vertex).
+        expected: usize,
+        /// Floats given.
+        actual: usize,
+    },
+}
+
+impl fmt::Display for SkinError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SkinError::BadInfluenceCount(k) => {
+                write!(f, "influences per vertex must be 1 to {MAX_INFLUENCES}, got {k}")
+            }
+            SkinError::InfluenceLength { bones, values, k } => write!(
+                f,
+                "influence arrays do not fit: {bones} bone indices and {values} weights for {k} per vertex"
+            ),
+            SkinError::BoneOutOfRange { vertex, bone, bones } => write!(
+                f,
+                "vertex {vertex} is influenced by bone {bone}, but there are only {bones} bones"
+            ),
+            SkinError::BadWeight { vertex, value } => {
+                write!(f, "vertex {vertex} has weight {value}; weights must be finite and >= 0")
+            }
+            SkinError::NonFiniteMatrix { bone } => {
+                write!(f, "skinning transform of bone {bone} is not finite")
+            }
+            SkinError::TooManyBones(n) => write!(f, "{n} bones is more than a u16 index can name"),
+            SkinError::PositionLength { expected, actual } => write!(
+                f,
+                "position array has {actual} floats, expected {expected} (2 per vertex)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SkinError {}
+
+/// Validated per-vertex influences: `k` bone indices and weights per vertex.
+#[derive(Debug, Clone, Copy)]
+pub struct Influences<'a> {
+    k: usize,
+    bones: &'a [u16],
+    values: &'a [f32],
+}
+
+impl<'a> Influences<'a> {
+    /// Checks that the arrays fit `k` per vertex, that every bone index is below
+    /// `bone_count`, and that every weight is finite and non-negative. Unused slots carry
+    /// weight 0 (their bone index must still be in range).
+    ///
+    /// # Errors
+    /// [`SkinError::BadInfluenceCount`], [`SkinError::InfluenceLength`],
+    /// [`SkinError::BoneOutOfRange`] or [`SkinError::BadWeight`].
+    pub fn new(
+        k: usize,
+        bones: &'a [u16],
+        values: &'a [f32],
+        bone_count: usize,
+    ) -> Result<Self, SkinError> {
+        if !(1..=MAX_INFLUENCES).contains(&k) {
+            return Err(SkinError::BadInfluenceCount(k));
+        }
+        if bones.len() != values.len() || !bones.len().is_multiple_of(k) {
+            return Err(SkinError::InfluenceLength {
+                bones: bones.len(),
+                values: values.len(),
+                k,
+            });
+        }
+        for (i, (&bone, &value)) in bones.iter().zip(values).enumerate() {
+            if usize::from(bone) >= bone_count {
+                return Err(SkinError::BoneOutOfRange {
+                    vertex: i / k,
+                    bone,
+                    bones: bone_count,
+                });
+            }
+            if !value.is_finite() || value < 0.0 {
+                return Err(SkinError::BadWeight {
+                    vertex: i / k,
+                    value,
+                });
+            }
+        }
+        Ok(Self { k, bones, values })
+    }
+
+    /// Influences per vertex.
+    #[must_use]
+    pub fn k(&self) -> usize {
+        self.k
+    }
+
+    /// Number of vertices.
+    #[must_use]
+    pub fn vertex_count(&self) -> usize {
+        self.bones.len() / self.k
+    }
+
+    /// `(bone, weight)` pairs of a vertex (including zero-weight slots); empty past the end.
+    pub fn of(&self, vertex: usize) -> impl Iterator<Item = (usize, f32)> + 'a {
+        let start = vertex.saturating_mul(self.k);
+        let end = start.saturating_add(self.k);
+        let bones = self.bones.get(start..end).unwrap_or(&[]);
+        let values = self.values.get(start..end).unwrap_or(&[]);
+        bones.iter().zip(values).map(|(&b, &w)| (usize::from(b), w))
+    }
+}
+
+/// Skinning transforms of every bone, with the per-mode data precomputed once per pose.
+#[derive(Debug, Clone)]
+pub struct SkinMatrices {
+    affine: Vec<Affine2>,
+    /// Per bone `[m00, m10, m01, m11, tx, ty, 0, 0]`: column-major linear part, then
+    /// translation, padded to two 4-lane vectors for the SIMD loop.
+    padded: Vec<[f32; 8]>,
+    /// Per bone the dual-complex rigid part and the stretch that precedes it.
+    dual: Vec<DualBone>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct DualBone {
+    /// `[r_w, r_z, d_x, d_y]`.
+    q: [f32; 4],
+    /// The stretch `U` with `M = R · U + t`.
+    stretch: Mat2,
+}
+
+impl SkinMatrices {
+    /// Precomputes skinning data for one pose from each bone's skinning transform (image
+    /// pixels to image pixels).
+    ///
+    /// # Errors
+    /// [`SkinError::NonFiniteMatrix`] or [`SkinError::TooManyBones`].
+    pub fn new(transforms: &[Affine2]) -> Result<Self, SkinError> {
+        if transforms.len() > usize::from(u16::MAX) + 1 {
+            return Err(SkinError::TooManyBones(transforms.len()));
+        }
+        let mut padded = Vec::with_capacity(transforms.len());
+        let mut dual = Vec::with_capacity(transforms.len());
+        for (bone, m) in transforms.iter().enumerate() {
+            if !m.is_finite() {
+                return Err(SkinError::NonFiniteMatrix { bone });
+            }
+            let (x, y, t) = (m.matrix2.x_axis, m.matrix2.y_axis, m.translation);
+            padded.push([x.x, x.y, y.x, y.y, t.x, t.y, 0.0, 0.0]);
+            dual.push(DualBone::from_affine(m));
+        }
+        Ok(Self {
+            affine: transforms.to_vec(),
+            padded,
+            dual,
+        })
+    }
+
+    /// Number of bones.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.affine.len()
+    }
+
+    /// Whether there are no bones.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.affine.is_empty()
+    }
+
+    /// The skinning transforms given.
+    #[must_use]
+    pub fn transforms(&self) -> &[Affine2] {
+        &self.affine
+    }
+}
+
+impl DualBone {
+    fn from_affine(m: &Affine2) -> Self {
+        let l = m.matrix2;
+        // Polar decomposition in 2D: the closest rotation to L has the angle of
+        // (l00 + l11, l10 - l01); a degenerate L (all zero) keeps angle 0.
+        let angle = (l.x_axis.y - l.y_axis.x).atan2(l.x_axis.x + l.y_axis.y);
+        let rotation = Mat2::from_angle(angle);
+        let stretch = rotation.transpose() * l;
+        let (s, c) = (angle * 0.5).sin_cos();
+        let t = m.translation;
+        // d = ½ t r, with r = c + s k and t = tx i + ty j (i k = -j, j k = i).
+        let d = Vec2::new(t.x * c + t.y * s, t.y * c - t.x * s) * 0.5;
+        Self {
+            q: [c, s, d.x, d.y],
+            stretch,
+        }
+    }
+}
+
+fn check_positions(expected: usize, actual: usize) -> Result<(), SkinError> {
+    if expected != actual {
+        return Err(SkinError::PositionLength { expected, actual });
+    }
+    Ok(())
+}
+
+fn check_call(
+    rest: &[f32],
+    influences: &Influences<'_>,
+    matrices: &SkinMatrices,
+    out: &[f32],
+) -> Result<(), SkinError> {
+    let floats = influences.vertex_count() * 2;
+    check_positions(floats, rest.len())?;
+    check_positions(floats, out.len())?;
+    if let Some(bad) = influences
+        .bones
+        .iter()
+        .position(|&b| usize::from(b) >= matrices.len())
+    {
+        return Err(SkinError::BoneOutOfRange {
+            vertex: bad / influences.k,
+            bone: influences.bones.get(bad).copied().unwrap_or(0),
+            bones: matrices.len(),
+        });
+    }
+    Ok(())
+}
+
+/// Skins `rest` (flat `[x, y, ...]` image pixels) into `out` (same length) with `mode`.
+///
+/// Weights are used as given (the weights stage normalizes them); a vertex whose weights
+/// are all zero stays where it is.
+///
+/// # Errors
+/// [`SkinError::PositionLength`] when `rest` or `out` is not 2 floats per vertex, or
+/// [`SkinError::BoneOutOfRange`] when an influence names a bone `matrices` lacks. On error
+/// `out` is untouched.
+pub fn skin(
+    mode: SkinMode,
+    rest: &[f32],
+    influences: &Influences<'_>,
+    matrices: &SkinMatrices,
+    out: &mut [f32],
+) -> Result<(), SkinError> {
+    check_call(rest, influences, matrices, out)?;
+    match mode {
+        SkinMode::Linear => linear(rest, influences, matrices, out),
+        SkinMode::DualComplex => dual_complex(rest, influences, matrices, out),
+    }
+    Ok(())
+}
+
+/// Linear blend skinning on the scalar path, whatever the target (for comparisons and
+/// benchmarks; [`skin`] picks SIMD where it can).
+///
+/// # Errors
+/// As [`skin`].
+pub fn skin_linear_scalar(
+    rest: &[f32],
+    influences: &Influences<'_>,
+    matrices: &SkinMatrices,
+    out: &mut [f32],
+) -> Result<(), SkinError> {
+    check_call(rest, influences, matrices, out)?;
+    linear_scalar(rest, influences, matrices, out);
+    Ok(())
+}
+
+fn linear(rest: &[f32], influences: &Influences<'_>, matrices: &SkinMatrices, out: &mut [f32]) {
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    {
+        simd::linear(
+            rest,
+            influences.k,
+            influences.bones,
+            influences.values,
+            &matrices.padded,
+            out,
+        );
+    }
+    #[cfg(not(all(target_arch = "wasm32", target_feature = "simd128")))]
+    {
+        linear_scalar(rest, influences, matrices, out);
+    }
+}
+
+fn linear_scalar(
+    rest: &[f32],
+    influences: &Influences<'_>,
+    matrices: &SkinMatrices,
+    out: &mut [f32],
+) {
+    let k = influences.k;
+    let vertices = rest.chunks_exact(2).zip(out.chunks_exact_mut(2));
+    let per_vertex = influences
+        .bones
+        .chunks_exact(k)
+        .zip(influences.values.chunks_exact(k));
+    for ((p, o), (bones, values)) in vertices.zip(per_vertex) {
+        let mut m = [0.0f32; 6];
+        for (&bone, &w) in bones.iter().zip(values) {
+            if let Some(b) = matrices.padded.get(usize::from(bone)) {
+                for (acc, &e) in m.iter_mut().zip(b.iter()) {
+                    *acc += w * e;
+                }
+            }
+        }
+        let (x, y) = (p[0], p[1]);
+        o[0] = m[0] * x + m[2] * y + m[4];
+        o[1] = m[1] * x + m[3] * y + m[5];
+    }
+}
+
+fn dual_complex(
+    rest: &[f32],
+    influences: &Influences<'_>,
+    matrices: &SkinMatrices,
+    out: &mut [f32],
+) {
+    let k = influences.k;
+    let vertices = rest.chunks_exact(2).zip(out.chunks_exact_mut(2));
+    let per_vertex = influences
+        .bones
+        .chunks_exact(k)
+        .zip(influences.values.chunks_exact(k));
+    for ((p, o), (bones, values)) in vertices.zip(per_vertex) {
+        // The dominant bone sets the sign of every other rotation (q and -q are the same motion).
+        let dominant = bones
+            .iter()
+            .zip(values)
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .and_then(|(&b, _)| matrices.dual.get(usize::from(b)));
+        let Some(dominant) = dominant else {
+            o.copy_from_slice(p);
+            continue;
+        };
+        let mut q = [0.0f32; 4];
+        let mut stretch = Mat2::ZERO;
+        let mut total = 0.0f32;
+        for (&bone, &w) in bones.iter().zip(values) {
+            let Some(b) = matrices.dual.get(usize::from(bone)) else {
+                continue;
+            };
+            let sign = if b.q[0] * dominant.q[0] + b.q[1] * dominant.q[1] < 0.0 {
+                -w
+            } else {
+                w
+            };
+            for (acc, &e) in q.iter_mut().zip(b.q.iter()) {
+                *acc += sign * e;
+            }
+            stretch += b.stretch * w;
+            total += w;
+        }
+        let norm = (q[0] * q[0] + q[1] * q[1]).sqrt();
+        if total <= 0.0 || norm <= f32::EPSILON {
+            o.copy_from_slice(p);
+            continue;
+        }
+        let [rw, rz, dx, dy] = q.map(|e| e / norm);
+        let stretch = stretch * (1.0 / total);
+        // Rotation by r (angle 2·atan2(rz, rw)), translation t = 2 d r*.
+        let (cos, sin) = (rw * rw - rz * rz, 2.0 * rw * rz);
+        let t = Vec2::new(dx * rw - dy * rz, dy * rw + dx * rz) * 2.0;
+        let s = stretch * Vec2::new(p[0], p[1]);
+        o[0] = cos * s.x - sin * s.y + t.x;
+        o[1] = sin * s.x + cos * s.y + t.y;
+    }
+}

@@ -1,0 +1,204 @@
+//! Skinning kernels: SIMD and scalar agree, single-bone motion is rigid in both modes,
+//! dual-complex keeps a bent joint's area where linear blending loses it, and bad input is a
+//! typed error. Runs natively and on wasm32 (where `skin` takes the SIMD path).
+
+use glam::{Affine2, Vec2};
+use sprite_rig::both_targets;
+use sprite_rig::skin::{skin, skin_linear_scalar, Influences, SkinError, SkinMatrices, SkinMode};
+use std::f32::consts::{FRAC_PI_2, PI};
+
+/// Small fixed-seed generator (xorshift32), so the same data runs on both targets.
+struct Rng(u32);
+impl Rng {
+    fn next(&mut self) -> f32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 17;
+        self.0 ^= self.0 << 5;
+        (self.0 as f32) / (u32::MAX as f32)
+    }
+}
+
+fn rotation_about(pivot: Vec2, angle: f32) -> Affine2 {
+    Affine2::from_translation(pivot)
+        * Affine2::from_angle(angle)
+        * Affine2::from_translation(-pivot)
+}
+
+/// A `cols x rows` grid of vertices over `[0, len] x [-half, half]`, and its quads' triangles.
+fn arm_grid(len: f32, half: f32, cols: usize, rows: usize) -> (Vec<f32>, Vec<[usize; 3]>) {
+    let mut positions = Vec::new();
+    for r in 0..rows {
+        for c in 0..cols {
+            positions.push(len * c as f32 / (cols - 1) as f32);
+            positions.push(-half + 2.0 * half * r as f32 / (rows - 1) as f32);
+        }
+    }
+    let mut triangles = Vec::new();
+    for r in 0..rows - 1 {
+        for c in 0..cols - 1 {
+            let i = r * cols + c;
+            triangles.push([i, i + 1, i + cols + 1]);
+            triangles.push([i, i + cols + 1, i + cols]);
+        }
+    }
+    (positions, triangles)
+}
+
+fn area(positions: &[f32], triangles: &[[usize; 3]]) -> f32 {
+    let p = |i: usize| Vec2::new(positions[2 * i], positions[2 * i + 1]);
+    triangles
+        .iter()
+        .map(|t| (p(t[1]) - p(t[0])).perp_dot(p(t[2]) - p(t[0])).abs() * 0.5)
+        .sum()
+}
+
+both_targets! {
+    fn the_wasm_build_takes_the_simd_path() {
+        assert_eq!(sprite_rig::skin::SIMD, cfg!(target_arch = "wasm32"));
+    }
+
+    fn simd_and_scalar_agree_within_1e4_px() {
+        let mut rng = Rng(0x1234_5678);
+        let (bones_n, verts, k) = (12usize, 1000usize, 4usize);
+        let transforms: Vec<Affine2> = (0..bones_n)
+            .map(|_| {
+                Affine2::from_scale_angle_translation(
+                    Vec2::new(0.5 + rng.next(), 0.5 + rng.next()),
+                    rng.next() * 2.0 * PI,
+                    Vec2::new(rng.next() * 512.0 - 256.0, rng.next() * 512.0 - 256.0),
+                )
+            })
+            .collect();
+        let matrices = SkinMatrices::new(&transforms).unwrap();
+        let rest: Vec<f32> = (0..verts * 2).map(|_| rng.next() * 1024.0).collect();
+        let mut bones = Vec::new();
+        let mut values = Vec::new();
+        for _ in 0..verts {
+            let w: Vec<f32> = (0..k).map(|_| rng.next()).collect();
+            let sum: f32 = w.iter().sum();
+            for wi in w {
+                bones.push((rng.next() * bones_n as f32) as u16 % bones_n as u16);
+                values.push(wi / sum);
+            }
+        }
+        let influences = Influences::new(k, &bones, &values, bones_n).unwrap();
+        let mut fast = vec![0.0; verts * 2];
+        let mut scalar = vec![0.0; verts * 2];
+        skin(SkinMode::Linear, &rest, &influences, &matrices, &mut fast).unwrap();
+        skin_linear_scalar(&rest, &influences, &matrices, &mut scalar).unwrap();
+        let worst = fast.iter().zip(&scalar).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+        assert!(worst <= 1e-4, "max difference {worst} px");
+    }
+
+    fn one_bone_moves_its_vertices_rigidly_in_both_modes() {
+        let pivot = Vec2::new(40.0, 30.0);
+        let turn = rotation_about(pivot, 60f32.to_radians());
+        let matrices = SkinMatrices::new(&[Affine2::IDENTITY, turn]).unwrap();
+        let rest = [50.0, 30.0, 40.0, 80.0, 0.0, 0.0, 10.0, 5.0];
+        // Vertices 0 and 1 belong to bone 1 only; 2 and 3 to bone 0 only.
+        let bones = [1, 0, 1, 0, 0, 1, 0, 1];
+        let values = [1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0];
+        let influences = Influences::new(2, &bones, &values, 2).unwrap();
+        for mode in [SkinMode::Linear, SkinMode::DualComplex] {
+            let mut out = [0.0; 8];
+            skin(mode, &rest, &influences, &matrices, &mut out).unwrap();
+            for v in 0..2 {
+                let expected = turn.transform_point2(Vec2::new(rest[2 * v], rest[2 * v + 1]));
+                assert!(Vec2::new(out[2 * v], out[2 * v + 1]).distance(expected) < 0.01, "{mode:?} vertex {v}");
+            }
+            assert_eq!(&out[4..], &rest[4..], "{mode:?}: zero-weight vertices stay put");
+        }
+    }
+
+    fn dual_complex_reproduces_a_single_scaled_bone_exactly() {
+        let head = Vec2::new(10.0, 20.0);
+        let m = Affine2::from_translation(head)
+            * Affine2::from_scale_angle_translation(Vec2::new(2.0, 0.5), 0.7, Vec2::ZERO)
+            * Affine2::from_translation(-head);
+        let matrices = SkinMatrices::new(&[m]).unwrap();
+        let rest = [13.0, 27.0, -5.0, 4.0];
+        let influences = Influences::new(1, &[0, 0], &[1.0, 1.0], 1).unwrap();
+        let mut out = [0.0; 4];
+        skin(SkinMode::DualComplex, &rest, &influences, &matrices, &mut out).unwrap();
+        for v in 0..2 {
+            let expected = m.transform_point2(Vec2::new(rest[2 * v], rest[2 * v + 1]));
+            assert!(Vec2::new(out[2 * v], out[2 * v + 1]).distance(expected) < 1e-3, "vertex {v}: {out:?}");
+        }
+    }
+
+    fn dual_complex_keeps_a_half_turn_joint_from_collapsing() {
+        // 50/50 between a bone at rest and one turned 180 degrees about the joint (0, 0):
+        // linear blending sends a point 10 px from the joint to the joint itself.
+        let matrices = SkinMatrices::new(&[Affine2::IDENTITY, Affine2::from_angle(PI)]).unwrap();
+        let rest = [10.0, 0.0];
+        let influences = Influences::new(2, &[0, 1], &[0.5, 0.5], 2).unwrap();
+        let mut lbs = [0.0; 2];
+        let mut dcs = [0.0; 2];
+        skin(SkinMode::Linear, &rest, &influences, &matrices, &mut lbs).unwrap();
+        skin(SkinMode::DualComplex, &rest, &influences, &matrices, &mut dcs).unwrap();
+        assert!(Vec2::from(lbs).length() < 1e-4, "linear collapses: {lbs:?}");
+        assert!((Vec2::from(dcs).length() - 10.0).abs() < 1e-3, "dual-complex keeps the radius: {dcs:?}");
+    }
+
+    fn elbow_area_dual_complex_beats_linear_blend() {
+        // An arm along x, elbow at x = 50, the forearm bent 90 degrees; weights ramp from the
+        // upper arm to the forearm over 20 px around the elbow.
+        let (rest, triangles) = arm_grid(100.0, 8.0, 51, 9);
+        let elbow = Vec2::new(50.0, 0.0);
+        let matrices = SkinMatrices::new(&[Affine2::IDENTITY, rotation_about(elbow, FRAC_PI_2)]).unwrap();
+        let mut bones = Vec::new();
+        let mut values = Vec::new();
+        for p in rest.chunks_exact(2) {
+            let t = ((p[0] - 40.0) / 20.0).clamp(0.0, 1.0);
+            bones.extend([0u16, 1]);
+            values.extend([1.0 - t, t]);
+        }
+        let influences = Influences::new(2, &bones, &values, 2).unwrap();
+        // Area of the triangles near the elbow (rest x in 30..70).
+        let near: Vec<[usize; 3]> = triangles
+            .iter()
+            .copied()
+            .filter(|t| t.iter().all(|&i| (30.0..=70.0).contains(&rest[2 * i])))
+            .collect();
+        let rest_area = area(&rest, &near);
+        let mut kept = Vec::new();
+        for mode in [SkinMode::Linear, SkinMode::DualComplex] {
+            let mut out = vec![0.0; rest.len()];
+            skin(mode, &rest, &influences, &matrices, &mut out).unwrap();
+            kept.push(area(&out, &near) / rest_area);
+        }
+        let (linear, dual) = (kept[0], kept[1]);
+        println!("elbow area kept: linear {linear:.3}, dual-complex {dual:.3}");
+        assert!(dual > 0.97, "dual-complex keeps {dual:.3} of the elbow area");
+        assert!(linear < dual - 0.03, "linear {linear:.3} should lose area against dual {dual:.3}");
+    }
+
+    fn bad_input_is_a_typed_error_and_leaves_output_untouched() {
+        let matrices = SkinMatrices::new(&[Affine2::IDENTITY]).unwrap();
+        let err = Influences::new(0, &[], &[], 1).unwrap_err();
+        assert_eq!(err.to_string(), "influences per vertex must be 1 to 8, got 0");
+        let err = Influences::new(2, &[0, 0, 0], &[1.0, 0.0, 1.0], 1).unwrap_err();
+        assert_eq!(err.to_string(), "influence arrays do not fit: 3 bone indices and 3 weights for 2 per vertex");
+        let err = Influences::new(1, &[0, 3], &[1.0, 1.0], 1).unwrap_err();
+        assert_eq!(err, SkinError::BoneOutOfRange { vertex: 1, bone: 3, bones: 1 });
+        assert_eq!(err.to_string(), "vertex 1 is influenced by bone 3, but there are only 1 bones");
+        let err = Influences::new(1, &[0], &[f32::NAN], 1).unwrap_err();
+        assert!(matches!(err, SkinError::BadWeight { vertex: 0, .. }));
+        let err = Influences::new(1, &[0], &[-0.5], 1).unwrap_err();
+        assert_eq!(err.to_string(), "vertex 0 has weight -0.5; weights must be finite and >= 0");
+        let mut bad = Affine2::IDENTITY;
+        bad.translation.x = f32::INFINITY;
+        assert_eq!(SkinMatrices::new(&[Affine2::IDENTITY, bad]).unwrap_err(), SkinError::NonFiniteMatrix { bone: 1 });
+
+        let influences = Influences::new(1, &[0, 0], &[1.0, 1.0], 1).unwrap();
+        let mut out = [7.0; 4];
+        let err = skin(SkinMode::Linear, &[0.0; 3], &influences, &matrices, &mut out).unwrap_err();
+        assert_eq!(err.to_string(), "position array has 3 floats, expected 4 (2 per vertex)");
+        assert_eq!(out, [7.0; 4]);
+        // Influences validated for 2 bones, skinned with 1.
+        let two = Influences::new(1, &[0, 1], &[1.0, 1.0], 2).unwrap();
+        let err = skin(SkinMode::DualComplex, &[0.0; 4], &two, &matrices, &mut out).unwrap_err();
+        assert_eq!(err, SkinError::BoneOutOfRange { vertex: 1, bone: 1, bones: 1 });
+        assert_eq!(out, [7.0; 4]);
+    }
+}
