@@ -17,6 +17,9 @@
 //!   the pose this is exact dual-complex skinning; a single bone with scale is reproduced
 //!   exactly.
 //!
+//! Poses and forward kinematics ([`Pose`], [`BoneTransform`], [`RestSkeleton`]) and inverse
+//! kinematics ([`two_bone_ik`], [`chain_ik`]) produce those skinning transforms.
+//!
 //! Positions cross as flat `[x0, y0, x1, y1, ...]` arrays and influences as `K` entries
 //! per vertex (`bones` and `values`), which is how the JS API hands them over.
 //!
@@ -46,8 +49,13 @@
 use glam::{Affine2, Mat2, Vec2};
 use std::fmt;
 
+mod ik;
+mod pose;
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 mod simd;
+
+pub use ik::{chain_ik, end_effector, two_bone_ik, IkError, IkOptions};
+pub use pose::{BoneTransform, Pose, PoseError, RestBone, RestSkeleton};
 
 /// Whether [`skin`] runs linear blending on 128-bit SIMD in this build (`wasm32` with the
 /// `simd128` target feature).

@@ -1,0 +1,348 @@
+//! Inverse kinematics: pull a chain's end toward a target by changing bone rotations.
+//!
+//! Both solvers read and write a pose (one [`BoneTransform`] per bone) and change only the
+//! `rotate` of the chain's bones (and, for [`two_bone_ik`] with `stretch`, their `scale`).
+//! `mix` blends from the pose given (0) to the solution (1). The end effector is the tail of
+//! the chain's last bone. Rotations are applied about each bone's head; under non-uniform
+//! scale of an ancestor the solution is approximate.
+
+use super::pose::{BoneTransform, PoseError, RestSkeleton};
+use glam::{Affine2, Vec2};
+use std::fmt;
+
+/// Why an IK request could not be solved. The pose was not changed.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum IkError {
+    /// The pose does not fit the skeleton.
+    Pose(PoseError),
+    /// A bone index is out of range.
+    BoneOutOfRange(usize),
+    /// The child of a two-bone chain is not a child of its parent bone.
+    NotParentAndChild {
+        /// The first bone given.
+        parent: usize,
+        /// The second bone given.
+        child: usize,
+    },
+    /// The chain is empty.
+    EmptyChain,
+    /// The target, mix or a numeric option is NaN or infinite, or mix is outside 0..=1.
+    BadNumber(&'static str),
+}
+
+impl fmt::Display for IkError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            IkError::Pose(e) => write!(f, "{e}"),
+            IkError::BoneOutOfRange(i) => write!(f, "IK bone {i} does not exist"),
+            IkError::NotParentAndChild { parent, child } => {
+                write!(f, "two-bone IK needs a parent and its child, but bone {child} is not a child of bone {parent}")
+            }
+            IkError::EmptyChain => write!(f, "IK chain has no bones"),
+            IkError::BadNumber(what) => write!(f, "IK {what} is not a finite number in range"),
+        }
+    }
+}
+
+impl std::error::Error for IkError {}
+
+impl From<PoseError> for IkError {
+    fn from(e: PoseError) -> Self {
+        IkError::Pose(e)
+    }
+}
+
+/// Options shared by the IK solvers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct IkOptions {
+    /// Blend from the pose given (0) to the solution (1). Default 1.
+    pub mix: f32,
+    /// Two-bone IK: put the joint clockwise (on screen) of the line from the chain's root to
+    /// the target (`true`), or counter-clockwise (`false`). Default `true`.
+    pub bend_clockwise: bool,
+    /// Two-bone IK: stretch the chain to reach a target beyond its length, by scaling the
+    /// parent along its length (the child inherits the scale). Exact when the child's head
+    /// lies on the parent's axis. Default `false`.
+    pub stretch: bool,
+    /// Chain IK: most passes over the chain. Default 32.
+    pub max_iterations: u32,
+    /// Chain IK: stop once the end is this close to the target, in pixels. Default 0.001.
+    pub tolerance: f32,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        Self {
+            mix: 1.0,
+            bend_clockwise: true,
+            stretch: false,
+            max_iterations: 32,
+            tolerance: 1e-3,
+        }
+    }
+}
+
+impl IkOptions {
+    /// Sets [`IkOptions::mix`] (default 1).
+    #[must_use]
+    pub fn with_mix(mut self, mix: f32) -> Self {
+        self.mix = mix;
+        self
+    }
+
+    /// Sets [`IkOptions::bend_clockwise`] (default `true`).
+    #[must_use]
+    pub fn with_bend_clockwise(mut self, clockwise: bool) -> Self {
+        self.bend_clockwise = clockwise;
+        self
+    }
+
+    /// Sets [`IkOptions::stretch`] (default `false`).
+    #[must_use]
+    pub fn with_stretch(mut self, stretch: bool) -> Self {
+        self.stretch = stretch;
+        self
+    }
+
+    /// Sets [`IkOptions::max_iterations`] (default 32).
+    #[must_use]
+    pub fn with_max_iterations(mut self, iterations: u32) -> Self {
+        self.max_iterations = iterations;
+        self
+    }
+
+    /// Sets [`IkOptions::tolerance`] (default 0.001 px).
+    #[must_use]
+    pub fn with_tolerance(mut self, tolerance: f32) -> Self {
+        self.tolerance = tolerance;
+        self
+    }
+
+    fn check(&self, target: Vec2) -> Result<(), IkError> {
+        if !target.is_finite() {
+            return Err(IkError::BadNumber("target"));
+        }
+        if !(0.0..=1.0).contains(&self.mix) {
+            return Err(IkError::BadNumber("mix"));
+        }
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            return Err(IkError::BadNumber("tolerance"));
+        }
+        Ok(())
+    }
+}
+
+fn angle(v: Vec2) -> f32 {
+    v.y.atan2(v.x)
+}
+
+/// Wraps radians into (-π, π].
+fn wrap(a: f32) -> f32 {
+    let two_pi = std::f32::consts::TAU;
+    let r = (a + std::f32::consts::PI).rem_euclid(two_pi) - std::f32::consts::PI;
+    if r <= -std::f32::consts::PI {
+        r + two_pi
+    } else {
+        r
+    }
+}
+
+/// Sign that turns a world rotation into a local one: -1 under a reflecting ancestor.
+fn handedness(parent: Option<&Affine2>) -> f32 {
+    match parent {
+        Some(p) if p.matrix2.determinant() < 0.0 => -1.0,
+        _ => 1.0,
+    }
+}
+
+fn bone_length(rest: &RestSkeleton, bone: usize) -> f32 {
+    rest.bones()
+        .get(bone)
+        .map_or(0.0, |b| (b.tail - b.head).length())
+}
+
+/// World position of a bone's tail under `world`.
+fn tail(world: &[Affine2], rest: &RestSkeleton, bone: usize) -> Vec2 {
+    world.get(bone).map_or(Vec2::ZERO, |w| {
+        w.transform_point2(Vec2::new(bone_length(rest, bone), 0.0))
+    })
+}
+
+fn head(world: &[Affine2], bone: usize) -> Vec2 {
+    world.get(bone).map_or(Vec2::ZERO, |w| w.translation)
+}
+
+/// Rotates `bone` (about its head, in world terms) by `delta` radians within `pose`.
+fn turn(
+    rest: &RestSkeleton,
+    world: &[Affine2],
+    pose: &mut [BoneTransform],
+    bone: usize,
+    delta: f32,
+) {
+    let parent = rest
+        .bones()
+        .get(bone)
+        .and_then(|b| b.parent)
+        .and_then(|p| world.get(p));
+    let sign = handedness(parent);
+    if let Some(t) = pose.get_mut(bone) {
+        t.rotate += sign * delta.to_degrees();
+    }
+}
+
+fn blend(from: &[BoneTransform], to: &mut [BoneTransform], bones: &[usize], mix: f32) {
+    for &b in bones {
+        if let (Some(f), Some(t)) = (from.get(b), to.get_mut(b)) {
+            t.rotate = f.rotate + (t.rotate - f.rotate) * mix;
+            for (ts, fs) in t.scale.iter_mut().zip(f.scale) {
+                *ts = fs + (*ts - fs) * mix;
+            }
+        }
+    }
+}
+
+/// Analytic two-bone IK: rotates `parent` and its child `child` so the child's tail reaches
+/// `target` (image pixels), bending to the side [`IkOptions::bend_clockwise`] picks. An
+/// unreachable target leaves the chain straight, pointing at it (or stretched to it with
+/// [`IkOptions::stretch`]).
+///
+/// # Errors
+/// [`IkError`] for a pose that does not fit, bad indices, a child that is not `parent`'s
+/// child, or non-finite numbers; `pose` is then unchanged.
+pub fn two_bone_ik(
+    rest: &RestSkeleton,
+    pose: &mut [BoneTransform],
+    parent: usize,
+    child: usize,
+    target: Vec2,
+    options: &IkOptions,
+) -> Result<(), IkError> {
+    options.check(target)?;
+    for b in [parent, child] {
+        if b >= rest.len() {
+            return Err(IkError::BoneOutOfRange(b));
+        }
+    }
+    if rest.bones().get(child).and_then(|b| b.parent) != Some(parent) {
+        return Err(IkError::NotParentAndChild { parent, child });
+    }
+    let before = pose.to_vec();
+    let mut solved = pose.to_vec();
+    let world = rest.world_pose(&solved)?;
+    let shoulder = head(&world, parent);
+    let elbow = head(&world, child);
+    let end = tail(&world, rest, child);
+    let (mut l1, mut l2) = ((elbow - shoulder).length(), (end - elbow).length());
+    let to_target = target - shoulder;
+    let mut d = to_target.length();
+    if options.stretch && d > l1 + l2 && l1 + l2 > 0.0 {
+        let k = d / (l1 + l2);
+        // Scale the parent along its length; the child inherits it, and once the chain is
+        // straight (as it is at full reach) that lengthens the child by the same factor.
+        if let Some(t) = solved.get_mut(parent) {
+            t.scale[0] *= k;
+        }
+        l1 *= k;
+        l2 *= k;
+    }
+    d = d.clamp((l1 - l2).abs(), l1 + l2);
+    // Angle at the shoulder between the target line and the upper bone (law of cosines).
+    let shoulder_angle = if l1 > 0.0 && d > 0.0 {
+        ((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d))
+            .clamp(-1.0, 1.0)
+            .acos()
+    } else {
+        0.0
+    };
+    // Clockwise on screen (y down) is a positive angle.
+    let side = if options.bend_clockwise { 1.0 } else { -1.0 };
+    let upper_direction = angle(to_target) + side * shoulder_angle;
+    turn(
+        rest,
+        &world,
+        &mut solved,
+        parent,
+        wrap(upper_direction - angle(elbow - shoulder)),
+    );
+    let world = rest.world_pose(&solved)?;
+    let elbow = head(&world, child);
+    let end = tail(&world, rest, child);
+    turn(
+        rest,
+        &world,
+        &mut solved,
+        child,
+        wrap(angle(target - elbow) - angle(end - elbow)),
+    );
+    blend(&before, &mut solved, &[parent, child], options.mix);
+    pose.copy_from_slice(&solved);
+    Ok(())
+}
+
+/// N-bone chain IK by cyclic coordinate descent: `chain` lists bones from the root of the
+/// chain to its end; each pass rotates every bone, end first, to point the end effector at
+/// `target`. Bone lengths never change. Stops after [`IkOptions::max_iterations`] passes or
+/// within [`IkOptions::tolerance`].
+///
+/// # Errors
+/// [`IkError`] for an empty chain, bad indices, a pose that does not fit or non-finite
+/// numbers; `pose` is then unchanged.
+pub fn chain_ik(
+    rest: &RestSkeleton,
+    pose: &mut [BoneTransform],
+    chain: &[usize],
+    target: Vec2,
+    options: &IkOptions,
+) -> Result<(), IkError> {
+    options.check(target)?;
+    let Some(&last) = chain.last() else {
+        return Err(IkError::EmptyChain);
+    };
+    if let Some(&bad) = chain.iter().find(|&&b| b >= rest.len()) {
+        return Err(IkError::BoneOutOfRange(bad));
+    }
+    let before = pose.to_vec();
+    let mut solved = pose.to_vec();
+    for _ in 0..options.max_iterations {
+        for &bone in chain.iter().rev() {
+            let world = rest.world_pose(&solved)?;
+            let pivot = head(&world, bone);
+            let end = tail(&world, rest, last);
+            if (end - pivot).length_squared() > 0.0 && (target - pivot).length_squared() > 0.0 {
+                turn(
+                    rest,
+                    &world,
+                    &mut solved,
+                    bone,
+                    wrap(angle(target - pivot) - angle(end - pivot)),
+                );
+            }
+        }
+        let world = rest.world_pose(&solved)?;
+        if tail(&world, rest, last).distance(target) <= options.tolerance {
+            break;
+        }
+    }
+    blend(&before, &mut solved, chain, options.mix);
+    pose.copy_from_slice(&solved);
+    Ok(())
+}
+
+/// World position of the tail of `bone` under `pose` (the end effector of a chain ending there).
+///
+/// # Errors
+/// As [`RestSkeleton::world_pose`], or [`IkError::BoneOutOfRange`].
+pub fn end_effector(
+    rest: &RestSkeleton,
+    pose: &[BoneTransform],
+    bone: usize,
+) -> Result<Vec2, IkError> {
+    if bone >= rest.len() {
+        return Err(IkError::BoneOutOfRange(bone));
+    }
+    let world = rest.world_pose(pose)?;
+    Ok(tail(&world, rest, bone))
+}
