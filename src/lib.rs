@@ -39,6 +39,7 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod animation;
 pub mod limits;
 pub mod mask;
 pub mod skin;

@@ -1,0 +1,486 @@
+//! Stage: animation — clips of keyed bone transforms, sampled into poses.
+//!
+//! A [`Clip`] has a track per bone (`rotate`, `translate`, `scale`, each a list of keys) and a
+//! draw-order track. A key has a `time` in seconds, a value, and the [`Interpolation`] from it
+//! to the next key: stepped, linear, or a cubic Bezier with two control points in the unit
+//! square (`[x1, y1, x2, y2]`, the same form as CSS `cubic-bezier()`; x is the fraction of
+//! time between the two keys, y the fraction of the value change). Rotation interpolates the
+//! short way round (at most 180 degrees between two keys) unless a track sets
+//! `shortestRotation: false`.
+//!
+//! [`Clip::sample`] gives the [`Pose`] at a time, looping or clamping ([`Wrap`]);
+//! [`mix_poses`] crossfades two poses.
+//!
+//! ```
+//! use sprite_rig::animation::{Clip, Wrap};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let clip = Clip::from_json(r#"{"name": "wave", "duration": 1,
+//!   "bones": {"arm": {"rotate": [{"time": 0, "value": 0}, {"time": 1, "value": 90}]}}}"#)?;
+//! let pose = clip.sample(0.5, Wrap::Clamp);
+//! assert!((pose.bones["arm"].rotate - 45.0).abs() < 1e-4);
+//! # Ok(())
+//! # }
+//! ```
+
+use crate::skin::{BoneTransform, Pose};
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// Most keys one clip may hold, across all its tracks.
+pub const MAX_CLIP_KEYS: usize = 100_000;
+
+/// How a key's value moves to the next key's.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Interpolation {
+    /// Hold the value until the next key.
+    Stepped,
+    /// Straight line to the next key. The default.
+    #[default]
+    Linear,
+    /// Cubic Bezier easing `[x1, y1, x2, y2]`, control points in the unit square, x in 0..=1.
+    Bezier([f32; 4]),
+}
+
+impl Interpolation {
+    /// The eased fraction (0..1 of the value change) at fraction `u` (0..1) of the time.
+    #[must_use]
+    pub fn ease(&self, u: f32) -> f32 {
+        let u = u.clamp(0.0, 1.0);
+        match *self {
+            Interpolation::Stepped => 0.0,
+            Interpolation::Linear => u,
+            Interpolation::Bezier([x1, y1, x2, y2]) => {
+                let s = solve_bezier_parameter(x1, x2, u);
+                cubic(y1, y2, s)
+            }
+        }
+    }
+}
+
+/// One coordinate of a cubic Bezier from 0 to 1 with inner control values `c1`, `c2`.
+fn cubic(c1: f32, c2: f32, s: f32) -> f32 {
+    let r = 1.0 - s;
+    3.0 * r * r * s * c1 + 3.0 * r * s * s * c2 + s * s * s
+}
+
+fn cubic_derivative(c1: f32, c2: f32, s: f32) -> f32 {
+    let r = 1.0 - s;
+    3.0 * r * r * c1 + 6.0 * r * s * (c2 - c1) + 3.0 * s * s * (1.0 - c2)
+}
+
+/// The curve parameter whose x is `x` (x1, x2 in 0..=1 make x monotonic): Newton steps,
+/// falling back to bisection.
+fn solve_bezier_parameter(x1: f32, x2: f32, x: f32) -> f32 {
+    let mut s = x;
+    for _ in 0..8 {
+        let err = cubic(x1, x2, s) - x;
+        if err.abs() < 1e-6 {
+            return s;
+        }
+        let d = cubic_derivative(x1, x2, s);
+        if d.abs() < 1e-6 {
+            break;
+        }
+        s = (s - err / d).clamp(0.0, 1.0);
+    }
+    let (mut lo, mut hi) = (0.0f32, 1.0f32);
+    for _ in 0..40 {
+        s = 0.5 * (lo + hi);
+        if cubic(x1, x2, s) < x {
+            lo = s;
+        } else {
+            hi = s;
+        }
+    }
+    s
+}
+
+/// A keyed value.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Key<T> {
+    /// Seconds from the clip's start.
+    pub time: f32,
+    /// The value at `time`.
+    pub value: T,
+    /// How the value moves to the next key's. Default linear.
+    #[serde(default)]
+    pub interpolation: Interpolation,
+}
+
+/// Keyed transforms of one bone. Every track is optional.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "camelCase")]
+pub struct BoneTrack {
+    /// Rotation keys, degrees (clockwise on screen).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub rotate: Vec<Key<f32>>,
+    /// Translation keys, pixels in the parent's frame.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub translate: Vec<Key<[f32; 2]>>,
+    /// Scale keys along the bone's axes.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub scale: Vec<Key<[f32; 2]>>,
+    /// Whether rotation takes the short way round between keys. Default `true`.
+    #[serde(skip_serializing_if = "is_true")]
+    pub shortest_rotation: bool,
+}
+
+impl Default for BoneTrack {
+    fn default() -> Self {
+        Self {
+            rotate: Vec::new(),
+            translate: Vec::new(),
+            scale: Vec::new(),
+            shortest_rotation: true,
+        }
+    }
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+/// A draw-order key: layer names from back to front, held until the next key.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DrawOrderKey {
+    /// Seconds from the clip's start.
+    pub time: f32,
+    /// Layer names, back to front.
+    pub order: Vec<String>,
+}
+
+/// A named animation clip.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+pub struct Clip {
+    /// The clip's name.
+    pub name: String,
+    /// Length in seconds (> 0); sampling loops or clamps at it.
+    pub duration: f32,
+    /// Tracks by bone name.
+    #[serde(default)]
+    pub bones: BTreeMap<String, BoneTrack>,
+    /// Draw-order keys (stepped).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub draw_order: Vec<DrawOrderKey>,
+}
+
+/// What sampling does with a time outside `0..duration`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Wrap {
+    /// Wrap the time into the clip (`t mod duration`). The default.
+    #[default]
+    Loop,
+    /// Hold the first or last pose.
+    Clamp,
+}
+
+/// Why a clip is not valid.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum AnimationError {
+    /// The clip JSON is malformed.
+    Json(String),
+    /// The name is empty.
+    EmptyName,
+    /// The duration is not a finite number above 0.
+    BadDuration(f32),
+    /// A key time is negative, not finite, or after the duration.
+    BadTime {
+        /// Where, e.g. `bones.arm.rotate[2]`.
+        path: String,
+        /// The time given.
+        time: f32,
+    },
+    /// Keys are not in increasing time order.
+    Unsorted {
+        /// Where, e.g. `bones.arm.rotate[2]`.
+        path: String,
+    },
+    /// A value or curve number is NaN or infinite, or a Bezier x is outside 0..=1.
+    BadValue {
+        /// Where, e.g. `bones.arm.rotate[2]`.
+        path: String,
+    },
+    /// More keys than [`MAX_CLIP_KEYS`].
+    TooManyKeys(usize),
+}
+
+impl fmt::Display for AnimationError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            AnimationError::Json(e) => write!(f, "malformed clip JSON: {e}"),
+            AnimationError::EmptyName => write!(f, "clip name is empty"),
+            AnimationError::BadDuration(d) => {
+                write!(
+                    f,
+                    "clip duration must be a finite number of seconds above 0, got {d}"
+                )
+            }
+            AnimationError::BadTime { path, time } => write!(
+                f,
+                "{path}: key time {time} is outside the clip (0 to its duration)"
+            ),
+            AnimationError::Unsorted { path } => {
+                write!(f, "{path}: key is not later than the key before it")
+            }
+            AnimationError::BadValue { path } => write!(
+                f,
+                "{path}: value or curve is not finite (or a Bezier x is outside 0..1)"
+            ),
+            AnimationError::TooManyKeys(n) => {
+                write!(f, "clip has {n} keys, over the limit of {MAX_CLIP_KEYS}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for AnimationError {}
+
+trait Keyed: Copy {
+    fn finite(&self) -> bool;
+}
+impl Keyed for f32 {
+    fn finite(&self) -> bool {
+        self.is_finite()
+    }
+}
+impl Keyed for [f32; 2] {
+    fn finite(&self) -> bool {
+        self.iter().all(|v| v.is_finite())
+    }
+}
+
+fn check_times<'a>(
+    path: &str,
+    times: impl Iterator<Item = f32> + 'a,
+    duration: f32,
+) -> Result<(), AnimationError> {
+    let mut previous = f32::NEG_INFINITY;
+    for (i, time) in times.enumerate() {
+        let at = || format!("{path}[{i}]");
+        if !time.is_finite() || time < 0.0 || time > duration {
+            return Err(AnimationError::BadTime { path: at(), time });
+        }
+        if time <= previous {
+            return Err(AnimationError::Unsorted { path: at() });
+        }
+        previous = time;
+    }
+    Ok(())
+}
+
+fn check_keys<T: Keyed>(path: &str, keys: &[Key<T>], duration: f32) -> Result<(), AnimationError> {
+    check_times(path, keys.iter().map(|k| k.time), duration)?;
+    for (i, key) in keys.iter().enumerate() {
+        let curve_ok = match key.interpolation {
+            Interpolation::Bezier(c) => {
+                c.iter().all(|v| v.is_finite())
+                    && (0.0..=1.0).contains(&c[0])
+                    && (0.0..=1.0).contains(&c[2])
+            }
+            _ => true,
+        };
+        if !key.value.finite() || !curve_ok {
+            return Err(AnimationError::BadValue {
+                path: format!("{path}[{i}]"),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Wraps degrees into (-180, 180].
+fn short_angle(degrees: f32) -> f32 {
+    let r = (degrees + 180.0).rem_euclid(360.0) - 180.0;
+    if r <= -180.0 {
+        r + 360.0
+    } else {
+        r
+    }
+}
+
+/// The pair of keys around `t` and the eased fraction between them.
+fn bracket<T: Copy>(keys: &[Key<T>], t: f32) -> Option<(T, T, f32)> {
+    let first = keys.first()?;
+    if t <= first.time {
+        return Some((first.value, first.value, 0.0));
+    }
+    let next = keys.partition_point(|k| k.time <= t);
+    let (Some(a), Some(b)) = (keys.get(next.wrapping_sub(1)), keys.get(next)) else {
+        let last = keys.last()?;
+        return Some((last.value, last.value, 0.0));
+    };
+    let u = (t - a.time) / (b.time - a.time);
+    Some((a.value, b.value, a.interpolation.ease(u)))
+}
+
+fn lerp2(a: [f32; 2], b: [f32; 2], f: f32) -> [f32; 2] {
+    [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f]
+}
+
+impl BoneTrack {
+    /// The bone's transform at time `t` (seconds, already wrapped into the clip).
+    #[must_use]
+    pub fn sample(&self, t: f32) -> BoneTransform {
+        let mut out = BoneTransform::IDENTITY;
+        if let Some((a, b, f)) = bracket(&self.rotate, t) {
+            let delta = if self.shortest_rotation {
+                short_angle(b - a)
+            } else {
+                b - a
+            };
+            out.rotate = a + delta * f;
+        }
+        if let Some((a, b, f)) = bracket(&self.translate, t) {
+            out.translate = lerp2(a, b, f);
+        }
+        if let Some((a, b, f)) = bracket(&self.scale, t) {
+            out.scale = lerp2(a, b, f);
+        }
+        out
+    }
+
+    fn key_count(&self) -> usize {
+        self.rotate.len() + self.translate.len() + self.scale.len()
+    }
+}
+
+impl Clip {
+    /// An empty clip of `duration` seconds.
+    #[must_use]
+    pub fn new(name: impl Into<String>, duration: f32) -> Self {
+        Self {
+            name: name.into(),
+            duration,
+            bones: BTreeMap::new(),
+            draw_order: Vec::new(),
+        }
+    }
+
+    /// Parses clip JSON and validates it.
+    ///
+    /// # Errors
+    /// [`AnimationError::Json`] or any error of [`Clip::validate`].
+    pub fn from_json(json: &str) -> Result<Self, AnimationError> {
+        let clip: Clip =
+            serde_json::from_str(json).map_err(|e| AnimationError::Json(e.to_string()))?;
+        clip.validate()?;
+        Ok(clip)
+    }
+
+    /// Checks the name, duration, key times (in `0..=duration`, strictly increasing per
+    /// track), values and curves, and the key limit.
+    ///
+    /// # Errors
+    /// The first problem found, with the path of the key.
+    pub fn validate(&self) -> Result<(), AnimationError> {
+        if self.name.is_empty() {
+            return Err(AnimationError::EmptyName);
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return Err(AnimationError::BadDuration(self.duration));
+        }
+        let keys: usize =
+            self.bones.values().map(BoneTrack::key_count).sum::<usize>() + self.draw_order.len();
+        if keys > MAX_CLIP_KEYS {
+            return Err(AnimationError::TooManyKeys(keys));
+        }
+        for (bone, track) in &self.bones {
+            check_keys(
+                &format!("bones.{bone}.rotate"),
+                &track.rotate,
+                self.duration,
+            )?;
+            check_keys(
+                &format!("bones.{bone}.translate"),
+                &track.translate,
+                self.duration,
+            )?;
+            check_keys(&format!("bones.{bone}.scale"), &track.scale, self.duration)?;
+        }
+        check_times(
+            "drawOrder",
+            self.draw_order.iter().map(|k| k.time),
+            self.duration,
+        )
+    }
+
+    /// Maps `t` seconds into the clip.
+    #[must_use]
+    pub fn wrap_time(&self, t: f32, wrap: Wrap) -> f32 {
+        if !t.is_finite() || self.duration <= 0.0 {
+            return 0.0;
+        }
+        match wrap {
+            Wrap::Loop => t.rem_euclid(self.duration),
+            Wrap::Clamp => t.clamp(0.0, self.duration),
+        }
+    }
+
+    /// The pose at `t` seconds. Bones without a track are not in the pose (they stay at
+    /// rest); a non-finite `t` samples time 0.
+    #[must_use]
+    pub fn sample(&self, t: f32, wrap: Wrap) -> Pose {
+        let t = self.wrap_time(t, wrap);
+        Pose {
+            bones: self
+                .bones
+                .iter()
+                .map(|(name, track)| (name.clone(), track.sample(t)))
+                .collect(),
+        }
+    }
+
+    /// The draw order (layer names, back to front) at `t` seconds, if the clip keys one.
+    #[must_use]
+    pub fn draw_order_at(&self, t: f32, wrap: Wrap) -> Option<&[String]> {
+        let t = self.wrap_time(t, wrap);
+        let i = self.draw_order.partition_point(|k| k.time <= t);
+        let key = self.draw_order.get(i.checked_sub(1)?)?;
+        Some(&key.order)
+    }
+}
+
+/// Crossfades two poses: `weight` 0 gives `a`, 1 gives `b`. Rotation blends the short way;
+/// a bone missing from one pose counts as at rest there. `weight` is clamped to 0..=1.
+#[must_use]
+pub fn mix_poses(a: &Pose, b: &Pose, weight: f32) -> Pose {
+    let w = if weight.is_nan() {
+        0.0
+    } else {
+        weight.clamp(0.0, 1.0)
+    };
+    let mut bones = BTreeMap::new();
+    for name in a.bones.keys().chain(b.bones.keys()) {
+        if bones.contains_key(name) {
+            continue;
+        }
+        let ta = a
+            .bones
+            .get(name)
+            .copied()
+            .unwrap_or(BoneTransform::IDENTITY);
+        let tb = b
+            .bones
+            .get(name)
+            .copied()
+            .unwrap_or(BoneTransform::IDENTITY);
+        let mixed = if w == 0.0 {
+            ta
+        } else if w == 1.0 {
+            tb
+        } else {
+            BoneTransform {
+                rotate: ta.rotate + short_angle(tb.rotate - ta.rotate) * w,
+                translate: lerp2(ta.translate, tb.translate, w),
+                scale: lerp2(ta.scale, tb.scale, w),
+            }
+        };
+        bones.insert(name.clone(), mixed);
+    }
+    Pose { bones }
+}
