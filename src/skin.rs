@@ -161,6 +161,8 @@ pub struct Influences<'a> {
     k: usize,
     bones: &'a [u16],
     values: &'a [f32],
+    /// Every bone index is below this.
+    bone_count: usize,
 }
 
 impl<'a> Influences<'a> {
@@ -202,7 +204,31 @@ impl<'a> Influences<'a> {
                 });
             }
         }
-        Ok(Self { k, bones, values })
+        Ok(Self {
+            k,
+            bones,
+            values,
+            bone_count,
+        })
+    }
+
+    /// Wraps arrays that [`Influences::new`] already accepted with the same `k` and
+    /// `bone_count`, without checking them again (the per-frame path of a long-lived
+    /// skinner). Were they not valid, skinning would skip bad indices, never panic.
+    #[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
+    #[must_use]
+    pub(crate) fn revalidated(
+        k: usize,
+        bones: &'a [u16],
+        values: &'a [f32],
+        bone_count: usize,
+    ) -> Self {
+        Self {
+            k: k.clamp(1, MAX_INFLUENCES),
+            bones,
+            values,
+            bone_count,
+        }
     }
 
     /// Influences per vertex.
@@ -327,16 +353,20 @@ fn check_call(
     let floats = influences.vertex_count() * 2;
     check_positions(floats, rest.len())?;
     check_positions(floats, out.len())?;
-    if let Some(bad) = influences
-        .bones
-        .iter()
-        .position(|&b| usize::from(b) >= matrices.len())
-    {
-        return Err(SkinError::BoneOutOfRange {
-            vertex: bad / influences.k,
-            bone: influences.bones.get(bad).copied().unwrap_or(0),
-            bones: matrices.len(),
-        });
+    if influences.bone_count > matrices.len() {
+        // Influences were checked against more bones than there are transforms: find the
+        // first index that has none.
+        let bad = influences
+            .bones
+            .iter()
+            .position(|&b| usize::from(b) >= matrices.len());
+        if let Some(bad) = bad {
+            return Err(SkinError::BoneOutOfRange {
+                vertex: bad / influences.k,
+                bone: influences.bones.get(bad).copied().unwrap_or(0),
+                bones: matrices.len(),
+            });
+        }
     }
     Ok(())
 }

@@ -11,10 +11,15 @@
 //! | `BAD_OPTION` | an option is out of its documented range |
 //! | `LIMIT` | a documented limit (see `limits`) was exceeded |
 
-use crate::mask::{Mask, MaskError, PixelRect, RgbaImage, DEFAULT_THRESHOLD};
+use crate::mask::{MaskError, DEFAULT_THRESHOLD};
 use js_sys::{Reflect, Uint8Array, Uint8ClampedArray};
-use serde::Serialize;
 use wasm_bindgen::prelude::*;
+
+mod image;
+mod skin;
+
+pub use image::{decode_png, mask_from_png, mask_from_rgba};
+pub use skin::Skinner;
 
 #[wasm_bindgen(typescript_custom_section)]
 const TS_TYPES: &'static str = r#"
@@ -40,7 +45,7 @@ export type ErrorCode = "BAD_ARGUMENT" | "BAD_IMAGE" | "BAD_OPTION" | "LIMIT";
 "#;
 
 /// Makes a JS `Error` with a `code` property.
-fn js_error(code: &str, message: &str) -> JsValue {
+pub(crate) fn js_error(code: &str, message: &str) -> JsValue {
     let error = js_sys::Error::new(message);
     // Setting a property on a fresh Error object cannot fail; if it somehow did, the
     // error is still thrown, only without its code.
@@ -48,7 +53,7 @@ fn js_error(code: &str, message: &str) -> JsValue {
     error.into()
 }
 
-fn mask_error(e: &MaskError) -> JsValue {
+pub(crate) fn mask_error(e: &MaskError) -> JsValue {
     let code = match e {
         MaskError::Limit(_) => "LIMIT",
         MaskError::BadThreshold => "BAD_OPTION",
@@ -58,7 +63,7 @@ fn mask_error(e: &MaskError) -> JsValue {
 }
 
 /// A JS number that must be a whole number in `0..=max`.
-fn whole_number(name: &str, value: f64, max: f64) -> Result<f64, JsValue> {
+pub(crate) fn whole_number(name: &str, value: f64, max: f64) -> Result<f64, JsValue> {
     if !value.is_finite() || value.fract() != 0.0 || value < 0.0 || value > max {
         return Err(js_error(
             "BAD_ARGUMENT",
@@ -68,11 +73,11 @@ fn whole_number(name: &str, value: f64, max: f64) -> Result<f64, JsValue> {
     Ok(value)
 }
 
-fn dimension(name: &str, value: f64) -> Result<u32, JsValue> {
+pub(crate) fn dimension(name: &str, value: f64) -> Result<u32, JsValue> {
     Ok(whole_number(name, value, f64::from(u32::MAX))? as u32)
 }
 
-fn threshold(value: Option<f64>) -> Result<u8, JsValue> {
+pub(crate) fn threshold(value: Option<f64>) -> Result<u8, JsValue> {
     match value {
         None => Ok(DEFAULT_THRESHOLD),
         Some(v) => {
@@ -88,7 +93,7 @@ fn threshold(value: Option<f64>) -> Result<u8, JsValue> {
 }
 
 /// Copies a `Uint8Array` or `Uint8ClampedArray` into wasm memory.
-fn bytes(name: &str, value: &JsValue) -> Result<Vec<u8>, JsValue> {
+pub(crate) fn bytes(name: &str, value: &JsValue) -> Result<Vec<u8>, JsValue> {
     if let Some(a) = value.dyn_ref::<Uint8Array>() {
         Ok(a.to_vec())
     } else if let Some(a) = value.dyn_ref::<Uint8ClampedArray>() {
@@ -99,79 +104,6 @@ fn bytes(name: &str, value: &JsValue) -> Result<Vec<u8>, JsValue> {
             &format!("{name} must be a Uint8Array or Uint8ClampedArray"),
         ))
     }
-}
-
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
-struct MaskInfo {
-    width: u32,
-    height: u32,
-    threshold: u8,
-    opaque_count: u64,
-    bbox: Option<PixelRect>,
-}
-
-fn mask_info(mask: &Mask) -> Result<JsValue, JsValue> {
-    let info = MaskInfo {
-        width: mask.width(),
-        height: mask.height(),
-        threshold: mask.threshold(),
-        opaque_count: mask.opaque_count(),
-        bbox: mask.bounding_box(),
-    };
-    serde_wasm_bindgen::to_value(&info).map_err(|e| js_error("BAD_ARGUMENT", &e.to_string()))
-}
-
-/// Summarizes the alpha mask of an RGBA8 buffer (`Uint8Array` or the `Uint8ClampedArray`
-/// of `ImageData`) of `4 * width * height` bytes: a pixel is opaque when its alpha is at
-/// or above `threshold` (default 128).
-///
-/// Throws an `Error` with `code` `BAD_ARGUMENT`, `BAD_IMAGE`, `BAD_OPTION` or `LIMIT`.
-#[wasm_bindgen(js_name = maskFromRgba, unchecked_return_type = "MaskInfo")]
-pub fn mask_from_rgba(
-    #[wasm_bindgen(unchecked_param_type = "Uint8Array | Uint8ClampedArray")] rgba: &JsValue,
-    width: f64,
-    height: f64,
-    threshold_value: Option<f64>,
-) -> Result<JsValue, JsValue> {
-    let width = dimension("width", width)?;
-    let height = dimension("height", height)?;
-    let threshold = threshold(threshold_value)?;
-    let rgba = bytes("rgba", rgba)?;
-    let mask = Mask::from_rgba(width, height, &rgba, threshold).map_err(|e| mask_error(&e))?;
-    mask_info(&mask)
-}
-
-/// Decodes PNG bytes and summarizes their alpha mask; see `maskFromRgba`.
-///
-/// Throws an `Error` with `code` `BAD_ARGUMENT`, `BAD_IMAGE`, `BAD_OPTION` or `LIMIT`.
-#[wasm_bindgen(js_name = maskFromPng, unchecked_return_type = "MaskInfo")]
-pub fn mask_from_png(
-    #[wasm_bindgen(unchecked_param_type = "Uint8Array")] png: &JsValue,
-    threshold_value: Option<f64>,
-) -> Result<JsValue, JsValue> {
-    let threshold = threshold(threshold_value)?;
-    let png = bytes("png", png)?;
-    let mask = Mask::from_png(&png, threshold).map_err(|e| mask_error(&e))?;
-    mask_info(&mask)
-}
-
-/// Decodes PNG bytes (any bit depth or colour type) into straight-alpha RGBA8.
-///
-/// The size is checked from the PNG header before decoding. Throws an `Error` with `code`
-/// `BAD_ARGUMENT`, `BAD_IMAGE` or `LIMIT`.
-#[wasm_bindgen(js_name = decodePng, unchecked_return_type = "DecodedImage")]
-pub fn decode_png(
-    #[wasm_bindgen(unchecked_param_type = "Uint8Array")] png: &JsValue,
-) -> Result<JsValue, JsValue> {
-    let png = bytes("png", png)?;
-    let image = RgbaImage::from_png(&png).map_err(|e| mask_error(&e))?;
-    let out = js_sys::Object::new();
-    let set = |key: &str, value: &JsValue| Reflect::set(&out, &JsValue::from_str(key), value);
-    set("width", &JsValue::from(image.width()))?;
-    set("height", &JsValue::from(image.height()))?;
-    set("rgba", &Uint8Array::from(image.as_rgba()).into())?;
-    Ok(out.into())
 }
 
 /// The crate version, for checking which build is loaded.

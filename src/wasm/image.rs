@@ -1,0 +1,80 @@
+//! Image and mask exports.
+
+use super::{bytes, dimension, js_error, mask_error, threshold};
+use crate::mask::{Mask, PixelRect, RgbaImage};
+use js_sys::{Reflect, Uint8Array};
+use serde::Serialize;
+use wasm_bindgen::prelude::*;
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct MaskInfo {
+    width: u32,
+    height: u32,
+    threshold: u8,
+    opaque_count: u64,
+    bbox: Option<PixelRect>,
+}
+
+fn mask_info(mask: &Mask) -> Result<JsValue, JsValue> {
+    let info = MaskInfo {
+        width: mask.width(),
+        height: mask.height(),
+        threshold: mask.threshold(),
+        opaque_count: mask.opaque_count(),
+        bbox: mask.bounding_box(),
+    };
+    serde_wasm_bindgen::to_value(&info).map_err(|e| js_error("BAD_ARGUMENT", &e.to_string()))
+}
+
+/// Summarizes the alpha mask of an RGBA8 buffer (`Uint8Array` or the `Uint8ClampedArray`
+/// of `ImageData`) of `4 * width * height` bytes: a pixel is opaque when its alpha is at
+/// or above `threshold` (default 128).
+///
+/// Throws an `Error` with `code` `BAD_ARGUMENT`, `BAD_IMAGE`, `BAD_OPTION` or `LIMIT`.
+#[wasm_bindgen(js_name = maskFromRgba, unchecked_return_type = "MaskInfo")]
+pub fn mask_from_rgba(
+    #[wasm_bindgen(unchecked_param_type = "Uint8Array | Uint8ClampedArray")] rgba: &JsValue,
+    width: f64,
+    height: f64,
+    threshold_value: Option<f64>,
+) -> Result<JsValue, JsValue> {
+    let width = dimension("width", width)?;
+    let height = dimension("height", height)?;
+    let threshold = threshold(threshold_value)?;
+    let rgba = bytes("rgba", rgba)?;
+    let mask = Mask::from_rgba(width, height, &rgba, threshold).map_err(|e| mask_error(&e))?;
+    mask_info(&mask)
+}
+
+/// Decodes PNG bytes and summarizes their alpha mask; see `maskFromRgba`.
+///
+/// Throws an `Error` with `code` `BAD_ARGUMENT`, `BAD_IMAGE`, `BAD_OPTION` or `LIMIT`.
+#[wasm_bindgen(js_name = maskFromPng, unchecked_return_type = "MaskInfo")]
+pub fn mask_from_png(
+    #[wasm_bindgen(unchecked_param_type = "Uint8Array")] png: &JsValue,
+    threshold_value: Option<f64>,
+) -> Result<JsValue, JsValue> {
+    let threshold = threshold(threshold_value)?;
+    let png = bytes("png", png)?;
+    let mask = Mask::from_png(&png, threshold).map_err(|e| mask_error(&e))?;
+    mask_info(&mask)
+}
+
+/// Decodes PNG bytes (any bit depth or colour type) into straight-alpha RGBA8.
+///
+/// The size is checked from the PNG header before decoding. Throws an `Error` with `code`
+/// `BAD_ARGUMENT`, `BAD_IMAGE` or `LIMIT`.
+#[wasm_bindgen(js_name = decodePng, unchecked_return_type = "DecodedImage")]
+pub fn decode_png(
+    #[wasm_bindgen(unchecked_param_type = "Uint8Array")] png: &JsValue,
+) -> Result<JsValue, JsValue> {
+    let png = bytes("png", png)?;
+    let image = RgbaImage::from_png(&png).map_err(|e| mask_error(&e))?;
+    let out = js_sys::Object::new();
+    let set = |key: &str, value: &JsValue| Reflect::set(&out, &JsValue::from_str(key), value);
+    set("width", &JsValue::from(image.width()))?;
+    set("height", &JsValue::from(image.height()))?;
+    set("rgba", &Uint8Array::from(image.as_rgba()).into())?;
+    Ok(out.into())
+}

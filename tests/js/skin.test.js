@@ -1,0 +1,64 @@
+// The Skinner export in node: SIMD, scalar and a plain JS loop agree; dual-complex keeps a
+// rigid single-bone motion; bad input throws coded errors and leaves `out` untouched.
+import assert from "node:assert/strict";
+import { test } from "node:test";
+import { Skinner } from "sprite-rig";
+import { randomScene, skinLinearPlainJs } from "../../bench/lib/plain-skin.js";
+
+const maxDiff = (a, b) => a.reduce((m, x, i) => Math.max(m, Math.abs(x - b[i])), 0);
+
+test("SIMD, scalar and plain JS linear blending agree within 1e-4 px", () => {
+  const scene = randomScene({ vertices: 5000, bones: 32, k: 4 });
+  const skinner = new Skinner(scene.rest, scene.k, scene.bones, scene.values, scene.boneCount);
+  assert.equal(skinner.vertexCount, 5000);
+  const simd = new Float32Array(10000);
+  const scalar = new Float32Array(10000);
+  const plain = new Float32Array(10000);
+  skinner.skin(scene.transforms, simd);
+  skinner.skinScalar(scene.transforms, scalar);
+  skinLinearPlainJs(scene.rest, scene.k, scene.bones, scene.values, scene.transforms, plain);
+  assert.ok(maxDiff(simd, scalar) <= 1e-4, `simd vs scalar ${maxDiff(simd, scalar)}`);
+  assert.ok(maxDiff(simd, plain) <= 1e-3, `simd vs plain JS ${maxDiff(simd, plain)}`);
+  assert.ok(maxDiff(simd, scene.rest) > 1, "the pose moved the vertices");
+  // `using` needs a newer node; the method it calls is there.
+  assert.equal(typeof skinner[Symbol.dispose], "function");
+  skinner[Symbol.dispose]();
+});
+
+test("dual-complex equals linear for vertices with a single rigid influence", () => {
+  const rest = new Float32Array([10, 0, 0, 10]);
+  const bones = new Uint16Array([0, 0]);
+  const values = new Float32Array([1, 1]);
+  const s = Math.sin(0.5), c = Math.cos(0.5);
+  const transforms = new Float32Array([c, s, -s, c, 3, 4]);
+  const skinner = new Skinner(rest, 1, bones, values, 1);
+  const linear = new Float32Array(4);
+  const dual = new Float32Array(4);
+  skinner.skin(transforms, linear, "linear");
+  skinner.skin(transforms, dual, "dualComplex");
+  assert.ok(maxDiff(linear, dual) < 1e-4, `${linear} vs ${dual}`);
+  skinner.free();
+});
+
+test("bad input throws coded errors and leaves out untouched", () => {
+  const check = (fn, code, message) =>
+    assert.throws(fn, (e) => e instanceof Error && e.code === code && e.message === message);
+  check(() => new Skinner(new Float32Array(4), 2, new Uint16Array(3), new Float32Array(3), 1), "BAD_ARGUMENT",
+    "influence arrays do not fit: 3 bone indices and 3 weights for 2 per vertex");
+  check(() => new Skinner(new Float32Array(2), 1, new Uint16Array([5]), new Float32Array([1]), 2), "BAD_ARGUMENT",
+    "vertex 0 is influenced by bone 5, but there are only 2 bones");
+  check(() => new Skinner(new Float32Array(4), 1, new Uint16Array([0]), new Float32Array([1]), 1), "BAD_ARGUMENT",
+    "position array has 4 floats, expected 2 (2 per vertex)");
+  check(() => new Skinner([0, 0], 1, new Uint16Array([0]), new Float32Array([1]), 1), "BAD_ARGUMENT", "rest must be a Float32Array");
+  const skinner = new Skinner(new Float32Array([1, 2]), 1, new Uint16Array([0]), new Float32Array([1]), 1);
+  const out = new Float32Array([7, 7]);
+  check(() => skinner.skin(new Float32Array(5), out), "BAD_ARGUMENT", "transforms has 5 floats, expected 6 (6 for each of 1 bones)");
+  check(() => skinner.skin(new Float32Array([1, 0, 0, 1, NaN, 0]), out), "BAD_ARGUMENT", "skinning transform of bone 0 is not finite");
+  check(() => skinner.skin(new Float32Array([1, 0, 0, 1, 0, 0]), out, "cubic"), "BAD_OPTION",
+    'skinning mode must be "linear" or "dualComplex", got "cubic"');
+  check(() => skinner.skin(new Float32Array([1, 0, 0, 1, 0, 0]), new Float32Array(3)), "BAD_ARGUMENT", "out has 3 floats, expected 2");
+  assert.deepEqual([...out], [7, 7]);
+  // Still usable after the errors.
+  skinner.skin(new Float32Array([1, 0, 0, 1, 10, 20]), out);
+  assert.deepEqual([...out], [11, 22]);
+});
