@@ -14,6 +14,9 @@
 //! | --- | --- | --- |
 //! | image and alpha mask | [`mask`] | done |
 //! | limits shared by every stage | [`limits`] | done |
+//! | skeleton (bones, JSON, validation) | [`skeleton`] | done |
+//! | geodesic distance fields | [`distance`] | done |
+//! | bone weights (geodesic, smoothed, brush edits) | [`weights`] | done |
 //!
 //! See `ARCHITECTURE.md` for the stages still to come and which file owns each.
 //!
@@ -39,14 +42,20 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod distance;
 pub mod limits;
 pub mod mask;
+pub mod skeleton;
+pub mod weights;
 
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;
 
+pub use distance::{DistanceError, DistanceField, Metric};
 pub use limits::{Limit, LimitError};
 pub use mask::{Mask, MaskError, PixelRect, RgbaImage, DEFAULT_THRESHOLD};
+pub use skeleton::{Bone, Skeleton, SkeletonError};
+pub use weights::{WeightError, WeightMode, WeightOptions, Weights};
 
 /// Declares test functions that run natively under `#[test]` and on `wasm32` under
 /// `#[wasm_bindgen_test]` (in node), so one body is checked on both targets.

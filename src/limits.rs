@@ -13,6 +13,9 @@ pub const MAX_IMAGE_SIDE: u32 = 16_384;
 /// Largest accepted image area, in pixels (8192 x 8192; the RGBA buffer is then 256 MiB).
 pub const MAX_IMAGE_PIXELS: u64 = 8192 * 8192;
 
+/// Largest number of bones in a skeleton (bone indices are `u16` in the weights).
+pub const MAX_BONES: usize = 1024;
+
 /// Which documented limit was exceeded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[non_exhaustive]
@@ -21,6 +24,8 @@ pub enum Limit {
     ImageSide,
     /// [`MAX_IMAGE_PIXELS`]: an image's width times height.
     ImagePixels,
+    /// [`MAX_BONES`]: the number of bones in a skeleton.
+    Bones,
 }
 
 impl Limit {
@@ -30,6 +35,7 @@ impl Limit {
         match self {
             Limit::ImageSide => "image side",
             Limit::ImagePixels => "image pixels",
+            Limit::Bones => "bones",
         }
     }
 }

@@ -1,0 +1,555 @@
+//! Stage 4: per-bone geodesic distance fields over the opaque pixels of a mask.
+//!
+//! A bone's segment is rasterized into the mask: every pixel whose square the segment
+//! touches, or whose centre lies within 0.5 px of it. The opaque ones among them are the
+//! seeds, each starting at the exact straight-line distance from its centre to the
+//! segment (0 for a pixel the segment passes through its centre, at most 0.71 px). From
+//! there the distance propagates through opaque pixels only (Dijkstra), so the distance
+//! from one leg to the other walks up one leg and down the other.
+//!
+//! Metrics ([`Metric`]):
+//! - [`Metric::Chamfer`] (the default): Dijkstra over a 32-neighbour stencil (steps
+//!   (1,0), (1,1), (2,1), (3,1), (3,2) and their mirror images) with exact Euclidean step
+//!   lengths. Every cone between two neighbouring step directions is unimodular, so the
+//!   worst relative error against the true Euclidean geodesic is 1/cos(9.2°) - 1 = 1.3%.
+//! - [`Metric::Manhattan`]: the reference, 4 neighbours with a step of 1 (up to 41% too long
+//!   on diagonals).
+//! - [`Metric::StraightLine`]: the plain Euclidean distance to the segment, ignoring the
+//!   outline (it bleeds across gaps; kept for comparisons and tests).
+//!
+//! A step is allowed only when every pixel whose closed square its segment touches is
+//! opaque, so no step cuts a corner between transparent pixels and a one-pixel diagonal
+//! gap stays closed (the pixels are connected exactly as 4-connected regions are).
+//!
+//! A bone partly outside the opaque area seeds only from its opaque pixels. A bone with
+//! no opaque pixel under it seeds from the opaque pixels nearest to it (those within 1 px
+//! of the nearest one), each starting at its straight-line distance.
+//!
+//! ```
+//! use glam::Vec2;
+//! use sprite_rig::{distance::distance_field, Mask, Metric};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! // Two 3-pixel-wide columns joined at the top row: a 7x8 upside-down U.
+//! let (w, h) = (7u32, 8u32);
+//! let alpha: Vec<u8> = (0..w * h)
+//!     .map(|i| { let (x, y) = (i % w, i / w); if y == 0 || x < 3 || x > 3 { 255 } else { 0 } })
+//!     .collect();
+//! let mask = Mask::from_alpha(w, h, alpha, 128)?;
+//! // A point bone at the bottom of the left column.
+//! let field = distance_field(&mask, Vec2::new(1.5, 7.5), Vec2::new(1.5, 7.5), Metric::Chamfer)?;
+//! assert_eq!(field.get(1, 7), Some(0.0));
+//! // The bottom of the right column is 4 px away in a straight line but far more on foot.
+//! let across = field.get(5, 7).ok_or("outside")?;
+//! assert!(across > 13.0, "{across}");
+//! assert_eq!(field.get(3, 7), Some(f32::INFINITY)); // transparent
+//! # Ok(())
+//! # }
+//! ```
+
+use crate::mask::Mask;
+use crate::skeleton::{segment_distance, Bone};
+use glam::Vec2;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::fmt;
+
+/// How distance is measured inside the mask.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[non_exhaustive]
+pub enum Metric {
+    /// 4-neighbour steps of 1: the reference breadth-first metric (Manhattan within the
+    /// outline), fast but up to 41% too long on diagonals.
+    Manhattan,
+    /// Geodesic Euclidean distance within 1.3%: Dijkstra over a 32-neighbour stencil with
+    /// exact step lengths. The default.
+    #[default]
+    Chamfer,
+    /// Straight-line distance to the bone, ignoring the outline (bleeds across gaps).
+    StraightLine,
+}
+
+/// Why a distance field could not be computed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum DistanceError {
+    /// A bone coordinate is NaN or infinite.
+    NonFiniteBone,
+    /// The mask has no opaque pixel to seed from.
+    NoOpaquePixels,
+}
+
+impl fmt::Display for DistanceError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DistanceError::NonFiniteBone => write!(f, "bone coordinates must be finite"),
+            DistanceError::NoOpaquePixels => {
+                write!(f, "the mask has no opaque pixel to measure distance in")
+            }
+        }
+    }
+}
+
+impl std::error::Error for DistanceError {}
+
+/// Distance from one bone to every pixel, in pixels; infinity for transparent or
+/// unreachable pixels (and beyond the cut-off of a bounded field).
+#[derive(Clone, PartialEq)]
+pub struct DistanceField {
+    width: u32,
+    height: u32,
+    values: Vec<f32>,
+}
+
+impl DistanceField {
+    /// Width in pixels (the mask's).
+    #[must_use]
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels (the mask's).
+    #[must_use]
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// One value per pixel, row-major from the top-left pixel.
+    #[must_use]
+    pub fn values(&self) -> &[f32] {
+        &self.values
+    }
+
+    /// Distance at pixel `(x, y)`, or `None` outside the image.
+    #[must_use]
+    pub fn get(&self, x: i64, y: i64) -> Option<f32> {
+        if x < 0 || y < 0 || x >= i64::from(self.width) || y >= i64::from(self.height) {
+            return None;
+        }
+        self.values
+            .get(y as usize * self.width as usize + x as usize)
+            .copied()
+    }
+
+    /// The largest finite distance, or `None` if no pixel was reached.
+    #[must_use]
+    pub fn max_finite(&self) -> Option<f32> {
+        self.values
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .reduce(f32::max)
+    }
+}
+
+impl fmt::Debug for DistanceField {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("DistanceField")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .field("max_finite", &self.max_finite())
+            .finish_non_exhaustive()
+    }
+}
+
+/// The distance field of `bone` (see the module docs).
+///
+/// # Errors
+/// As [`distance_field`].
+pub fn bone_distance_field(
+    mask: &Mask,
+    bone: &Bone,
+    metric: Metric,
+) -> Result<DistanceField, DistanceError> {
+    distance_field(mask, bone.head, bone.tail, metric)
+}
+
+/// The distance field of the segment `head`-`tail` (a point when equal) over `mask`.
+///
+/// # Errors
+/// [`DistanceError::NonFiniteBone`] or [`DistanceError::NoOpaquePixels`].
+pub fn distance_field(
+    mask: &Mask,
+    head: Vec2,
+    tail: Vec2,
+    metric: Metric,
+) -> Result<DistanceField, DistanceError> {
+    distance_field_within(mask, head, tail, metric, f32::INFINITY)
+}
+
+/// Like [`distance_field`] but stops propagating beyond `max_distance` px (pixels further
+/// away stay infinite): the cost then grows with the area within reach, not the image.
+///
+/// # Errors
+/// [`DistanceError::NonFiniteBone`] or [`DistanceError::NoOpaquePixels`].
+pub fn distance_field_within(
+    mask: &Mask,
+    head: Vec2,
+    tail: Vec2,
+    metric: Metric,
+    max_distance: f32,
+) -> Result<DistanceField, DistanceError> {
+    if !head.is_finite() || !tail.is_finite() {
+        return Err(DistanceError::NonFiniteBone);
+    }
+    let grid = Grid::new(mask);
+    if grid.opaque_count == 0 {
+        return Err(DistanceError::NoOpaquePixels);
+    }
+    let values = match metric {
+        Metric::StraightLine => straight_line_values(&grid, head, tail, max_distance),
+        Metric::Manhattan | Metric::Chamfer => {
+            let stencil = Stencil::new(&grid, metric);
+            let seeds = grid.seeds(head, tail);
+            let mut dist = vec![f32::INFINITY; grid.len()];
+            propagate(&grid, &stencil, &seeds, max_distance, &mut dist);
+            grid.unpad(&dist)
+        }
+    };
+    Ok(DistanceField {
+        width: mask.width(),
+        height: mask.height(),
+        values,
+    })
+}
+
+fn straight_line_values(grid: &Grid, head: Vec2, tail: Vec2, max_distance: f32) -> Vec<f32> {
+    let mut out = Vec::with_capacity(grid.w * grid.h);
+    for y in 0..grid.h {
+        for x in 0..grid.w {
+            let i = grid.index(x as i64, y as i64);
+            let v = if grid.is_opaque(i) {
+                let d = segment_distance(head, tail, Grid::centre(x as i64, y as i64));
+                if d <= max_distance {
+                    d
+                } else {
+                    f32::INFINITY
+                }
+            } else {
+                f32::INFINITY
+            };
+            out.push(v);
+        }
+    }
+    out
+}
+
+/// Transparent border around the padded grid: the longest stencil step is 3 px.
+const PAD: usize = 3;
+
+/// The mask's opaque flags with a transparent border, so stencil steps need no bounds
+/// checks beyond `get`.
+pub(crate) struct Grid {
+    /// Unpadded width and height.
+    pub(crate) w: usize,
+    pub(crate) h: usize,
+    /// Padded row length.
+    pub(crate) pw: usize,
+    opaque: Vec<bool>,
+    pub(crate) opaque_count: usize,
+}
+
+impl Grid {
+    pub(crate) fn new(mask: &Mask) -> Self {
+        let (w, h) = (mask.width() as usize, mask.height() as usize);
+        let (pw, ph) = (w + 2 * PAD, h + 2 * PAD);
+        let mut opaque = vec![false; pw * ph];
+        let mut opaque_count = 0;
+        let threshold = mask.threshold();
+        for (row, alphas) in mask.alpha().chunks_exact(w.max(1)).enumerate() {
+            let start = (row + PAD) * pw + PAD;
+            if let Some(dst) = opaque.get_mut(start..start + w) {
+                for (d, &a) in dst.iter_mut().zip(alphas) {
+                    *d = a >= threshold;
+                    opaque_count += usize::from(*d);
+                }
+            }
+        }
+        Self {
+            w,
+            h,
+            pw,
+            opaque,
+            opaque_count,
+        }
+    }
+
+    /// Number of padded cells.
+    pub(crate) fn len(&self) -> usize {
+        self.opaque.len()
+    }
+
+    /// Padded index of pixel `(x, y)`, which must be inside the image (or the border).
+    pub(crate) fn index(&self, x: i64, y: i64) -> usize {
+        let px = (x + PAD as i64).max(0) as usize;
+        let py = (y + PAD as i64).max(0) as usize;
+        py * self.pw + px
+    }
+
+    /// Padded index of pixel `(x, y)` if it is inside the image.
+    pub(crate) fn index_checked(&self, x: i64, y: i64) -> Option<usize> {
+        (x >= 0 && y >= 0 && (x as usize) < self.w && (y as usize) < self.h)
+            .then(|| self.index(x, y))
+    }
+
+    /// Pixel coordinates of padded index `i`.
+    pub(crate) fn coords(&self, i: usize) -> (i64, i64) {
+        (
+            (i % self.pw) as i64 - PAD as i64,
+            (i / self.pw) as i64 - PAD as i64,
+        )
+    }
+
+    pub(crate) fn centre(x: i64, y: i64) -> Vec2 {
+        Vec2::new(x as f32 + 0.5, y as f32 + 0.5)
+    }
+
+    pub(crate) fn is_opaque(&self, i: usize) -> bool {
+        self.opaque.get(i).copied().unwrap_or(false)
+    }
+
+    /// Padded values back to one value per image pixel.
+    pub(crate) fn unpad(&self, padded: &[f32]) -> Vec<f32> {
+        let mut out = Vec::with_capacity(self.w * self.h);
+        for y in 0..self.h {
+            let start = (y + PAD) * self.pw + PAD;
+            if let Some(row) = padded.get(start..start + self.w) {
+                out.extend_from_slice(row);
+            }
+        }
+        out
+    }
+
+    /// Seeds of a segment: `(padded index, straight-line distance)` of its opaque pixels,
+    /// or of the nearest opaque pixels when none is under it.
+    pub(crate) fn seeds(&self, head: Vec2, tail: Vec2) -> Vec<(usize, f32)> {
+        let lo = head.min(tail).floor() - Vec2::ONE;
+        let hi = head.max(tail).floor() + Vec2::ONE;
+        let x0 = (lo.x.max(0.0) as i64).min(self.w as i64);
+        let y0 = (lo.y.max(0.0) as i64).min(self.h as i64);
+        let x1 = (hi.x.min(self.w as f32 - 1.0) as i64).max(-1);
+        let y1 = (hi.y.min(self.h as f32 - 1.0) as i64).max(-1);
+        let mut seeds = Vec::new();
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let i = self.index(x, y);
+                if !self.is_opaque(i) {
+                    continue;
+                }
+                let c = Self::centre(x, y);
+                let d = segment_distance(head, tail, c);
+                if d <= 0.5 || segment_touches_square(head, tail, c) {
+                    seeds.push((i, d));
+                }
+            }
+        }
+        if seeds.is_empty() {
+            // Entirely off the opaque area: start from the nearest opaque pixels.
+            let mut all = Vec::new();
+            let mut nearest = f32::INFINITY;
+            for y in 0..self.h as i64 {
+                for x in 0..self.w as i64 {
+                    let i = self.index(x, y);
+                    if self.is_opaque(i) {
+                        let d = segment_distance(head, tail, Self::centre(x, y));
+                        nearest = nearest.min(d);
+                        all.push((i, d));
+                    }
+                }
+            }
+            all.retain(|&(_, d)| d <= nearest + 1.0);
+            seeds = all;
+        }
+        seeds
+    }
+}
+
+/// Whether the segment touches the closed unit square centred on `c`.
+fn segment_touches_square(a: Vec2, b: Vec2, c: Vec2) -> bool {
+    // Liang-Barsky clipping of a-b against [c - 0.5, c + 0.5].
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0f32, 1.0f32);
+    for (p, q) in [
+        (-d.x, a.x - (c.x - 0.5)),
+        (d.x, (c.x + 0.5) - a.x),
+        (-d.y, a.y - (c.y - 0.5)),
+        (d.y, (c.y + 0.5) - a.y),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return false;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    t0 <= t1
+}
+
+/// One stencil step: offset in the padded grid, Euclidean length and the cells (other
+/// than source and target) its segment touches, which must all be opaque.
+pub(crate) struct Step {
+    pub(crate) offset: isize,
+    pub(crate) len: f32,
+    pub(crate) via: Vec<isize>,
+}
+
+/// The neighbour steps of a metric.
+pub(crate) struct Stencil {
+    pub(crate) steps: Vec<Step>,
+}
+
+impl Stencil {
+    pub(crate) fn new(grid: &Grid, metric: Metric) -> Self {
+        let base: &[(i32, i32)] = match metric {
+            Metric::Manhattan | Metric::StraightLine => &[(1, 0)],
+            Metric::Chamfer => &[(1, 0), (1, 1), (2, 1), (3, 1), (3, 2)],
+        };
+        let mut dirs: Vec<(i32, i32)> = Vec::new();
+        for &(a, b) in base {
+            for (x, y) in [(a, b), (b, a)] {
+                for (sx, sy) in [(1, 1), (-1, 1), (1, -1), (-1, -1)] {
+                    let d = (x * sx, y * sy);
+                    if !dirs.contains(&d) {
+                        dirs.push(d);
+                    }
+                }
+            }
+        }
+        let pw = grid.pw as isize;
+        let steps = dirs
+            .into_iter()
+            .map(|(dx, dy)| Step {
+                offset: dy as isize * pw + dx as isize,
+                len: ((dx * dx + dy * dy) as f32).sqrt(),
+                via: supercover(dx, dy)
+                    .into_iter()
+                    .map(|(cx, cy)| cy as isize * pw + cx as isize)
+                    .collect(),
+            })
+            .collect();
+        Self { steps }
+    }
+}
+
+/// Cells other than `(0, 0)` and `(dx, dy)` whose closed square the segment from the
+/// centre of `(0, 0)` to the centre of `(dx, dy)` touches (exact, in half-pixel units).
+fn supercover(dx: i32, dy: i32) -> Vec<(i32, i32)> {
+    let mut cells = Vec::new();
+    for cy in dy.min(0)..=dy.max(0) {
+        for cx in dx.min(0)..=dx.max(0) {
+            if (cx, cy) == (0, 0) || (cx, cy) == (dx, dy) {
+                continue;
+            }
+            // Corners of the cell in half-pixel units; the line is dy*x - dx*y = 0.
+            let mut pos = false;
+            let mut neg = false;
+            for (hx, hy) in [(-1, -1), (1, -1), (-1, 1), (1, 1)] {
+                let f = dy * (2 * cx + hx) - dx * (2 * cy + hy);
+                pos |= f >= 0;
+                neg |= f <= 0;
+            }
+            if pos && neg {
+                cells.push((cx, cy));
+            }
+        }
+    }
+    cells
+}
+
+/// A heap entry ordered by smallest key first.
+#[derive(Clone, Copy)]
+pub(crate) struct Entry {
+    pub(crate) key: f32,
+    pub(crate) node: u32,
+    pub(crate) tag: u32,
+}
+
+impl PartialEq for Entry {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other
+            .key
+            .total_cmp(&self.key)
+            .then_with(|| other.node.cmp(&self.node))
+            .then_with(|| other.tag.cmp(&self.tag))
+    }
+}
+
+/// Whether the step from padded cell `i` lands on an opaque cell through opaque cells;
+/// returns the target.
+#[inline]
+pub(crate) fn step_target(grid: &Grid, i: usize, step: &Step) -> Option<usize> {
+    let j = i.checked_add_signed(step.offset)?;
+    if !grid.is_opaque(j) {
+        return None;
+    }
+    for &v in &step.via {
+        if !grid.is_opaque(i.checked_add_signed(v)?) {
+            return None;
+        }
+    }
+    Some(j)
+}
+
+/// Single-source-set Dijkstra into `dist` (padded), not expanding beyond `cutoff`.
+pub(crate) fn propagate(
+    grid: &Grid,
+    stencil: &Stencil,
+    seeds: &[(usize, f32)],
+    cutoff: f32,
+    dist: &mut [f32],
+) {
+    let mut heap = BinaryHeap::new();
+    for &(i, d) in seeds {
+        if let Some(slot) = dist.get_mut(i) {
+            if d < *slot && d <= cutoff {
+                *slot = d;
+                heap.push(Entry {
+                    key: d,
+                    node: i as u32,
+                    tag: 0,
+                });
+            }
+        }
+    }
+    while let Some(Entry { key, node, .. }) = heap.pop() {
+        let i = node as usize;
+        if dist.get(i).is_none_or(|&d| key > d) {
+            continue;
+        }
+        for step in &stencil.steps {
+            let Some(j) = step_target(grid, i, step) else {
+                continue;
+            };
+            let nd = key + step.len;
+            if nd > cutoff {
+                continue;
+            }
+            if let Some(slot) = dist.get_mut(j) {
+                if nd < *slot {
+                    *slot = nd;
+                    heap.push(Entry {
+                        key: nd,
+                        node: j as u32,
+                        tag: 0,
+                    });
+                }
+            }
+        }
+    }
+}

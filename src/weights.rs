@@ -1,0 +1,1397 @@
+//! Stage 5: per-vertex bone weights from geodesic distance.
+//!
+//! The mesh comes in as plain slices (vertex positions in image pixels and triangles as
+//! vertex-index triples), so any mesh type plugs in. For every vertex and allowed bone
+//! the geodesic distance `d` ([`crate::distance`]) gives `w = exp(-d / s)` with `s` the
+//! bone's smoothness (or [`WeightOptions::smoothness`]); the weights are normalized, the
+//! `K` largest kept ([`WeightOptions::max_influences`]), those below
+//! [`WeightOptions::epsilon`] dropped and the rest renormalized, so every vertex's weights
+//! sum to 1 (within 1e-6) and none is negative or NaN. The exponentials are taken
+//! relative to the vertex's smallest `d / s` (log space), so a vertex far from every bone
+//! still normalizes exactly instead of dividing 0 by 0.
+//!
+//! **Lookup without jumping gaps.** A vertex reads the distance of a pixel on the side of
+//! its own triangles: it is nudged 0.5 px toward the centroid of each incident triangle
+//! and the opaque nudged pixel nearest to a bone is used (then the centroid pixels of its
+//! triangles); never simply the nearest opaque pixel, which may belong to the neighbouring
+//! leg one pixel away.
+//!
+//! **Unreachable vertices.** A vertex whose pixels no bone reaches (an island without a
+//! bone, or a vertex with no opaque pixel on its triangles' side) falls back to the
+//! straight-line distance; such vertices are listed in [`Weights::unreachable_vertices`]
+//! and grouped by mesh connectivity in [`Weights::unreachable_islands`].
+//!
+//! **Cost.** All bones propagate in one Dijkstra that keeps, per pixel, only the bones
+//! that can still matter: a bone stops spreading at a pixel where `K` bones of at least its
+//! smoothness are already nearer, or one such bone is so much nearer that this bone's
+//! weight is below `epsilon` of it (`d/s > d'/s' + ln(1/epsilon)`). Both conditions then
+//! hold at every pixel behind it, so the pruning is exact; the work grows with `K`, not
+//! with the number of bones.
+//!
+//! **Modes** ([`WeightMode`]): `Geodesic` is the rule above. `Smoothed` takes its
+//! (un-truncated) weights as the data term of a screened Poisson problem over the mesh,
+//! `(M + λ L) w = M w_geo` per bone (lumped mass `M`, cotangent Laplacian `L` with
+//! negative weights clamped to 0, `λ` = [`WeightOptions::smoothing`]²), solved by
+//! conjugate gradients. Diffusion runs along mesh edges only, so it does not bleed across
+//! gaps; the solve preserves the partition of unity and the maximum principle, and joints
+//! bend more like bone heat or bounded biharmonic weights.
+//!
+//! ```
+//! use glam::Vec2;
+//! use sprite_rig::{Bone, Mask, Skeleton, WeightOptions, weights::compute_weights};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! // A 20x4 opaque bar with a bone at each end, meshed as a strip of quads.
+//! let mask = Mask::from_alpha(20, 4, vec![255; 80], 128)?;
+//! let skeleton = Skeleton::new(vec![
+//!     Bone::new("left", Vec2::new(1.0, 2.0), Vec2::new(4.0, 2.0)),
+//!     Bone::new("right", Vec2::new(16.0, 2.0), Vec2::new(19.0, 2.0)),
+//! ])?;
+//! let mut vertices = Vec::new();
+//! let mut triangles = Vec::new();
+//! for i in 0..5u32 {
+//!     vertices.push(Vec2::new(i as f32 * 4.5 + 0.5, 0.5));
+//!     vertices.push(Vec2::new(i as f32 * 4.5 + 0.5, 3.5));
+//!     if i > 0 {
+//!         let (a, b, c, d) = (2 * i - 2, 2 * i - 1, 2 * i, 2 * i + 1);
+//!         triangles.extend([[a, b, c], [b, d, c]]);
+//!     }
+//! }
+//! let options = WeightOptions::default().with_smoothness(2.0);
+//! let weights = compute_weights(&mask, &skeleton, &vertices, &triangles, &options)?;
+//! let left = weights.weight(0, 0);
+//! assert!(left > 0.99, "{left}");
+//! let sum: f32 = weights.influences(4).map(|(_, w)| w).sum();
+//! assert!((sum - 1.0).abs() < 1e-6);
+//! assert!(weights.unreachable_vertices().is_empty());
+//! # Ok(())
+//! # }
+//! ```
+
+use crate::distance::{step_target, Entry, Grid, Metric, Stencil};
+use crate::limits::{LimitError, MAX_BONES};
+use crate::mask::Mask;
+use crate::skeleton::{segment_distance, Skeleton};
+use glam::Vec2;
+use std::collections::{BinaryHeap, HashMap};
+use std::fmt;
+
+/// Largest number of influences per vertex ([`WeightOptions::max_influences`]).
+pub const MAX_INFLUENCES: usize = 8;
+
+/// How weights are made from distances.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[non_exhaustive]
+pub enum WeightMode {
+    /// `exp(-d / s)` of the geodesic distance, normalized and truncated (the default).
+    #[default]
+    Geodesic,
+    /// The geodesic weights smoothed over the mesh by a screened Poisson solve.
+    Smoothed,
+}
+
+/// Options of [`compute_weights`]. Build with [`WeightOptions::default`] and the
+/// `with_*` setters.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct WeightOptions {
+    /// Falloff length in pixels for bones without their own smoothness. Default 16.
+    pub smoothness: f32,
+    /// Most bones influencing one vertex, `1..=8`. Default 4.
+    pub max_influences: usize,
+    /// Normalized weights below this are dropped, `0 <= epsilon < 0.5`. Default 1e-4.
+    pub epsilon: f32,
+    /// Distance metric. Default [`Metric::Chamfer`] (geodesic, within 1.3%).
+    pub metric: Metric,
+    /// Weighting mode. Default [`WeightMode::Geodesic`].
+    pub mode: WeightMode,
+    /// Smoothing length in pixels of [`WeightMode::Smoothed`] (`λ = smoothing²`), > 0.
+    /// Default 12.
+    pub smoothing: f32,
+    /// Bones allowed to influence the mesh (skeleton indices), or `None` for all.
+    /// Default `None`. A layer that must move with its own bones only lists them here.
+    pub allowed_bones: Option<Vec<u16>>,
+}
+
+impl Default for WeightOptions {
+    fn default() -> Self {
+        Self {
+            smoothness: 16.0,
+            max_influences: 4,
+            epsilon: 1e-4,
+            metric: Metric::Chamfer,
+            mode: WeightMode::Geodesic,
+            smoothing: 12.0,
+            allowed_bones: None,
+        }
+    }
+}
+
+impl WeightOptions {
+    /// Sets [`WeightOptions::smoothness`].
+    #[must_use]
+    pub fn with_smoothness(mut self, smoothness: f32) -> Self {
+        self.smoothness = smoothness;
+        self
+    }
+
+    /// Sets [`WeightOptions::max_influences`].
+    #[must_use]
+    pub fn with_max_influences(mut self, k: usize) -> Self {
+        self.max_influences = k;
+        self
+    }
+
+    /// Sets [`WeightOptions::epsilon`].
+    #[must_use]
+    pub fn with_epsilon(mut self, epsilon: f32) -> Self {
+        self.epsilon = epsilon;
+        self
+    }
+
+    /// Sets [`WeightOptions::metric`].
+    #[must_use]
+    pub fn with_metric(mut self, metric: Metric) -> Self {
+        self.metric = metric;
+        self
+    }
+
+    /// Sets [`WeightOptions::mode`].
+    #[must_use]
+    pub fn with_mode(mut self, mode: WeightMode) -> Self {
+        self.mode = mode;
+        self
+    }
+
+    /// Sets [`WeightOptions::smoothing`].
+    #[must_use]
+    pub fn with_smoothing(mut self, smoothing: f32) -> Self {
+        self.smoothing = smoothing;
+        self
+    }
+
+    /// Sets [`WeightOptions::allowed_bones`].
+    #[must_use]
+    pub fn with_allowed_bones(mut self, bones: Option<Vec<u16>>) -> Self {
+        self.allowed_bones = bones;
+        self
+    }
+
+    fn validate(&self, bone_count: usize) -> Result<(), WeightError> {
+        let bad =
+            |option: &'static str, message: String| Err(WeightError::BadOption { option, message });
+        if !(self.smoothness.is_finite() && self.smoothness > 0.0) {
+            return bad(
+                "smoothness",
+                format!("must be a finite number above 0, got {}", self.smoothness),
+            );
+        }
+        if !(1..=MAX_INFLUENCES).contains(&self.max_influences) {
+            return bad(
+                "max_influences",
+                format!("must be 1 to {MAX_INFLUENCES}, got {}", self.max_influences),
+            );
+        }
+        if !(self.epsilon >= 0.0 && self.epsilon < 0.5) {
+            return bad(
+                "epsilon",
+                format!("must be at least 0 and below 0.5, got {}", self.epsilon),
+            );
+        }
+        if !(self.smoothing.is_finite() && self.smoothing > 0.0) {
+            return bad(
+                "smoothing",
+                format!("must be a finite number above 0, got {}", self.smoothing),
+            );
+        }
+        if let Some(allowed) = &self.allowed_bones {
+            if let Some(&b) = allowed.iter().find(|&&b| usize::from(b) >= bone_count) {
+                return bad(
+                    "allowed_bones",
+                    format!("bone index {b} is out of range (the skeleton has {bone_count})"),
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why weights could not be computed.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum WeightError {
+    /// An option is out of range.
+    BadOption {
+        /// The option's field name.
+        option: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// No bone may influence the mesh (empty skeleton or empty allowed set).
+    NoBones,
+    /// A vertex position is NaN or infinite.
+    NonFiniteVertex {
+        /// The vertex index.
+        index: usize,
+    },
+    /// A triangle names a vertex that does not exist.
+    BadTriangle {
+        /// The triangle index.
+        index: usize,
+    },
+    /// Previous weights given for locking do not match the mesh or options.
+    LockMismatch {
+        /// What does not match.
+        message: String,
+    },
+    /// A bone index given to an edit is out of range.
+    UnknownBone {
+        /// The bone index.
+        bone: u16,
+    },
+    /// A brush parameter is not finite or out of range.
+    BadBrush {
+        /// What is wrong.
+        message: String,
+    },
+    /// More bones than [`MAX_BONES`].
+    Limit(LimitError),
+}
+
+impl fmt::Display for WeightError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            WeightError::BadOption { option, message } => {
+                write!(f, "weight option {option} {message}")
+            }
+            WeightError::NoBones => write!(f, "no bone may influence the mesh"),
+            WeightError::NonFiniteVertex { index } => {
+                write!(f, "vertex {index} has a non-finite position")
+            }
+            WeightError::BadTriangle { index } => {
+                write!(f, "triangle {index} refers to a vertex that does not exist")
+            }
+            WeightError::LockMismatch { message } => {
+                write!(f, "locked weights do not fit: {message}")
+            }
+            WeightError::UnknownBone { bone } => write!(f, "bone index {bone} is out of range"),
+            WeightError::BadBrush { message } => write!(f, "bad brush: {message}"),
+            WeightError::Limit(e) => write!(f, "too many bones: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for WeightError {}
+
+/// Per-vertex weights: up to `K` (bone, weight) pairs per vertex, heaviest first, in flat
+/// arrays with stride `K` (unused slots hold bone 0 and weight 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Weights {
+    stride: usize,
+    bone_count: usize,
+    bones: Vec<u16>,
+    values: Vec<f32>,
+    counts: Vec<u8>,
+    unreachable_vertices: Vec<u32>,
+    unreachable_islands: Vec<Vec<u32>>,
+}
+
+impl Weights {
+    /// Number of vertices.
+    #[must_use]
+    pub fn vertex_count(&self) -> usize {
+        self.counts.len()
+    }
+
+    /// `K`, the slots per vertex in [`Weights::bones`] and [`Weights::values`].
+    #[must_use]
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// Bone indices, `stride` per vertex.
+    #[must_use]
+    pub fn bones(&self) -> &[u16] {
+        &self.bones
+    }
+
+    /// Weights, `stride` per vertex, matching [`Weights::bones`].
+    #[must_use]
+    pub fn values(&self) -> &[f32] {
+        &self.values
+    }
+
+    /// How many slots of each vertex are used.
+    #[must_use]
+    pub fn counts(&self) -> &[u8] {
+        &self.counts
+    }
+
+    /// The (bone, weight) pairs of `vertex`, heaviest first (empty when out of range).
+    pub fn influences(&self, vertex: usize) -> impl Iterator<Item = (u16, f32)> + '_ {
+        let n = usize::from(self.counts.get(vertex).copied().unwrap_or(0));
+        let start = vertex.saturating_mul(self.stride);
+        let bones = self.bones.get(start..start + n).unwrap_or_default();
+        let values = self.values.get(start..start + n).unwrap_or_default();
+        bones.iter().copied().zip(values.iter().copied())
+    }
+
+    /// Weight of `bone` at `vertex` (0 when it has none).
+    #[must_use]
+    pub fn weight(&self, vertex: usize, bone: u16) -> f32 {
+        self.influences(vertex)
+            .find(|&(b, _)| b == bone)
+            .map_or(0.0, |(_, w)| w)
+    }
+
+    /// Vertices no bone reaches geodesically; their weights use straight-line distance.
+    #[must_use]
+    pub fn unreachable_vertices(&self) -> &[u32] {
+        &self.unreachable_vertices
+    }
+
+    /// The unreachable vertices grouped into mesh-connected islands.
+    #[must_use]
+    pub fn unreachable_islands(&self) -> &[Vec<u32>] {
+        &self.unreachable_islands
+    }
+
+    fn set_vertex(&mut self, vertex: usize, list: &[(u16, f32)]) {
+        let start = vertex * self.stride;
+        let n = list.len().min(self.stride);
+        for k in 0..self.stride {
+            let (b, w) = list.get(k).copied().unwrap_or((0, 0.0));
+            if let Some(slot) = self.bones.get_mut(start + k) {
+                *slot = b;
+            }
+            if let Some(slot) = self.values.get_mut(start + k) {
+                *slot = w;
+            }
+        }
+        if let Some(c) = self.counts.get_mut(vertex) {
+            *c = n as u8;
+        }
+    }
+
+    fn from_lists(
+        stride: usize,
+        bone_count: usize,
+        lists: &[Vec<(u16, f32)>],
+        unreachable_vertices: Vec<u32>,
+        unreachable_islands: Vec<Vec<u32>>,
+    ) -> Self {
+        let mut w = Self {
+            stride,
+            bone_count,
+            bones: vec![0; lists.len() * stride],
+            values: vec![0.0; lists.len() * stride],
+            counts: vec![0; lists.len()],
+            unreachable_vertices,
+            unreachable_islands,
+        };
+        for (v, list) in lists.iter().enumerate() {
+            w.set_vertex(v, list);
+        }
+        w
+    }
+}
+
+/// Computes the weights of a mesh for a skeleton over a mask (see the module docs).
+///
+/// `vertices` are positions in image pixels, `triangles` index into them.
+///
+/// # Errors
+/// [`WeightError::BadOption`], [`WeightError::NoBones`],
+/// [`WeightError::NonFiniteVertex`], [`WeightError::BadTriangle`] or
+/// [`WeightError::Limit`].
+pub fn compute_weights(
+    mask: &Mask,
+    skeleton: &Skeleton,
+    vertices: &[Vec2],
+    triangles: &[[u32; 3]],
+    options: &WeightOptions,
+) -> Result<Weights, WeightError> {
+    let allowed: Vec<u16> = match &options.allowed_bones {
+        Some(a) => {
+            let mut a = a.clone();
+            a.sort_unstable();
+            a.dedup();
+            a
+        }
+        None => (0..skeleton.len().min(MAX_BONES) as u16).collect(),
+    };
+    compute_for_bones(mask, skeleton, vertices, triangles, options, &allowed)
+}
+
+/// Recomputes weights keeping the weights of `locked` bones exactly as in `previous`.
+///
+/// Semantics, per vertex: the locked bones keep their previous weights; the remaining
+/// mass `1 - Σ locked` is shared among the unlocked allowed bones in proportion to their
+/// freshly computed weights (computed as if the locked bones did not exist), using at
+/// most `K - (number of locked bones present)` of them. When the locked weights already
+/// sum to 1, or no unlocked bone reaches the vertex, the locked weights are rescaled to
+/// sum to 1 (the only case where a locked weight changes). A vertex without locked bones
+/// gets exactly the fresh weights.
+///
+/// # Errors
+/// As [`compute_weights`], plus [`WeightError::LockMismatch`] when `previous` has another
+/// vertex count or stride and [`WeightError::UnknownBone`] for a locked bone out of range.
+pub fn recompute_with_locks(
+    mask: &Mask,
+    skeleton: &Skeleton,
+    vertices: &[Vec2],
+    triangles: &[[u32; 3]],
+    options: &WeightOptions,
+    previous: &Weights,
+    locked: &[u16],
+) -> Result<Weights, WeightError> {
+    if previous.vertex_count() != vertices.len() || previous.stride != options.max_influences {
+        return Err(WeightError::LockMismatch {
+            message: format!(
+                "previous weights have {} vertices and stride {}, the mesh has {} vertices and K is {}",
+                previous.vertex_count(),
+                previous.stride,
+                vertices.len(),
+                options.max_influences
+            ),
+        });
+    }
+    if let Some(&bone) = locked.iter().find(|&&b| usize::from(b) >= skeleton.len()) {
+        return Err(WeightError::UnknownBone { bone });
+    }
+    let is_locked = |b: u16| locked.contains(&b);
+    let base: Vec<u16> = match &options.allowed_bones {
+        Some(a) => a.clone(),
+        None => (0..skeleton.len().min(MAX_BONES) as u16).collect(),
+    };
+    let mut unlocked: Vec<u16> = base.into_iter().filter(|&b| !is_locked(b)).collect();
+    unlocked.sort_unstable();
+    unlocked.dedup();
+    let fresh = if unlocked.is_empty() {
+        None
+    } else {
+        Some(compute_for_bones(
+            mask, skeleton, vertices, triangles, options, &unlocked,
+        )?)
+    };
+    let k = options.max_influences;
+    let mut lists = Vec::with_capacity(vertices.len());
+    for v in 0..vertices.len() {
+        let mut list: Vec<(u16, f32)> = previous
+            .influences(v)
+            .filter(|&(b, w)| is_locked(b) && w > 0.0)
+            .collect();
+        let locked_sum: f32 = list.iter().map(|&(_, w)| w).sum();
+        let room = k.saturating_sub(list.len());
+        let remaining = 1.0 - locked_sum;
+        let mut auto: Vec<(u16, f32)> = fresh
+            .as_ref()
+            .map(|f| f.influences(v).take(room).collect())
+            .unwrap_or_default();
+        let auto_sum: f32 = auto.iter().map(|&(_, w)| w).sum();
+        if remaining > 1e-6 && auto_sum > 0.0 {
+            for e in &mut auto {
+                e.1 *= remaining / auto_sum;
+            }
+            list.extend(auto);
+        } else if locked_sum > 0.0 {
+            for e in &mut list {
+                e.1 /= locked_sum;
+            }
+        } else {
+            list = auto;
+            normalize(&mut list);
+        }
+        sort_desc(&mut list);
+        lists.push(list);
+    }
+    let (unreachable, islands) = fresh
+        .map(|f| (f.unreachable_vertices, f.unreachable_islands))
+        .unwrap_or_default();
+    Ok(Weights::from_lists(
+        k,
+        skeleton.len(),
+        &lists,
+        unreachable,
+        islands,
+    ))
+}
+
+fn sort_desc(list: &mut [(u16, f32)]) {
+    list.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+}
+
+fn normalize(list: &mut [(u16, f32)]) {
+    let sum: f32 = list.iter().map(|&(_, w)| w).sum();
+    if sum > 0.0 {
+        for e in list.iter_mut() {
+            e.1 /= sum;
+        }
+    }
+}
+
+/// The core: weights for the bones in `allowed` (sorted, unique, in range).
+fn compute_for_bones(
+    mask: &Mask,
+    skeleton: &Skeleton,
+    vertices: &[Vec2],
+    triangles: &[[u32; 3]],
+    options: &WeightOptions,
+    allowed: &[u16],
+) -> Result<Weights, WeightError> {
+    if skeleton.len() > MAX_BONES {
+        return Err(WeightError::Limit(LimitError {
+            limit: crate::limits::Limit::Bones,
+            value: skeleton.len() as u64,
+            max: MAX_BONES as u64,
+        }));
+    }
+    options.validate(skeleton.len())?;
+    if allowed.is_empty() {
+        return Err(WeightError::NoBones);
+    }
+    if let Some(index) = vertices.iter().position(|v| !v.is_finite()) {
+        return Err(WeightError::NonFiniteVertex { index });
+    }
+    if let Some(index) = triangles
+        .iter()
+        .position(|t| t.iter().any(|&i| i as usize >= vertices.len()))
+    {
+        return Err(WeightError::BadTriangle { index });
+    }
+    let bones: Vec<LocalBone> = allowed
+        .iter()
+        .filter_map(|&b| {
+            skeleton.bone(usize::from(b)).map(|bone| LocalBone {
+                index: b,
+                head: bone.head,
+                tail: bone.tail,
+                smoothness: bone.smoothness.unwrap_or(options.smoothness),
+            })
+        })
+        .collect();
+    let k = options.max_influences;
+    let log_cut = if options.epsilon > 0.0 {
+        (1.0 / options.epsilon).ln()
+    } else {
+        f32::INFINITY
+    };
+
+    // Scaled distances d/s per vertex, per local bone index: (local bone, key).
+    let incident = incident_triangles(vertices.len(), triangles);
+    let mut reached = vec![true; vertices.len()];
+    let per_vertex: Vec<Vec<(u16, f32)>> = match options.metric {
+        Metric::StraightLine => vertices.iter().map(|&v| straight_keys(&bones, v)).collect(),
+        Metric::Manhattan | Metric::Chamfer => {
+            let grid = Grid::new(mask);
+            let stencil = Stencil::new(&grid, options.metric);
+            let labels = propagate_labels(&grid, &stencil, &bones, k, log_cut);
+            vertices
+                .iter()
+                .enumerate()
+                .map(|(vi, &v)| {
+                    let tris = incident.get(vi).map(Vec::as_slice).unwrap_or_default();
+                    match lookup_vertex(&grid, &labels, &bones, vertices, triangles, tris, v) {
+                        Some(keys) => keys,
+                        None => {
+                            if let Some(r) = reached.get_mut(vi) {
+                                *r = false;
+                            }
+                            straight_keys(&bones, v)
+                        }
+                    }
+                })
+                .collect()
+        }
+    };
+
+    // Exponential rule in log space: w = exp(-(key - min key)).
+    let full: Vec<Vec<(u16, f32)>> = per_vertex
+        .iter()
+        .map(|keys| {
+            let min = keys.iter().map(|&(_, k)| k).fold(f32::INFINITY, f32::min);
+            let mut list: Vec<(u16, f32)> = keys
+                .iter()
+                .map(|&(b, key)| (b, (-(key - min)).exp()))
+                .filter(|&(_, w)| w.is_finite() && w > 0.0)
+                .collect();
+            normalize(&mut list);
+            list
+        })
+        .collect();
+
+    let smoothed;
+    let data: &[Vec<(u16, f32)>] = match options.mode {
+        WeightMode::Geodesic => &full,
+        WeightMode::Smoothed => {
+            smoothed = smooth_over_mesh(
+                vertices,
+                triangles,
+                &full,
+                bones.len(),
+                options.smoothing,
+                options.epsilon,
+            );
+            &smoothed
+        }
+    };
+    let lists: Vec<Vec<(u16, f32)>> = data
+        .iter()
+        .map(|list| {
+            let mut list: Vec<(u16, f32)> = list.clone();
+            truncate(&mut list, k, options.epsilon);
+            // Local indices to skeleton indices.
+            list.iter()
+                .filter_map(|&(b, w)| bones.get(usize::from(b)).map(|lb| (lb.index, w)))
+                .collect()
+        })
+        .collect();
+
+    let unreachable: Vec<u32> = reached
+        .iter()
+        .enumerate()
+        .filter(|(_, &r)| !r)
+        .map(|(i, _)| i as u32)
+        .collect();
+    let islands = islands_of(&unreachable, &reached, triangles);
+    Ok(Weights::from_lists(
+        k,
+        skeleton.len(),
+        &lists,
+        unreachable,
+        islands,
+    ))
+}
+
+/// Sort, keep the `k` largest, drop those below `epsilon` (after normalizing), renormalize.
+/// Always leaves at least the largest weight, so the sum is 1.
+fn truncate(list: &mut Vec<(u16, f32)>, k: usize, epsilon: f32) {
+    list.retain(|&(_, w)| w.is_finite() && w > 0.0);
+    sort_desc(list);
+    normalize(list);
+    list.truncate(k);
+    if list.len() > 1 {
+        let first = list.first().copied();
+        list.retain(|&(_, w)| w >= epsilon);
+        if list.is_empty() {
+            list.extend(first);
+        }
+    }
+    normalize(list);
+    // Renormalizing in f32 can leave the sum a few ulps off; put the rest on the largest.
+    let sum: f32 = list.iter().map(|&(_, w)| w).sum();
+    if let Some(first) = list.first_mut() {
+        first.1 = (first.1 + (1.0 - sum)).clamp(0.0, 1.0);
+    }
+}
+
+struct LocalBone {
+    index: u16,
+    head: Vec2,
+    tail: Vec2,
+    smoothness: f32,
+}
+
+fn straight_keys(bones: &[LocalBone], v: Vec2) -> Vec<(u16, f32)> {
+    bones
+        .iter()
+        .enumerate()
+        .map(|(i, b)| (i as u16, segment_distance(b.head, b.tail, v) / b.smoothness))
+        .collect()
+}
+
+fn incident_triangles(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    let mut inc = vec![Vec::new(); n];
+    for (t, tri) in triangles.iter().enumerate() {
+        for &v in tri {
+            if let Some(list) = inc.get_mut(v as usize) {
+                list.push(t as u32);
+            }
+        }
+    }
+    inc
+}
+
+/// Bones that reached each pixel: the first `cap` inline, any further in `overflow`.
+struct Labels {
+    cap: usize,
+    count: Vec<u8>,
+    bone: Vec<u16>,
+    dist: Vec<f32>,
+    overflow: HashMap<usize, Vec<(u16, f32)>>,
+}
+
+impl Labels {
+    fn new(cells: usize, cap: usize) -> Self {
+        Self {
+            cap,
+            count: vec![0; cells],
+            bone: vec![0; cells * cap],
+            dist: vec![0.0; cells * cap],
+            overflow: HashMap::new(),
+        }
+    }
+
+    fn for_each(&self, i: usize, mut f: impl FnMut(u16, f32) -> bool) {
+        let n = usize::from(self.count.get(i).copied().unwrap_or(0)).min(self.cap);
+        let start = i * self.cap;
+        if let (Some(bs), Some(ds)) = (
+            self.bone.get(start..start + n),
+            self.dist.get(start..start + n),
+        ) {
+            for (&b, &d) in bs.iter().zip(ds) {
+                if !f(b, d) {
+                    return;
+                }
+            }
+        }
+        if usize::from(self.count.get(i).copied().unwrap_or(0)) > self.cap {
+            if let Some(extra) = self.overflow.get(&i) {
+                for &(b, d) in extra {
+                    if !f(b, d) {
+                        return;
+                    }
+                }
+            }
+        }
+    }
+
+    fn push(&mut self, i: usize, b: u16, d: f32) {
+        let Some(count) = self.count.get_mut(i) else {
+            return;
+        };
+        let n = usize::from(*count);
+        if n < self.cap {
+            let slot = i * self.cap + n;
+            if let Some(s) = self.bone.get_mut(slot) {
+                *s = b;
+            }
+            if let Some(s) = self.dist.get_mut(slot) {
+                *s = d;
+            }
+        } else {
+            self.overflow.entry(i).or_default().push((b, d));
+        }
+        *count = count.saturating_add(1);
+    }
+
+    /// Whether bone `b` (scaled distance `key`, smoothness `s`) cannot matter at `i` or
+    /// behind it, or is already there.
+    fn blocks(&self, i: usize, b: u16, key: f32, s: f32, rule: &Pruning<'_>) -> bool {
+        let Pruning { bones, k, log_cut } = *rule;
+        let mut nearer = 0usize;
+        let mut blocked = false;
+        self.for_each(i, |c, d| {
+            if c == b {
+                blocked = true;
+                return false;
+            }
+            let Some(cb) = bones.get(usize::from(c)) else {
+                return true;
+            };
+            if cb.smoothness >= s {
+                let kc = d / cb.smoothness;
+                if kc <= key {
+                    nearer += 1;
+                    if nearer >= k || kc + log_cut < key {
+                        blocked = true;
+                        return false;
+                    }
+                }
+            }
+            true
+        });
+        blocked
+    }
+}
+
+/// What [`Labels::blocks`] needs besides the pixel and the label.
+#[derive(Clone, Copy)]
+struct Pruning<'a> {
+    bones: &'a [LocalBone],
+    k: usize,
+    log_cut: f32,
+}
+
+/// One Dijkstra for all bones, keeping per pixel only the bones that can matter.
+fn propagate_labels(
+    grid: &Grid,
+    stencil: &Stencil,
+    bones: &[LocalBone],
+    k: usize,
+    log_cut: f32,
+) -> Labels {
+    let mut labels = Labels::new(grid.len(), k);
+    let rule = Pruning { bones, k, log_cut };
+    let mut heap = BinaryHeap::new();
+    for (bi, bone) in bones.iter().enumerate() {
+        for (i, d) in grid.seeds(bone.head, bone.tail) {
+            heap.push(Entry {
+                key: d / bone.smoothness,
+                node: i as u32,
+                tag: bi as u32,
+            });
+        }
+    }
+    while let Some(Entry { key, node, tag }) = heap.pop() {
+        let i = node as usize;
+        let b = tag as u16;
+        let Some(bone) = bones.get(tag as usize) else {
+            continue;
+        };
+        let s = bone.smoothness;
+        if labels.blocks(i, b, key, s, &rule) {
+            continue;
+        }
+        let d = key * s;
+        labels.push(i, b, d);
+        for step in &stencil.steps {
+            let Some(j) = step_target(grid, i, step) else {
+                continue;
+            };
+            let nkey = (d + step.len) / s;
+            if labels.blocks(j, b, nkey, s, &rule) {
+                continue;
+            }
+            heap.push(Entry {
+                key: nkey,
+                node: j as u32,
+                tag,
+            });
+        }
+    }
+    labels
+}
+
+/// The scaled distances a vertex reads, from a pixel on its own triangles' side.
+fn lookup_vertex(
+    grid: &Grid,
+    labels: &Labels,
+    bones: &[LocalBone],
+    vertices: &[Vec2],
+    triangles: &[[u32; 3]],
+    incident: &[u32],
+    v: Vec2,
+) -> Option<Vec<(u16, f32)>> {
+    let mut nudged = Vec::with_capacity(incident.len() + 1);
+    let mut centroids = Vec::with_capacity(incident.len());
+    for &t in incident {
+        let Some(tri) = triangles.get(t as usize) else {
+            continue;
+        };
+        let mut c = Vec2::ZERO;
+        for &i in tri {
+            c += vertices.get(i as usize).copied().unwrap_or(v);
+        }
+        c /= 3.0;
+        let dir = (c - v).normalize_or_zero();
+        nudged.push(v + dir * (0.5f32).min(c.distance(v)));
+        centroids.push(c);
+    }
+    if incident.is_empty() {
+        nudged.push(v);
+    }
+    for candidates in [&nudged, &centroids] {
+        let mut best: Option<(f32, usize)> = None;
+        for p in candidates.iter() {
+            let Some(i) = grid.index_checked(p.x.floor() as i64, p.y.floor() as i64) else {
+                continue;
+            };
+            if !grid.is_opaque(i) {
+                continue;
+            }
+            let mut min = f32::INFINITY;
+            labels.for_each(i, |b, d| {
+                if let Some(lb) = bones.get(usize::from(b)) {
+                    min = min.min(d / lb.smoothness);
+                }
+                true
+            });
+            if min.is_finite() && best.is_none_or(|(m, _)| min < m) {
+                best = Some((min, i));
+            }
+        }
+        if let Some((_, i)) = best {
+            let mut keys = Vec::new();
+            let (x, y) = grid.coords(i);
+            // Add the sub-pixel offset from the pixel centre to the vertex.
+            let offset = Grid::centre(x, y).distance(v).min(0.75);
+            labels.for_each(i, |b, d| {
+                if let Some(lb) = bones.get(usize::from(b)) {
+                    keys.push((b, (d + offset) / lb.smoothness));
+                }
+                true
+            });
+            return Some(keys);
+        }
+    }
+    None
+}
+
+/// Connected components of the unreachable vertices over mesh edges.
+fn islands_of(unreachable: &[u32], reached: &[bool], triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    if unreachable.is_empty() {
+        return Vec::new();
+    }
+    let n = reached.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(parent: &mut [usize], mut x: usize) -> usize {
+        while let Some(&p) = parent.get(x) {
+            if p == x {
+                break;
+            }
+            let gp = parent.get(p).copied().unwrap_or(p);
+            if let Some(slot) = parent.get_mut(x) {
+                *slot = gp;
+            }
+            x = gp;
+        }
+        x
+    }
+    let is_out = |v: u32| reached.get(v as usize) == Some(&false);
+    for tri in triangles {
+        for (a, b) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])] {
+            if is_out(a) && is_out(b) {
+                let (ra, rb) = (find(&mut parent, a as usize), find(&mut parent, b as usize));
+                if ra != rb {
+                    if let Some(slot) = parent.get_mut(ra.max(rb)) {
+                        *slot = ra.min(rb);
+                    }
+                }
+            }
+        }
+    }
+    let mut groups: HashMap<usize, Vec<u32>> = HashMap::new();
+    for &v in unreachable {
+        let r = find(&mut parent, v as usize);
+        groups.entry(r).or_default().push(v);
+    }
+    let mut islands: Vec<Vec<u32>> = groups.into_values().collect();
+    islands.sort_by_key(|g| g.first().copied());
+    islands
+}
+
+/// Screened Poisson smoothing of per-vertex weight lists over the mesh.
+fn smooth_over_mesh(
+    vertices: &[Vec2],
+    triangles: &[[u32; 3]],
+    data: &[Vec<(u16, f32)>],
+    bone_count: usize,
+    smoothing: f32,
+    epsilon: f32,
+) -> Vec<Vec<(u16, f32)>> {
+    let n = vertices.len();
+    let lambda = smoothing * smoothing;
+    let (mass, adjacency) = fem_operators(vertices, triangles);
+    // Matrix A = M + λ L applied matrix-free; Jacobi preconditioner diag(A).
+    let diag: Vec<f32> = (0..n)
+        .map(|i| {
+            let m = mass.get(i).copied().unwrap_or(1.0);
+            let off: f32 = adjacency
+                .get(i)
+                .map(|a| a.iter().map(|&(_, w)| w).sum())
+                .unwrap_or(0.0);
+            m + lambda * off
+        })
+        .collect();
+    let apply = |x: &[f32], y: &mut [f32]| {
+        for (i, yi) in y.iter_mut().enumerate() {
+            let xi = x.get(i).copied().unwrap_or(0.0);
+            let mut acc = mass.get(i).copied().unwrap_or(1.0) * xi;
+            if let Some(adj) = adjacency.get(i) {
+                for &(j, w) in adj {
+                    acc += lambda * w * (xi - x.get(j as usize).copied().unwrap_or(0.0));
+                }
+            }
+            *yi = acc;
+        }
+    };
+    let mut out: Vec<Vec<(u16, f32)>> = vec![Vec::new(); n];
+    let mut rhs = vec![0.0f32; n];
+    let mut x = vec![0.0f32; n];
+    for b in 0..bone_count as u16 {
+        let mut any = false;
+        for (i, list) in data.iter().enumerate() {
+            let w = list.iter().find(|e| e.0 == b).map_or(0.0, |e| e.1);
+            any |= w > 0.0;
+            if let (Some(r), Some(xi)) = (rhs.get_mut(i), x.get_mut(i)) {
+                *r = mass.get(i).copied().unwrap_or(1.0) * w;
+                *xi = w;
+            }
+        }
+        if !any {
+            continue;
+        }
+        conjugate_gradient(&apply, &diag, &rhs, &mut x, 400, 1e-6);
+        for (i, &w) in x.iter().enumerate() {
+            if w.is_finite() && w > epsilon * 0.01 {
+                if let Some(list) = out.get_mut(i) {
+                    list.push((b, w));
+                }
+            }
+        }
+    }
+    for (list, original) in out.iter_mut().zip(data) {
+        if list.is_empty() {
+            list.clone_from(original);
+        }
+        normalize(list);
+    }
+    out
+}
+
+/// Lumped mass per vertex and cotangent edge weights (negative ones clamped to 0).
+fn fem_operators(vertices: &[Vec2], triangles: &[[u32; 3]]) -> (Vec<f32>, Vec<Vec<(u32, f32)>>) {
+    let n = vertices.len();
+    let mut mass = vec![0.0f32; n];
+    let mut edges: HashMap<(u32, u32), f32> = HashMap::new();
+    for tri in triangles {
+        let p: Vec<Vec2> = tri
+            .iter()
+            .map(|&i| vertices.get(i as usize).copied().unwrap_or(Vec2::ZERO))
+            .collect();
+        let (Some(&a), Some(&b), Some(&c)) = (p.first(), p.get(1), p.get(2)) else {
+            continue;
+        };
+        let area2 = (b - a).perp_dot(c - a).abs();
+        if area2 <= 1e-9 {
+            continue;
+        }
+        for &i in tri {
+            if let Some(m) = mass.get_mut(i as usize) {
+                *m += area2 / 6.0;
+            }
+        }
+        // Cotangent of the angle at each corner, for the opposite edge.
+        for (corner, (e0, e1)) in [(0usize, (1usize, 2usize)), (1, (2, 0)), (2, (0, 1))] {
+            let (Some(&o), Some(&u), Some(&v)) = (p.get(corner), p.get(e0), p.get(e1)) else {
+                continue;
+            };
+            let cot = (u - o).dot(v - o) / area2;
+            let (Some(&iu), Some(&iv)) = (tri.get(e0), tri.get(e1)) else {
+                continue;
+            };
+            let key = (iu.min(iv), iu.max(iv));
+            *edges.entry(key).or_insert(0.0) += 0.5 * cot;
+        }
+    }
+    let mean_mass = {
+        let positive: Vec<f32> = mass.iter().copied().filter(|&m| m > 0.0).collect();
+        if positive.is_empty() {
+            1.0
+        } else {
+            positive.iter().sum::<f32>() / positive.len() as f32
+        }
+    };
+    for m in &mut mass {
+        if *m <= 0.0 {
+            *m = mean_mass;
+        }
+    }
+    let mut adjacency = vec![Vec::new(); n];
+    for ((a, b), w) in edges {
+        let w = w.max(0.0);
+        if w > 0.0 {
+            if let Some(l) = adjacency.get_mut(a as usize) {
+                l.push((b, w));
+            }
+            if let Some(l) = adjacency.get_mut(b as usize) {
+                l.push((a, w));
+            }
+        }
+    }
+    for l in &mut adjacency {
+        l.sort_by_key(|e| e.0);
+    }
+    (mass, adjacency)
+}
+
+/// Jacobi-preconditioned conjugate gradients for `A x = b`, starting from `x`.
+fn conjugate_gradient(
+    apply: &dyn Fn(&[f32], &mut [f32]),
+    diag: &[f32],
+    b: &[f32],
+    x: &mut [f32],
+    max_iterations: usize,
+    tolerance: f32,
+) {
+    let n = b.len();
+    let mut ax = vec![0.0f32; n];
+    apply(x, &mut ax);
+    let mut r: Vec<f32> = b.iter().zip(&ax).map(|(b, a)| b - a).collect();
+    let precond = |r: &[f32]| -> Vec<f32> {
+        r.iter()
+            .zip(diag)
+            .map(|(&r, &d)| if d > 0.0 { r / d } else { r })
+            .collect()
+    };
+    let mut z = precond(&r);
+    let mut p = z.clone();
+    let mut rz: f64 = r
+        .iter()
+        .zip(&z)
+        .map(|(&a, &b)| f64::from(a) * f64::from(b))
+        .sum();
+    let b_norm: f64 = b
+        .iter()
+        .map(|&v| f64::from(v) * f64::from(v))
+        .sum::<f64>()
+        .sqrt();
+    if b_norm == 0.0 {
+        return;
+    }
+    let mut ap = vec![0.0f32; n];
+    for _ in 0..max_iterations {
+        let r_norm: f64 = r
+            .iter()
+            .map(|&v| f64::from(v) * f64::from(v))
+            .sum::<f64>()
+            .sqrt();
+        if r_norm <= f64::from(tolerance) * b_norm {
+            break;
+        }
+        apply(&p, &mut ap);
+        let pap: f64 = p
+            .iter()
+            .zip(&ap)
+            .map(|(&a, &b)| f64::from(a) * f64::from(b))
+            .sum();
+        if pap <= 0.0 {
+            break;
+        }
+        let alpha = (rz / pap) as f32;
+        for ((xi, ri), (&pi, &api)) in x.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(&ap)) {
+            *xi += alpha * pi;
+            *ri -= alpha * api;
+        }
+        z = precond(&r);
+        let rz_new: f64 = r
+            .iter()
+            .zip(&z)
+            .map(|(&a, &b)| f64::from(a) * f64::from(b))
+            .sum();
+        let beta = (rz_new / rz) as f32;
+        rz = rz_new;
+        for (pi, &zi) in p.iter_mut().zip(&z) {
+            *pi = zi + beta * *pi;
+        }
+    }
+}
+
+/// How a brush's strength falls off from its centre to its radius.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[non_exhaustive]
+pub enum Falloff {
+    /// Full strength everywhere inside the radius.
+    Constant,
+    /// `1 - r/R`.
+    Linear,
+    /// Smoothstep `1 - (3t² - 2t³)` with `t = r/R` (the default).
+    #[default]
+    Smooth,
+}
+
+/// A circular brush in image pixels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Brush {
+    /// Centre.
+    pub centre: Vec2,
+    /// Radius, > 0.
+    pub radius: f32,
+    /// Strength at the centre, `0..=1`.
+    pub strength: f32,
+    /// Falloff from centre to radius.
+    pub falloff: Falloff,
+}
+
+/// What a brush stroke does to the chosen bone's weight `w` at a vertex with brush
+/// factor `f = strength * falloff(r / radius)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum BrushOp {
+    /// `w ← w + f (value - w)`.
+    Set(f32),
+    /// `w ← w + f`.
+    Add,
+    /// `w ← w - f`.
+    Subtract,
+    /// `w ← w + f (mean of w over the vertex's mesh neighbours - w)`.
+    Smooth,
+}
+
+impl Weights {
+    /// Edits `bone`'s weight at the vertices inside `brush`, keeping every sum at 1.
+    ///
+    /// The new weight is clamped to `[0, 1 - Σ locked]`; the other unlocked bones of the
+    /// vertex are rescaled to fill the rest in proportion to their weights. `locked`
+    /// bones other than `bone` keep their weights exactly. If the vertex has no other
+    /// unlocked weight to take from or give to, the edited bone takes all that is left
+    /// (so a vertex's only bone stays at 1). Adding a bone to a vertex whose `K` slots
+    /// are full replaces its lightest unlocked bone. Returns how many vertices changed.
+    ///
+    /// # Errors
+    /// [`WeightError::UnknownBone`], [`WeightError::BadBrush`] for a non-finite or
+    /// non-positive radius, a strength outside `0..=1` or a `Set` value outside `0..=1`,
+    /// [`WeightError::LockMismatch`] if `vertices` does not match the weights, or
+    /// [`WeightError::BadTriangle`].
+    pub fn apply_brush(
+        &mut self,
+        vertices: &[Vec2],
+        triangles: &[[u32; 3]],
+        bone: u16,
+        op: BrushOp,
+        brush: &Brush,
+        locked: &[u16],
+    ) -> Result<usize, WeightError> {
+        if usize::from(bone) >= self.bone_count {
+            return Err(WeightError::UnknownBone { bone });
+        }
+        if !(brush.radius.is_finite() && brush.radius > 0.0 && brush.centre.is_finite()) {
+            return Err(WeightError::BadBrush {
+                message: format!(
+                    "centre must be finite and radius above 0, got radius {}",
+                    brush.radius
+                ),
+            });
+        }
+        if !(0.0..=1.0).contains(&brush.strength) {
+            return Err(WeightError::BadBrush {
+                message: format!("strength must be 0 to 1, got {}", brush.strength),
+            });
+        }
+        if let BrushOp::Set(v) = op {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(WeightError::BadBrush {
+                    message: format!("set value must be 0 to 1, got {v}"),
+                });
+            }
+        }
+        if vertices.len() != self.vertex_count() {
+            return Err(WeightError::LockMismatch {
+                message: format!(
+                    "the weights have {} vertices, {} positions given",
+                    self.vertex_count(),
+                    vertices.len()
+                ),
+            });
+        }
+        if let Some(index) = triangles
+            .iter()
+            .position(|t| t.iter().any(|&i| i as usize >= vertices.len()))
+        {
+            return Err(WeightError::BadTriangle { index });
+        }
+        let neighbours = if matches!(op, BrushOp::Smooth) {
+            let mut nb = vec![Vec::new(); vertices.len()];
+            for tri in triangles {
+                for (a, b) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])] {
+                    if let Some(l) = nb.get_mut(a as usize) {
+                        l.push(b);
+                    }
+                    if let Some(l) = nb.get_mut(b as usize) {
+                        l.push(a);
+                    }
+                }
+            }
+            nb
+        } else {
+            Vec::new()
+        };
+        let before = self.clone();
+        let mut changed = 0;
+        for (v, &p) in vertices.iter().enumerate() {
+            let r = p.distance(brush.centre);
+            if r.is_nan() || r > brush.radius {
+                continue;
+            }
+            let t = r / brush.radius;
+            let fall = match brush.falloff {
+                Falloff::Constant => 1.0,
+                Falloff::Linear => 1.0 - t,
+                Falloff::Smooth => 1.0 - t * t * (3.0 - 2.0 * t),
+            };
+            let f = brush.strength * fall;
+            if f <= 0.0 {
+                continue;
+            }
+            let old = before.weight(v, bone);
+            let target = match op {
+                BrushOp::Set(value) => old + f * (value - old),
+                BrushOp::Add => old + f,
+                BrushOp::Subtract => old - f,
+                BrushOp::Smooth => {
+                    let nb = neighbours.get(v).map(Vec::as_slice).unwrap_or_default();
+                    if nb.is_empty() {
+                        old
+                    } else {
+                        let mean = nb
+                            .iter()
+                            .map(|&j| before.weight(j as usize, bone))
+                            .sum::<f32>()
+                            / nb.len() as f32;
+                        old + f * (mean - old)
+                    }
+                }
+            };
+            if let Some(list) = rebalance(&before, v, bone, target, locked, self.stride) {
+                self.set_vertex(v, &list);
+                changed += 1;
+            }
+        }
+        Ok(changed)
+    }
+}
+
+/// The vertex's list with `bone` at `target` and the other unlocked bones rescaled.
+fn rebalance(
+    weights: &Weights,
+    v: usize,
+    bone: u16,
+    target: f32,
+    locked: &[u16],
+    k: usize,
+) -> Option<Vec<(u16, f32)>> {
+    let mut list: Vec<(u16, f32)> = weights.influences(v).collect();
+    let is_locked = |b: u16| b != bone && locked.contains(&b);
+    let locked_sum: f32 = list.iter().filter(|e| is_locked(e.0)).map(|e| e.1).sum();
+    let room = (1.0 - locked_sum).max(0.0);
+    let mut t = target.clamp(0.0, room);
+    if !list.iter().any(|e| e.0 == bone) {
+        if t <= 0.0 {
+            return None;
+        }
+        if list.len() >= k {
+            // Replace the lightest unlocked other bone.
+            let lightest = list
+                .iter()
+                .enumerate()
+                .filter(|(_, e)| !is_locked(e.0))
+                .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+                .map(|(i, _)| i)?;
+            list.remove(lightest);
+        }
+        list.push((bone, 0.0));
+    }
+    let others_sum: f32 = list
+        .iter()
+        .filter(|e| e.0 != bone && !is_locked(e.0))
+        .map(|e| e.1)
+        .sum();
+    let rest = room - t;
+    if others_sum <= 0.0 {
+        t = room;
+    }
+    for e in &mut list {
+        if e.0 == bone {
+            e.1 = t;
+        } else if !is_locked(e.0) && others_sum > 0.0 {
+            e.1 *= rest / others_sum;
+        }
+    }
+    list.retain(|e| e.1 > 0.0);
+    if list.is_empty() {
+        return None;
+    }
+    normalize(&mut list);
+    sort_desc(&mut list);
+    Some(list)
+}
