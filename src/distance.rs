@@ -3,9 +3,12 @@
 //! A bone's segment is rasterized into the mask: every pixel whose square the segment
 //! touches, or whose centre lies within 0.5 px of it. The opaque ones among them are the
 //! seeds, each starting at the exact straight-line distance from its centre to the
-//! segment (0 for a pixel the segment passes through its centre, at most 0.71 px). From
-//! there the distance propagates through opaque pixels only (Dijkstra), so the distance
-//! from one leg to the other walks up one leg and down the other.
+//! segment (0 for a pixel the segment passes through its centre, at most 0.71 px). Opaque
+//! pixels within 3 px of the segment whose straight line to it stays on opaque pixels are
+//! seeded with their exact distance too (without this band, a slanted bone's distance is
+//! up to 17% too long 3 px away). From there the distance propagates through opaque
+//! pixels only (Dijkstra), so the distance from one leg to the other walks up one leg and
+//! down the other.
 //!
 //! Metrics ([`Metric`]):
 //! - [`Metric::Chamfer`] (the default): Dijkstra over a 32-neighbour stencil (steps
@@ -17,9 +20,12 @@
 //! - [`Metric::StraightLine`]: the plain Euclidean distance to the segment, ignoring the
 //!   outline (it bleeds across gaps; kept for comparisons and tests).
 //!
-//! A step is allowed only when every pixel whose closed square its segment touches is
-//! opaque, so no step cuts a corner between transparent pixels and a one-pixel diagonal
-//! gap stays closed (the pixels are connected exactly as 4-connected regions are).
+//! A step is allowed only when every pixel whose interior its segment crosses is opaque
+//! and, where it passes exactly through a pixel corner, at least one of the two pixels
+//! beside it there is opaque: no step squeezes between two transparent pixels, so a
+//! one-pixel diagonal gap stays closed (opaque pixels connect as 4-connected regions do),
+//! while a path may still graze the single transparent pixel of a concave corner, as the
+//! true geodesic does.
 //!
 //! A bone partly outside the opaque area seeds only from its opaque pixels. A bone with
 //! no opaque pixel under it seeds from the opaque pixels nearest to it (those within 1 px
@@ -322,13 +328,14 @@ impl Grid {
     /// Seeds of a segment: `(padded index, straight-line distance)` of its opaque pixels,
     /// or of the nearest opaque pixels when none is under it.
     pub(crate) fn seeds(&self, head: Vec2, tail: Vec2) -> Vec<(usize, f32)> {
-        let lo = head.min(tail).floor() - Vec2::ONE;
-        let hi = head.max(tail).floor() + Vec2::ONE;
+        let lo = head.min(tail).floor() - Vec2::splat(SEED_BAND + 1.0);
+        let hi = head.max(tail).floor() + Vec2::splat(SEED_BAND + 1.0);
         let x0 = (lo.x.max(0.0) as i64).min(self.w as i64);
         let y0 = (lo.y.max(0.0) as i64).min(self.h as i64);
         let x1 = (hi.x.min(self.w as f32 - 1.0) as i64).max(-1);
         let y1 = (hi.y.min(self.h as f32 - 1.0) as i64).max(-1);
         let mut seeds = Vec::new();
+        let mut band = Vec::new();
         for y in y0..=y1 {
             for x in x0..=x1 {
                 let i = self.index(x, y);
@@ -338,6 +345,17 @@ impl Grid {
                 let c = Self::centre(x, y);
                 let d = segment_distance(head, tail, c);
                 if d <= 0.5 || segment_touches_square(head, tail, c) {
+                    seeds.push((i, d));
+                } else if d <= SEED_BAND {
+                    band.push((i, d, c));
+                }
+            }
+        }
+        if !seeds.is_empty() {
+            // Pixels near the bone with a clear straight line to it start at their exact
+            // distance, which keeps the propagated distance within 2% close to the bone.
+            for (i, d, c) in band {
+                if self.clear_path(c, nearest_on_segment(head, tail, c)) {
                     seeds.push((i, d));
                 }
             }
@@ -360,6 +378,96 @@ impl Grid {
             seeds = all;
         }
         seeds
+    }
+}
+
+/// Pixels within this distance of a bone, with a clear line to it, are seeded exactly.
+const SEED_BAND: f32 = 3.0;
+
+/// The point of segment `a`-`b` nearest to `p`.
+fn nearest_on_segment(a: Vec2, b: Vec2, p: Vec2) -> Vec2 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    a + ab * t
+}
+
+impl Grid {
+    fn opaque_at(&self, x: i64, y: i64) -> bool {
+        self.index_checked(x, y).is_some_and(|i| self.is_opaque(i))
+    }
+
+    /// Whether the straight line from `a` to `b` stays on opaque pixels, passing a pixel
+    /// corner only where at least one of its two side pixels is opaque (the rule of the
+    /// stencil steps).
+    fn clear_path(&self, a: Vec2, b: Vec2) -> bool {
+        let (mut x, mut y) = (a.x.floor() as i64, a.y.floor() as i64);
+        let d = b - a;
+        let sx: i64 = if d.x > 0.0 {
+            1
+        } else if d.x < 0.0 {
+            -1
+        } else {
+            0
+        };
+        let sy: i64 = if d.y > 0.0 {
+            1
+        } else if d.y < 0.0 {
+            -1
+        } else {
+            0
+        };
+        let first = |p: f32, dp: f32, cell: i64| {
+            if dp > 0.0 {
+                ((cell + 1) as f32 - p) / dp
+            } else if dp < 0.0 {
+                (cell as f32 - p) / dp
+            } else {
+                f32::INFINITY
+            }
+        };
+        let mut tx = first(a.x, d.x, x);
+        let mut ty = first(a.y, d.y, y);
+        let dtx = if d.x != 0.0 {
+            1.0 / d.x.abs()
+        } else {
+            f32::INFINITY
+        };
+        let dty = if d.y != 0.0 {
+            1.0 / d.y.abs()
+        } else {
+            f32::INFINITY
+        };
+        let max_steps = (d.x.abs() + d.y.abs()) as usize + 4;
+        for _ in 0..max_steps {
+            if !self.opaque_at(x, y) {
+                return false;
+            }
+            let t = tx.min(ty);
+            if t >= 1.0 {
+                return true;
+            }
+            if (tx - ty).abs() <= 1e-5 {
+                if !self.opaque_at(x + sx, y) && !self.opaque_at(x, y + sy) {
+                    return false;
+                }
+                x += sx;
+                y += sy;
+                tx += dtx;
+                ty += dty;
+            } else if tx < ty {
+                x += sx;
+                tx += dtx;
+            } else {
+                y += sy;
+                ty += dty;
+            }
+        }
+        self.opaque_at(x, y)
     }
 }
 
@@ -390,12 +498,15 @@ fn segment_touches_square(a: Vec2, b: Vec2, c: Vec2) -> bool {
     t0 <= t1
 }
 
-/// One stencil step: offset in the padded grid, Euclidean length and the cells (other
-/// than source and target) its segment touches, which must all be opaque.
+/// One stencil step: offset in the padded grid, Euclidean length, the cells (other than
+/// source and target) whose interior its segment crosses, which must all be opaque, and
+/// the pairs of cells meeting at a pixel corner the segment passes exactly through, of
+/// which at least one must be opaque (so it never squeezes between two transparent ones).
 pub(crate) struct Step {
     pub(crate) offset: isize,
     pub(crate) len: f32,
     pub(crate) via: Vec<isize>,
+    pub(crate) corners: Vec<(isize, isize)>,
 }
 
 /// The neighbour steps of a metric.
@@ -421,25 +532,30 @@ impl Stencil {
             }
         }
         let pw = grid.pw as isize;
+        let off = |(cx, cy): (i32, i32)| cy as isize * pw + cx as isize;
         let steps = dirs
             .into_iter()
-            .map(|(dx, dy)| Step {
-                offset: dy as isize * pw + dx as isize,
-                len: ((dx * dx + dy * dy) as f32).sqrt(),
-                via: supercover(dx, dy)
-                    .into_iter()
-                    .map(|(cx, cy)| cy as isize * pw + cx as isize)
-                    .collect(),
+            .map(|(dx, dy)| {
+                let (via, corners) = step_cells(dx, dy);
+                Step {
+                    offset: off((dx, dy)),
+                    len: ((dx * dx + dy * dy) as f32).sqrt(),
+                    via: via.into_iter().map(off).collect(),
+                    corners: corners.into_iter().map(|(a, b)| (off(a), off(b))).collect(),
+                }
             })
             .collect();
         Self { steps }
     }
 }
 
-/// Cells other than `(0, 0)` and `(dx, dy)` whose closed square the segment from the
-/// centre of `(0, 0)` to the centre of `(dx, dy)` touches (exact, in half-pixel units).
-fn supercover(dx: i32, dy: i32) -> Vec<(i32, i32)> {
-    let mut cells = Vec::new();
+/// For the segment from the centre of `(0, 0)` to the centre of `(dx, dy)`: the cells
+/// other than the ends whose interior it crosses, and the pairs of side cells at each
+/// pixel corner it passes exactly through (exact, in half-pixel units).
+#[allow(clippy::type_complexity)]
+fn step_cells(dx: i32, dy: i32) -> (Vec<(i32, i32)>, Vec<((i32, i32), (i32, i32))>) {
+    let mut via = Vec::new();
+    let mut touching: Vec<((i32, i32), (i32, i32))> = Vec::new(); // (corner, cell)
     for cy in dy.min(0)..=dy.max(0) {
         for cx in dx.min(0)..=dx.max(0) {
             if (cx, cy) == (0, 0) || (cx, cy) == (dx, dy) {
@@ -448,17 +564,32 @@ fn supercover(dx: i32, dy: i32) -> Vec<(i32, i32)> {
             // Corners of the cell in half-pixel units; the line is dy*x - dx*y = 0.
             let mut pos = false;
             let mut neg = false;
+            let mut zero = None;
             for (hx, hy) in [(-1, -1), (1, -1), (-1, 1), (1, 1)] {
-                let f = dy * (2 * cx + hx) - dx * (2 * cy + hy);
-                pos |= f >= 0;
-                neg |= f <= 0;
+                let corner = (2 * cx + hx, 2 * cy + hy);
+                let f = dy * corner.0 - dx * corner.1;
+                pos |= f > 0;
+                neg |= f < 0;
+                if f == 0 {
+                    zero = Some(corner);
+                }
             }
             if pos && neg {
-                cells.push((cx, cy));
+                via.push((cx, cy));
+            } else if let Some(corner) = zero {
+                touching.push((corner, (cx, cy)));
             }
         }
     }
-    cells
+    let mut corners = Vec::new();
+    for (i, &(corner, a)) in touching.iter().enumerate() {
+        for &(other, b) in touching.iter().skip(i + 1) {
+            if other == corner {
+                corners.push((a, b));
+            }
+        }
+    }
+    (via, corners)
 }
 
 /// A heap entry ordered by smallest key first.
@@ -500,6 +631,11 @@ pub(crate) fn step_target(grid: &Grid, i: usize, step: &Step) -> Option<usize> {
     }
     for &v in &step.via {
         if !grid.is_opaque(i.checked_add_signed(v)?) {
+            return None;
+        }
+    }
+    for &(a, b) in &step.corners {
+        if !grid.is_opaque(i.checked_add_signed(a)?) && !grid.is_opaque(i.checked_add_signed(b)?) {
             return None;
         }
     }

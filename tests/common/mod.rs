@@ -8,7 +8,13 @@ use sprite_rig::Mask;
 /// A mask from a predicate on pixel coordinates.
 pub fn mask_from_fn(w: u32, h: u32, f: impl Fn(i64, i64) -> bool) -> Mask {
     let alpha = (0..w * h)
-        .map(|i| if f(i64::from(i % w), i64::from(i / w)) { 255 } else { 0 })
+        .map(|i| {
+            if f(i64::from(i % w), i64::from(i / w)) {
+                255
+            } else {
+                0
+            }
+        })
         .collect();
     Mask::from_alpha(w, h, alpha, 128).unwrap()
 }
@@ -34,7 +40,10 @@ pub fn grid_mesh(mask: &Mask, step: u32) -> (Vec<Vec2>, Vec<[u32; 3]>) {
         let slot = &mut index[(gy * gw + gx) as usize];
         if *slot == u32::MAX {
             *slot = vertices.len() as u32;
-            vertices.push(Vec2::new((gx * step) as f32 + 0.5, (gy * step) as f32 + 0.5));
+            vertices.push(Vec2::new(
+                (gx * step) as f32 + 0.5,
+                (gy * step) as f32 + 0.5,
+            ));
         }
         *slot
     };
