@@ -28,13 +28,18 @@
 //! hold at every pixel behind it, so the pruning is exact; the work grows with `K`, not
 //! with the number of bones.
 //!
-//! **Modes** ([`WeightMode`]): `Geodesic` is the rule above. `Smoothed` takes its
-//! (un-truncated) weights as the data term of a screened Poisson problem over the mesh,
-//! `(M + λ L) w = M w_geo` per bone (lumped mass `M`, cotangent Laplacian `L` with
-//! negative weights clamped to 0, `λ` = [`WeightOptions::smoothing`]²), solved by
-//! conjugate gradients. Diffusion runs along mesh edges only, so it does not bleed across
-//! gaps; the solve preserves the partition of unity and the maximum principle, and joints
-//! bend more like bone heat or bounded biharmonic weights.
+//! **Modes** ([`WeightMode`]): `Geodesic` is the rule above. `Smoothed` is geodesic bone
+//! heat: per bone, the screened Poisson problem `(c L + M H) w = M H p` over the mesh,
+//! where `p` is the geodesically nearest bone (by `d/s`, softened over about 1 px so ties
+//! split evenly), `H = 1/max(d, 1)² + 1/s²` with `d` the vertex's geodesic distance to
+//! its nearest bone and `s` that bone's smoothness, `M` the lumped mass, `L` the cotangent Laplacian with negative weights
+//! clamped to 0 and `c` = [`WeightOptions::smoothing`], solved by conjugate gradients.
+//! Near a bone its weight is pinned to 1; in between, weights diffuse over a length
+//! comparable to the distance to the bones, as in Blender's bone heat (Baran and
+//! Popović 2007), but never much further than the smoothness (the `1/s²` term), so a
+//! bone's influence still dies out exponentially along a long corridor. Diffusion runs along mesh edges only, so it does not bleed across
+//! gaps; the solve keeps the partition of unity and (with non-negative edge weights) the
+//! maximum principle. It then goes through the same truncation to `K`.
 //!
 //! ```
 //! use glam::Vec2;
@@ -104,8 +109,8 @@ pub struct WeightOptions {
     pub metric: Metric,
     /// Weighting mode. Default [`WeightMode::Geodesic`].
     pub mode: WeightMode,
-    /// Smoothing length in pixels of [`WeightMode::Smoothed`] (`λ = smoothing²`), > 0.
-    /// Default 12.
+    /// Diffusion strength `c` of [`WeightMode::Smoothed`] (bone heat's `1/c`), > 0; larger
+    /// spreads joints wider. Default 1.
     pub smoothing: f32,
     /// Bones allowed to influence the mesh (skeleton indices), or `None` for all.
     /// Default `None`. A layer that must move with its own bones only lists them here.
@@ -120,7 +125,7 @@ impl Default for WeightOptions {
             epsilon: 1e-4,
             metric: Metric::Chamfer,
             mode: WeightMode::Geodesic,
-            smoothing: 12.0,
+            smoothing: 1.0,
             allowed_bones: None,
         }
     }
@@ -623,10 +628,44 @@ fn compute_for_bones(
     let data: &[Vec<(u16, f32)>] = match options.mode {
         WeightMode::Geodesic => &full,
         WeightMode::Smoothed => {
+            // Data term: the nearest bone (by d/s), softened over about 1 px so ties
+            // split evenly; screening weight 1/d² of the distance to the nearest bone.
+            let sharpness = options.smoothness;
+            let mut nearest = Vec::with_capacity(per_vertex.len());
+            let target: Vec<Vec<(u16, f32)>> = per_vertex
+                .iter()
+                .map(|keys| {
+                    let min = keys.iter().map(|&(_, k)| k).fold(f32::INFINITY, f32::min);
+                    // Distance and smoothness of the nearest bone.
+                    let d_min = keys
+                        .iter()
+                        .filter_map(|&(b, k)| {
+                            bones
+                                .get(usize::from(b))
+                                .map(|lb| (k * lb.smoothness, lb.smoothness))
+                        })
+                        .fold((f32::INFINITY, options.smoothness), |a, b| {
+                            if b.0 < a.0 {
+                                b
+                            } else {
+                                a
+                            }
+                        });
+                    nearest.push(d_min);
+                    let mut list: Vec<(u16, f32)> = keys
+                        .iter()
+                        .map(|&(b, key)| (b, (-(key - min) * sharpness).exp()))
+                        .filter(|&(_, w)| w.is_finite() && w > 1e-6)
+                        .collect();
+                    normalize(&mut list);
+                    list
+                })
+                .collect();
             smoothed = smooth_over_mesh(
                 vertices,
                 triangles,
-                &full,
+                &target,
+                &nearest,
                 bones.len(),
                 options.smoothing,
                 options.epsilon,
@@ -682,6 +721,7 @@ fn truncate(list: &mut Vec<(u16, f32)>, k: usize, epsilon: f32) {
     if let Some(first) = list.first_mut() {
         first.1 = (first.1 + (1.0 - sum)).clamp(0.0, 1.0);
     }
+    sort_desc(list);
 }
 
 struct LocalBone {
@@ -970,36 +1010,45 @@ fn islands_of(unreachable: &[u32], reached: &[bool], triangles: &[[u32; 3]]) -> 
     islands
 }
 
-/// Screened Poisson smoothing of per-vertex weight lists over the mesh.
+/// Bone-heat style smoothing over the mesh: per bone, `(c L + M H) w = M H p` with `L` the
+/// cotangent stiffness matrix, `M` the lumped mass, `H = 1 / max(d, 1)² + 1 / s²` from
+/// each vertex's distance `d` to its nearest bone and that bone's smoothness `s`, `p` the
+/// data term and `c = smoothing`.
 fn smooth_over_mesh(
     vertices: &[Vec2],
     triangles: &[[u32; 3]],
     data: &[Vec<(u16, f32)>],
+    nearest: &[(f32, f32)],
     bone_count: usize,
     smoothing: f32,
     epsilon: f32,
 ) -> Vec<Vec<(u16, f32)>> {
     let n = vertices.len();
-    let lambda = smoothing * smoothing;
     let (mass, adjacency) = fem_operators(vertices, triangles);
-    // Matrix A = M + λ L applied matrix-free; Jacobi preconditioner diag(A).
+    let screen: Vec<f32> = (0..n)
+        .map(|i| {
+            let (d, s) = nearest.get(i).copied().unwrap_or((1.0, 1.0));
+            let d = if d.is_finite() { d.max(1.0) } else { 1.0e4 };
+            mass.get(i).copied().unwrap_or(1.0) * (1.0 / (d * d) + 1.0 / (s * s))
+        })
+        .collect();
+    // A = diag(screen) + c L, applied matrix-free; Jacobi preconditioner diag(A).
     let diag: Vec<f32> = (0..n)
         .map(|i| {
-            let m = mass.get(i).copied().unwrap_or(1.0);
             let off: f32 = adjacency
                 .get(i)
                 .map(|a| a.iter().map(|&(_, w)| w).sum())
                 .unwrap_or(0.0);
-            m + lambda * off
+            screen.get(i).copied().unwrap_or(1.0) + smoothing * off
         })
         .collect();
     let apply = |x: &[f32], y: &mut [f32]| {
         for (i, yi) in y.iter_mut().enumerate() {
             let xi = x.get(i).copied().unwrap_or(0.0);
-            let mut acc = mass.get(i).copied().unwrap_or(1.0) * xi;
+            let mut acc = screen.get(i).copied().unwrap_or(1.0) * xi;
             if let Some(adj) = adjacency.get(i) {
                 for &(j, w) in adj {
-                    acc += lambda * w * (xi - x.get(j as usize).copied().unwrap_or(0.0));
+                    acc += smoothing * w * (xi - x.get(j as usize).copied().unwrap_or(0.0));
                 }
             }
             *yi = acc;
@@ -1014,14 +1063,14 @@ fn smooth_over_mesh(
             let w = list.iter().find(|e| e.0 == b).map_or(0.0, |e| e.1);
             any |= w > 0.0;
             if let (Some(r), Some(xi)) = (rhs.get_mut(i), x.get_mut(i)) {
-                *r = mass.get(i).copied().unwrap_or(1.0) * w;
+                *r = screen.get(i).copied().unwrap_or(1.0) * w;
                 *xi = w;
             }
         }
         if !any {
             continue;
         }
-        conjugate_gradient(&apply, &diag, &rhs, &mut x, 400, 1e-6);
+        conjugate_gradient(&apply, &diag, &rhs, &mut x, 1000, 1e-5);
         for (i, &w) in x.iter().enumerate() {
             if w.is_finite() && w > epsilon * 0.01 {
                 if let Some(list) = out.get_mut(i) {
@@ -1224,9 +1273,12 @@ impl Weights {
     /// The new weight is clamped to `[0, 1 - Σ locked]`; the other unlocked bones of the
     /// vertex are rescaled to fill the rest in proportion to their weights. `locked`
     /// bones other than `bone` keep their weights exactly. If the vertex has no other
-    /// unlocked weight to take from or give to, the edited bone takes all that is left
-    /// (so a vertex's only bone stays at 1). Adding a bone to a vertex whose `K` slots
-    /// are full replaces its lightest unlocked bone. Returns how many vertices changed.
+    /// unlocked bone, the freed weight goes to the other unlocked bones of its mesh
+    /// neighbours (in proportion to their summed weights, within the free slots), and if
+    /// there are none either the edited bone keeps all that is left (so a lone bone stays
+    /// at 1). Adding a bone to a vertex whose `K` slots are full replaces its lightest
+    /// unlocked bone. All edits of one call read the weights as they were before it.
+    /// Returns how many vertices changed.
     ///
     /// # Errors
     /// [`WeightError::UnknownBone`], [`WeightError::BadBrush`] for a non-finite or
@@ -1280,7 +1332,7 @@ impl Weights {
         {
             return Err(WeightError::BadTriangle { index });
         }
-        let neighbours = if matches!(op, BrushOp::Smooth) {
+        let neighbours = {
             let mut nb = vec![Vec::new(); vertices.len()];
             for tri in triangles {
                 for (a, b) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])] {
@@ -1293,8 +1345,6 @@ impl Weights {
                 }
             }
             nb
-        } else {
-            Vec::new()
         };
         let before = self.clone();
         let mut changed = 0;
@@ -1332,7 +1382,29 @@ impl Weights {
                     }
                 }
             };
-            if let Some(list) = rebalance(&before, v, bone, target, locked, self.stride) {
+            // Where the weight goes if the vertex has no other unlocked bone: the mean of
+            // its neighbours' other unlocked bones.
+            let mut fill: Vec<(u16, f32)> = Vec::new();
+            for &j in neighbours.get(v).map(Vec::as_slice).unwrap_or_default() {
+                for (b, w) in before.influences(j as usize) {
+                    if b == bone || locked.contains(&b) {
+                        continue;
+                    }
+                    match fill.iter_mut().find(|e| e.0 == b) {
+                        Some(e) => e.1 += w,
+                        None => fill.push((b, w)),
+                    }
+                }
+            }
+            sort_desc(&mut fill);
+            let edit = Edit {
+                bone,
+                target,
+                locked,
+                k: self.stride,
+                fill,
+            };
+            if let Some(list) = rebalance(&before, v, &edit) {
                 self.set_vertex(v, &list);
                 changed += 1;
             }
@@ -1341,15 +1413,25 @@ impl Weights {
     }
 }
 
-/// The vertex's list with `bone` at `target` and the other unlocked bones rescaled.
-fn rebalance(
-    weights: &Weights,
-    v: usize,
+/// One vertex's edit: the bone, its target weight, the locked bones, `K`, and where
+/// freed weight goes when the vertex has no other unlocked bone.
+struct Edit<'a> {
     bone: u16,
     target: f32,
-    locked: &[u16],
+    locked: &'a [u16],
     k: usize,
-) -> Option<Vec<(u16, f32)>> {
+    fill: Vec<(u16, f32)>,
+}
+
+/// The vertex's list with `bone` at `target` and the other unlocked bones rescaled.
+fn rebalance(weights: &Weights, v: usize, edit: &Edit<'_>) -> Option<Vec<(u16, f32)>> {
+    let Edit {
+        bone,
+        target,
+        locked,
+        k,
+        ref fill,
+    } = *edit;
     let mut list: Vec<(u16, f32)> = weights.influences(v).collect();
     let is_locked = |b: u16| b != bone && locked.contains(&b);
     let locked_sum: f32 = list.iter().filter(|e| is_locked(e.0)).map(|e| e.1).sum();
@@ -1371,14 +1453,28 @@ fn rebalance(
         }
         list.push((bone, 0.0));
     }
-    let others_sum: f32 = list
+    let mut others_sum: f32 = list
         .iter()
         .filter(|e| e.0 != bone && !is_locked(e.0))
         .map(|e| e.1)
         .sum();
     let rest = room - t;
-    if others_sum <= 0.0 {
-        t = room;
+    if others_sum <= 0.0 && rest > 0.0 {
+        // Nothing to rescale: hand the rest to the neighbours' bones, if any.
+        let slots = k.saturating_sub(list.len());
+        let chosen: Vec<(u16, f32)> = fill
+            .iter()
+            .filter(|e| !list.iter().any(|l| l.0 == e.0))
+            .take(slots)
+            .copied()
+            .collect();
+        let share: f32 = chosen.iter().map(|e| e.1).sum();
+        if share > 0.0 {
+            list.extend(chosen);
+            others_sum = share;
+        } else {
+            t = room;
+        }
     }
     for e in &mut list {
         if e.0 == bone {
