@@ -44,6 +44,7 @@
 
 pub mod animation;
 pub mod distance;
+pub mod document;
 pub mod limits;
 pub mod mask;
 pub mod skeleton;

@@ -16,6 +16,12 @@ pub const MAX_IMAGE_PIXELS: u64 = 8192 * 8192;
 /// Largest number of bones in a skeleton (bone indices are `u16` in the weights).
 pub const MAX_BONES: usize = 1024;
 
+/// Largest number of vertices in one layer's mesh.
+pub const MAX_VERTICES: usize = 1_000_000;
+
+/// Largest rig document accepted, in bytes of JSON text (256 MiB).
+pub const MAX_DOCUMENT_BYTES: u64 = 256 << 20;
+
 /// Which documented limit was exceeded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[non_exhaustive]
@@ -26,6 +32,10 @@ pub enum Limit {
     ImagePixels,
     /// [`MAX_BONES`]: the number of bones in a skeleton.
     Bones,
+    /// [`MAX_VERTICES`]: the number of vertices in a mesh.
+    Vertices,
+    /// [`MAX_DOCUMENT_BYTES`]: the size of a rig document.
+    DocumentBytes,
 }
 
 impl Limit {
@@ -36,6 +46,8 @@ impl Limit {
             Limit::ImageSide => "image side",
             Limit::ImagePixels => "image pixels",
             Limit::Bones => "bones",
+            Limit::Vertices => "vertices",
+            Limit::DocumentBytes => "document bytes",
         }
     }
 }

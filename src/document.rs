@@ -1,0 +1,609 @@
+//! Stage: the rig document — everything a rig is, as one versioned JSON file.
+//!
+//! A [`RigDocument`] holds the images (embedded PNG, base64, or referenced by name), the
+//! skeleton (the skeleton JSON of [`crate::skeleton`]), the layers with their meshes and
+//! weights, the animation clips, the skinning mode and the options used. `docs/FORMAT.md`
+//! documents every field and `docs/rig.schema.json` is its JSON Schema.
+//!
+//! Saving is deterministic: [`RigDocument::to_json`] of a loaded document gives back the
+//! same bytes (save, load, save is byte-identical), because every map is ordered and every
+//! number is written in the shortest form that reads back to the same `f32`.
+//!
+//! Loading ([`RigDocument::from_json`]) validates everything — version, names, index ranges,
+//! array lengths, finite numbers, weight sums, clip keys — and reports the first problem
+//! with its JSON path (`layers[0].mesh.triangles[7]: ...`). A bad document never yields a
+//! half-built rig.
+//!
+//! ```
+//! use sprite_rig::document::RigDocument;
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let json = r#"{"format": "sprite-rig", "version": 1, "width": 4, "height": 4,
+//!   "skeleton": {"bones": [{"name": "root", "head": [0, 0], "tail": [4, 0]}]},
+//!   "layers": [{"name": "body", "mesh": {"vertices": [0, 0, 4, 0, 0, 4], "uvs": [0, 0, 1, 0, 0, 1],
+//!     "triangles": [0, 2, 1]}, "weights": {"influences": 1, "bones": [0, 0, 0], "values": [1, 1, 1]}}]}"#;
+//! let doc = RigDocument::from_json(json)?;
+//! assert_eq!(doc.layers[0].mesh.vertex_count(), 3);
+//! let saved = doc.to_json()?;
+//! assert_eq!(RigDocument::from_json(&saved)?.to_json()?, saved);
+//! # Ok(())
+//! # }
+//! ```
+
+use crate::animation::Clip;
+use crate::limits::{Limit, LimitError, MAX_DOCUMENT_BYTES, MAX_VERTICES};
+use crate::mask::{PixelRect, RgbaImage};
+use crate::skeleton::{Bone, Skeleton};
+use crate::skin::SkinMode;
+use base64::Engine as _;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashSet};
+use std::fmt;
+
+/// The value of the document's `format` field.
+pub const FORMAT: &str = "sprite-rig";
+/// The document version this build reads and writes.
+pub const VERSION: u32 = 1;
+
+/// Why a document could not be loaded or saved. Nothing was built.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum DocumentError {
+    /// The text is not JSON of the document's shape; `path` is where it went wrong.
+    Json {
+        /// JSON path of the problem (`.` for the top level).
+        path: String,
+        /// What serde said, with line and column.
+        message: String,
+    },
+    /// A value is wrong; `path` names it.
+    Invalid {
+        /// JSON path of the problem.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A documented limit was exceeded.
+    Limit(LimitError),
+}
+
+impl fmt::Display for DocumentError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DocumentError::Json { path, message } => {
+                write!(f, "malformed rig document at {path}: {message}")
+            }
+            DocumentError::Invalid { path, message } => {
+                write!(f, "invalid rig document at {path}: {message}")
+            }
+            DocumentError::Limit(e) => write!(f, "rig document too large: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for DocumentError {}
+
+fn invalid(path: impl Into<String>, message: impl Into<String>) -> DocumentError {
+    DocumentError::Invalid {
+        path: path.into(),
+        message: message.into(),
+    }
+}
+
+/// An image the layers draw from.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+pub struct ImageEntry {
+    /// Unique name that layers refer to.
+    pub name: String,
+    /// The PNG file, base64 (standard alphabet, padded). Absent when the image is only
+    /// referenced by name (`uri`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub png: Option<String>,
+    /// Where the image lives when not embedded (a file name or URL, resolved by the loader).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uri: Option<String>,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+impl ImageEntry {
+    /// Embeds PNG bytes, reading the size from them.
+    ///
+    /// # Errors
+    /// [`DocumentError::Invalid`] when the bytes are not a readable PNG.
+    pub fn embed(name: impl Into<String>, png: &[u8]) -> Result<Self, DocumentError> {
+        let name = name.into();
+        let image = RgbaImage::from_png(png)
+            .map_err(|e| invalid(format!("images[{name}]"), e.to_string()))?;
+        Ok(Self {
+            name,
+            png: Some(base64::engine::general_purpose::STANDARD.encode(png)),
+            uri: None,
+            width: image.width(),
+            height: image.height(),
+        })
+    }
+
+    /// The embedded PNG bytes, if any.
+    ///
+    /// # Errors
+    /// [`DocumentError::Invalid`] when `png` is not valid base64.
+    pub fn png_bytes(&self) -> Result<Option<Vec<u8>>, DocumentError> {
+        self.png
+            .as_deref()
+            .map(|b64| {
+                base64::engine::general_purpose::STANDARD
+                    .decode(b64)
+                    .map_err(|e| invalid("png", format!("not base64: {e}")))
+            })
+            .transpose()
+    }
+}
+
+/// A boundary loop of a layer's mesh.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+pub struct MeshLoop {
+    /// Index of the island (connected part) the loop bounds.
+    pub island: u32,
+    /// `true` for a hole, `false` for an island's outer boundary.
+    pub hole: bool,
+    /// Vertex indices in order around the loop.
+    pub vertices: Vec<u32>,
+}
+
+/// A layer's triangle mesh, flat arrays as the JS API and exporters use them.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+pub struct MeshData {
+    /// `[x0, y0, x1, y1, ...]` in image pixels (x right, y down, origin top-left).
+    pub vertices: Vec<f32>,
+    /// `[u0, v0, ...]` texture coordinates in 0..1 of the layer's image.
+    pub uvs: Vec<f32>,
+    /// Vertex indices, three per triangle, counter-clockwise on screen.
+    pub triangles: Vec<u32>,
+    /// Boundary loops, each island's outer loop first, then its holes.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub loops: Vec<MeshLoop>,
+}
+
+impl MeshData {
+    /// Number of vertices.
+    #[must_use]
+    pub fn vertex_count(&self) -> usize {
+        self.vertices.len() / 2
+    }
+}
+
+/// A layer's bone weights: `influences` (K) entries per vertex in `bones` and `values`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+pub struct WeightData {
+    /// Entries per vertex, 1..=8.
+    pub influences: u32,
+    /// Bone indices into the skeleton's `bones`; unused entries are 0 with value 0.
+    pub bones: Vec<u16>,
+    /// Weights, each vertex's summing to 1.
+    pub values: Vec<f32>,
+}
+
+/// One drawable part of the rig.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+pub struct Layer {
+    /// Unique name (draw-order keys refer to it).
+    pub name: String,
+    /// Name of the image in `images` it draws from; absent for a layer with no image yet.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub image: Option<String>,
+    /// The part of the image the layer uses; absent for the whole image.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub region: Option<PixelRect>,
+    /// Back-to-front position: lower draws first. Default 0; ties keep list order.
+    #[serde(default)]
+    pub draw_order: i32,
+    /// Whether the layer is drawn. Default `true`.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub visible: bool,
+    /// Names of the bones allowed to influence this layer; absent for every bone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bones: Option<Vec<String>>,
+    /// The mesh.
+    pub mesh: MeshData,
+    /// The weights; absent before they are computed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weights: Option<WeightData>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+/// The whole rig as a document.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+pub struct RigDocument {
+    /// Always `"sprite-rig"`.
+    pub format: String,
+    /// Document version; this build reads version 1.
+    pub version: u32,
+    /// Canvas width in image pixels.
+    pub width: u32,
+    /// Canvas height in image pixels.
+    pub height: u32,
+    /// The images layers draw from.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub images: Vec<ImageEntry>,
+    /// The skeleton, as skeleton JSON (`{"bones": [...]}`).
+    #[serde(with = "skeleton_json")]
+    pub skeleton: Skeleton,
+    /// The layers.
+    #[serde(default)]
+    pub layers: Vec<Layer>,
+    /// Animation clips.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub clips: Vec<Clip>,
+    /// How vertices follow bones. Default `"linear"`.
+    #[serde(default)]
+    pub skinning: SkinMode,
+    /// The options the rig was built with (meshing, weights), as given; kept for rebuilding.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub options: BTreeMap<String, serde_json::Value>,
+}
+
+mod skeleton_json {
+    use super::{Bone, Skeleton};
+    use serde::{de::Error as _, Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Serialize)]
+    struct Out<'a> {
+        bones: &'a [Bone],
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct In {
+        bones: Vec<Bone>,
+    }
+
+    pub fn serialize<S: Serializer>(skeleton: &Skeleton, s: S) -> Result<S::Ok, S::Error> {
+        Out {
+            bones: skeleton.bones(),
+        }
+        .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Skeleton, D::Error> {
+        let parsed = In::deserialize(d)?;
+        Skeleton::new(parsed.bones).map_err(D::Error::custom)
+    }
+}
+
+impl RigDocument {
+    /// An empty document for a `width x height` canvas.
+    ///
+    /// # Errors
+    /// [`DocumentError::Invalid`] if the empty skeleton is refused (it never is).
+    pub fn new(width: u32, height: u32) -> Result<Self, DocumentError> {
+        Ok(Self {
+            format: FORMAT.to_owned(),
+            version: VERSION,
+            width,
+            height,
+            images: Vec::new(),
+            skeleton: Skeleton::new(Vec::new()).map_err(|e| invalid("skeleton", e.to_string()))?,
+            layers: Vec::new(),
+            clips: Vec::new(),
+            skinning: SkinMode::Linear,
+            options: BTreeMap::new(),
+        })
+    }
+
+    /// Parses and validates a document.
+    ///
+    /// # Errors
+    /// [`DocumentError::Limit`] for text over [`MAX_DOCUMENT_BYTES`],
+    /// [`DocumentError::Json`] for malformed JSON (with the path where it failed), or the
+    /// first problem [`RigDocument::validate`] finds.
+    pub fn from_json(json: &str) -> Result<Self, DocumentError> {
+        if json.len() as u64 > MAX_DOCUMENT_BYTES {
+            return Err(DocumentError::Limit(LimitError {
+                limit: Limit::DocumentBytes,
+                value: json.len() as u64,
+                max: MAX_DOCUMENT_BYTES,
+            }));
+        }
+        let mut de = serde_json::Deserializer::from_str(json);
+        let doc: RigDocument = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let path = e.path().to_string();
+            DocumentError::Json {
+                path,
+                message: e.into_inner().to_string(),
+            }
+        })?;
+        de.end().map_err(|e| DocumentError::Json {
+            path: ".".into(),
+            message: e.to_string(),
+        })?;
+        doc.validate()?;
+        Ok(doc)
+    }
+
+    /// Writes the document as compact JSON; byte-identical for equal documents.
+    ///
+    /// # Errors
+    /// [`DocumentError::Invalid`] if the document does not validate (nothing is written
+    /// for a document that could not be read back).
+    pub fn to_json(&self) -> Result<String, DocumentError> {
+        self.validate()?;
+        serde_json::to_string(self).map_err(|e| invalid(".", e.to_string()))
+    }
+
+    /// Checks everything a loaded document must satisfy; see `docs/FORMAT.md`.
+    ///
+    /// # Errors
+    /// The first problem found, with its JSON path.
+    pub fn validate(&self) -> Result<(), DocumentError> {
+        if self.format != FORMAT {
+            return Err(invalid(
+                "format",
+                format!("expected \"{FORMAT}\", got \"{}\"", self.format),
+            ));
+        }
+        if self.version != VERSION {
+            return Err(invalid(
+                "version",
+                format!(
+                    "this build reads version {VERSION}, the document is version {}",
+                    self.version
+                ),
+            ));
+        }
+        if self.width == 0 || self.height == 0 {
+            return Err(invalid(
+                "width",
+                format!("canvas {}x{} is empty", self.width, self.height),
+            ));
+        }
+        crate::limits::check_image_size(self.width, self.height).map_err(DocumentError::Limit)?;
+        let mut image_names = HashSet::new();
+        for (i, image) in self.images.iter().enumerate() {
+            self.validate_image(i, image)?;
+            if !image_names.insert(image.name.as_str()) {
+                return Err(invalid(
+                    format!("images[{i}].name"),
+                    format!("duplicate image name \"{}\"", image.name),
+                ));
+            }
+        }
+        let mut layer_names = HashSet::new();
+        for (i, layer) in self.layers.iter().enumerate() {
+            self.validate_layer(i, layer, &image_names)?;
+            if !layer_names.insert(layer.name.as_str()) {
+                return Err(invalid(
+                    format!("layers[{i}].name"),
+                    format!("duplicate layer name \"{}\"", layer.name),
+                ));
+            }
+        }
+        let mut clip_names = HashSet::new();
+        for (i, clip) in self.clips.iter().enumerate() {
+            clip.validate()
+                .map_err(|e| invalid(format!("clips[{i}]"), e.to_string()))?;
+            if !clip_names.insert(clip.name.as_str()) {
+                return Err(invalid(
+                    format!("clips[{i}].name"),
+                    format!("duplicate clip name \"{}\"", clip.name),
+                ));
+            }
+            if let Some(bone) = clip
+                .bones
+                .keys()
+                .find(|b| self.skeleton.index_of(b).is_none())
+            {
+                return Err(invalid(
+                    format!("clips[{i}].bones.{bone}"),
+                    "no bone has this name",
+                ));
+            }
+            for (k, key) in clip.draw_order.iter().enumerate() {
+                if let Some(name) = key.order.iter().find(|n| !layer_names.contains(n.as_str())) {
+                    return Err(invalid(
+                        format!("clips[{i}].drawOrder[{k}]"),
+                        format!("no layer is named \"{name}\""),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_image(&self, i: usize, image: &ImageEntry) -> Result<(), DocumentError> {
+        let path = |field: &str| format!("images[{i}].{field}");
+        if image.name.is_empty() {
+            return Err(invalid(path("name"), "image name is empty"));
+        }
+        if image.png.is_none() && image.uri.is_none() {
+            return Err(invalid(
+                path("png"),
+                "image has neither embedded png nor uri",
+            ));
+        }
+        crate::limits::check_image_size(image.width, image.height).map_err(DocumentError::Limit)?;
+        if let Some(bytes) = image.png_bytes().map_err(|e| match e {
+            DocumentError::Invalid { message, .. } => invalid(path("png"), message),
+            other => other,
+        })? {
+            let decoded =
+                RgbaImage::from_png(&bytes).map_err(|e| invalid(path("png"), e.to_string()))?;
+            if (decoded.width(), decoded.height()) != (image.width, image.height) {
+                return Err(invalid(
+                    path("width"),
+                    format!(
+                        "says {}x{} but the PNG is {}x{}",
+                        image.width,
+                        image.height,
+                        decoded.width(),
+                        decoded.height()
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_layer(
+        &self,
+        i: usize,
+        layer: &Layer,
+        images: &HashSet<&str>,
+    ) -> Result<(), DocumentError> {
+        let path = |field: &str| format!("layers[{i}].{field}");
+        if layer.name.is_empty() {
+            return Err(invalid(path("name"), "layer name is empty"));
+        }
+        if let Some(image) = &layer.image {
+            if !images.contains(image.as_str()) {
+                return Err(invalid(
+                    path("image"),
+                    format!("no image is named \"{image}\""),
+                ));
+            }
+        }
+        if let Some(region) = layer.region {
+            if region.width == 0 || region.height == 0 {
+                return Err(invalid(path("region"), "region is empty"));
+            }
+        }
+        if let Some(bones) = &layer.bones {
+            for (b, name) in bones.iter().enumerate() {
+                if self.skeleton.index_of(name).is_none() {
+                    return Err(invalid(
+                        format!("layers[{i}].bones[{b}]"),
+                        format!("no bone is named \"{name}\""),
+                    ));
+                }
+            }
+        }
+        let mesh = &layer.mesh;
+        let mpath = |field: &str| format!("layers[{i}].mesh.{field}");
+        if !mesh.vertices.len().is_multiple_of(2) {
+            return Err(invalid(
+                mpath("vertices"),
+                format!("{} numbers is not 2 per vertex", mesh.vertices.len()),
+            ));
+        }
+        let n = mesh.vertex_count();
+        if n > MAX_VERTICES {
+            return Err(DocumentError::Limit(LimitError {
+                limit: Limit::Vertices,
+                value: n as u64,
+                max: MAX_VERTICES as u64,
+            }));
+        }
+        if let Some(k) = mesh.vertices.iter().position(|v| !v.is_finite()) {
+            return Err(invalid(
+                format!("layers[{i}].mesh.vertices[{k}]"),
+                "not a finite number",
+            ));
+        }
+        if mesh.uvs.len() != mesh.vertices.len() {
+            return Err(invalid(
+                mpath("uvs"),
+                format!(
+                    "{} numbers for {n} vertices (expected {})",
+                    mesh.uvs.len(),
+                    2 * n
+                ),
+            ));
+        }
+        if let Some(k) = mesh.uvs.iter().position(|v| !v.is_finite()) {
+            return Err(invalid(
+                format!("layers[{i}].mesh.uvs[{k}]"),
+                "not a finite number",
+            ));
+        }
+        if !mesh.triangles.len().is_multiple_of(3) {
+            return Err(invalid(
+                mpath("triangles"),
+                format!("{} indices is not 3 per triangle", mesh.triangles.len()),
+            ));
+        }
+        if let Some(k) = mesh.triangles.iter().position(|&t| t as usize >= n) {
+            return Err(invalid(
+                format!("layers[{i}].mesh.triangles[{k}]"),
+                format!(
+                    "index {} is out of range ({n} vertices)",
+                    mesh.triangles.get(k).copied().unwrap_or(0)
+                ),
+            ));
+        }
+        for (l, lp) in mesh.loops.iter().enumerate() {
+            if let Some(k) = lp.vertices.iter().position(|&v| v as usize >= n) {
+                return Err(invalid(
+                    format!("layers[{i}].mesh.loops[{l}].vertices[{k}]"),
+                    format!("index out of range ({n} vertices)"),
+                ));
+            }
+        }
+        if let Some(w) = &layer.weights {
+            self.validate_weights(i, w, n)?;
+        }
+        Ok(())
+    }
+
+    fn validate_weights(&self, i: usize, w: &WeightData, n: usize) -> Result<(), DocumentError> {
+        let wpath = |field: &str| format!("layers[{i}].weights.{field}");
+        let k = w.influences as usize;
+        if !(1..=crate::skin::MAX_INFLUENCES).contains(&k) {
+            return Err(invalid(
+                wpath("influences"),
+                format!("must be 1 to 8, got {k}"),
+            ));
+        }
+        for (field, len) in [("bones", w.bones.len()), ("values", w.values.len())] {
+            if len != n * k {
+                return Err(invalid(
+                    wpath(field),
+                    format!(
+                        "{len} entries for {n} vertices with {k} influences (expected {})",
+                        n * k
+                    ),
+                ));
+            }
+        }
+        let bone_count = self.skeleton.len();
+        if let Some(j) = w
+            .bones
+            .iter()
+            .position(|&b| usize::from(b) >= bone_count.max(1))
+        {
+            return Err(invalid(
+                format!("layers[{i}].weights.bones[{j}]"),
+                format!("bone index out of range ({bone_count} bones)"),
+            ));
+        }
+        if let Some(j) = w.values.iter().position(|v| !v.is_finite() || *v < 0.0) {
+            return Err(invalid(
+                format!("layers[{i}].weights.values[{j}]"),
+                "weight is negative or not finite",
+            ));
+        }
+        for (v, values) in w.values.chunks_exact(k).enumerate() {
+            let sum: f32 = values.iter().sum();
+            if (sum - 1.0).abs() > 1e-3 {
+                return Err(invalid(
+                    format!("layers[{i}].weights.values[{}]", v * k),
+                    format!("weights of vertex {v} sum to {sum}, not 1"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
