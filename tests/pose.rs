@@ -201,3 +201,23 @@ both_targets! {
         assert_eq!(pose, before);
     }
 }
+
+both_targets! {
+    fn a_named_pose_resolves_against_a_skeleton() {
+        let skeleton = sprite_rig::Skeleton::from_json(
+            r#"{"bones": [{"name": "neck", "parent": "body", "head": [75, 118], "tail": [58, 45]}, {"name": "body", "head": [85, 140], "tail": [195, 140]}]}"#,
+        )
+        .unwrap();
+        let rest = RestSkeleton::from_skeleton(&skeleton).unwrap();
+        assert_eq!(rest.bones()[0].parent, Some(1));
+        let pose = Pose::from_json(r#"{"bones": {"neck": {"rotate": -10}}}"#).unwrap();
+        let transforms = pose.transforms_for(&skeleton).unwrap();
+        assert_eq!(transforms, vec![BoneTransform::rotation(-10.0), BoneTransform::IDENTITY]);
+        let m = rest.skin_transforms(&transforms).unwrap();
+        // The neck turns about its head; the body stays.
+        assert!(close(m[0].transform_point2(Vec2::new(75.0, 118.0)), Vec2::new(75.0, 118.0), 1e-3));
+        assert!(m[1].abs_diff_eq(Affine2::IDENTITY, 1e-5));
+        let err = Pose::from_json(r#"{"bones": {"tail": {"rotate": 1}}}"#).unwrap().transforms_for(&skeleton).unwrap_err();
+        assert_eq!(err.to_string(), "pose names bone \"tail\", which the skeleton does not have");
+    }
+}

@@ -14,6 +14,7 @@
 //! bone's rest frame relative to its parent's. A bone's skinning transform is its world pose
 //! times the inverse of its world rest frame ([`RestSkeleton::skin_transforms`]).
 
+use crate::skeleton::Skeleton;
 use glam::{Affine2, Vec2};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -95,6 +96,24 @@ impl Pose {
         Ok(pose)
     }
 
+    /// One transform per bone of `skeleton`, in its bone order; bones the pose does not
+    /// name are at rest.
+    ///
+    /// # Errors
+    /// [`PoseError::UnknownBone`] for a name the skeleton lacks, [`PoseError::NonFinite`].
+    pub fn transforms_for(&self, skeleton: &Skeleton) -> Result<Vec<BoneTransform>, PoseError> {
+        self.validate()?;
+        let mut out = vec![BoneTransform::IDENTITY; skeleton.len()];
+        for (name, t) in &self.bones {
+            let slot = skeleton
+                .index_of(name)
+                .and_then(|i| out.get_mut(i))
+                .ok_or_else(|| PoseError::UnknownBone(name.clone()))?;
+            *slot = *t;
+        }
+        Ok(out)
+    }
+
     /// Checks every number is finite.
     ///
     /// # Errors
@@ -115,6 +134,8 @@ pub enum PoseError {
     Json(String),
     /// A bone's transform has a NaN or infinite number.
     NonFinite(String),
+    /// The pose names a bone the skeleton does not have.
+    UnknownBone(String),
     /// A bone's parent index is out of range.
     ParentOutOfRange {
         /// Bone index.
@@ -142,6 +163,10 @@ impl fmt::Display for PoseError {
             PoseError::NonFinite(name) => {
                 write!(f, "pose of bone \"{name}\" has a number that is not finite")
             }
+            PoseError::UnknownBone(name) => write!(
+                f,
+                "pose names bone \"{name}\", which the skeleton does not have"
+            ),
             PoseError::ParentOutOfRange { bone, parent } => {
                 write!(f, "bone {bone} has parent {parent}, which does not exist")
             }
@@ -219,6 +244,25 @@ impl RestSkeleton {
             inverse_world_rest,
             local_rest,
         })
+    }
+
+    /// The rest skeleton of a validated [`Skeleton`], bone for bone.
+    ///
+    /// # Errors
+    /// Never for a skeleton that [`Skeleton::new`] accepted; the checks of
+    /// [`RestSkeleton::new`] otherwise.
+    pub fn from_skeleton(skeleton: &Skeleton) -> Result<Self, PoseError> {
+        let bones = skeleton
+            .bones()
+            .iter()
+            .enumerate()
+            .map(|(i, b)| RestBone {
+                parent: skeleton.parent_of(i),
+                head: b.head,
+                tail: b.tail,
+            })
+            .collect();
+        Self::new(bones)
     }
 
     /// The bones, by index.
