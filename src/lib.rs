@@ -14,6 +14,8 @@
 //! | --- | --- | --- |
 //! | image and alpha mask | [`mask`] | done |
 //! | limits shared by every stage | [`limits`] | done |
+//! | outline: islands, holes, tracing, simplification | [`outline`] | done |
+//! | triangle mesh and quality report | [`mesh`] | done |
 //!
 //! See `ARCHITECTURE.md` for the stages still to come and which file owns each.
 //!
@@ -41,12 +43,15 @@
 
 pub mod limits;
 pub mod mask;
+pub mod mesh;
+pub mod outline;
 
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;
 
 pub use limits::{Limit, LimitError};
 pub use mask::{Mask, MaskError, PixelRect, RgbaImage, DEFAULT_THRESHOLD};
+pub use mesh::{build_mesh, Mesh, MeshError, MeshOptions, MeshQuality};
 
 /// Declares test functions that run natively under `#[test]` and on `wasm32` under
 /// `#[wasm_bindgen_test]` (in node), so one body is checked on both targets.

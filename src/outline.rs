@@ -1,0 +1,1154 @@
+//! Stage 2a: the outline of a mask — islands, holes, sub-pixel tracing and simplification.
+//!
+//! Everything here is hand-written (no contour or polygon crate): [`trace`] finds the
+//! mask's connected regions and traces each boundary with marching squares, and
+//! [`simplify`] reduces the traced rings to few vertices without giving up what the
+//! mesh stage guarantees.
+//!
+//! ## Coordinates
+//!
+//! Image pixels: x to the right, y down, origin at the top-left corner of the image. Pixel
+//! `(x, y)` covers `[x, x+1) x [y, y+1)` and its centre is `(x + 0.5, y + 0.5)`. Every
+//! outline point lies inside the closed image rectangle `[0, width] x [0, height]`.
+//!
+//! ## Regions and the corner rule
+//!
+//! An *island* is a connected set of opaque pixels, a *hole* a connected set of
+//! transparent pixels that does not reach the image border (the area outside the image
+//! counts as transparent). Pixels that touch only at a corner follow one fixed rule:
+//! **opaque pixels are 8-connected, transparent pixels 4-connected.** Two opaque pixels
+//! that share only a corner belong to the same island (a one-pixel diagonal stroke, such
+//! as an anti-aliased sword, stays one piece), and the two transparent pixels at that
+//! corner are separated there. A transparent gap that is 4-connected (one pixel wide, in
+//! any straight or stair-step direction) always stays open. This pairing is the standard
+//! one for which every island has exactly one outer boundary and every hole exactly one
+//! boundary, so the number of boundary loops of a mask is `islands + holes`.
+//!
+//! ## Tracing
+//!
+//! Marching squares runs on the grid of pixel centres. On a grid edge between an opaque
+//! centre (alpha `a`) and a transparent one (alpha `b`) the contour crosses at the
+//! linear interpolation of the alpha values at level `threshold - 0.5`, clamped to
+//! between 0.2 and 0.8 of the way, so the traced contour passes strictly between every
+//! opaque and every transparent pixel centre (at least 0.14 px from each). Where an
+//! opaque pixel meets the image border the crossing is on the border itself. Saddle cells
+//! follow the corner rule. Rings are oriented with the opaque side on the left *as seen
+//! on screen* (y down): outer rings run counter-clockwise on screen, hole rings
+//! clockwise.
+//!
+//! ## Simplification and its guarantees
+//!
+//! [`simplify`] is a Douglas–Peucker variant on each closed ring. A shortcut (chord)
+//! that replaces a run of traced points is accepted only if all of these hold, and is
+//! otherwise split at its farthest point:
+//!
+//! 1. **tolerance**: every traced point of the run is within `tolerance` of the chord
+//!    (this bounds the distance both ways between simplified and traced outline);
+//! 2. **no pixel centre changes side**: no pixel centre lies in the region swept between
+//!    the chord and the run (odd crossing parity of the closed curve run + chord,
+//!    counted row by row), and none lies within 0.05 px of the chord. Because the traced
+//!    contour separates opaque and transparent centres, the simplified one still does:
+//!    every opaque centre stays inside, every transparent centre outside;
+//! 3. **no crossings**: the chord does not touch any current segment of any ring (its
+//!    own ring included) and keeps 0.2 px clearance from those not sharing its endpoints.
+//!
+//! Splitting always ends at single traced segments, which are valid by construction, so
+//! simplification never fails. Conditions 2 and 3 together keep every ring simple, keep
+//! rings disjoint and keep their nesting: a ring swept over by a chord would carry a pixel
+//! centre with it, which condition 2 forbids. Hence the simplified outline has exactly the
+//! traced loops, a one-pixel gap between two parts stays open, and nothing is welded.
+//! A final pass removes vertices closer than `min_vertex_spacing` to a neighbour where the
+//! same three conditions allow it.
+//!
+//! ```
+//! use sprite_rig::outline::{simplify, trace, RingKind, SimplifyOptions};
+//! use sprite_rig::Mask;
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! // A 12x12 opaque square with a 4x4 hole, on an 16x16 transparent image.
+//! let mut alpha = vec![0u8; 16 * 16];
+//! for y in 2..14 {
+//!     for x in 2..14 {
+//!         if !(6..10).contains(&x) || !(6..10).contains(&y) {
+//!             alpha[y * 16 + x] = 255;
+//!         }
+//!     }
+//! }
+//! let mask = Mask::from_alpha(16, 16, alpha, 128)?;
+//! let outline = trace(&mask, mask.threshold());
+//! assert_eq!(outline.regions().len(), 2);
+//! assert_eq!(outline.rings()[0].kind, RingKind::Outer);
+//! assert_eq!(outline.rings()[1].kind, RingKind::Hole);
+//!
+//! let simple = simplify(&outline, &SimplifyOptions::default());
+//! // Marching squares cuts each square corner once: 8 vertices per ring.
+//! assert_eq!(simple.ring_points(0).len(), 8);
+//! assert!(simple.max_distance() <= 1.0);
+//! # Ok(())
+//! # }
+//! ```
+
+use crate::mask::{Mask, PixelRect};
+use glam::DVec2;
+use std::collections::HashMap;
+
+/// Crossings are kept at least this fraction of a grid edge away from each pixel centre
+/// (0.2 keeps sub-pixel detail and avoids needle-thin features that refinement would
+/// fill with tiny triangles).
+const CROSSING_MARGIN: f64 = 0.2;
+/// A chord must stay at least this far (px) from every pixel centre.
+const CENTRE_CLEARANCE: f64 = 0.05;
+/// A chord must stay at least this far (px) from the segments it does not share an end with.
+const RING_CLEARANCE: f64 = 0.2;
+/// Cell size (px) of the spatial grid that finds segments near a chord.
+const GRID_CELL: f64 = 4.0;
+
+/// Whether a region is opaque (an island) or transparent (a hole).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RegionKind {
+    /// A connected set of opaque pixels (8-connected).
+    Island,
+    /// A connected set of transparent pixels (4-connected) not touching the image border.
+    Hole,
+}
+
+/// Which side of a ring the opaque pixels are on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RingKind {
+    /// The outer boundary of an island: counter-clockwise on screen (y down).
+    Outer,
+    /// The boundary of a hole: clockwise on screen.
+    Hole,
+}
+
+/// One connected region of the mask: an island or a hole.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Region {
+    /// Island or hole.
+    pub kind: RegionKind,
+    /// Number of pixels in the region (its own pixels, not those of regions inside it).
+    pub pixel_area: u64,
+    /// The smallest rectangle holding the region's pixels.
+    pub bbox: PixelRect,
+    /// The region this one lies in: the island around a hole, or the hole around an
+    /// island; `None` for islands on the image's background.
+    pub parent: Option<usize>,
+    /// Index of the region's boundary ring in [`Outline::rings`].
+    pub ring: usize,
+}
+
+/// A closed traced boundary, in image pixels; the last point joins the first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ring {
+    /// Outer boundary or hole boundary.
+    pub kind: RingKind,
+    /// Index of the region this ring bounds in [`Outline::regions`].
+    pub region: usize,
+    /// The traced points, opaque side on the left as seen on screen.
+    pub points: Vec<DVec2>,
+}
+
+/// The traced outline of a mask: its regions and one ring per region.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outline {
+    width: u32,
+    height: u32,
+    regions: Vec<Region>,
+    rings: Vec<Ring>,
+}
+
+impl Outline {
+    /// Width of the traced image in pixels.
+    #[must_use]
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height of the traced image in pixels.
+    #[must_use]
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Islands and holes, in raster order of their first pixel (islands and holes mixed).
+    #[must_use]
+    pub fn regions(&self) -> &[Region] {
+        &self.regions
+    }
+
+    /// One ring per region, in the same order as [`Outline::regions`].
+    #[must_use]
+    pub fn rings(&self) -> &[Ring] {
+        &self.rings
+    }
+
+    /// Number of boundary loops: islands plus holes.
+    #[must_use]
+    pub fn loop_count(&self) -> usize {
+        self.rings.len()
+    }
+
+    /// A copy without the given regions and everything nested inside them.
+    ///
+    /// Dropping an island removes its pixels from the outline; dropping a hole fills it
+    /// (islands inside the hole are then part of the filled area and lose their rings).
+    /// Returns the kept outline and, for each kept region, its index in `self`.
+    #[must_use]
+    pub fn without_regions(&self, dropped: &[usize]) -> (Outline, Vec<usize>) {
+        let n = self.regions.len();
+        let mut gone = vec![false; n];
+        for &d in dropped {
+            if let Some(g) = gone.get_mut(d) {
+                *g = true;
+            }
+        }
+        // Parents come before children in raster order of first pixels? Not always, so
+        // walk each region's ancestor chain instead.
+        let mut removed = vec![false; n];
+        for (i, slot) in removed.iter_mut().enumerate() {
+            let mut cur = Some(i);
+            let mut steps = 0;
+            while let Some(c) = cur {
+                if gone.get(c).copied().unwrap_or(false) {
+                    *slot = true;
+                    break;
+                }
+                cur = self.regions.get(c).and_then(|r| r.parent);
+                steps += 1;
+                if steps > n {
+                    break;
+                }
+            }
+        }
+        let kept: Vec<usize> = (0..n).filter(|&i| !removed[i]).collect();
+        let mut new_index = vec![usize::MAX; n];
+        for (new, &old) in kept.iter().enumerate() {
+            new_index[old] = new;
+        }
+        let mut regions = Vec::with_capacity(kept.len());
+        let mut rings = Vec::with_capacity(kept.len());
+        for (new, &old) in kept.iter().enumerate() {
+            let Some(region) = self.regions.get(old) else {
+                continue;
+            };
+            let Some(ring) = self.rings.get(region.ring) else {
+                continue;
+            };
+            regions.push(Region {
+                parent: region.parent.and_then(|p| new_index.get(p).copied()),
+                ring: new,
+                ..region.clone()
+            });
+            rings.push(Ring {
+                region: new,
+                ..ring.clone()
+            });
+        }
+        (
+            Outline {
+                width: self.width,
+                height: self.height,
+                regions,
+                rings,
+            },
+            kept,
+        )
+    }
+}
+
+/// Labels of the padded sample grid: one sample per pixel plus a transparent border.
+struct Grid {
+    /// Padded width and height (image size + 2).
+    sw: usize,
+    sh: usize,
+    opaque: Vec<bool>,
+    alpha: Vec<u8>,
+}
+
+impl Grid {
+    fn new(mask: &Mask, threshold: u8) -> Self {
+        let (w, h) = (mask.width() as usize, mask.height() as usize);
+        let (sw, sh) = (w + 2, h + 2);
+        let mut alpha = vec![0u8; sw * sh];
+        for (y, row) in mask.alpha().chunks_exact(w.max(1)).enumerate().take(h) {
+            let start = (y + 1) * sw + 1;
+            if let Some(dst) = alpha.get_mut(start..start + w) {
+                dst.copy_from_slice(row);
+            }
+        }
+        let opaque = alpha
+            .iter()
+            .map(|&a| a >= threshold && threshold > 0)
+            .collect();
+        Self {
+            sw,
+            sh,
+            opaque,
+            alpha,
+        }
+    }
+
+    fn is_opaque(&self, sx: usize, sy: usize) -> bool {
+        self.opaque.get(sy * self.sw + sx).copied().unwrap_or(false)
+    }
+
+    fn alpha(&self, sx: usize, sy: usize) -> f64 {
+        f64::from(self.alpha.get(sy * self.sw + sx).copied().unwrap_or(0))
+    }
+
+    fn is_padding(&self, sx: usize, sy: usize) -> bool {
+        sx == 0 || sy == 0 || sx + 1 == self.sw || sy + 1 == self.sh
+    }
+
+    /// Connected-component labels: opaque 8-connected, transparent 4-connected.
+    /// Label 0 is the background (the transparent component of the padding).
+    fn label(&self) -> (Vec<u32>, Vec<ComponentInfo>) {
+        let n = self.sw * self.sh;
+        let mut labels = vec![u32::MAX; n];
+        // Per label: opaque?, pixel area (image pixels only), bbox [x0, y0, x1, y1] in pixels.
+        let mut info: Vec<ComponentInfo> = Vec::new();
+        let mut stack: Vec<usize> = Vec::new();
+        for start in 0..n {
+            if labels[start] != u32::MAX {
+                continue;
+            }
+            let label = info.len() as u32;
+            let opaque = self.opaque[start];
+            let mut area = 0u64;
+            let mut bbox = [usize::MAX, usize::MAX, 0, 0];
+            labels[start] = label;
+            stack.push(start);
+            while let Some(p) = stack.pop() {
+                let (sx, sy) = (p % self.sw, p / self.sw);
+                if !self.is_padding(sx, sy) {
+                    area += 1;
+                    bbox[0] = bbox[0].min(sx - 1);
+                    bbox[1] = bbox[1].min(sy - 1);
+                    bbox[2] = bbox[2].max(sx - 1);
+                    bbox[3] = bbox[3].max(sy - 1);
+                }
+                for (dx, dy) in NEIGHBOURS_8 {
+                    if !opaque && dx != 0 && dy != 0 {
+                        continue;
+                    }
+                    let nx = sx as isize + dx;
+                    let ny = sy as isize + dy;
+                    if nx < 0 || ny < 0 || nx >= self.sw as isize || ny >= self.sh as isize {
+                        continue;
+                    }
+                    let q = ny as usize * self.sw + nx as usize;
+                    if labels[q] == u32::MAX && self.opaque[q] == opaque {
+                        labels[q] = label;
+                        stack.push(q);
+                    }
+                }
+            }
+            info.push((opaque, area, bbox));
+        }
+        (labels, info)
+    }
+}
+
+/// Per component: opaque?, pixel area (image pixels only), bbox `[x0, y0, x1, y1]`.
+type ComponentInfo = (bool, u64, [usize; 4]);
+
+const NEIGHBOURS_8: [(isize, isize); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
+
+/// Key of a grid edge between two samples: horizontal edges from `(sx, sy)` to
+/// `(sx + 1, sy)` and vertical ones from `(sx, sy)` to `(sx, sy + 1)`.
+fn edge_key(horizontal: bool, sx: usize, sy: usize) -> u64 {
+    (u64::from(horizontal) << 63) | ((sy as u64) << 32) | sx as u64
+}
+
+/// Traces the outline of `mask` at `threshold` (a pixel is opaque when alpha >= threshold).
+///
+/// Returns every island and hole with its ring; no region is dropped here (see
+/// [`Outline::without_regions`]). A fully transparent mask gives an empty outline. A
+/// threshold of 0 is treated as "nothing is opaque".
+#[must_use]
+pub fn trace(mask: &Mask, threshold: u8) -> Outline {
+    let grid = Grid::new(mask, threshold);
+    let (labels, info) = grid.label();
+    let t = f64::from(threshold) - 0.5;
+
+    // Crossing point on a grid edge between an opaque and a transparent sample.
+    let crossing = |horizontal: bool, sx: usize, sy: usize| -> (DVec2, usize, usize) {
+        let (qx, qy) = if horizontal {
+            (sx + 1, sy)
+        } else {
+            (sx, sy + 1)
+        };
+        let (o, tr) = if grid.is_opaque(sx, sy) {
+            ((sx, sy), (qx, qy))
+        } else {
+            ((qx, qy), (sx, sy))
+        };
+        let s = if grid.is_padding(tr.0, tr.1) {
+            0.5
+        } else {
+            let a = grid.alpha(o.0, o.1);
+            let b = grid.alpha(tr.0, tr.1);
+            ((a - t) / (a - b)).clamp(CROSSING_MARGIN, 1.0 - CROSSING_MARGIN)
+        };
+        // Sample (sx, sy) has its centre at pixel coordinates (sx - 0.5, sy - 0.5).
+        let po = DVec2::new(o.0 as f64 - 0.5, o.1 as f64 - 0.5);
+        let pt = DVec2::new(tr.0 as f64 - 0.5, tr.1 as f64 - 0.5);
+        let pos = po + (pt - po) * s;
+        (
+            pos.clamp(
+                DVec2::ZERO,
+                DVec2::new(f64::from(mask.width()), f64::from(mask.height())),
+            ),
+            o.1 * grid.sw + o.0,
+            tr.1 * grid.sw + tr.0,
+        )
+    };
+
+    // next[edge] = the edge the contour goes to from this one, opaque side on the left.
+    let mut next: HashMap<u64, u64> = HashMap::new();
+    let mut order: Vec<u64> = Vec::new();
+    for cy in 0..grid.sh - 1 {
+        for cx in 0..grid.sw - 1 {
+            // Corners clockwise on screen: TL, TR, BR, BL.
+            let tl = grid.is_opaque(cx, cy);
+            let tr = grid.is_opaque(cx + 1, cy);
+            let br = grid.is_opaque(cx + 1, cy + 1);
+            let bl = grid.is_opaque(cx, cy + 1);
+            if tl == tr && tr == br && br == bl {
+                continue;
+            }
+            let c = [tl, tr, br, bl];
+            // Cell edges, each from corner k to corner k+1: top, right, bottom, left.
+            let edges = [
+                edge_key(true, cx, cy),
+                edge_key(false, cx + 1, cy),
+                edge_key(true, cx, cy + 1),
+                edge_key(false, cx, cy),
+            ];
+            let rising: Vec<usize> = (0..4).filter(|&k| !c[k] && c[(k + 1) % 4]).collect();
+            let falling: Vec<usize> = (0..4).filter(|&k| c[k] && !c[(k + 1) % 4]).collect();
+            match (rising.as_slice(), falling.as_slice()) {
+                ([r], [f]) => {
+                    next.insert(edges[*r], edges[*f]);
+                    order.push(edges[*r]);
+                }
+                ([r0, r1], [_, _]) => {
+                    // Saddle: opaque 8-connected, so the cut goes around each transparent
+                    // corner: a rising edge pairs with the falling edge just before it.
+                    for &r in [r0, r1] {
+                        let f = (r + 3) % 4;
+                        next.insert(edges[r], edges[f]);
+                        order.push(edges[r]);
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    // Follow the links into rings.
+    let mut seen: HashMap<u64, ()> = HashMap::with_capacity(next.len());
+    let mut rings: Vec<(Vec<DVec2>, usize, usize)> = Vec::new();
+    for &start in &order {
+        if seen.contains_key(&start) {
+            continue;
+        }
+        let mut points = Vec::new();
+        let mut cur = start;
+        let mut sides = (0, 0);
+        loop {
+            if seen.insert(cur, ()).is_some() {
+                break;
+            }
+            let horizontal = cur >> 63 == 1;
+            let sy = ((cur >> 32) & 0x7fff_ffff) as usize;
+            let sx = (cur & 0xffff_ffff) as usize;
+            let (p, o, tr) = crossing(horizontal, sx, sy);
+            if points.is_empty() {
+                sides = (o, tr);
+            }
+            points.push(p);
+            match next.get(&cur) {
+                Some(&n) => cur = n,
+                None => break,
+            }
+        }
+        if points.len() >= 3 {
+            rings.push((points, sides.0, sides.1));
+        }
+    }
+
+    // One region per label except the background; map labels to regions.
+    let mut region_of_label = vec![usize::MAX; info.len()];
+    let mut regions: Vec<Region> = Vec::new();
+    for (label, &(opaque, area, bbox)) in info.iter().enumerate() {
+        if label == 0 {
+            continue; // background: the transparent component holding the padding
+        }
+        region_of_label[label] = regions.len();
+        regions.push(Region {
+            kind: if opaque {
+                RegionKind::Island
+            } else {
+                RegionKind::Hole
+            },
+            pixel_area: area,
+            bbox: PixelRect {
+                x: bbox[0] as u32,
+                y: bbox[1] as u32,
+                width: (bbox[2].saturating_sub(bbox[0]) + 1) as u32,
+                height: (bbox[3].saturating_sub(bbox[1]) + 1) as u32,
+            },
+            parent: None,
+            ring: usize::MAX,
+        });
+    }
+    let mut out_rings: Vec<Option<Ring>> = vec![None; regions.len()];
+    for (points, o, tr) in rings {
+        let kind = if signed_area(&points) < 0.0 {
+            RingKind::Outer
+        } else {
+            RingKind::Hole
+        };
+        let (own, other) = match kind {
+            RingKind::Outer => (o, tr),
+            RingKind::Hole => (tr, o),
+        };
+        let lab = |s: usize| labels.get(s).map_or(usize::MAX, |&l| l as usize);
+        let Some(&region) = region_of_label.get(lab(own)) else {
+            continue;
+        };
+        let parent = region_of_label.get(lab(other)).copied();
+        if let Some(r) = regions.get_mut(region) {
+            r.parent = parent.filter(|&p| p != usize::MAX);
+            r.ring = region;
+        }
+        if let Some(slot) = out_rings.get_mut(region) {
+            *slot = Some(Ring {
+                kind,
+                region,
+                points,
+            });
+        }
+    }
+    // Every region has exactly one ring by the corner rule; keep only consistent pairs.
+    let keep: Vec<usize> = (0..regions.len())
+        .filter(|&i| out_rings[i].is_some())
+        .collect();
+    let mut outline = Outline {
+        width: mask.width(),
+        height: mask.height(),
+        regions,
+        rings: Vec::new(),
+    };
+    if keep.len() != outline.regions.len() {
+        let all: Vec<usize> = (0..outline.regions.len())
+            .filter(|i| !keep.contains(i))
+            .collect();
+        outline.rings = out_rings
+            .iter()
+            .map(|r| r.clone().unwrap_or(empty_ring()))
+            .collect();
+        return outline.without_regions(&all).0;
+    }
+    outline.rings = out_rings.into_iter().flatten().collect();
+    outline
+}
+
+fn empty_ring() -> Ring {
+    Ring {
+        kind: RingKind::Outer,
+        region: 0,
+        points: Vec::new(),
+    }
+}
+
+/// Signed area of a closed polygon by the shoelace formula on raw (y-down) coordinates:
+/// negative for counter-clockwise on screen.
+#[must_use]
+pub fn signed_area(points: &[DVec2]) -> f64 {
+    let n = points.len();
+    let mut sum = 0.0;
+    for i in 0..n {
+        let a = points[i];
+        let b = points[(i + 1) % n];
+        sum += a.x * b.y - b.x * a.y;
+    }
+    sum * 0.5
+}
+
+/// Options of [`simplify`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct SimplifyOptions {
+    /// Largest distance, in pixels, between the simplified and the traced outline.
+    /// Default 1.0. Zero keeps every traced point that is not exactly on a chord.
+    pub tolerance: f64,
+    /// Vertices closer than this (px) to a neighbour on their ring are removed where the
+    /// guarantees allow. Default 2.0.
+    pub min_vertex_spacing: f64,
+}
+
+impl Default for SimplifyOptions {
+    fn default() -> Self {
+        Self {
+            tolerance: 1.0,
+            min_vertex_spacing: 2.0,
+        }
+    }
+}
+
+impl SimplifyOptions {
+    /// Sets [`SimplifyOptions::tolerance`].
+    #[must_use]
+    pub fn with_tolerance(mut self, tolerance: f64) -> Self {
+        self.tolerance = tolerance;
+        self
+    }
+
+    /// Sets [`SimplifyOptions::min_vertex_spacing`].
+    #[must_use]
+    pub fn with_min_vertex_spacing(mut self, spacing: f64) -> Self {
+        self.min_vertex_spacing = spacing;
+        self
+    }
+}
+
+/// A simplified outline: for each ring of the traced [`Outline`], the traced points kept.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimplifiedOutline {
+    outline: Outline,
+    kept: Vec<Vec<usize>>,
+    max_distance: f64,
+}
+
+impl SimplifiedOutline {
+    /// The traced outline this was simplified from.
+    #[must_use]
+    pub fn traced(&self) -> &Outline {
+        &self.outline
+    }
+
+    /// Indices into the traced ring's points of the points kept, in ring order.
+    #[must_use]
+    pub fn ring_indices(&self, ring: usize) -> &[usize] {
+        self.kept.get(ring).map_or(&[], Vec::as_slice)
+    }
+
+    /// The kept points of ring `ring`, in image pixels.
+    #[must_use]
+    pub fn ring_points(&self, ring: usize) -> Vec<DVec2> {
+        let Some(r) = self.outline.rings.get(ring) else {
+            return Vec::new();
+        };
+        self.ring_indices(ring)
+            .iter()
+            .filter_map(|&i| r.points.get(i).copied())
+            .collect()
+    }
+
+    /// Number of rings (equal to the traced outline's).
+    #[must_use]
+    pub fn ring_count(&self) -> usize {
+        self.kept.len()
+    }
+
+    /// The largest distance from a traced point to the chord that replaced it, in pixels.
+    ///
+    /// This bounds the distance both ways between the simplified and the traced outline:
+    /// every point of a chord projects onto a point of the traced run it replaced.
+    #[must_use]
+    pub fn max_distance(&self) -> f64 {
+        self.max_distance
+    }
+}
+
+/// Distance from point `p` to segment `a b`.
+#[must_use]
+pub fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    if len2 <= 0.0 {
+        return p.distance(a);
+    }
+    let t = ((p - a).dot(ab) / len2).clamp(0.0, 1.0);
+    p.distance(a + ab * t)
+}
+
+fn cross(a: DVec2, b: DVec2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Distance between segments `a b` and `c d` (0 when they cross).
+fn segment_distance(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> f64 {
+    let d1 = cross(b - a, c - a);
+    let d2 = cross(b - a, d - a);
+    let d3 = cross(d - c, a - c);
+    let d4 = cross(d - c, b - c);
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return 0.0;
+    }
+    point_segment_distance(a, c, d)
+        .min(point_segment_distance(b, c, d))
+        .min(point_segment_distance(c, a, b))
+        .min(point_segment_distance(d, a, b))
+}
+
+/// Current segments of every ring, in a uniform grid, for crossing checks.
+struct SegmentIndex {
+    cols: usize,
+    rows: usize,
+    cells: Vec<Vec<(u32, u32)>>,
+}
+
+impl SegmentIndex {
+    fn new(width: u32, height: u32) -> Self {
+        let cols = (f64::from(width) / GRID_CELL).ceil().max(1.0) as usize;
+        let rows = (f64::from(height) / GRID_CELL).ceil().max(1.0) as usize;
+        Self {
+            cols,
+            rows,
+            cells: vec![Vec::new(); cols * rows],
+        }
+    }
+
+    fn cell_range(&self, a: DVec2, b: DVec2, pad: f64) -> (usize, usize, usize, usize) {
+        let lo = a.min(b) - DVec2::splat(pad);
+        let hi = a.max(b) + DVec2::splat(pad);
+        let cx = |v: f64| ((v / GRID_CELL).floor().max(0.0) as usize).min(self.cols - 1);
+        let cy = |v: f64| ((v / GRID_CELL).floor().max(0.0) as usize).min(self.rows - 1);
+        (cx(lo.x), cy(lo.y), cx(hi.x), cy(hi.y))
+    }
+
+    fn insert(&mut self, key: (u32, u32), a: DVec2, b: DVec2) {
+        let (x0, y0, x1, y1) = self.cell_range(a, b, 0.0);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                if let Some(cell) = self.cells.get_mut(y * self.cols + x) {
+                    cell.push(key);
+                }
+            }
+        }
+    }
+
+    fn remove(&mut self, key: (u32, u32), a: DVec2, b: DVec2) {
+        let (x0, y0, x1, y1) = self.cell_range(a, b, 0.0);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                if let Some(cell) = self.cells.get_mut(y * self.cols + x) {
+                    if let Some(pos) = cell.iter().position(|&k| k == key) {
+                        cell.swap_remove(pos);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Working state of one ring during simplification.
+struct WorkRing<'a> {
+    points: &'a [DVec2],
+    /// For kept points, the index of the next kept point; `usize::MAX` for dropped ones.
+    next: Vec<usize>,
+    prev: Vec<usize>,
+    kept_count: usize,
+}
+
+struct Simplifier<'a> {
+    rings: Vec<WorkRing<'a>>,
+    index: SegmentIndex,
+    tolerance: f64,
+    crossings: Vec<(i64, f64)>,
+}
+
+impl<'a> Simplifier<'a> {
+    fn new(outline: &'a Outline, tolerance: f64) -> Self {
+        let mut index = SegmentIndex::new(outline.width, outline.height);
+        let mut rings = Vec::with_capacity(outline.rings.len());
+        for (r, ring) in outline.rings.iter().enumerate() {
+            let n = ring.points.len();
+            let next: Vec<usize> = (0..n).map(|i| (i + 1) % n).collect();
+            let prev: Vec<usize> = (0..n).map(|i| (i + n - 1) % n).collect();
+            for i in 0..n {
+                index.insert(
+                    (r as u32, i as u32),
+                    ring.points[i],
+                    ring.points[(i + 1) % n],
+                );
+            }
+            rings.push(WorkRing {
+                points: &ring.points,
+                next,
+                prev,
+                kept_count: n,
+            });
+        }
+        Self {
+            rings,
+            index,
+            tolerance,
+            crossings: Vec::new(),
+        }
+    }
+
+    /// Largest distance of the traced points strictly between `i` and `j` to chord `i j`,
+    /// and the index of the farthest.
+    fn farthest(&self, r: usize, i: usize, j: usize) -> (f64, usize) {
+        let ring = &self.rings[r];
+        let n = ring.points.len();
+        let (a, b) = (ring.points[i], ring.points[j]);
+        let mut best = (-1.0, (i + 1) % n);
+        let mut k = (i + 1) % n;
+        while k != j {
+            let d = point_segment_distance(ring.points[k], a, b);
+            if d > best.0 {
+                best = (d, k);
+            }
+            k = (k + 1) % n;
+        }
+        best
+    }
+
+    /// Whether chord `i -> j` on ring `r` meets conditions 2 and 3 (see module docs).
+    fn chord_valid(&mut self, r: usize, i: usize, j: usize) -> bool {
+        let n = self.rings[r].points.len();
+        let span = (j + n - i) % n;
+        if span < 2 {
+            return true;
+        }
+        // Kept vertices left after the replacement: the ring must keep at least 3.
+        let mut removed = 0;
+        let mut k = self.rings[r].next[i];
+        while k != j {
+            removed += 1;
+            k = self.rings[r].next[k];
+            if k == usize::MAX {
+                return false;
+            }
+        }
+        if self.rings[r].kept_count - removed < 3 {
+            return false;
+        }
+        self.centres_unchanged(r, i, j) && self.no_crossing(r, i, j)
+    }
+
+    /// Condition 2: no pixel centre inside the curve (traced run i..j, then chord j -> i)
+    /// with odd parity, and none within `CENTRE_CLEARANCE` of the chord.
+    fn centres_unchanged(&mut self, r: usize, i: usize, j: usize) -> bool {
+        let pts = self.rings[r].points;
+        let n = pts.len();
+        let (a, b) = (pts[i], pts[j]);
+        if !chord_clear_of_centres(a, b) {
+            return false;
+        }
+        self.crossings.clear();
+        let mut k = i;
+        loop {
+            let p = pts[k];
+            let (q, last) = if k == j {
+                (a, true)
+            } else {
+                (pts[(k + 1) % n], false)
+            };
+            push_row_crossings(&mut self.crossings, p, q);
+            if last {
+                break;
+            }
+            k = (k + 1) % n;
+        }
+        self.crossings
+            .sort_unstable_by(|x, y| x.0.cmp(&y.0).then(x.1.total_cmp(&y.1)));
+        for pair in self.crossings.chunks(2) {
+            let [(r0, x0), (r1, x1)] = pair else {
+                return false;
+            };
+            if r0 != r1 {
+                return false; // cannot happen for a closed curve; refuse rather than guess
+            }
+            // Any centre c + 0.5 in [x0, x1]?
+            if (x1 - 0.5).floor() >= (x0 - 0.5).ceil() {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Condition 3: chord i -> j of ring r crosses no current segment and keeps clearance.
+    fn no_crossing(&self, r: usize, i: usize, j: usize) -> bool {
+        let ring = &self.rings[r];
+        let n = ring.points.len();
+        let (a, b) = (ring.points[i], ring.points[j]);
+        let span = (j + n - i) % n;
+        let (x0, y0, x1, y1) = self.index.cell_range(a, b, RING_CLEARANCE);
+        for cy in y0..=y1 {
+            for cx in x0..=x1 {
+                let Some(cell) = self.index.cells.get(cy * self.index.cols + cx) else {
+                    continue;
+                };
+                for &(sr, ss) in cell {
+                    let (sr, ss) = (sr as usize, ss as usize);
+                    let Some(other) = self.rings.get(sr) else {
+                        continue;
+                    };
+                    let se = other.next[ss];
+                    if se == usize::MAX {
+                        continue;
+                    }
+                    let (c, d) = (other.points[ss], other.points[se]);
+                    if sr == r {
+                        // Segments being replaced.
+                        if (ss + n - i) % n < span {
+                            continue;
+                        }
+                        let touches_end = ss == j;
+                        let touches_start = se == i;
+                        if touches_end || touches_start {
+                            // Shares a vertex: refuse only a fold back onto the chord.
+                            let (shared, away, along) =
+                                if touches_end { (b, d, a) } else { (a, c, b) };
+                            let u = along - shared;
+                            let v = away - shared;
+                            if cross(u, v).abs() <= 1e-9 * u.length() * v.length() && u.dot(v) > 0.0
+                            {
+                                return false;
+                            }
+                            if touches_end && touches_start {
+                                return false;
+                            }
+                            continue;
+                        }
+                    }
+                    if segment_distance(a, b, c, d) < RING_CLEARANCE {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Replaces the kept path from i to j on ring r by the chord i -> j.
+    fn replace(&mut self, r: usize, i: usize, j: usize) {
+        let mut k = i;
+        let mut removed = 0;
+        while k != j {
+            let nk = self.rings[r].next[k];
+            if nk == usize::MAX {
+                break;
+            }
+            let (p, q) = (self.rings[r].points[k], self.rings[r].points[nk]);
+            self.index.remove((r as u32, k as u32), p, q);
+            if k != i {
+                self.rings[r].next[k] = usize::MAX;
+                self.rings[r].prev[k] = usize::MAX;
+                removed += 1;
+            }
+            k = nk;
+        }
+        let ring = &mut self.rings[r];
+        ring.next[i] = j;
+        ring.prev[j] = i;
+        ring.kept_count -= removed;
+        let (p, q) = (ring.points[i], ring.points[j]);
+        self.index.insert((r as u32, i as u32), p, q);
+    }
+
+    fn simplify_ring(&mut self, r: usize) {
+        let pts = self.rings[r].points;
+        let n = pts.len();
+        if n < 4 {
+            return;
+        }
+        // Start from the top-left-most point and the point farthest from it.
+        let mut first = 0;
+        for (k, p) in pts.iter().enumerate() {
+            let f = pts[first];
+            if p.y < f.y || (p.y == f.y && p.x < f.x) {
+                first = k;
+            }
+        }
+        let mut second = (first + n / 2) % n;
+        let mut best = -1.0;
+        for (k, p) in pts.iter().enumerate() {
+            let d = p.distance_squared(pts[first]);
+            if d > best {
+                best = d;
+                second = k;
+            }
+        }
+        if second == first {
+            return;
+        }
+        let mut stack = vec![(second, first), (first, second)];
+        while let Some((i, j)) = stack.pop() {
+            let span = (j + n - i) % n;
+            if span < 2 {
+                continue;
+            }
+            let (dist, far) = self.farthest(r, i, j);
+            if dist <= self.tolerance && self.chord_valid(r, i, j) {
+                self.replace(r, i, j);
+                continue;
+            }
+            // Split at the farthest point; if every point is on the chord, at the middle.
+            let k = if dist > 0.0 { far } else { (i + span / 2) % n };
+            stack.push((k, j));
+            stack.push((i, k));
+        }
+    }
+
+    /// Removes vertices closer than `spacing` to a neighbour where the guarantees allow.
+    fn enforce_spacing(&mut self, r: usize, spacing: f64) {
+        let n = self.rings[r].points.len();
+        for _pass in 0..3 {
+            let mut changed = false;
+            for v in 0..n {
+                if self.rings[r].next[v] == usize::MAX || self.rings[r].kept_count <= 3 {
+                    continue;
+                }
+                let w = self.rings[r].next[v];
+                let pts = self.rings[r].points;
+                if pts[v].distance(pts[w]) >= spacing {
+                    continue;
+                }
+                // Try dropping w (chord v -> next(w)), then v (chord prev(v) -> w).
+                let ww = self.rings[r].next[w];
+                let pv = self.rings[r].prev[v];
+                for (i, j) in [(v, ww), (pv, w)] {
+                    if i == usize::MAX || j == usize::MAX || i == j {
+                        continue;
+                    }
+                    let (dist, _) = self.farthest(r, i, j);
+                    if dist <= self.tolerance && self.chord_valid(r, i, j) {
+                        self.replace(r, i, j);
+                        changed = true;
+                        break;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+    }
+
+    fn kept(&self, r: usize) -> Vec<usize> {
+        let ring = &self.rings[r];
+        (0..ring.points.len())
+            .filter(|&k| ring.next[k] != usize::MAX)
+            .collect()
+    }
+
+    fn max_distance(&self) -> f64 {
+        let mut worst: f64 = 0.0;
+        for (r, ring) in self.rings.iter().enumerate() {
+            for i in 0..ring.points.len() {
+                let j = ring.next[i];
+                if j != usize::MAX {
+                    worst = worst.max(self.farthest(r, i, j).0);
+                }
+            }
+        }
+        worst
+    }
+}
+
+/// Whether no pixel centre is within `CENTRE_CLEARANCE` of segment `a b`.
+fn chord_clear_of_centres(a: DVec2, b: DVec2) -> bool {
+    let d = b - a;
+    let pad = CENTRE_CLEARANCE;
+    // Walk the chord's longer axis: in each column (or row) of centres, check the two
+    // centres nearest the chord, which are the only ones that can be closer than 0.5 px.
+    let horizontal = d.x.abs() >= d.y.abs();
+    let (lo, hi) = if horizontal {
+        (a.x.min(b.x) - pad, a.x.max(b.x) + pad)
+    } else {
+        (a.y.min(b.y) - pad, a.y.max(b.y) + pad)
+    };
+    let mut c = (lo - 0.5).ceil();
+    while c + 0.5 <= hi {
+        let u = c + 0.5;
+        // The chord's other coordinate at u (clamped to the segment).
+        let (v, len) = if horizontal { (d.y, d.x) } else { (d.x, d.y) };
+        let (ua, va) = if horizontal { (a.x, a.y) } else { (a.y, a.x) };
+        let t = if len.abs() > 0.0 {
+            ((u - ua) / len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let w = va + v * t;
+        for cw in [(w - 0.5).floor(), (w - 0.5).ceil()] {
+            let centre = if horizontal {
+                DVec2::new(u, cw + 0.5)
+            } else {
+                DVec2::new(cw + 0.5, u)
+            };
+            if point_segment_distance(centre, a, b) < CENTRE_CLEARANCE {
+                return false;
+            }
+        }
+        c += 1.0;
+    }
+    true
+}
+
+/// Pushes the crossings of segment `p q` with the horizontal lines through pixel centres
+/// (`y = k + 0.5`), half-open in y so a closed curve crosses each line an even number of times.
+fn push_row_crossings(out: &mut Vec<(i64, f64)>, p: DVec2, q: DVec2) {
+    if p.y == q.y {
+        return;
+    }
+    let (lo, hi) = if p.y < q.y { (p, q) } else { (q, p) };
+    // Rows with lo.y <= k + 0.5 < hi.y.
+    let k0 = (lo.y - 0.5).ceil() as i64;
+    let k1 = (hi.y - 0.5).ceil() as i64; // exclusive
+    for k in k0..k1 {
+        let y = k as f64 + 0.5;
+        let x = lo.x + (y - lo.y) * (hi.x - lo.x) / (hi.y - lo.y);
+        out.push((k, x));
+    }
+}
+
+/// Simplifies every ring of `outline` with the guarantees in the module docs.
+///
+/// A negative or non-finite tolerance or spacing is treated as 0 (use the checks of the
+/// mesh options for typed errors).
+#[must_use]
+pub fn simplify(outline: &Outline, options: &SimplifyOptions) -> SimplifiedOutline {
+    let tolerance = if options.tolerance.is_finite() {
+        options.tolerance.max(0.0)
+    } else {
+        0.0
+    };
+    let spacing = if options.min_vertex_spacing.is_finite() {
+        options.min_vertex_spacing.max(0.0)
+    } else {
+        0.0
+    };
+    let mut s = Simplifier::new(outline, tolerance);
+    for r in 0..s.rings.len() {
+        s.simplify_ring(r);
+    }
+    if spacing > 0.0 {
+        for r in 0..s.rings.len() {
+            s.enforce_spacing(r, spacing);
+        }
+    }
+    let kept = (0..s.rings.len()).map(|r| s.kept(r)).collect();
+    let max_distance = s.max_distance();
+    SimplifiedOutline {
+        outline: outline.clone(),
+        kept,
+        max_distance,
+    }
+}

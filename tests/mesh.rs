@@ -1,0 +1,427 @@
+//! Meshing: the "Done when" on the eight real sprites, the synthetic cases, every
+//! edge case and bad option. Runs natively and on wasm32 (node). Checks are independent
+//! of the crate's own report (see `common`), and the report is checked against them.
+
+mod common;
+
+use common::*;
+use glam::DVec2;
+use sprite_rig::mesh::{build_mesh, MeshError, MeshOptions, MeshWarning};
+use sprite_rig::outline::{simplify, trace, RegionKind, RingKind, SimplifyOptions};
+use sprite_rig::{both_targets, Mask};
+
+const SPRITES: [(&str, &[u8]); 8] = [
+    ("cat", include_bytes!("fixtures/cat.png")),
+    ("crab", include_bytes!("fixtures/crab.png")),
+    ("dancer", include_bytes!("fixtures/dancer.png")),
+    ("fencer", include_bytes!("fixtures/fencer.png")),
+    ("flamingo", include_bytes!("fixtures/flamingo.png")),
+    ("horse", include_bytes!("fixtures/horse.png")),
+    ("lizard", include_bytes!("fixtures/lizard.png")),
+    ("t-rex", include_bytes!("fixtures/t-rex.png")),
+];
+
+/// A `w x h` mask whose opaque pixels (alpha 255) are where `f(x, y)` holds.
+fn shape(w: u32, h: u32, f: impl Fn(u32, u32) -> bool) -> Mask {
+    let mut alpha = vec![0u8; (w * h) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            if f(x, y) {
+                alpha[(y * w + x) as usize] = 255;
+            }
+        }
+    }
+    Mask::from_alpha(w, h, alpha, 128).unwrap()
+}
+
+fn keep_all() -> MeshOptions {
+    MeshOptions::default()
+        .with_min_island_area(0)
+        .with_min_hole_area(0)
+}
+
+fn centre(x: u32, y: u32) -> DVec2 {
+    DVec2::new(f64::from(x) + 0.5, f64::from(y) + 0.5)
+}
+
+fn check_sprite(name: &str, png: &[u8]) {
+    let mask = Mask::from_png(png, 128).unwrap();
+    let options = MeshOptions::default();
+    let mesh = build_mesh(&mask, &options).unwrap();
+    let q = mesh.quality();
+
+    // Coverage, checked pixel by pixel with exact predicates.
+    let outside = opaque_outside(&mesh, &mask);
+    assert_eq!(
+        outside.len() as u64,
+        q.opaque_pixels_outside,
+        "{name}: report disagrees"
+    );
+    assert_eq!(
+        q.opaque_pixels_outside, q.opaque_pixels_dropped,
+        "{name}: only dropped specks may be outside"
+    );
+    let dropped_islands: u64 = q
+        .dropped
+        .iter()
+        .filter(|d| d.kind == RegionKind::Island)
+        .map(|d| d.pixel_area)
+        .sum();
+    assert_eq!(q.opaque_pixels_dropped, dropped_islands, "{name}");
+    assert!(
+        q.opaque_pixels_dropped < 16 * q.dropped.len() as u64 + 1,
+        "{name}"
+    );
+
+    // Loops: from the triangles, against an independent flood fill of the mask.
+    assert_triangles_ccw_on_screen(&mesh);
+    let rings = boundary_rings(&mesh);
+    let (islands, holes) = components(&mask);
+    let kept =
+        islands.iter().filter(|&&a| a >= 16).count() + holes.iter().filter(|&&a| a >= 16).count();
+    assert_eq!(rings.len(), kept, "{name}: mesh loops vs mask loops");
+    assert_eq!(
+        (q.mesh_loops, q.mask_loops_kept, q.mask_loops),
+        (kept, kept, islands.len() + holes.len()),
+        "{name}"
+    );
+    assert_eq!(mesh.boundary_loops().len(), kept, "{name}");
+    assert_rings_simple_and_disjoint(&rings);
+
+    // Minimum angle, or a warning saying it was not reached.
+    let warned = q
+        .warnings
+        .iter()
+        .any(|w| matches!(w, MeshWarning::MinAngleNotReached { .. }));
+    assert!(
+        q.min_angle_deg >= options.min_angle_deg || warned,
+        "{name}: min angle {}",
+        q.min_angle_deg
+    );
+    assert!(
+        q.triangle_count > 100 && q.vertex_count > 50,
+        "{name}: {q:?}"
+    );
+
+    // Tolerance: mesh outline vs traced outline (of the kept regions), both ways.
+    let traced = trace(&mask, 128);
+    let traced_rings: Vec<Vec<DVec2>> = traced
+        .rings()
+        .iter()
+        .filter(|r| traced.regions()[r.region].pixel_area >= 16)
+        .map(|r| r.points.clone())
+        .collect();
+    let d = outline_distance(&rings, &traced_rings);
+    assert!(
+        d <= options.tolerance + 1e-9,
+        "{name}: outline distance {d}"
+    );
+    assert!(
+        q.outline_max_distance <= options.tolerance && d <= q.outline_max_distance + 1e-9,
+        "{name}: {d} vs {}",
+        q.outline_max_distance
+    );
+
+    // UVs are in 0..=1 and match positions.
+    for (uv, p) in mesh.uvs().iter().zip(mesh.positions_px()) {
+        assert!((0.0..=1.0).contains(&uv.x) && (0.0..=1.0).contains(&uv.y));
+        assert!((uv.x * 256.0 - p.x).abs() < 1e-9 && (uv.y * 256.0 - p.y).abs() < 1e-9);
+    }
+    assert!(q.iou > 0.97, "{name}: IoU {}", q.iou);
+}
+
+both_targets! {
+    fn sprites_cat_crab_dancer_fencer() {
+        for (name, png) in &SPRITES[..4] {
+            check_sprite(name, png);
+        }
+    }
+
+    fn sprites_flamingo_horse_lizard_t_rex() {
+        for (name, png) in &SPRITES[4..] {
+            check_sprite(name, png);
+        }
+    }
+
+    fn tolerance_binds_below_the_pixel_corridor_and_guarantees_hold_at_any() {
+        // No pixel centre may change side, so the outline stays in the corridor between
+        // opaque and transparent centres: a tolerance above about a pixel changes little,
+        // one below it adds vertices. Coverage and loops hold at every tolerance.
+        for (name, png) in [SPRITES[3], SPRITES[4]] {
+            let mask = Mask::from_png(png, 128).unwrap();
+            let counts: Vec<usize> = [0.25, 1.0, 3.0]
+                .iter()
+                .map(|&t| {
+                    let mesh = build_mesh(&mask, &MeshOptions::default().with_tolerance(t)).unwrap();
+                    assert!(opaque_outside(&mesh, &mask).is_empty(), "{name} at {t}");
+                    assert_eq!(boundary_rings(&mesh).len(), mesh.quality().mask_loops_kept, "{name} at {t}");
+                    assert!(mesh.quality().outline_max_distance <= t, "{name} at {t}");
+                    mesh.quality().outline_vertex_count
+                })
+                .collect();
+            assert!(counts[0] > counts[1] && counts[1] >= counts[2], "{name}: {counts:?}");
+        }
+    }
+
+    fn two_rectangles_one_pixel_apart_stay_two_loops() {
+        // Columns 4..20 and 21..37, gap column 20; rows 4..30.
+        let mask = shape(42, 34, |x, y| (4..30).contains(&y) && ((4..20).contains(&x) || (21..37).contains(&x)));
+        for tolerance in [0.5, 1.0, 2.0] {
+            let mesh = build_mesh(&mask, &MeshOptions::default().with_tolerance(tolerance)).unwrap();
+            let rings = assert_valid_full_coverage(&mesh, &mask);
+            assert_eq!(rings.len(), 2);
+            let grid = TriangleGrid::new(&mesh);
+            for y in 0..34 {
+                assert!(!grid.contains(centre(20, y)), "gap pixel (20, {y}) covered at tolerance {tolerance}");
+            }
+            assert_eq!(mesh.quality().transparent_pixels_inside, 0);
+            assert_eq!(mesh.boundary_loops().iter().filter(|l| l.kind == RingKind::Outer).count(), 2);
+        }
+    }
+
+    fn a_ring_keeps_its_hole() {
+        let mask = shape(40, 40, |x, y| {
+            let d = (f64::from(x) - 19.5).hypot(f64::from(y) - 19.5);
+            (7.0..16.0).contains(&d)
+        });
+        let mesh = build_mesh(&mask, &MeshOptions::default()).unwrap();
+        assert_valid_full_coverage(&mesh, &mask);
+        let loops = mesh.boundary_loops();
+        assert_eq!(loops.len(), 2);
+        assert_eq!((loops[0].kind, loops[1].kind), (RingKind::Outer, RingKind::Hole));
+        assert_eq!((loops[0].island, loops[1].island), (0, 0));
+        let grid = TriangleGrid::new(&mesh);
+        for (x, y) in [(19, 19), (20, 20), (15, 19), (19, 24)] {
+            assert!(!grid.contains(centre(x, y)), "hole pixel ({x}, {y}) covered");
+        }
+        // Loops keep the mesh on their left as seen on screen: outer CCW, hole CW.
+        let p = mesh.positions_px();
+        let area = |l: &[u32]| {
+            let pts: Vec<DVec2> = l.iter().map(|&i| p[i as usize]).collect();
+            sprite_rig::outline::signed_area(&pts)
+        };
+        assert!(area(&loops[0].vertices) < 0.0 && area(&loops[1].vertices) > 0.0);
+        // With keep_holes off the hole is filled and reported.
+        let filled = build_mesh(&mask, &MeshOptions::default().with_keep_holes(false)).unwrap();
+        assert_eq!(filled.boundary_loops().len(), 1);
+        assert!(TriangleGrid::new(&filled).contains(centre(19, 19)));
+        let q = filled.quality();
+        assert_eq!(q.dropped.len(), 1);
+        assert_eq!(q.dropped[0].kind, RegionKind::Hole);
+        assert!(q.transparent_pixels_inside >= q.dropped[0].pixel_area);
+        assert_eq!((q.mask_loops, q.mask_loops_kept), (2, 1));
+    }
+
+    fn diagonal_touching_pairs_follow_the_corner_rule() {
+        // Opaque 8-connected: two 6x6 squares sharing one corner are one island.
+        let mask = shape(20, 20, |x, y| ((2..8).contains(&x) && (2..8).contains(&y)) || ((8..14).contains(&x) && (8..14).contains(&y)));
+        let mesh = build_mesh(&mask, &MeshOptions::default()).unwrap();
+        let rings = assert_valid_full_coverage(&mesh, &mask);
+        assert_eq!(rings.len(), 1);
+        // The two transparent pixels at that corner stay apart: neither is covered.
+        let grid = TriangleGrid::new(&mesh);
+        assert!(!grid.contains(centre(8, 7)) && !grid.contains(centre(7, 8)));
+
+        // Transparent 4-connected: two 4x4 holes sharing a corner are two holes.
+        let mask = shape(20, 20, |x, y| {
+            let a = (4..8).contains(&x) && (4..8).contains(&y);
+            let b = (8..12).contains(&x) && (8..12).contains(&y);
+            (1..17).contains(&x) && (1..17).contains(&y) && !a && !b
+        });
+        let mesh = build_mesh(&mask, &MeshOptions::default()).unwrap();
+        let rings = assert_valid_full_coverage(&mesh, &mask);
+        assert_eq!(rings.len(), 3);
+        let kinds: Vec<RingKind> = mesh.boundary_loops().iter().map(|l| l.kind).collect();
+        assert_eq!(kinds, [RingKind::Outer, RingKind::Hole, RingKind::Hole]);
+    }
+
+    fn thin_lines_survive() {
+        // 2 px wide: horizontal, vertical and a diagonal band.
+        let lines = [
+            shape(64, 12, |x, y| (3..61).contains(&x) && (5..7).contains(&y)),
+            shape(12, 64, |x, y| (5..7).contains(&x) && (3..61).contains(&y)),
+            shape(48, 48, |x, y| (3..45).contains(&x) && (i64::from(y) - i64::from(x)).abs() <= 1 && y > 2 && y < 45),
+            // 1 px wide diagonal: one island by the corner rule.
+            shape(40, 40, |x, y| x == y && (2..38).contains(&x)),
+        ];
+        for (k, mask) in lines.iter().enumerate() {
+            let mesh = build_mesh(mask, &MeshOptions::default()).unwrap();
+            let rings = assert_valid_full_coverage(&mesh, mask);
+            assert_eq!(rings.len(), 1, "line {k}");
+            assert_eq!(mesh.quality().transparent_pixels_inside, 0, "line {k}");
+        }
+    }
+
+    fn triangles_are_counter_clockwise_on_screen() {
+        // On screen (y down) a counter-clockwise triangle turns left: from the top-left
+        // corner down to the bottom-left, then to the top-right. Raw cross product < 0.
+        let (a, b, c) = (DVec2::new(0.0, 0.0), DVec2::new(0.0, 1.0), DVec2::new(1.0, 0.0));
+        assert!(orient(a, b, c) < 0.0);
+        let mask = shape(16, 16, |x, y| (3..13).contains(&x) && (3..13).contains(&y));
+        let mesh = build_mesh(&mask, &MeshOptions::default()).unwrap();
+        assert!(!mesh.is_empty());
+        assert_triangles_ccw_on_screen(&mesh);
+        assert_eq!(mesh.indices().len(), 3 * mesh.triangles().len());
+        assert_eq!(mesh.positions_px_f32().len(), 2 * mesh.positions_px().len());
+        assert_eq!(mesh.uvs_f32().len(), 2 * mesh.positions_px().len());
+    }
+
+    fn fully_transparent_image_gives_an_empty_mesh_with_a_warning() {
+        let mask = shape(8, 8, |_, _| false);
+        let mesh = build_mesh(&mask, &MeshOptions::default()).unwrap();
+        assert!(mesh.is_empty() && mesh.positions_px().is_empty() && mesh.boundary_loops().is_empty());
+        let q = mesh.quality();
+        assert_eq!(q.warnings, [MeshWarning::Empty]);
+        assert_eq!(q.warnings[0].to_string(), "no opaque pixels to mesh: the mesh is empty");
+        assert_eq!((q.mask_loops, q.mesh_loops, q.iou), (0, 0, 1.0));
+    }
+
+    fn single_pixel_is_dropped_by_default_and_meshed_with_min_area_zero() {
+        let mask = shape(5, 5, |x, y| (x, y) == (2, 2));
+        let mesh = build_mesh(&mask, &MeshOptions::default()).unwrap();
+        assert!(mesh.is_empty());
+        let q = mesh.quality();
+        assert_eq!(q.dropped.len(), 1);
+        assert_eq!((q.dropped[0].kind, q.dropped[0].pixel_area), (RegionKind::Island, 1));
+        assert_eq!((q.dropped[0].bbox.x, q.dropped[0].bbox.y), (2, 2));
+        assert_eq!((q.opaque_pixels_outside, q.opaque_pixels_dropped), (1, 1));
+        assert!(q.warnings.contains(&MeshWarning::Empty));
+
+        let mesh = build_mesh(&mask, &keep_all()).unwrap();
+        assert_valid_full_coverage(&mesh, &mask);
+        assert!(mesh.triangles().len() >= 2);
+        // In a corner of the image too.
+        let mask = shape(3, 3, |x, y| (x, y) == (0, 0));
+        assert_valid_full_coverage(&build_mesh(&mask, &keep_all()).unwrap(), &mask);
+    }
+
+    fn entirely_opaque_images_are_one_loop() {
+        for (w, h) in [(1, 1), (1, 40), (40, 1), (2, 2), (33, 17)] {
+            let mask = shape(w, h, |_, _| true);
+            let mesh = build_mesh(&mask, &keep_all()).unwrap();
+            let rings = assert_valid_full_coverage(&mesh, &mask);
+            assert_eq!(rings.len(), 1, "{w}x{h}");
+            for p in mesh.positions_px() {
+                assert!(p.x >= 0.0 && p.y >= 0.0 && p.x <= f64::from(w) && p.y <= f64::from(h));
+            }
+        }
+    }
+
+    fn one_pixel_wide_images_with_gaps() {
+        // 1x40: three runs separated by single transparent pixels.
+        let mask = shape(1, 40, |_, y| y % 13 != 12);
+        let mesh = build_mesh(&mask, &keep_all()).unwrap();
+        let rings = assert_valid_full_coverage(&mesh, &mask);
+        assert_eq!(rings.len(), 4);
+        let grid = TriangleGrid::new(&mesh);
+        for y in [12, 25, 38] {
+            assert!(!grid.contains(centre(0, y)));
+        }
+    }
+
+    fn bad_options_are_typed_errors() {
+        let mask = shape(4, 4, |_, _| true);
+        let cases: Vec<(MeshOptions, MeshError, &str)> = vec![
+            (MeshOptions::default().with_tolerance(-1.0), MeshError::InvalidTolerance(-1.0), "tolerance -1 px is invalid: must be a finite number of pixels >= 0"),
+            (MeshOptions::default().with_min_angle_deg(35.0), MeshError::MinAngleOutOfRange(35.0), "min angle 35 degrees is out of range: must be 0 to 34"),
+            (MeshOptions::default().with_min_angle_deg(-5.0), MeshError::MinAngleOutOfRange(-5.0), "min angle -5 degrees is out of range: must be 0 to 34"),
+            (MeshOptions::default().with_vertex_budget(0), MeshError::ZeroVertexBudget, "vertex budget is 0: it must allow at least one vertex"),
+            (MeshOptions::default().with_max_triangle_area(0.0), MeshError::InvalidMaxArea(0.0), "max triangle area 0 px² is invalid: must be a finite number > 0"),
+            (MeshOptions::default().with_min_vertex_spacing(-2.0), MeshError::InvalidVertexSpacing(-2.0), "min vertex spacing -2 px is invalid: must be a finite number of pixels >= 0"),
+            (MeshOptions::default().with_threshold(0), MeshError::ZeroThreshold, "alpha threshold must be between 1 and 255, got 0"),
+        ];
+        for (options, expected, message) in cases {
+            let err = build_mesh(&mask, &options).unwrap_err();
+            assert_eq!(err, expected);
+            assert_eq!(err.to_string(), message);
+        }
+        let err = build_mesh(&mask, &MeshOptions::default().with_tolerance(f64::NAN)).unwrap_err();
+        assert!(matches!(err, MeshError::InvalidTolerance(t) if t.is_nan()));
+        assert!(build_mesh(&mask, &MeshOptions::default().with_min_angle_deg(f64::INFINITY)).is_err());
+        assert!(build_mesh(&mask, &MeshOptions::default().with_max_triangle_area(f64::NAN)).is_err());
+        // The edges of the ranges are accepted.
+        assert!(build_mesh(&mask, &MeshOptions::default().with_min_angle_deg(34.0).with_min_island_area(0)).is_ok());
+        assert!(build_mesh(&mask, &MeshOptions::default().with_tolerance(0.0).with_min_angle_deg(0.0)).is_ok());
+    }
+
+    fn small_budget_returns_the_best_mesh_with_a_warning() {
+        let mask = Mask::from_png(SPRITES[0].1, 128).unwrap();
+        let full = build_mesh(&mask, &MeshOptions::default()).unwrap();
+        let budget = full.quality().outline_vertex_count + 20;
+        let mesh = build_mesh(&mask, &MeshOptions::default().with_vertex_budget(budget)).unwrap();
+        let q = mesh.quality();
+        assert!(!q.refinement_complete);
+        assert!(q.warnings.contains(&MeshWarning::RefinementIncomplete { vertex_budget: budget }));
+        assert!(q.vertex_count <= budget, "{} > {budget}", q.vertex_count);
+        assert!(opaque_outside(&mesh, &mask).is_empty());
+        assert_eq!(boundary_rings(&mesh).len(), 1);
+        // A budget below the outline itself still meshes the outline.
+        let tiny = build_mesh(&mask, &MeshOptions::default().with_vertex_budget(10)).unwrap();
+        assert!(tiny.quality().warnings.iter().any(|w| matches!(w, MeshWarning::OutlineOverBudget { .. })));
+        assert!(opaque_outside(&tiny, &mask).is_empty());
+    }
+
+    fn max_area_and_angle_options_take_effect() {
+        let mask = Mask::from_png(SPRITES[7].1, 128).unwrap();
+        let base = build_mesh(&mask, &MeshOptions::default()).unwrap();
+        let dense = build_mesh(&mask, &MeshOptions::default().with_interior_spacing(6.0)).unwrap();
+        let limit = 36.0 * 3f64.sqrt() / 4.0;
+        let p = dense.positions_px();
+        for t in dense.triangles() {
+            let (a, b, c) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
+            let area = -orient(a, b, c) / 2.0;
+            assert!(area <= limit * 1.0001, "triangle area {area} over {limit}");
+        }
+        assert!(dense.quality().triangle_count > base.quality().triangle_count);
+        let sharp = build_mesh(&mask, &MeshOptions::default().with_min_angle_deg(30.0)).unwrap();
+        let q = sharp.quality();
+        assert!(q.min_angle_deg >= 30.0 || q.warnings.iter().any(|w| matches!(w, MeshWarning::MinAngleNotReached { .. })));
+        assert!(q.triangle_count > base.quality().triangle_count);
+        assert!(opaque_outside(&sharp, &mask).is_empty() && opaque_outside(&dense, &mask).is_empty());
+    }
+
+    fn threshold_option_overrides_the_masks() {
+        // Alpha 100 is transparent at 128 and opaque at 100.
+        let mut alpha = vec![0u8; 20 * 20];
+        for y in 4..16 {
+            for x in 4..16 {
+                alpha[y * 20 + x] = 100;
+            }
+        }
+        let mask = Mask::from_alpha(20, 20, alpha, 128).unwrap();
+        assert!(build_mesh(&mask, &MeshOptions::default()).unwrap().is_empty());
+        let mesh = build_mesh(&mask, &MeshOptions::default().with_threshold(100)).unwrap();
+        assert_eq!(mesh.quality().opaque_pixels_outside, 0);
+        assert_eq!(mesh.quality().mesh_loops, 1);
+    }
+
+    fn sub_pixel_tracing_follows_the_alpha() {
+        // A 4-column block whose right neighbour column has alpha `edge` (transparent at
+        // threshold 128): the crossing moves with that alpha, by linear interpolation at
+        // level 127.5 between the centres at x = 5.5 and 6.5.
+        let make = |edge: u8| {
+            let mut alpha = vec![0u8; 10 * 10];
+            for y in 2..8 {
+                for x in 2..6 {
+                    alpha[y * 10 + x] = 255;
+                }
+                alpha[y * 10 + 6] = edge;
+            }
+            Mask::from_alpha(10, 10, alpha, 128).unwrap()
+        };
+        let right_edge = |m: &Mask| {
+            let o = trace(m, 128);
+            o.rings()[0].points.iter().filter(|p| p.y > 3.0 && p.y < 7.0).map(|p| p.x).fold(0.0, f64::max)
+        };
+        // Edge 0: halfway. Edge 50: 5.5 + (255 - 127.5) / (255 - 50) = 6.122. Edge 120
+        // would be 6.44 of the way, clamped to 0.8 so the contour keeps off the centre.
+        assert!((right_edge(&make(0)) - 6.0).abs() < 1e-9);
+        assert!((right_edge(&make(50)) - (5.5 + 127.5 / 205.0)).abs() < 1e-9);
+        assert!((right_edge(&make(120)) - 6.3).abs() < 1e-9);
+        // Simplification keeps every traced ring and stays within tolerance.
+        let o = trace(&make(50), 128);
+        let s = simplify(&o, &SimplifyOptions::default());
+        assert_eq!(s.ring_count(), 1);
+        assert!(s.max_distance() <= 1.0);
+    }
+}
