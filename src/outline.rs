@@ -300,67 +300,129 @@ impl Grid {
     }
 
     /// Connected-component labels: opaque 8-connected, transparent 4-connected.
-    /// Label 0 is the background (the transparent component of the padding).
-    fn label(&self) -> (Vec<u32>, Vec<ComponentInfo>) {
-        let n = self.sw * self.sh;
-        let mut labels = vec![u32::MAX; n];
-        // Per label: opaque?, pixel area (image pixels only), bbox [x0, y0, x1, y1] in pixels.
-        let mut info: Vec<ComponentInfo> = Vec::new();
-        let mut stack: Vec<usize> = Vec::new();
-        for start in 0..n {
-            if labels[start] != u32::MAX {
-                continue;
-            }
-            let label = info.len() as u32;
-            let opaque = self.opaque[start];
-            let mut area = 0u64;
-            let mut bbox = [usize::MAX, usize::MAX, 0, 0];
-            labels[start] = label;
-            stack.push(start);
-            while let Some(p) = stack.pop() {
-                let (sx, sy) = (p % self.sw, p / self.sw);
-                if !self.is_padding(sx, sy) {
-                    area += 1;
-                    bbox[0] = bbox[0].min(sx - 1);
-                    bbox[1] = bbox[1].min(sy - 1);
-                    bbox[2] = bbox[2].max(sx - 1);
-                    bbox[3] = bbox[3].max(sy - 1);
-                }
-                for (dx, dy) in NEIGHBOURS_8 {
-                    if !opaque && dx != 0 && dy != 0 {
-                        continue;
-                    }
-                    let nx = sx as isize + dx;
-                    let ny = sy as isize + dy;
-                    if nx < 0 || ny < 0 || nx >= self.sw as isize || ny >= self.sh as isize {
-                        continue;
-                    }
-                    let q = ny as usize * self.sw + nx as usize;
-                    if labels[q] == u32::MAX && self.opaque[q] == opaque {
-                        labels[q] = label;
-                        stack.push(q);
-                    }
+    /// Label 0 is the background (the transparent component of the padding); labels
+    /// follow the raster order of each component's first sample.
+    ///
+    /// Works on horizontal runs of equal samples: each run joins the runs of the row
+    /// above that touch it (sharing a column, or only a corner when both are opaque),
+    /// with union-find over runs, so the cost is one scan of the samples plus the runs.
+    fn label(&self) -> Labels {
+        let (sw, sh) = (self.sw, self.sh);
+        let op = &self.opaque;
+        let mut runs: Vec<(usize, usize, bool)> = Vec::new(); // inclusive [x0, x1], opaque
+        let mut row_start = Vec::with_capacity(sh + 1);
+        for y in 0..sh {
+            row_start.push(runs.len());
+            let row = op.get(y * sw..(y + 1) * sw).unwrap_or(&[]);
+            let mut x0 = 0;
+            for x in 1..=row.len() {
+                if x == row.len() || row[x] != row[x0] {
+                    runs.push((x0, x - 1, row[x0]));
+                    x0 = x;
                 }
             }
-            info.push((opaque, area, bbox));
         }
-        (labels, info)
+        row_start.push(runs.len());
+        // parent[i] <= i always, so each root is its component's first run.
+        let mut parent: Vec<u32> = (0..runs.len() as u32).collect();
+        fn find(parent: &mut [u32], mut x: usize) -> usize {
+            while parent[x] as usize != x {
+                let up = parent[parent[x] as usize];
+                parent[x] = up;
+                x = up as usize;
+            }
+            x
+        }
+        for y in 1..sh {
+            let (prev_lo, prev_hi) = (row_start[y - 1], row_start[y]);
+            let mut j = prev_lo;
+            for r in row_start[y]..row_start[y + 1] {
+                let (x0, x1, o) = runs[r];
+                while j < prev_hi && runs[j].1 + 1 < x0 {
+                    j += 1;
+                }
+                let mut k = j;
+                while k < prev_hi && runs[k].0 <= x1 + 1 {
+                    let (px0, px1, po) = runs[k];
+                    let touches = if o {
+                        true // within one column either side: corner contact counts
+                    } else {
+                        px0 <= x1 && px1 >= x0
+                    };
+                    if po == o && touches {
+                        let ra = find(&mut parent, r);
+                        let rb = find(&mut parent, k);
+                        if ra != rb {
+                            let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+                            parent[hi] = lo as u32;
+                        }
+                    }
+                    k += 1;
+                }
+            }
+        }
+        let mut run_label = vec![0u32; runs.len()];
+        let mut info: Vec<ComponentInfo> = Vec::new();
+        for (y, w) in row_start.windows(2).enumerate() {
+            for r in w[0]..w[1] {
+                let root = find(&mut parent, r);
+                let (x0, x1, o) = runs[r];
+                let label = if root == r {
+                    info.push((o, 0, [usize::MAX, usize::MAX, 0, 0]));
+                    (info.len() - 1) as u32
+                } else {
+                    run_label[root]
+                };
+                run_label[r] = label;
+                // Image pixels only: columns 1..=sw-2, rows 1..=sh-2.
+                let (cx0, cx1) = (x0.max(1), x1.min(sw - 2));
+                if y >= 1 && y + 2 <= sh && cx0 <= cx1 {
+                    if let Some(c) = info.get_mut(label as usize) {
+                        c.1 += (cx1 - cx0 + 1) as u64;
+                        c.2[0] = c.2[0].min(cx0 - 1);
+                        c.2[1] = c.2[1].min(y - 1);
+                        c.2[2] = c.2[2].max(cx1 - 1);
+                        c.2[3] = c.2[3].max(y - 1);
+                    }
+                }
+            }
+        }
+        Labels {
+            sw,
+            runs,
+            row_start,
+            run_label,
+            info,
+        }
+    }
+}
+
+/// Component labels stored per run of equal samples.
+struct Labels {
+    sw: usize,
+    runs: Vec<(usize, usize, bool)>,
+    row_start: Vec<usize>,
+    run_label: Vec<u32>,
+    info: Vec<ComponentInfo>,
+}
+
+impl Labels {
+    /// Label of the sample with index `sy * sw + sx`, `usize::MAX` if out of range.
+    fn at(&self, sample: usize) -> usize {
+        let (sx, sy) = (sample % self.sw.max(1), sample / self.sw.max(1));
+        let (Some(&lo), Some(&hi)) = (self.row_start.get(sy), self.row_start.get(sy + 1)) else {
+            return usize::MAX;
+        };
+        let row = self.runs.get(lo..hi).unwrap_or(&[]);
+        let k = row.partition_point(|r| r.1 < sx);
+        self.run_label
+            .get(lo + k)
+            .map_or(usize::MAX, |&l| l as usize)
     }
 }
 
 /// Per component: opaque?, pixel area (image pixels only), bbox `[x0, y0, x1, y1]`.
 type ComponentInfo = (bool, u64, [usize; 4]);
-
-const NEIGHBOURS_8: [(isize, isize); 8] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (1, -1),
-    (-1, 1),
-    (-1, -1),
-];
 
 /// Key of a grid edge between two samples: horizontal edges from `(sx, sy)` to
 /// `(sx + 1, sy)` and vertical ones from `(sx, sy)` to `(sx, sy + 1)`.
@@ -376,7 +438,8 @@ fn edge_key(horizontal: bool, sx: usize, sy: usize) -> u64 {
 #[must_use]
 pub fn trace(mask: &Mask, threshold: u8) -> Outline {
     let grid = Grid::new(mask, threshold);
-    let (labels, info) = grid.label();
+    let labels = grid.label();
+    let info = &labels.info;
     let t = f64::from(threshold) - 0.5;
 
     // Crossing point on a grid edge between an opaque and a transparent sample.
@@ -522,7 +585,7 @@ pub fn trace(mask: &Mask, threshold: u8) -> Outline {
             RingKind::Outer => (o, tr),
             RingKind::Hole => (tr, o),
         };
-        let lab = |s: usize| labels.get(s).map_or(usize::MAX, |&l| l as usize);
+        let lab = |s: usize| labels.at(s);
         let Some(&region) = region_of_label.get(lab(own)) else {
             continue;
         };

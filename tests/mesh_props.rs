@@ -9,6 +9,7 @@ use common::*;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use sprite_rig::mesh::{build_mesh, MeshOptions};
+use sprite_rig::outline::{trace, RegionKind};
 use sprite_rig::Mask;
 
 #[derive(Debug, Clone)]
@@ -119,5 +120,18 @@ proptest! {
         prop_assert_eq!(q.transparent_pixels_inside, 0);
         prop_assert!(q.outline_max_distance <= tolerance + 1e-12);
         prop_assert_eq!(q.mesh_loops, q.mask_loops);
+
+        // The traced regions' pixel areas match an independent flood fill.
+        let (mut islands, mut holes) = components(&mask);
+        let outline = trace(&mask, 128);
+        let mut traced = |kind| {
+            let mut v: Vec<u64> = outline.regions().iter().filter(|r| r.kind == kind).map(|r| r.pixel_area).collect();
+            v.sort_unstable();
+            v
+        };
+        islands.sort_unstable();
+        holes.sort_unstable();
+        prop_assert_eq!(traced(RegionKind::Island), islands);
+        prop_assert_eq!(traced(RegionKind::Hole), holes);
     }
 }
