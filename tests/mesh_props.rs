@@ -124,7 +124,7 @@ proptest! {
         // The traced regions' pixel areas match an independent flood fill.
         let (mut islands, mut holes) = components(&mask);
         let outline = trace(&mask, 128);
-        let mut traced = |kind| {
+        let traced = |kind| {
             let mut v: Vec<u64> = outline.regions().iter().filter(|r| r.kind == kind).map(|r| r.pixel_area).collect();
             v.sort_unstable();
             v
