@@ -46,7 +46,7 @@
 //!    (this bounds the distance both ways between simplified and traced outline);
 //! 2. **no pixel centre changes side**: no pixel centre lies in the region swept between
 //!    the chord and the run (odd crossing parity of the closed curve run + chord,
-//!    counted row by row), and none lies within 0.05 px of the chord. Because the traced
+//!    counted row by row), and none lies within 0.01 px of the chord. Because the traced
 //!    contour separates opaque and transparent centres, the simplified one still does:
 //!    every opaque centre stays inside, every transparent centre outside;
 //! 3. **no crossings**: the chord does not touch any current segment of any ring (its
@@ -95,8 +95,12 @@ use std::collections::HashMap;
 /// (0.2 keeps sub-pixel detail and avoids needle-thin features that refinement would
 /// fill with tiny triangles).
 const CROSSING_MARGIN: f64 = 0.2;
-/// A chord must stay at least this far (px) from every pixel centre.
-const CENTRE_CLEARANCE: f64 = 0.05;
+/// A chord must stay at least this far (px) from every pixel centre. Small, so that a
+/// chord may pass just inside the centre of a square corner pixel (0.05 cost about 20 %
+/// more outline vertices and 35 % more triangles on the fixture sprites), and still
+/// far above rounding: positions exported as `f32` move by under 0.001 px in a
+/// 16384-pixel image.
+const CENTRE_CLEARANCE: f64 = 0.01;
 /// A chord must stay at least this far (px) from the segments it does not share an end with.
 const RING_CLEARANCE: f64 = 0.2;
 /// Cell size (px) of the spatial grid that finds segments near a chord.
