@@ -17,6 +17,8 @@
 //! | skeleton (bones, JSON, validation) | [`skeleton`] | done |
 //! | geodesic distance fields | [`distance`] | done |
 //! | bone weights (geodesic, smoothed, brush edits) | [`weights`] | done |
+//! | outline: islands, holes, tracing, simplification | [`outline`] | done |
+//! | triangle mesh and quality report | [`mesh`] | done |
 //!
 //! See `ARCHITECTURE.md` for the stages still to come and which file owns each.
 //!
@@ -50,6 +52,8 @@ pub mod mask;
 pub mod skeleton;
 pub mod skin;
 pub mod weights;
+pub mod mesh;
+pub mod outline;
 
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;
@@ -59,6 +63,7 @@ pub use limits::{Limit, LimitError};
 pub use mask::{Mask, MaskError, PixelRect, RgbaImage, DEFAULT_THRESHOLD};
 pub use skeleton::{Bone, Skeleton, SkeletonError};
 pub use weights::{WeightError, WeightMode, WeightOptions, Weights};
+pub use mesh::{build_mesh, Mesh, MeshError, MeshOptions, MeshQuality};
 
 /// Declares test functions that run natively under `#[test]` and on `wasm32` under
 /// `#[wasm_bindgen_test]` (in node), so one body is checked on both targets.
