@@ -49,11 +49,12 @@ pub mod distance;
 pub mod document;
 pub mod limits;
 pub mod mask;
+pub mod mesh;
+pub mod outline;
+pub mod rig;
 pub mod skeleton;
 pub mod skin;
 pub mod weights;
-pub mod mesh;
-pub mod outline;
 
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;
@@ -61,9 +62,9 @@ pub mod wasm;
 pub use distance::{DistanceError, DistanceField, Metric};
 pub use limits::{Limit, LimitError};
 pub use mask::{Mask, MaskError, PixelRect, RgbaImage, DEFAULT_THRESHOLD};
+pub use mesh::{build_mesh, Mesh, MeshError, MeshOptions, MeshQuality};
 pub use skeleton::{Bone, Skeleton, SkeletonError};
 pub use weights::{WeightError, WeightMode, WeightOptions, Weights};
-pub use mesh::{build_mesh, Mesh, MeshError, MeshOptions, MeshQuality};
 
 /// Declares test functions that run natively under `#[test]` and on `wasm32` under
 /// `#[wasm_bindgen_test]` (in node), so one body is checked on both targets.

@@ -8,8 +8,8 @@
 #![allow(dead_code)]
 
 use glam::{DVec2, Vec2};
-use sprite_rig::Mask;
 use sprite_rig::mesh::Mesh;
+use sprite_rig::Mask;
 use std::collections::{HashMap, HashSet};
 
 /// Exact orientation of `c` relative to `a -> b` in raw coordinates (positive: left with y up).

@@ -1,0 +1,515 @@
+//! The rig: the pipeline from image to skinned vertices, and the state the JS API and the
+//! editor work on.
+//!
+//! A [`Rig`] owns a [`RigDocument`] (what is saved) plus what is derived from it and costly
+//! to rebuild: decoded images, per-layer masks and mesh quality reports. Every operation
+//! that can fail validates first and changes nothing on error, so a failed call leaves the
+//! previous state intact.
+//!
+//! ```
+//! use sprite_rig::rig::Rig;
+//! use sprite_rig::mesh::MeshOptions;
+//! use sprite_rig::skin::Pose;
+//! use sprite_rig::{Skeleton, WeightOptions};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! // A 64x16 opaque bar.
+//! let rgba: Vec<u8> = (0..64 * 16).flat_map(|_| [200, 100, 50, 255]).collect();
+//! let mut rig = Rig::from_rgba(64, 16, rgba, &MeshOptions::default())?;
+//! rig.set_skeleton(Skeleton::from_json(
+//!     r#"{"bones": [{"name": "a", "head": [2, 8], "tail": [32, 8]},
+//!                   {"name": "b", "parent": "a", "head": [32, 8], "tail": [62, 8]}]}"#)?)?;
+//! rig.compute_weights(&WeightOptions::default())?;
+//! let posed = rig.skin(&Pose::from_json(r#"{"bones": {"b": {"rotate": 90}}}"#)?)?;
+//! assert_eq!(posed[0].len(), rig.document().layers[0].mesh.vertices.len());
+//! # Ok(())
+//! # }
+//! ```
+
+use crate::animation::{Clip, Wrap};
+use crate::document::{
+    DocumentError, ImageEntry, Layer, MeshData, MeshLoop, RigDocument, WeightData,
+};
+use crate::mask::{Mask, MaskError, PixelRect, RgbaImage};
+use crate::mesh::{build_mesh, Mesh, MeshError, MeshOptions, MeshQuality};
+use crate::outline::RingKind;
+use crate::skeleton::{Skeleton, SkeletonError};
+use crate::skin::{
+    skin, Influences, Pose, PoseError, RestSkeleton, SkinError, SkinMatrices, SkinMode,
+};
+use crate::weights::{compute_weights, WeightError, WeightOptions, Weights};
+use glam::Vec2;
+use std::fmt;
+
+/// Why a rig operation failed. The rig is unchanged.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum RigError {
+    /// The image could not be read or is too large.
+    Image(MaskError),
+    /// Meshing failed (bad options).
+    Mesh(MeshError),
+    /// The skeleton is invalid.
+    Skeleton(SkeletonError),
+    /// Weighting failed.
+    Weights(WeightError),
+    /// A pose does not fit the skeleton.
+    Pose(PoseError),
+    /// Skinning failed (weights do not fit the mesh).
+    Skin(SkinError),
+    /// A document could not be read or written.
+    Document(DocumentError),
+    /// A layer index, clip name or similar does not exist.
+    NotFound(String),
+}
+
+impl fmt::Display for RigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RigError::Image(e) => write!(f, "{e}"),
+            RigError::Mesh(e) => write!(f, "{e}"),
+            RigError::Skeleton(e) => write!(f, "{e}"),
+            RigError::Weights(e) => write!(f, "{e}"),
+            RigError::Pose(e) => write!(f, "{e}"),
+            RigError::Skin(e) => write!(f, "{e}"),
+            RigError::Document(e) => write!(f, "{e}"),
+            RigError::NotFound(what) => write!(f, "{what}"),
+        }
+    }
+}
+
+impl std::error::Error for RigError {}
+
+macro_rules! from_error {
+    ($($source:ty => $variant:ident),*) => {
+        $(impl From<$source> for RigError {
+            fn from(e: $source) -> Self {
+                RigError::$variant(e)
+            }
+        })*
+    };
+}
+from_error!(MaskError => Image, MeshError => Mesh, SkeletonError => Skeleton, WeightError => Weights,
+    PoseError => Pose, SkinError => Skin, DocumentError => Document);
+
+/// A rig being built or played: the document plus derived state.
+#[derive(Debug, Clone)]
+pub struct Rig {
+    doc: RigDocument,
+    /// Decoded pixels of `doc.images`, same order (`None` for an image only referenced).
+    pixels: Vec<Option<RgbaImage>>,
+    /// Per layer: the quality report of its last meshing (`None` when loaded from a document).
+    quality: Vec<Option<MeshQuality>>,
+    /// Per layer: the unreachable vertices of its last weighting.
+    unreachable: Vec<Vec<u32>>,
+    rest: RestSkeleton,
+    mesh_options: MeshOptions,
+}
+
+/// Meshes `image` (restricted to `region`) and converts the mesh to document form.
+fn mesh_image(
+    image: &RgbaImage,
+    region: Option<PixelRect>,
+    options: &MeshOptions,
+) -> Result<(MeshData, MeshQuality), RigError> {
+    let mask = layer_mask(
+        image,
+        region,
+        options.threshold.unwrap_or(crate::DEFAULT_THRESHOLD),
+    )?;
+    let mesh = build_mesh(&mask, options)?;
+    Ok((mesh_data(&mesh), mesh.quality().clone()))
+}
+
+fn mesh_data(mesh: &Mesh) -> MeshData {
+    MeshData {
+        vertices: mesh.positions_px_f32(),
+        uvs: mesh.uvs_f32(),
+        triangles: mesh.indices(),
+        loops: mesh
+            .boundary_loops()
+            .iter()
+            .map(|l| MeshLoop {
+                island: u32::try_from(l.island).unwrap_or(u32::MAX),
+                hole: l.kind == RingKind::Hole,
+                vertices: l.vertices.clone(),
+            })
+            .collect(),
+    }
+}
+
+/// The mask of `image`, with everything outside `region` transparent.
+fn layer_mask(
+    image: &RgbaImage,
+    region: Option<PixelRect>,
+    threshold: u8,
+) -> Result<Mask, MaskError> {
+    let mut alpha = image.alpha_channel();
+    if let Some(r) = region {
+        let w = image.width() as usize;
+        for (i, a) in alpha.iter_mut().enumerate() {
+            let (x, y) = ((i % w) as u32, (i / w) as u32);
+            let inside = x >= r.x && x - r.x < r.width && y >= r.y && y - r.y < r.height;
+            if !inside {
+                *a = 0;
+            }
+        }
+    }
+    Mask::from_alpha(image.width(), image.height(), alpha, threshold)
+}
+
+fn positions(mesh: &MeshData) -> Vec<Vec2> {
+    mesh.vertices
+        .chunks_exact(2)
+        .map(|p| Vec2::new(p[0], p[1]))
+        .collect()
+}
+
+fn triangles(mesh: &MeshData) -> Vec<[u32; 3]> {
+    mesh.triangles
+        .chunks_exact(3)
+        .map(|t| [t[0], t[1], t[2]])
+        .collect()
+}
+
+fn weight_data(w: &Weights) -> WeightData {
+    WeightData {
+        influences: u32::try_from(w.stride()).unwrap_or(1),
+        bones: w.bones().to_vec(),
+        values: w.values().to_vec(),
+    }
+}
+
+fn encode_png(image: &RgbaImage) -> Result<Vec<u8>, RigError> {
+    use image::ImageEncoder as _;
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(
+            image.as_rgba(),
+            image.width(),
+            image.height(),
+            image::ExtendedColorType::Rgba8,
+        )
+        .map_err(|e| {
+            RigError::Image(MaskError::Png {
+                message: e.to_string(),
+            })
+        })?;
+    Ok(png)
+}
+
+impl Rig {
+    /// A rig of one layer (`"sprite"`) meshed from straight-alpha RGBA8 pixels; the pixels
+    /// are embedded in the document as a PNG.
+    ///
+    /// # Errors
+    /// [`RigError::Image`] for bad sizes, [`RigError::Mesh`] for bad options.
+    pub fn from_rgba(
+        width: u32,
+        height: u32,
+        rgba: Vec<u8>,
+        options: &MeshOptions,
+    ) -> Result<Self, RigError> {
+        let image = RgbaImage::from_rgba(width, height, rgba)?;
+        let png = encode_png(&image)?;
+        Self::from_image(image, &png, options)
+    }
+
+    /// A rig of one layer (`"sprite"`) meshed from PNG bytes, which the document embeds.
+    ///
+    /// # Errors
+    /// [`RigError::Image`] for an unreadable or too large PNG, [`RigError::Mesh`].
+    pub fn from_png(png: &[u8], options: &MeshOptions) -> Result<Self, RigError> {
+        Self::from_image(RgbaImage::from_png(png)?, png, options)
+    }
+
+    fn from_image(image: RgbaImage, png: &[u8], options: &MeshOptions) -> Result<Self, RigError> {
+        let (mesh, quality) = mesh_image(&image, None, options)?;
+        let mut doc = RigDocument::new(image.width(), image.height())?;
+        let entry = ImageEntry {
+            name: "sprite".into(),
+            png: Some(base64_encode(png)),
+            uri: None,
+            width: image.width(),
+            height: image.height(),
+        };
+        doc.images.push(entry);
+        doc.layers.push(Layer {
+            name: "sprite".into(),
+            image: Some("sprite".into()),
+            region: None,
+            draw_order: 0,
+            visible: true,
+            bones: None,
+            mesh,
+            weights: None,
+        });
+        let rest = RestSkeleton::from_skeleton(&doc.skeleton)?;
+        Ok(Self {
+            doc,
+            pixels: vec![Some(image)],
+            quality: vec![Some(quality)],
+            unreachable: vec![Vec::new()],
+            rest,
+            mesh_options: options.clone(),
+        })
+    }
+
+    /// Loads a rig document; images embedded in it are decoded.
+    ///
+    /// # Errors
+    /// [`RigError::Document`] for any problem in the document (see [`RigDocument::from_json`]).
+    pub fn from_json(json: &str) -> Result<Self, RigError> {
+        Self::from_document(RigDocument::from_json(json)?)
+    }
+
+    /// Wraps a document after validating it.
+    ///
+    /// # Errors
+    /// [`RigError::Document`] if it does not validate, [`RigError::Image`] if an embedded
+    /// PNG cannot be decoded.
+    pub fn from_document(doc: RigDocument) -> Result<Self, RigError> {
+        doc.validate()?;
+        let mut pixels = Vec::with_capacity(doc.images.len());
+        for image in &doc.images {
+            let decoded = match image.png_bytes()? {
+                Some(png) => Some(RgbaImage::from_png(&png)?),
+                None => None,
+            };
+            pixels.push(decoded);
+        }
+        let rest = RestSkeleton::from_skeleton(&doc.skeleton)?;
+        let n = doc.layers.len();
+        Ok(Self {
+            doc,
+            pixels,
+            quality: vec![None; n],
+            unreachable: vec![Vec::new(); n],
+            rest,
+            mesh_options: MeshOptions::default(),
+        })
+    }
+
+    /// The rig document as JSON (byte-identical for equal rigs).
+    ///
+    /// # Errors
+    /// [`RigError::Document`] (not expected: the rig keeps its document valid).
+    pub fn to_json(&self) -> Result<String, RigError> {
+        Ok(self.doc.to_json()?)
+    }
+
+    /// The document: layers with meshes and weights, skeleton, clips.
+    #[must_use]
+    pub fn document(&self) -> &RigDocument {
+        &self.doc
+    }
+
+    /// The skeleton.
+    #[must_use]
+    pub fn skeleton(&self) -> &Skeleton {
+        &self.doc.skeleton
+    }
+
+    /// The quality report of layer `layer`'s last meshing, if it was meshed in this session.
+    #[must_use]
+    pub fn quality(&self, layer: usize) -> Option<&MeshQuality> {
+        self.quality.get(layer).and_then(Option::as_ref)
+    }
+
+    /// Vertices of layer `layer` that no bone reached geodesically at the last weighting.
+    #[must_use]
+    pub fn unreachable_vertices(&self, layer: usize) -> &[u32] {
+        self.unreachable.get(layer).map_or(&[], Vec::as_slice)
+    }
+
+    /// The options of the last meshing.
+    #[must_use]
+    pub fn mesh_options(&self) -> &MeshOptions {
+        &self.mesh_options
+    }
+
+    fn layer_image(&self, layer: &Layer) -> Option<&RgbaImage> {
+        let name = layer.image.as_deref()?;
+        let index = self.doc.images.iter().position(|i| i.name == name)?;
+        self.pixels.get(index)?.as_ref()
+    }
+
+    /// Re-meshes every layer that has pixels with `options`. Weights are dropped (the
+    /// vertices changed); call [`Rig::compute_weights`] again.
+    ///
+    /// # Errors
+    /// [`RigError::Mesh`] or [`RigError::Image`]; the rig is then unchanged.
+    pub fn remesh(&mut self, options: &MeshOptions) -> Result<(), RigError> {
+        let mut meshed = Vec::with_capacity(self.doc.layers.len());
+        for layer in &self.doc.layers {
+            meshed.push(match self.layer_image(layer) {
+                Some(image) => Some(mesh_image(image, layer.region, options)?),
+                None => None,
+            });
+        }
+        for (i, result) in meshed.into_iter().enumerate() {
+            if let (Some((mesh, quality)), Some(layer)) = (result, self.doc.layers.get_mut(i)) {
+                layer.mesh = mesh;
+                layer.weights = None;
+                if let Some(q) = self.quality.get_mut(i) {
+                    *q = Some(quality);
+                }
+            }
+        }
+        self.mesh_options = options.clone();
+        Ok(())
+    }
+
+    /// Replaces the skeleton. Weights are dropped (bone indices changed). Refused when a
+    /// clip or a layer's allowed bones name a bone the new skeleton lacks.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] naming the clip or layer; the rig is then unchanged.
+    pub fn set_skeleton(&mut self, skeleton: Skeleton) -> Result<(), RigError> {
+        for clip in &self.doc.clips {
+            if let Some(bone) = clip.bones.keys().find(|b| skeleton.index_of(b).is_none()) {
+                return Err(RigError::NotFound(format!(
+                    "clip \"{}\" animates bone \"{bone}\", which the new skeleton does not have",
+                    clip.name
+                )));
+            }
+        }
+        for layer in &self.doc.layers {
+            if let Some(bone) = layer
+                .bones
+                .iter()
+                .flatten()
+                .find(|b| skeleton.index_of(b).is_none())
+            {
+                return Err(RigError::NotFound(format!(
+                    "layer \"{}\" allows bone \"{bone}\", which the new skeleton does not have",
+                    layer.name
+                )));
+            }
+        }
+        self.rest = RestSkeleton::from_skeleton(&skeleton)?;
+        self.doc.skeleton = skeleton;
+        for layer in &mut self.doc.layers {
+            layer.weights = None;
+        }
+        for u in &mut self.unreachable {
+            u.clear();
+        }
+        Ok(())
+    }
+
+    /// Computes every layer's weights from the geodesic distance to each bone it allows.
+    ///
+    /// # Errors
+    /// [`RigError::Weights`] (no bones, bad options) or [`RigError::Image`]; the rig is then
+    /// unchanged.
+    pub fn compute_weights(&mut self, options: &WeightOptions) -> Result<(), RigError> {
+        let threshold = self
+            .mesh_options
+            .threshold
+            .unwrap_or(crate::DEFAULT_THRESHOLD);
+        let mut results = Vec::with_capacity(self.doc.layers.len());
+        for (i, layer) in self.doc.layers.iter().enumerate() {
+            let Some(image) = self.layer_image(layer) else {
+                return Err(RigError::NotFound(format!(
+                    "layer {i} (\"{}\") has no pixels to weight",
+                    layer.name
+                )));
+            };
+            let mask = layer_mask(image, layer.region, threshold)?;
+            let mut layer_options = options.clone();
+            if let Some(names) = &layer.bones {
+                let allowed = names
+                    .iter()
+                    .filter_map(|n| self.doc.skeleton.index_of(n))
+                    .filter_map(|i| u16::try_from(i).ok())
+                    .collect();
+                layer_options = layer_options.with_allowed_bones(Some(allowed));
+            }
+            let weights = compute_weights(
+                &mask,
+                &self.doc.skeleton,
+                &positions(&layer.mesh),
+                &triangles(&layer.mesh),
+                &layer_options,
+            )?;
+            results.push(weights);
+        }
+        for (i, w) in results.iter().enumerate() {
+            if let Some(layer) = self.doc.layers.get_mut(i) {
+                layer.weights = Some(weight_data(w));
+            }
+            if let Some(u) = self.unreachable.get_mut(i) {
+                *u = w.unreachable_vertices().to_vec();
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets how vertices follow bones.
+    pub fn set_skinning(&mut self, mode: SkinMode) {
+        self.doc.skinning = mode;
+    }
+
+    /// Adds a clip, replacing one of the same name.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] when it animates a bone or layer the rig lacks, or the clip's
+    /// own validation error (as [`RigError::Document`]); the rig is then unchanged.
+    pub fn set_clip(&mut self, clip: Clip) -> Result<(), RigError> {
+        let mut candidate = self.doc.clone();
+        candidate.clips.retain(|c| c.name != clip.name);
+        candidate.clips.push(clip);
+        candidate.validate()?;
+        self.doc.clips = candidate.clips;
+        Ok(())
+    }
+
+    /// The pose of clip `name` at `time` seconds.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] when there is no such clip.
+    pub fn sample_clip(&self, name: &str, time: f32, wrap: Wrap) -> Result<Pose, RigError> {
+        let clip = self
+            .doc
+            .clips
+            .iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| RigError::NotFound(format!("no clip is named \"{name}\"")))?;
+        Ok(clip.sample(time, wrap))
+    }
+
+    /// Skinning transforms (image pixels to image pixels) of every bone for `pose`.
+    ///
+    /// # Errors
+    /// [`RigError::Pose`] when the pose names an unknown bone or has non-finite numbers.
+    pub fn skin_transforms(&self, pose: &Pose) -> Result<Vec<glam::Affine2>, RigError> {
+        let transforms = pose.transforms_for(&self.doc.skeleton)?;
+        Ok(self.rest.skin_transforms(&transforms)?)
+    }
+
+    /// Every layer's vertices under `pose`, `[x0, y0, ...]` in image pixels, with the rig's
+    /// skinning mode. A layer without weights stays at rest.
+    ///
+    /// # Errors
+    /// [`RigError::Pose`] for a bad pose, [`RigError::Skin`] for weights that do not fit.
+    pub fn skin(&self, pose: &Pose) -> Result<Vec<Vec<f32>>, RigError> {
+        let matrices = SkinMatrices::new(&self.skin_transforms(pose)?)?;
+        let mut out = Vec::with_capacity(self.doc.layers.len());
+        for layer in &self.doc.layers {
+            let rest = &layer.mesh.vertices;
+            let mut posed = rest.clone();
+            if let Some(w) = &layer.weights {
+                let influences =
+                    Influences::new(w.influences as usize, &w.bones, &w.values, matrices.len())?;
+                skin(self.doc.skinning, rest, &influences, &matrices, &mut posed)?;
+            }
+            out.push(posed);
+        }
+        Ok(out)
+    }
+}
+
+fn base64_encode(bytes: &[u8]) -> String {
+    use base64::Engine as _;
+    base64::engine::general_purpose::STANDARD.encode(bytes)
+}

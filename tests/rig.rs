@@ -1,0 +1,104 @@
+//! The rig pipeline end to end on a real sprite: PNG -> mesh -> skeleton -> weights -> pose
+//! -> skinned vertices -> document and back. Runs natively and on wasm32.
+
+use glam::Vec2;
+use sprite_rig::animation::{Clip, Wrap};
+use sprite_rig::mesh::MeshOptions;
+use sprite_rig::rig::{Rig, RigError};
+use sprite_rig::skin::{Pose, SkinMode};
+use sprite_rig::{both_targets, Skeleton, WeightOptions};
+
+const T_REX: &[u8] = include_bytes!("fixtures/t-rex.png");
+const T_REX_BONES: &str = include_str!("skeletons/t-rex.json");
+
+fn rigged() -> Rig {
+    let mut rig = Rig::from_png(T_REX, &MeshOptions::default()).unwrap();
+    rig.set_skeleton(Skeleton::from_json(T_REX_BONES).unwrap())
+        .unwrap();
+    rig.compute_weights(&WeightOptions::default()).unwrap();
+    rig
+}
+
+both_targets! {
+    fn rotating_the_tail_moves_its_vertices_rigidly_and_no_others() {
+        let rig = rigged();
+        let layer = &rig.document().layers[0];
+        let weights = layer.weights.as_ref().unwrap();
+        let k = weights.influences as usize;
+        let skeleton = rig.skeleton();
+        // The tail and its child move together under the tail's rotation.
+        let chain = [skeleton.index_of("tail").unwrap() as u16, skeleton.index_of("tail_tip").unwrap() as u16];
+        let pivot = Vec2::from(skeleton.bones()[chain[0] as usize].head);
+        let pose = Pose::from_json(r#"{"bones": {"tail": {"rotate": 60}}}"#).unwrap();
+        let posed = rig.skin(&pose).unwrap().remove(0);
+        let rest = &layer.mesh.vertices;
+        let rigid = glam::Affine2::from_translation(pivot) * glam::Affine2::from_angle(60f32.to_radians()) * glam::Affine2::from_translation(-pivot);
+        let (mut rigid_count, mut still_count) = (0, 0);
+        for v in 0..rest.len() / 2 {
+            let p = Vec2::new(rest[2 * v], rest[2 * v + 1]);
+            let q = Vec2::new(posed[2 * v], posed[2 * v + 1]);
+            let w_chain: f32 = (0..k)
+                .filter(|&j| chain.contains(&weights.bones[v * k + j]))
+                .map(|j| weights.values[v * k + j])
+                .sum();
+            // Linear blending: q = w R p + (1 - w) p, so q is (1 - w) |Rp - p| from R p.
+            let target = rigid.transform_point2(p);
+            let bound = (1.0 - w_chain) * target.distance(p) + 1e-3;
+            assert!(q.distance(target) <= bound, "vertex {v}: {} from the rigid motion, bound {bound}", q.distance(target));
+            if w_chain > 0.9 {
+                rigid_count += 1;
+            }
+            if w_chain == 0.0 {
+                assert!(p.distance(q) < 1e-3, "vertex {v} has no tail weight but moved {}", p.distance(q));
+                still_count += 1;
+            }
+        }
+        assert!(rigid_count > 10 && still_count > 100, "{rigid_count} mostly on the tail, {still_count} still");
+    }
+
+    fn save_load_save_of_a_real_rig_is_byte_identical() {
+        let mut rig = rigged();
+        rig.set_skinning(SkinMode::DualComplex);
+        rig.set_clip(Clip::from_json(r#"{"name": "wag", "duration": 1, "bones": {"tail": {"rotate": [{"time": 0, "value": -20}, {"time": 0.5, "value": 20}]}}}"#).unwrap()).unwrap();
+        let saved = rig.to_json().unwrap();
+        let loaded = Rig::from_json(&saved).unwrap();
+        assert_eq!(loaded.to_json().unwrap(), saved);
+        // The loaded rig poses exactly like the original.
+        let pose = loaded.sample_clip("wag", 0.25, Wrap::Loop).unwrap();
+        assert!((pose.bones["tail"].rotate).abs() < 1e-4);
+        assert_eq!(loaded.skin(&pose).unwrap(), rig.skin(&pose).unwrap());
+    }
+
+    fn failed_operations_leave_the_rig_unchanged() {
+        let mut rig = rigged();
+        rig.set_clip(Clip::from_json(r#"{"name": "wag", "duration": 1, "bones": {"tail": {"rotate": [{"time": 0, "value": 5}]}}}"#).unwrap()).unwrap();
+        let before = rig.to_json().unwrap();
+        // A skeleton without the animated bone is refused.
+        let err = rig.set_skeleton(Skeleton::from_json(r#"{"bones": [{"name": "body", "head": [150, 165], "tail": [95, 110]}]}"#).unwrap()).unwrap_err();
+        assert_eq!(err.to_string(), "clip \"wag\" animates bone \"tail\", which the new skeleton does not have");
+        // Bad mesh options are refused.
+        assert!(matches!(rig.remesh(&MeshOptions::default().with_tolerance(-1.0)), Err(RigError::Mesh(_))));
+        // A clip on an unknown bone is refused.
+        let err = rig.set_clip(Clip::from_json(r#"{"name": "x", "duration": 1, "bones": {"wing": {}}}"#).unwrap()).unwrap_err();
+        assert!(err.to_string().contains("clips[1].bones.wing: no bone has this name"), "{err}");
+        // A pose on an unknown bone is refused.
+        assert!(matches!(rig.skin(&Pose::from_json(r#"{"bones": {"wing": {"rotate": 1}}}"#).unwrap()), Err(RigError::Pose(_))));
+        assert!(matches!(rig.sample_clip("nope", 0.0, Wrap::Loop), Err(RigError::NotFound(_))));
+        assert_eq!(rig.to_json().unwrap(), before);
+    }
+
+    fn raw_rgba_rigs_embed_their_pixels_and_remesh_drops_weights() {
+        let image = sprite_rig::RgbaImage::from_png(T_REX).unwrap();
+        let mut rig = Rig::from_rgba(256, 256, image.as_rgba().to_vec(), &MeshOptions::default()).unwrap();
+        let png_rig = Rig::from_png(T_REX, &MeshOptions::default()).unwrap();
+        assert_eq!(rig.document().layers[0].mesh, png_rig.document().layers[0].mesh);
+        rig.set_skeleton(Skeleton::from_json(T_REX_BONES).unwrap()).unwrap();
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        // The embedded PNG decodes to the same pixels.
+        let loaded = Rig::from_json(&rig.to_json().unwrap()).unwrap();
+        assert_eq!(loaded.document().layers[0].weights, rig.document().layers[0].weights);
+        rig.remesh(&MeshOptions::default().with_tolerance(2.0)).unwrap();
+        assert!(rig.document().layers[0].weights.is_none());
+        assert!(rig.quality(0).is_some());
+    }
+}
