@@ -26,6 +26,7 @@
 //! ```
 
 use crate::animation::{Clip, Wrap};
+use crate::distance::{bone_distance_field, DistanceField, Metric};
 use crate::document::{
     DocumentError, ImageEntry, Layer, MeshData, MeshLoop, RigDocument, WeightData,
 };
@@ -443,6 +444,41 @@ impl Rig {
             }
         }
         Ok(())
+    }
+
+    /// The geodesic distance field of bone `bone` over layer `layer`'s mask, image pixels
+    /// (infinite where the bone cannot reach), for heat maps and checks.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] for a missing layer, bone or layer image; distance errors as
+    /// [`RigError::Weights`].
+    pub fn distance_field(
+        &self,
+        layer: usize,
+        bone: &str,
+        metric: Metric,
+    ) -> Result<DistanceField, RigError> {
+        let l = self.doc.layers.get(layer).ok_or_else(|| {
+            RigError::NotFound(format!(
+                "no layer {layer} (the rig has {})",
+                self.doc.layers.len()
+            ))
+        })?;
+        let b = self
+            .doc
+            .skeleton
+            .index_of(bone)
+            .and_then(|i| self.doc.skeleton.bone(i))
+            .ok_or_else(|| RigError::NotFound(format!("no bone is named \"{bone}\"")))?;
+        let image = self
+            .layer_image(l)
+            .ok_or_else(|| RigError::NotFound(format!("layer {layer} has no pixels")))?;
+        let threshold = self
+            .mesh_options
+            .threshold
+            .unwrap_or(crate::DEFAULT_THRESHOLD);
+        let mask = layer_mask(image, l.region, threshold)?;
+        bone_distance_field(&mask, b, metric).map_err(|e| RigError::NotFound(e.to_string()))
     }
 
     /// Sets how vertices follow bones.

@@ -16,9 +16,12 @@ use js_sys::{Reflect, Uint8Array, Uint8ClampedArray};
 use wasm_bindgen::prelude::*;
 
 mod image;
+mod quality;
+mod rig;
 mod skin;
 
 pub use image::{decode_png, mask_from_png, mask_from_rgba};
+pub use rig::Rig;
 pub use skin::Skinner;
 
 #[wasm_bindgen(typescript_custom_section)]

@@ -1,0 +1,569 @@
+//! The `Rig` class: the whole pipeline for JS. Bulk data crosses as typed arrays; small
+//! structured input (skeleton, pose, clip, options) as plain objects or JSON strings, parsed
+//! by the same code as the command line so the messages match. Every method validates
+//! first; after a thrown error the object is unchanged and still usable.
+
+use super::{bytes, dimension, js_error, mask_error};
+use crate::animation::{Clip, Wrap};
+use crate::distance::Metric;
+use crate::limits::LimitError;
+use crate::mesh::MeshOptions;
+use crate::rig::{Rig as CoreRig, RigError};
+use crate::skeleton::{Skeleton, SkeletonError};
+use crate::skin::{Pose, SkinMode};
+use crate::weights::{WeightMode, WeightOptions};
+use js_sys::{Float32Array, Uint16Array, Uint32Array};
+use serde::Deserialize;
+use wasm_bindgen::prelude::*;
+
+#[wasm_bindgen(typescript_custom_section)]
+const TS_RIG_TYPES: &'static str = r#"
+/** Meshing options; every field optional (defaults in parentheses). */
+export interface MeshOptions {
+  /** Alpha threshold 1..255 (128). */ threshold?: number;
+  /** Outline tolerance in pixels, >= 0 (1). */ tolerance?: number;
+  /** Minimum triangle angle in degrees, 0..34 (25). */ minAngle?: number;
+  /** Largest triangle area in square pixels (none). */ maxArea?: number;
+  /** Interior vertex spacing in pixels; sets maxArea (none). */ spacing?: number;
+  /** Most vertices refinement may reach (see the core docs). */ vertexBudget?: number;
+  /** Islands smaller than this many pixels are dropped (16). */ minIslandArea?: number;
+  /** Holes smaller than this many pixels are filled (16). */ minHoleArea?: number;
+  /** Keep holes (true). */ keepHoles?: boolean;
+  /** Minimum spacing between vertices in pixels (2). */ minVertexSpacing?: number;
+}
+/** Weighting options; every field optional (defaults in parentheses). */
+export interface WeightOptions {
+  /** Falloff in pixels for bones without their own smoothness (16). */ smoothness?: number;
+  /** Influences kept per vertex, 1..8 (4). */ influences?: number;
+  /** Weights below this are dropped (0.0001). */ epsilon?: number;
+  /** Distance metric ("chamfer"); "manhattan" is the reference, "straightLine" bleeds across gaps. */
+  metric?: "chamfer" | "manhattan" | "straightLine";
+  /** "geodesic" (exp of distance) or "smoothed" (diffused over the mesh) ("geodesic"). */
+  mode?: "geodesic" | "smoothed";
+  /** Diffusion strength of the smoothed mode (1). */ smoothing?: number;
+}
+/** Skeleton JSON: `{bones: [{name, parent?, head: [x, y], tail: [x, y], smoothness?}]}`. */
+export interface SkeletonJson { bones: { name: string; parent?: string; head: [number, number]; tail: [number, number]; smoothness?: number }[] }
+/** Pose JSON: `{bones: {name: {rotate?, translate?: [x, y], scale?: [x, y]}}}`. */
+export interface PoseJson { bones?: Record<string, { rotate?: number; translate?: [number, number]; scale?: [number, number] }> }
+/** A layer's mesh: positions in image pixels, UVs in 0..1, counter-clockwise triangles. */
+export interface RigMesh {
+  positions: Float32Array;
+  uvs: Float32Array;
+  indices: Uint32Array;
+  /** Boundary loops, each island's outer loop first, then its holes. */
+  loops: { island: number; hole: boolean; vertices: number[] }[];
+}
+/** A layer's weights: `influences` entries per vertex. */
+export interface RigWeights { influences: number; bones: Uint16Array; values: Float32Array; unreachable: Uint32Array }
+/** A distance field in image pixels; Infinity where the bone cannot reach. */
+export interface DistanceFieldData { width: number; height: number; values: Float32Array }
+"#;
+
+fn rig_error(e: &RigError) -> JsValue {
+    let code = match e {
+        RigError::Image(m) => return mask_error(m),
+        RigError::Mesh(_) | RigError::Weights(_) => "BAD_OPTION",
+        RigError::Skeleton(SkeletonError::Limit(_)) => "LIMIT",
+        RigError::Skeleton(_) => "BAD_SKELETON",
+        RigError::Pose(_) => "BAD_POSE",
+        RigError::Skin(_) => "BAD_ARGUMENT",
+        RigError::Document(crate::document::DocumentError::Limit(LimitError { .. })) => "LIMIT",
+        RigError::Document(_) => "BAD_DOCUMENT",
+        RigError::NotFound(_) => "NOT_FOUND",
+    };
+    js_error(code, &e.to_string())
+}
+
+/// JSON text of a value given as a string or as a plain object.
+fn json_text(name: &str, value: &JsValue) -> Result<String, JsValue> {
+    if let Some(s) = value.as_string() {
+        return Ok(s);
+    }
+    if !value.is_object() {
+        return Err(js_error(
+            "BAD_ARGUMENT",
+            &format!("{name} must be an object or a JSON string"),
+        ));
+    }
+    js_sys::JSON::stringify(value)
+        .ok()
+        .and_then(|s| s.as_string())
+        .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{name} cannot be written as JSON")))
+}
+
+fn options<T: for<'de> Deserialize<'de> + Default>(
+    name: &str,
+    value: &JsValue,
+) -> Result<T, JsValue> {
+    if value.is_undefined() || value.is_null() {
+        return Ok(T::default());
+    }
+    let text = json_text(name, value)?;
+    serde_json::from_str(&text).map_err(|e| js_error("BAD_OPTION", &format!("bad {name}: {e}")))
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+struct JsMeshOptions {
+    threshold: Option<u8>,
+    tolerance: Option<f64>,
+    min_angle: Option<f64>,
+    max_area: Option<f64>,
+    spacing: Option<f64>,
+    vertex_budget: Option<usize>,
+    min_island_area: Option<u64>,
+    min_hole_area: Option<u64>,
+    keep_holes: Option<bool>,
+    min_vertex_spacing: Option<f64>,
+}
+
+impl JsMeshOptions {
+    fn build(self) -> MeshOptions {
+        let mut o = MeshOptions::default();
+        if let Some(v) = self.threshold {
+            o = o.with_threshold(v);
+        }
+        if let Some(v) = self.tolerance {
+            o = o.with_tolerance(v);
+        }
+        if let Some(v) = self.min_angle {
+            o = o.with_min_angle_deg(v);
+        }
+        if let Some(v) = self.max_area {
+            o = o.with_max_triangle_area(v);
+        }
+        if let Some(v) = self.spacing {
+            o = o.with_interior_spacing(v);
+        }
+        if let Some(v) = self.vertex_budget {
+            o = o.with_vertex_budget(v);
+        }
+        if let Some(v) = self.min_island_area {
+            o = o.with_min_island_area(v);
+        }
+        if let Some(v) = self.min_hole_area {
+            o = o.with_min_hole_area(v);
+        }
+        if let Some(v) = self.keep_holes {
+            o = o.with_keep_holes(v);
+        }
+        if let Some(v) = self.min_vertex_spacing {
+            o = o.with_min_vertex_spacing(v);
+        }
+        o
+    }
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+struct JsWeightOptions {
+    smoothness: Option<f32>,
+    influences: Option<usize>,
+    epsilon: Option<f32>,
+    metric: Option<JsMetric>,
+    mode: Option<JsWeightMode>,
+    smoothing: Option<f32>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "camelCase")]
+enum JsMetric {
+    Chamfer,
+    Manhattan,
+    StraightLine,
+}
+
+impl From<JsMetric> for Metric {
+    fn from(m: JsMetric) -> Self {
+        match m {
+            JsMetric::Chamfer => Metric::Chamfer,
+            JsMetric::Manhattan => Metric::Manhattan,
+            JsMetric::StraightLine => Metric::StraightLine,
+        }
+    }
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "camelCase")]
+enum JsWeightMode {
+    Geodesic,
+    Smoothed,
+}
+
+impl JsWeightOptions {
+    fn build(self) -> WeightOptions {
+        let mut o = WeightOptions::default();
+        if let Some(v) = self.smoothness {
+            o = o.with_smoothness(v);
+        }
+        if let Some(v) = self.influences {
+            o = o.with_max_influences(v);
+        }
+        if let Some(v) = self.epsilon {
+            o = o.with_epsilon(v);
+        }
+        if let Some(v) = self.metric {
+            o = o.with_metric(v.into());
+        }
+        if let Some(v) = self.mode {
+            o = o.with_mode(match v {
+                JsWeightMode::Geodesic => WeightMode::Geodesic,
+                JsWeightMode::Smoothed => WeightMode::Smoothed,
+            });
+        }
+        if let Some(v) = self.smoothing {
+            o = o.with_smoothing(v);
+        }
+        o
+    }
+}
+
+/// A sprite rig: mesh, skeleton, weights, clips; posed and skinned per frame.
+#[wasm_bindgen]
+pub struct Rig {
+    core: CoreRig,
+}
+
+fn layer_index(layer: Option<f64>) -> Result<usize, JsValue> {
+    Ok(super::whole_number("layer", layer.unwrap_or(0.0), f64::from(u32::MAX))? as usize)
+}
+
+#[wasm_bindgen]
+impl Rig {
+    /// Meshes straight-alpha RGBA8 pixels (`Uint8Array`, or `ImageData.data`) of
+    /// `width x height` into a one-layer rig.
+    ///
+    /// Throws `BAD_ARGUMENT`, `BAD_IMAGE`, `BAD_OPTION` or `LIMIT`.
+    #[wasm_bindgen(js_name = fromRgba)]
+    pub fn from_rgba(
+        #[wasm_bindgen(unchecked_param_type = "Uint8Array | Uint8ClampedArray")] rgba: &JsValue,
+        width: f64,
+        height: f64,
+        #[wasm_bindgen(js_name = meshOptions, unchecked_param_type = "MeshOptions")]
+        mesh_options: &JsValue,
+    ) -> Result<Rig, JsValue> {
+        let (width, height) = (dimension("width", width)?, dimension("height", height)?);
+        let opts = options::<JsMeshOptions>("meshOptions", mesh_options)?.build();
+        let rgba = bytes("rgba", rgba)?;
+        let core = CoreRig::from_rgba(width, height, rgba, &opts).map_err(|e| rig_error(&e))?;
+        Ok(Rig { core })
+    }
+
+    /// Meshes PNG bytes into a one-layer rig; the PNG is embedded in the rig document.
+    ///
+    /// Throws `BAD_ARGUMENT`, `BAD_IMAGE`, `BAD_OPTION` or `LIMIT`.
+    #[wasm_bindgen(js_name = fromPng)]
+    pub fn from_png(
+        #[wasm_bindgen(unchecked_param_type = "Uint8Array")] png: &JsValue,
+        #[wasm_bindgen(js_name = meshOptions, unchecked_param_type = "MeshOptions")]
+        mesh_options: &JsValue,
+    ) -> Result<Rig, JsValue> {
+        let opts = options::<JsMeshOptions>("meshOptions", mesh_options)?.build();
+        let png = bytes("png", png)?;
+        let core = CoreRig::from_png(&png, &opts).map_err(|e| rig_error(&e))?;
+        Ok(Rig { core })
+    }
+
+    /// Loads a rig document (an object or its JSON text), validating all of it.
+    ///
+    /// Throws `BAD_DOCUMENT` (the message names the JSON path) or `LIMIT`.
+    #[wasm_bindgen(js_name = fromJSON)]
+    pub fn from_json(
+        #[wasm_bindgen(unchecked_param_type = "object | string")] document: &JsValue,
+    ) -> Result<Rig, JsValue> {
+        let text = json_text("document", document)?;
+        let core = CoreRig::from_json(&text).map_err(|e| rig_error(&e))?;
+        Ok(Rig { core })
+    }
+
+    /// The rig document's JSON text; save, load, save gives the same bytes.
+    pub fn save(&self) -> Result<String, JsValue> {
+        self.core.to_json().map_err(|e| rig_error(&e))
+    }
+
+    /// The rig document as a plain object (so `JSON.stringify(rig)` writes the document).
+    #[wasm_bindgen(js_name = toJSON, unchecked_return_type = "object")]
+    pub fn to_json(&self) -> Result<JsValue, JsValue> {
+        let text = self.save()?;
+        js_sys::JSON::parse(&text)
+    }
+
+    /// Canvas width in pixels.
+    #[wasm_bindgen(getter)]
+    #[must_use]
+    pub fn width(&self) -> u32 {
+        self.core.document().width
+    }
+
+    /// Canvas height in pixels.
+    #[wasm_bindgen(getter)]
+    #[must_use]
+    pub fn height(&self) -> u32 {
+        self.core.document().height
+    }
+
+    /// Number of layers.
+    #[wasm_bindgen(getter, js_name = layerCount)]
+    #[must_use]
+    pub fn layer_count(&self) -> usize {
+        self.core.document().layers.len()
+    }
+
+    /// Re-meshes every layer; weights are dropped and must be computed again.
+    ///
+    /// Throws `BAD_OPTION`; the rig is then unchanged.
+    pub fn remesh(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "MeshOptions")] mesh_options: &JsValue,
+    ) -> Result<(), JsValue> {
+        let opts = options::<JsMeshOptions>("meshOptions", mesh_options)?.build();
+        self.core.remesh(&opts).map_err(|e| rig_error(&e))
+    }
+
+    /// Sets the skeleton (skeleton JSON, as an object or text); weights are dropped.
+    ///
+    /// Throws `BAD_SKELETON`, `LIMIT` or `NOT_FOUND` (a clip animates a removed bone).
+    #[wasm_bindgen(js_name = setSkeleton)]
+    pub fn set_skeleton(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "SkeletonJson | string")] skeleton: &JsValue,
+    ) -> Result<(), JsValue> {
+        let text = json_text("skeleton", skeleton)?;
+        let skeleton = Skeleton::from_json(&text).map_err(|e| rig_error(&RigError::Skeleton(e)))?;
+        self.core.set_skeleton(skeleton).map_err(|e| rig_error(&e))
+    }
+
+    /// The skeleton as skeleton JSON.
+    #[wasm_bindgen(unchecked_return_type = "SkeletonJson")]
+    pub fn skeleton(&self) -> Result<JsValue, JsValue> {
+        js_sys::JSON::parse(&self.core.skeleton().to_json())
+    }
+
+    /// Computes every layer's weights by geodesic distance.
+    ///
+    /// Throws `BAD_OPTION` (bad options, or no bones); the rig is then unchanged.
+    #[wasm_bindgen(js_name = computeWeights)]
+    pub fn compute_weights(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "WeightOptions")] weight_options: &JsValue,
+    ) -> Result<(), JsValue> {
+        let opts = options::<JsWeightOptions>("weightOptions", weight_options)?.build();
+        self.core.compute_weights(&opts).map_err(|e| rig_error(&e))
+    }
+
+    /// A layer's mesh (default layer 0) as typed arrays (copies).
+    #[wasm_bindgen(unchecked_return_type = "RigMesh")]
+    pub fn mesh(&self, layer: Option<f64>) -> Result<JsValue, JsValue> {
+        let i = layer_index(layer)?;
+        let l = self.layer(i)?;
+        let out = js_sys::Object::new();
+        set(
+            &out,
+            "positions",
+            &Float32Array::from(l.mesh.vertices.as_slice()),
+        )?;
+        set(&out, "uvs", &Float32Array::from(l.mesh.uvs.as_slice()))?;
+        set(
+            &out,
+            "indices",
+            &Uint32Array::from(l.mesh.triangles.as_slice()),
+        )?;
+        let loops = serde_wasm_bindgen::to_value(&l.mesh.loops)
+            .map_err(|e| js_error("BAD_ARGUMENT", &e.to_string()))?;
+        set(&out, "loops", &loops)?;
+        Ok(out.into())
+    }
+
+    /// A layer's weights (default layer 0), or `null` before `computeWeights`.
+    #[wasm_bindgen(unchecked_return_type = "RigWeights | null")]
+    pub fn weights(&self, layer: Option<f64>) -> Result<JsValue, JsValue> {
+        let i = layer_index(layer)?;
+        let Some(w) = &self.layer(i)?.weights else {
+            return Ok(JsValue::NULL);
+        };
+        let out = js_sys::Object::new();
+        set(&out, "influences", &JsValue::from(w.influences))?;
+        set(&out, "bones", &Uint16Array::from(w.bones.as_slice()))?;
+        set(&out, "values", &Float32Array::from(w.values.as_slice()))?;
+        set(
+            &out,
+            "unreachable",
+            &Uint32Array::from(self.core.unreachable_vertices(i)),
+        )?;
+        Ok(out.into())
+    }
+
+    /// The quality report of a layer's last meshing (default layer 0), or `null` for a
+    /// layer loaded from a document and not re-meshed.
+    #[wasm_bindgen(unchecked_return_type = "object | null")]
+    pub fn quality(&self, layer: Option<f64>) -> Result<JsValue, JsValue> {
+        let i = layer_index(layer)?;
+        self.layer(i)?;
+        match self.core.quality(i) {
+            Some(q) => serde_wasm_bindgen::to_value(&super::quality::QualityJs::from(q))
+                .map_err(|e| js_error("BAD_ARGUMENT", &e.to_string())),
+            None => Ok(JsValue::NULL),
+        }
+    }
+
+    /// The geodesic distance field of bone `name` over a layer's mask (default layer 0).
+    ///
+    /// Throws `NOT_FOUND` for an unknown bone or layer.
+    #[wasm_bindgen(js_name = distanceField, unchecked_return_type = "DistanceFieldData")]
+    pub fn distance_field(&self, name: &str, layer: Option<f64>) -> Result<JsValue, JsValue> {
+        let i = layer_index(layer)?;
+        let field = self
+            .core
+            .distance_field(i, name, Metric::Chamfer)
+            .map_err(|e| rig_error(&e))?;
+        let out = js_sys::Object::new();
+        set(&out, "width", &JsValue::from(field.width()))?;
+        set(&out, "height", &JsValue::from(field.height()))?;
+        set(&out, "values", &Float32Array::from(field.values()))?;
+        Ok(out.into())
+    }
+
+    /// Skins a layer (default 0) under `pose` (pose JSON as an object or text) into `out`
+    /// (a `Float32Array` of 2 floats per vertex, allocated when absent) and returns it.
+    ///
+    /// Throws `BAD_POSE` (unknown bone, non-finite numbers), `NOT_FOUND` or `BAD_ARGUMENT`
+    /// (wrong `out` length); `out` is then untouched.
+    pub fn skin(
+        &self,
+        #[wasm_bindgen(unchecked_param_type = "PoseJson | string")] pose: &JsValue,
+        layer: Option<f64>,
+        out: Option<Float32Array>,
+    ) -> Result<Float32Array, JsValue> {
+        let text = json_text("pose", pose)?;
+        let pose = Pose::from_json(&text).map_err(|e| js_error("BAD_POSE", &e.to_string()))?;
+        self.skin_pose(&pose, layer, out)
+    }
+
+    /// Skins a layer at `time` seconds of clip `name` (looping), as `skin`.
+    ///
+    /// Throws `NOT_FOUND` for an unknown clip, or as `skin`.
+    #[wasm_bindgen(js_name = skinClip)]
+    pub fn skin_clip(
+        &self,
+        name: &str,
+        time: f32,
+        layer: Option<f64>,
+        out: Option<Float32Array>,
+    ) -> Result<Float32Array, JsValue> {
+        let pose = self
+            .core
+            .sample_clip(name, time, Wrap::Loop)
+            .map_err(|e| rig_error(&e))?;
+        self.skin_pose(&pose, layer, out)
+    }
+
+    /// The pose of clip `name` at `time` seconds (looping), as pose JSON.
+    #[wasm_bindgen(js_name = sampleClip, unchecked_return_type = "PoseJson")]
+    pub fn sample_clip(&self, name: &str, time: f32) -> Result<JsValue, JsValue> {
+        let pose = self
+            .core
+            .sample_clip(name, time, Wrap::Loop)
+            .map_err(|e| rig_error(&e))?;
+        let text =
+            serde_json::to_string(&pose).map_err(|e| js_error("BAD_POSE", &e.to_string()))?;
+        js_sys::JSON::parse(&text)
+    }
+
+    /// Adds a clip (clip JSON as an object or text), replacing one of the same name.
+    ///
+    /// Throws `BAD_DOCUMENT` (invalid clip or unknown bone or layer); the rig is then unchanged.
+    #[wasm_bindgen(js_name = setClip)]
+    pub fn set_clip(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "object | string")] clip: &JsValue,
+    ) -> Result<(), JsValue> {
+        let text = json_text("clip", clip)?;
+        let clip = Clip::from_json(&text).map_err(|e| js_error("BAD_DOCUMENT", &e.to_string()))?;
+        self.core.set_clip(clip).map_err(|e| rig_error(&e))
+    }
+
+    /// Names of the clips.
+    #[wasm_bindgen(getter, js_name = clipNames)]
+    #[must_use]
+    pub fn clip_names(&self) -> Vec<String> {
+        self.core
+            .document()
+            .clips
+            .iter()
+            .map(|c| c.name.clone())
+            .collect()
+    }
+
+    /// The skinning mode: `"linear"` or `"dualComplex"`.
+    #[wasm_bindgen(getter)]
+    #[must_use]
+    pub fn skinning(&self) -> String {
+        match self.core.document().skinning {
+            SkinMode::Linear => "linear".into(),
+            SkinMode::DualComplex => "dualComplex".into(),
+        }
+    }
+
+    /// Sets the skinning mode: `"linear"` or `"dualComplex"`.
+    ///
+    /// Throws `BAD_OPTION` for any other value.
+    #[wasm_bindgen(setter)]
+    pub fn set_skinning(&mut self, mode: &str) -> Result<(), JsValue> {
+        let mode = match mode {
+            "linear" => SkinMode::Linear,
+            "dualComplex" => SkinMode::DualComplex,
+            other => {
+                return Err(js_error(
+                    "BAD_OPTION",
+                    &format!("skinning must be \"linear\" or \"dualComplex\", got \"{other}\""),
+                ))
+            }
+        };
+        self.core.set_skinning(mode);
+        Ok(())
+    }
+}
+
+impl Rig {
+    fn layer(&self, i: usize) -> Result<&crate::document::Layer, JsValue> {
+        let layers = &self.core.document().layers;
+        layers.get(i).ok_or_else(|| {
+            js_error(
+                "NOT_FOUND",
+                &format!("no layer {i} (the rig has {})", layers.len()),
+            )
+        })
+    }
+
+    fn skin_pose(
+        &self,
+        pose: &Pose,
+        layer: Option<f64>,
+        out: Option<Float32Array>,
+    ) -> Result<Float32Array, JsValue> {
+        let i = layer_index(layer)?;
+        let expected = self.layer(i)?.mesh.vertices.len();
+        if let Some(o) = &out {
+            if o.length() as usize != expected {
+                return Err(js_error(
+                    "BAD_ARGUMENT",
+                    &format!("out has {} floats, expected {expected}", o.length()),
+                ));
+            }
+        }
+        let mut posed = self.core.skin(pose).map_err(|e| rig_error(&e))?;
+        let layer_positions = if i < posed.len() {
+            posed.swap_remove(i)
+        } else {
+            Vec::new()
+        };
+        let out = out.unwrap_or_else(|| Float32Array::new_with_length(expected as u32));
+        out.copy_from(&layer_positions);
+        Ok(out)
+    }
+}
+
+fn set(object: &js_sys::Object, key: &str, value: &JsValue) -> Result<(), JsValue> {
+    js_sys::Reflect::set(object, &JsValue::from_str(key), value).map(|_| ())
+}

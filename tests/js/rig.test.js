@@ -1,0 +1,130 @@
+// The Rig class in node: a real sprite from PNG and from RGBA to a posed mesh, documents
+// that round-trip byte for byte, typed arrays out, and coded errors that leave the rig usable.
+import assert from "node:assert/strict";
+import { readFileSync } from "node:fs";
+import { describe, test } from "node:test";
+import { Rig } from "sprite-rig";
+import { decodeWithPngjs, fixturesDir, pngBytes } from "./helpers/fixtures.js";
+
+const skeleton = JSON.parse(readFileSync(new URL("../skeletons/t-rex.json", import.meta.url), "utf8"));
+
+function rigged() {
+  const rig = Rig.fromPng(pngBytes("t-rex.png"));
+  rig.setSkeleton(skeleton);
+  rig.computeWeights();
+  return rig;
+}
+
+function assertCode(fn, code, pattern) {
+  assert.throws(fn, (e) => {
+    assert.ok(e instanceof Error);
+    assert.equal(e.code, code, e.message);
+    if (pattern) assert.match(e.message, pattern);
+    return true;
+  });
+}
+
+describe("Rig", () => {
+  test("mesh, weights and quality come out as typed arrays", () => {
+    const rig = rigged();
+    const mesh = rig.mesh();
+    assert.ok(mesh.positions instanceof Float32Array && mesh.uvs instanceof Float32Array && mesh.indices instanceof Uint32Array);
+    assert.equal(mesh.positions.length, mesh.uvs.length);
+    assert.equal(mesh.indices.length % 3, 0);
+    assert.ok(mesh.indices.every((i) => i < mesh.positions.length / 2));
+    assert.ok(mesh.loops.length >= 1 && mesh.loops[0].hole === false);
+    const w = rig.weights();
+    assert.ok(w.bones instanceof Uint16Array && w.values instanceof Float32Array);
+    assert.equal(w.values.length, (mesh.positions.length / 2) * w.influences);
+    for (let v = 0; v < mesh.positions.length / 2; v++) {
+      let sum = 0;
+      for (let j = 0; j < w.influences; j++) sum += w.values[v * w.influences + j];
+      assert.ok(Math.abs(sum - 1) < 1e-5, `vertex ${v} sums to ${sum}`);
+    }
+    const q = rig.quality();
+    assert.equal(q.opaquePixelsOutside - q.opaquePixelsDropped, 0);
+    assert.equal(q.meshLoops, q.maskLoopsKept);
+    assert.equal(q.triangleCount, mesh.indices.length / 3);
+  });
+
+  test("PNG and RGBA give the same mesh", () => {
+    const { width, height, rgba } = decodeWithPngjs("t-rex.png");
+    const a = Rig.fromRgba(rgba, width, height);
+    const b = Rig.fromPng(pngBytes("t-rex.png"));
+    assert.deepEqual(a.mesh().positions, b.mesh().positions);
+    assert.equal(a.width, 256);
+  });
+
+  test("skinning rotates the tail and writes into a caller's array", () => {
+    const rig = rigged();
+    const rest = rig.mesh().positions;
+    const out = new Float32Array(rest.length);
+    const returned = rig.skin({ bones: { tail: { rotate: 45 } } }, 0, out);
+    assert.equal(returned, out);
+    let moved = 0;
+    for (let i = 0; i < rest.length; i++) moved = Math.max(moved, Math.abs(out[i] - rest[i]));
+    assert.ok(moved > 10, `moved ${moved}`);
+    const atRest = rig.skin({});
+    for (let i = 0; i < rest.length; i++) assert.ok(Math.abs(atRest[i] - rest[i]) < 1e-3);
+  });
+
+  test("documents round-trip byte for byte, through save() and JSON.stringify", () => {
+    const rig = rigged();
+    rig.setClip({ name: "wag", duration: 1, bones: { tail: { rotate: [{ time: 0, value: -20 }, { time: 0.5, value: 20 }] } } });
+    rig.skinning = "dualComplex";
+    const saved = rig.save();
+    const loaded = Rig.fromJSON(saved);
+    assert.equal(loaded.save(), saved);
+    assert.equal(Rig.fromJSON(JSON.parse(JSON.stringify(rig))).save(), saved);
+    assert.deepEqual(loaded.clipNames, ["wag"]);
+    assert.equal(loaded.skinning, "dualComplex");
+    assert.deepEqual(loaded.skinClip("wag", 0.25), rig.skinClip("wag", 0.25));
+    const doc = JSON.parse(saved);
+    assert.equal(doc.layers[0].weights.influences, 4);
+    assert.equal(doc.layers[0].mesh.vertices.length, rig.mesh().positions.length);
+  });
+
+  test("distance fields stay inside the sprite", () => {
+    const rig = rigged();
+    const field = rig.distanceField("tail");
+    assert.equal(field.values.length, field.width * field.height);
+    assert.equal(field.values[0], Infinity, "the transparent corner is unreachable");
+    const nearest = field.values.reduce((m, d) => Math.min(m, d), Infinity);
+    assert.ok(nearest < 1, `pixels on the bone are within a pixel of it, nearest ${nearest}`);
+    const finite = field.values.filter(Number.isFinite).length;
+    assert.ok(finite > 1000 && finite < field.values.length / 2, `${finite} reachable pixels`);
+  });
+
+  test("bad input throws coded errors and the rig stays usable", () => {
+    const rig = rigged();
+    const before = rig.save();
+    assertCode(() => rig.setSkeleton({ bones: [{ name: "a", head: [0, 0], tail: [1, 1] }, { name: "a", head: [0, 0], tail: [1, 1] }] }), "BAD_SKELETON", /two bones are named "a"/);
+    assertCode(() => rig.setSkeleton("{"), "BAD_SKELETON");
+    assertCode(() => rig.skin({ bones: { wing: { rotate: 3 } } }), "BAD_POSE", /wing/);
+    assertCode(() => rig.skin({ bones: { tail: { rotate: "x" } } }), "BAD_POSE");
+    assertCode(() => rig.skin({}, 3), "NOT_FOUND", /no layer 3/);
+    assertCode(() => rig.skin({}, 0, new Float32Array(3)), "BAD_ARGUMENT", /out has 3 floats/);
+    assertCode(() => rig.skinClip("nope", 0), "NOT_FOUND", /no clip is named "nope"/);
+    assertCode(() => rig.remesh({ tolerance: -1 }), "BAD_OPTION");
+    assertCode(() => rig.remesh({ tolerence: 1 }), "BAD_OPTION", /unknown field `tolerence`/);
+    assertCode(() => rig.computeWeights({ influences: 0 }), "BAD_OPTION");
+    assertCode(() => rig.computeWeights({ metric: "taxicab" }), "BAD_OPTION", /unknown variant/);
+    assertCode(() => { rig.skinning = "cubic"; }, "BAD_OPTION");
+    assertCode(() => rig.setClip({ name: "x", duration: 1, bones: { wing: {} } }), "BAD_DOCUMENT", /wing/);
+    assertCode(() => Rig.fromJSON({ format: "sprite-rig", version: 2 }), "BAD_DOCUMENT");
+    const broken = JSON.parse(before);
+    broken.layers[0].mesh.triangles[0] = 1e6;
+    assertCode(() => Rig.fromJSON(broken), "BAD_DOCUMENT", /layers\[0\]\.mesh\.triangles\[0\]: index 1000000 is out of range/);
+    assertCode(() => Rig.fromPng(new Uint8Array([1, 2, 3])), "BAD_IMAGE");
+    assertCode(() => Rig.fromRgba(new Uint8Array(16), 100000, 100000), "LIMIT");
+    assert.equal(rig.save(), before, "nothing changed");
+    assert.ok(rig.skin({ bones: { tail: { rotate: 10 } } }).length > 0, "still usable");
+  });
+
+  test("free and Symbol.dispose release the rig", () => {
+    const rig = Rig.fromPng(pngBytes("cat.png"));
+    assert.equal(typeof rig[Symbol.dispose], "function");
+    rig[Symbol.dispose]();
+    assert.throws(() => rig.mesh());
+  });
+});
