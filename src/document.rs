@@ -319,16 +319,8 @@ impl RigDocument {
                 max: MAX_DOCUMENT_BYTES,
             }));
         }
-        let mut de = serde_json::Deserializer::from_str(json);
-        let doc: RigDocument = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let path = e.path().to_string();
-            DocumentError::Json {
-                path,
-                message: e.into_inner().to_string(),
-            }
-        })?;
-        de.end().map_err(|e| DocumentError::Json {
-            path: ".".into(),
+        let doc: RigDocument = serde_json::from_str(json).map_err(|e| DocumentError::Json {
+            path: json_path_at(json, e.line(), e.column()),
             message: e.to_string(),
         })?;
         doc.validate()?;
@@ -605,5 +597,83 @@ impl RigDocument {
             }
         }
         Ok(())
+    }
+}
+
+/// The JSON path (`layers[0].mesh.triangles[3]`) of the value at 1-based `line` and
+/// `column` of `json`, found by scanning the text up to there: what serde's position means
+/// to a person. `.` for the top level.
+fn json_path_at(json: &str, line: usize, column: usize) -> String {
+    enum Frame {
+        Object(Option<String>),
+        Array(usize),
+    }
+    let mut stack: Vec<Frame> = Vec::new();
+    let (mut l, mut c) = (1usize, 0usize);
+    let mut chars = json.chars().peekable();
+    let mut pending_key: Option<String> = None;
+    while let Some(ch) = chars.next() {
+        if ch == '\n' {
+            l += 1;
+            c = 0;
+        } else {
+            c += 1;
+        }
+        if l > line || (l == line && c >= column) {
+            break;
+        }
+        match ch {
+            '{' => stack.push(Frame::Object(None)),
+            '[' => stack.push(Frame::Array(0)),
+            '}' | ']' => {
+                stack.pop();
+            }
+            ',' => {
+                if let Some(Frame::Array(i)) = stack.last_mut() {
+                    *i += 1;
+                }
+            }
+            ':' => {
+                if let (Some(Frame::Object(key)), Some(k)) = (stack.last_mut(), pending_key.take()) {
+                    *key = Some(k);
+                }
+            }
+            '"' => {
+                let mut text = String::new();
+                while let Some(sc) = chars.next() {
+                    c += 1;
+                    match sc {
+                        '\\' => {
+                            chars.next();
+                            c += 1;
+                        }
+                        '"' => break,
+                        other => text.push(other),
+                    }
+                }
+                if matches!(stack.last(), Some(Frame::Object(_))) {
+                    pending_key = Some(text);
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut path = String::new();
+    for frame in &stack {
+        match frame {
+            Frame::Object(Some(key)) => {
+                if !path.is_empty() {
+                    path.push('.');
+                }
+                path.push_str(key);
+            }
+            Frame::Object(None) => {}
+            Frame::Array(i) => path.push_str(&format!("[{i}]")),
+        }
+    }
+    if path.is_empty() {
+        ".".into()
+    } else {
+        path
     }
 }

@@ -523,6 +523,28 @@ impl Rig {
         Ok(self.rest.skin_transforms(&transforms)?)
     }
 
+    /// Head and tail of every bone under `pose`, in image pixels, skeleton order.
+    ///
+    /// # Errors
+    /// [`RigError::Pose`] when the pose names an unknown bone or has non-finite numbers.
+    pub fn posed_bones(&self, pose: &Pose) -> Result<Vec<[Vec2; 2]>, RigError> {
+        let transforms = pose.transforms_for(&self.doc.skeleton)?;
+        let world = self.rest.world_pose(&transforms)?;
+        Ok(self
+            .doc
+            .skeleton
+            .bones()
+            .iter()
+            .zip(&world)
+            .map(|(b, w)| {
+                [
+                    w.translation,
+                    w.transform_point2(Vec2::new((b.tail - b.head).length(), 0.0)),
+                ]
+            })
+            .collect())
+    }
+
     /// Every layer's vertices under `pose`, `[x0, y0, ...]` in image pixels, with the rig's
     /// skinning mode. A layer without weights stays at rest.
     ///

@@ -163,7 +163,7 @@ both_targets! {
         assert!(err.contains("unknown field `colour`"), "{err}");
         let bad = saved.replacen("\"parent\":\"body\"", "\"parent\":\"tail\"", 1);
         let err = RigDocument::from_json(&bad).unwrap_err().to_string();
-        assert!(err.starts_with("malformed rig document at skeleton: "), "{err}");
+        assert!(err.starts_with("malformed rig document at skeleton"), "{err}");
         assert!(err.contains("tail"), "{err}");
         let err = RigDocument::from_json(&format!("{saved} x")).unwrap_err();
         assert!(matches!(err, DocumentError::Json { .. }));

@@ -1,19 +1,8 @@
-// Side panels: the mask summary and the status line.
+// Side panels: mask and mesh quality numbers, the bone list, and the status line.
 
-/** Fills the `<dl>` with the mask summary. */
-export function renderMaskPanel(dl, state) {
-  const mask = state.mask;
-  const rows = mask
-    ? [
-        ["Sprite", state.sprite?.name ?? ""],
-        ["Size", `${mask.width} × ${mask.height}`],
-        ["Threshold", String(mask.threshold)],
-        ["Opaque pixels", mask.opaqueCount.toLocaleString("en")],
-        ["Bounding box", mask.bbox ? `${mask.bbox.x}, ${mask.bbox.y}, ${mask.bbox.width} × ${mask.bbox.height}` : "none"],
-      ]
-    : [];
+function rows(dl, entries) {
   dl.replaceChildren(
-    ...rows.flatMap(([term, value]) => {
+    ...entries.flatMap(([term, value]) => {
       const dt = document.createElement("dt");
       dt.textContent = term;
       const dd = document.createElement("dd");
@@ -21,14 +10,91 @@ export function renderMaskPanel(dl, state) {
       return [dt, dd];
     }),
   );
+}
+
+const number = (x, digits = 0) => (Number.isFinite(x) ? x.toLocaleString("en", { maximumFractionDigits: digits }) : String(x));
+
+/** The mask summary. */
+export function renderMaskPanel(dl, state) {
+  const mask = state.mask;
+  rows(
+    dl,
+    mask
+      ? [
+          ["Sprite", state.sprite?.name ?? ""],
+          ["Size", `${mask.width} × ${mask.height}`],
+          ["Opaque pixels", number(mask.opaqueCount)],
+          ["Bounding box", mask.bbox ? `${mask.bbox.x}, ${mask.bbox.y}, ${mask.bbox.width} × ${mask.bbox.height}` : "none"],
+        ]
+      : [],
+  );
   if (mask) {
     dl.dataset.opaqueCount = String(mask.opaqueCount);
     dl.dataset.threshold = String(mask.threshold);
   }
 }
 
-/** Shows the last error, or a ready message. */
+/** The mesh quality report and its warnings. */
+export function renderMeshPanel(dl, warnings, state) {
+  const q = state.quality;
+  rows(
+    dl,
+    q
+      ? [
+          ["Vertices", number(q.vertexCount)],
+          ["Triangles", number(q.triangleCount)],
+          ["Min angle", `${number(q.minAngle, 1)}°`],
+          ["Under 20°", `${number(q.shareUnder20Deg * 100, 1)}%`],
+          ["Opaque px outside", number(q.opaquePixelsOutside - q.opaquePixelsDropped)],
+          ["Transparent px inside", number(q.transparentPixelsInside)],
+          ["IoU", number(q.iou, 4)],
+          ["Outline error", `${number(q.outlineMaxDistance, 2)} px`],
+          ["Loops (mesh / mask)", `${q.meshLoops} / ${q.maskLoopsKept}`],
+          ["Dropped specks", number(q.dropped.length)],
+        ]
+      : [],
+  );
+  if (q) {
+    dl.dataset.triangles = String(q.triangleCount);
+    dl.dataset.outside = String(q.opaquePixelsOutside - q.opaquePixelsDropped);
+  }
+  const notes = [...(q?.warnings ?? [])];
+  const unreachable = state.weights?.unreachable?.length ?? 0;
+  if (unreachable) notes.push(`${unreachable} vertices are reached by no bone (marked red); they use straight-line distance`);
+  warnings.replaceChildren(...notes.map((w) => Object.assign(document.createElement("li"), { textContent: w })));
+}
+
+/** The bone list; clicking a name selects it. */
+export function renderBonePanel(list, state, onSelect) {
+  list.replaceChildren(
+    ...state.skeleton.bones.map((bone) => {
+      const li = document.createElement("li");
+      const button = document.createElement("button");
+      button.type = "button";
+      button.textContent = bone.parent ? `${bone.name} ← ${bone.parent}` : bone.name;
+      button.className = bone.name === state.selected ? "selected" : "";
+      button.dataset.bone = bone.name;
+      button.addEventListener("click", () => onSelect(bone.name));
+      li.append(button);
+      return li;
+    }),
+  );
+}
+
+/** The last error, progress, or what the current mode does. */
 export function renderStatus(p, state) {
   p.classList.toggle("error", Boolean(state.error));
-  p.textContent = state.error ? `${state.error.code ?? "ERROR"}: ${state.error.message}` : state.mask ? "Ready." : "Loading…";
+  if (state.error) {
+    p.textContent = `${state.error.code ?? "ERROR"}: ${state.error.message}`;
+  } else if (state.progress !== null) {
+    p.textContent = `Working… ${Math.round(state.progress * 100)}%`;
+  } else if (!state.rig) {
+    p.textContent = "Loading…";
+  } else {
+    p.textContent = {
+      pose: "Pose: drag a bone to rotate it (Shift-drag a root bone to move it).",
+      bones: "Bones: drag to draw a bone; select a bone first to chain from it.",
+      weights: "Weights: click a bone to see its weights as a heat map.",
+    }[state.mode];
+  }
 }

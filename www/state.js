@@ -1,16 +1,35 @@
-// The editor's state: the current sprite and what was computed from it. Views read it and
-// subscribe; nothing else mutates it.
+// The editor's state: the loaded sprite, its rig, and what the views show. Views read it
+// and subscribe; changes go through `update` so every view redraws from one place.
 
 const listeners = new Set();
 
 export const state = {
   /** `{ name, width, height, rgba, bitmap }` of the loaded sprite, or null. */
   sprite: null,
-  /** Alpha threshold (1..255): a pixel is opaque when alpha >= threshold. */
-  threshold: 128,
-  /** The mask summary from the wasm core (`MaskInfo`), or null. */
+  /** The wasm `Rig`, or null. */
+  rig: null,
+  /** The mask summary (`MaskInfo`) of the sprite at the current threshold. */
   mask: null,
-  showMask: true,
+  /** Layer 0's mesh `{ positions, uvs, indices, loops }`, quality report and weights. */
+  mesh: null,
+  quality: null,
+  weights: null,
+  /** Skeleton JSON of the rig. */
+  skeleton: { bones: [] },
+  meshOptions: { threshold: 128, tolerance: 1, minAngle: 25 },
+  weightOptions: { mode: "geodesic" },
+  /** "pose" (drag bones to rotate), "bones" (drag to draw), "weights" (heat map). */
+  mode: "pose",
+  /** Name of the selected bone, or null. */
+  selected: null,
+  /** The pose shown while not playing (pose JSON). */
+  pose: { bones: {} },
+  playing: true,
+  clip: null,
+  time: 0,
+  showWireframe: true,
+  /** Progress of long work, 0..1, or null when idle. */
+  progress: null,
   /** The last error shown to the user, or null. */
   error: null,
 };

@@ -440,6 +440,25 @@ impl Rig {
         self.skin_pose(&pose, layer, out)
     }
 
+    /// Head and tail of every bone under `pose`, `[hx, hy, tx, ty]` per bone in skeleton
+    /// order, image pixels (for drawing bones).
+    ///
+    /// Throws `BAD_POSE`.
+    #[wasm_bindgen(js_name = poseBones)]
+    pub fn pose_bones(
+        &self,
+        #[wasm_bindgen(unchecked_param_type = "PoseJson | string")] pose: &JsValue,
+    ) -> Result<Float32Array, JsValue> {
+        let text = json_text("pose", pose)?;
+        let pose = Pose::from_json(&text).map_err(|e| js_error("BAD_POSE", &e.to_string()))?;
+        let bones = self.core.posed_bones(&pose).map_err(|e| rig_error(&e))?;
+        let flat: Vec<f32> = bones
+            .iter()
+            .flat_map(|[h, t]| [h.x, h.y, t.x, t.y])
+            .collect();
+        Ok(Float32Array::from(flat.as_slice()))
+    }
+
     /// Skins a layer at `time` seconds of clip `name` (looping), as `skin`.
     ///
     /// Throws `NOT_FOUND` for an unknown clip, or as `skin`.

@@ -1,0 +1,73 @@
+// Pointer tools on the stage: select and rotate bones (pose mode, Shift drags a root bone),
+// draw new bones (bones mode, chained from the selected bone's tail), pick a bone for the
+// heat map (weights mode).
+import { hitBone, toImage } from "./overlay.js";
+
+export function installTools(canvas, { getState, getView, getBones, onSelect, onPose, onDraft, onBone }) {
+  let drag = null;
+  const point = (event) => {
+    const rect = canvas.getBoundingClientRect();
+    return [((event.clientX - rect.left) * canvas.width) / rect.width, ((event.clientY - rect.top) * canvas.height) / rect.height];
+  };
+
+  canvas.addEventListener("pointerdown", (event) => {
+    const state = getState();
+    if (!state.rig) return;
+    const [x, y] = point(event);
+    const view = getView();
+    const bones = getBones();
+    const hit = bones ? hitBone(view, bones, x, y) : -1;
+    canvas.setPointerCapture(event.pointerId);
+    if (state.mode === "bones" && hit < 0) {
+      const head = toImage(view, x, y);
+      drag = { kind: "draw", head, tail: head };
+      onDraft({ head, tail: head });
+      return;
+    }
+    if (hit < 0) {
+      onSelect(null);
+      return;
+    }
+    const name = state.skeleton.bones[hit].name;
+    onSelect(name);
+    if (state.mode !== "pose") return;
+    const [hx, hy] = toImage(view, x, y);
+    const head = [bones[4 * hit], bones[4 * hit + 1]];
+    const current = state.pose.bones[name] ?? {};
+    drag = {
+      kind: event.shiftKey && !state.skeleton.bones[hit].parent ? "translate" : "rotate",
+      name,
+      head,
+      start: [hx, hy],
+      startAngle: Math.atan2(hy - head[1], hx - head[0]),
+      rotate: current.rotate ?? 0,
+      translate: current.translate ?? [0, 0],
+    };
+  });
+
+  canvas.addEventListener("pointermove", (event) => {
+    if (!drag) return;
+    const [x, y] = toImage(getView(), ...point(event));
+    if (drag.kind === "draw") {
+      drag.tail = [x, y];
+      onDraft({ head: drag.head, tail: drag.tail });
+    } else if (drag.kind === "rotate") {
+      // Image axes are y-down, so atan2 grows clockwise on screen, as bone rotation does.
+      const angle = Math.atan2(y - drag.head[1], x - drag.head[0]);
+      onPose(drag.name, { rotate: drag.rotate + ((angle - drag.startAngle) * 180) / Math.PI });
+    } else if (drag.kind === "translate") {
+      onPose(drag.name, { translate: [drag.translate[0] + x - drag.start[0], drag.translate[1] + y - drag.start[1]] });
+    }
+  });
+
+  const end = () => {
+    if (drag?.kind === "draw") {
+      const length = Math.hypot(drag.tail[0] - drag.head[0], drag.tail[1] - drag.head[1]);
+      onDraft(null);
+      if (length >= 3) onBone(drag.head, drag.tail);
+    }
+    drag = null;
+  };
+  canvas.addEventListener("pointerup", end);
+  canvas.addEventListener("pointercancel", end);
+}
