@@ -1,36 +1,182 @@
-// Editor bootstrap: loads the wasm core and the default sprite, and wires sources, state,
-// view and panels together.
+// Editor bootstrap: loads the wasm core and the default sprite (with a sample skeleton and
+// a looping clip, so the first visit shows a moving rig) and wires sources, tools, state,
+// renderer, overlay and panels together.
 import * as spriteRig from "../js/browser.js";
 import { decodeBlob, decodeUrl, watchImageSources } from "./loader.js";
-import { renderMaskPanel, renderStatus } from "./panels.js";
+import { drawOverlay } from "./overlay.js";
+import { renderBonePanel, renderMaskPanel, renderMeshPanel, renderStatus } from "./panels.js";
+import { SpriteRenderer } from "./render.js";
 import { state, subscribe, update } from "./state.js";
-import { drawView } from "./view.js";
+import { installTools } from "./tools.js";
 
-const DEFAULT_SPRITE = new URL("./assets/t-rex.png", import.meta.url);
-
+const { Rig, maskFromRgba } = spriteRig;
+const asset = (name) => new URL(`./assets/${name}`, import.meta.url);
 const $ = (id) => document.getElementById(id);
-const canvas = $("view");
 
-subscribe((s) => {
-  drawView(canvas, s);
-  renderMaskPanel($("mask-info"), s);
-  renderStatus($("status"), s);
-});
+const glCanvas = $("gl");
+const overlay = $("overlay");
+const overlayCtx = overlay.getContext("2d");
+const renderer = new SpriteRenderer(glCanvas);
 
-/** Recomputes the mask summary; on error the previous sprite and mask stay. */
-function computeMask(sprite, threshold) {
-  return spriteRig.maskFromRgba(sprite.rgba, sprite.width, sprite.height, threshold);
+let positions = null; // posed vertices of layer 0, reused every frame
+let bones = null; // posed bones [hx, hy, tx, ty] per bone
+let draft = null; // the bone being drawn
+
+/** Fits the sprite into the stage with a margin. */
+function view() {
+  const s = state.sprite;
+  if (!s) return { scale: 1, offsetX: 0, offsetY: 0 };
+  const scale = Math.min((glCanvas.width * 0.9) / s.width, (glCanvas.height * 0.9) / s.height);
+  return { scale, offsetX: (glCanvas.width - s.width * scale) / 2, offsetY: (glCanvas.height - s.height * scale) / 2 };
 }
 
-async function loadSprite(name, decoded) {
+/** Runs `fn` and shows its error without losing the current state. */
+function attempt(fn) {
   try {
-    const sprite = { name, ...decoded };
-    const mask = computeMask(sprite, state.threshold);
-    update({ sprite, mask, error: null });
+    fn();
+    return true;
   } catch (error) {
+    console.warn(error);
     update({ error });
+    return false;
   }
 }
+
+/** Reads mesh, weights and quality back from the rig after it changed. */
+function refreshRig(rig) {
+  const mesh = rig.mesh();
+  positions = new Float32Array(mesh.positions);
+  renderer.setMesh(mesh);
+  update({ rig, mesh, quality: rig.quality(), weights: rig.weights(), skeleton: rig.skeleton(), clip: rig.clipNames[0] ?? null, error: null });
+  refreshHeat();
+}
+
+/** Recomputes weights when there are bones (automatic after every bone change). */
+function reweight(rig) {
+  if (rig.skeleton().bones.length) rig.computeWeights(state.weightOptions);
+}
+
+function refreshHeat() {
+  const { mode, selected, weights, mesh } = state;
+  if (mode !== "weights" || !weights || !mesh) {
+    renderer.setHeat(null, mesh ? mesh.positions.length / 2 : 0);
+    return;
+  }
+  const index = state.skeleton.bones.findIndex((b) => b.name === selected);
+  const n = mesh.positions.length / 2;
+  const heat = new Float32Array(n);
+  const k = weights.influences;
+  for (let v = 0; v < n; v++) {
+    for (let j = 0; j < k; j++) if (weights.bones[v * k + j] === index) heat[v] += weights.values[v * k + j];
+  }
+  renderer.setHeat(heat, n);
+}
+
+async function loadSprite(name, decoded, { sample = false } = {}) {
+  const sprite = { name, ...decoded };
+  const rig = Rig.fromRgba(sprite.rgba, sprite.width, sprite.height, state.meshOptions);
+  if (sample) {
+    rig.setSkeleton(await (await fetch(asset("t-rex.skeleton.json"))).json());
+    for (const clip of await (await fetch(asset("t-rex.clips.json"))).json()) rig.setClip(clip);
+  }
+  reweight(rig);
+  state.rig?.free();
+  renderer.setImage(sprite.bitmap);
+  update({ sprite, mask: maskFromRgba(sprite.rgba, sprite.width, sprite.height, state.meshOptions.threshold), pose: { bones: {} }, selected: null, time: 0, playing: sample });
+  refreshRig(rig);
+}
+
+function remesh(changes) {
+  const meshOptions = { ...state.meshOptions, ...changes };
+  attempt(() => {
+    state.rig.remesh(meshOptions);
+    reweight(state.rig);
+    const s = state.sprite;
+    update({ meshOptions, mask: maskFromRgba(s.rgba, s.width, s.height, meshOptions.threshold) });
+    refreshRig(state.rig);
+  });
+}
+
+function setSkeleton(skeleton) {
+  attempt(() => {
+    state.rig.setSkeleton(skeleton);
+    reweight(state.rig);
+    refreshRig(state.rig);
+  });
+}
+
+/** The pose on screen: the clip at the playhead, or the edited pose. */
+function currentPose() {
+  if (state.playing && state.clip) return state.rig.sampleClip(state.clip, state.time);
+  return state.pose;
+}
+
+function frame(now) {
+  const dt = frame.last === undefined ? 0 : (now - frame.last) / 1000;
+  frame.last = now;
+  if (state.rig && state.mesh) {
+    if (state.playing && state.clip) state.time += dt;
+    const pose = currentPose();
+    try {
+      state.rig.skin(pose, 0, positions);
+      bones = state.rig.poseBones(pose);
+    } catch (error) {
+      update({ error, playing: false });
+    }
+    const v = view();
+    renderer.draw(positions, v);
+    drawOverlay(overlayCtx, {
+      view: v,
+      positions,
+      indices: state.mesh.indices,
+      showWireframe: state.showWireframe,
+      bones,
+      skeleton: state.skeleton,
+      selected: state.selected,
+      draft,
+      unreachable: state.weights?.unreachable,
+    });
+  }
+  requestAnimationFrame(frame);
+}
+
+subscribe((s) => {
+  renderMaskPanel($("mask-info"), s);
+  renderMeshPanel($("mesh-info"), $("warnings"), s);
+  renderBonePanel($("bones"), s, (name) => select(name));
+  renderStatus($("status"), s);
+  $("play").textContent = s.playing ? "Pause" : "Play";
+  $("play").disabled = !s.clip;
+});
+
+function select(name) {
+  update({ selected: name });
+  refreshHeat();
+}
+
+installTools(overlay, {
+  getState: () => state,
+  getView: view,
+  getBones: () => bones,
+  onSelect: select,
+  onPose: (name, change) => {
+    const base = state.playing ? currentPose() : state.pose;
+    const pose = { bones: { ...base.bones, [name]: { ...(base.bones[name] ?? {}), ...change } } };
+    update({ pose, playing: false });
+  },
+  onDraft: (d) => {
+    draft = d;
+  },
+  onBone: (head, tail) => {
+    const existing = state.skeleton.bones;
+    let n = existing.length + 1;
+    while (existing.some((b) => b.name === `bone${n}`)) n++;
+    const bone = { name: `bone${n}`, head, tail };
+    if (state.selected) bone.parent = state.selected;
+    setSkeleton({ bones: [...existing, bone] });
+    select(bone.name);
+  },
+});
 
 watchImageSources({
   input: $("file"),
@@ -39,25 +185,57 @@ watchImageSources({
     try {
       await loadSprite(file.name, await decodeBlob(file));
     } catch (error) {
-      update({ error: Object.assign(new Error(`could not decode ${file.name}`), { code: "BAD_IMAGE", cause: error }) });
+      update({ error: error.code ? error : Object.assign(new Error(`could not open ${file.name}: ${error.message}`), { code: "BAD_IMAGE" }) });
     }
   },
 });
 
-$("threshold").addEventListener("input", (event) => {
-  const threshold = Number(event.target.value);
-  $("threshold-value").value = String(threshold);
-  if (!state.sprite) return;
-  try {
-    update({ threshold, mask: computeMask(state.sprite, threshold), error: null });
-  } catch (error) {
-    update({ error });
-  }
+for (const [id, key, parse] of [
+  ["threshold", "threshold", Number],
+  ["tolerance", "tolerance", Number],
+  ["min-angle", "minAngle", Number],
+]) {
+  $(id).addEventListener("input", (event) => {
+    $(`${id}-value`).value = event.target.value;
+    if (state.rig) remesh({ [key]: parse(event.target.value) });
+  });
+}
+
+$("wireframe").addEventListener("change", (e) => update({ showWireframe: e.target.checked }));
+for (const radio of document.querySelectorAll("input[name=mode]")) {
+  radio.addEventListener("change", (e) => {
+    update({ mode: e.target.value });
+    refreshHeat();
+  });
+}
+$("play").addEventListener("click", () => update({ playing: !state.playing && Boolean(state.clip) }));
+$("reset-pose").addEventListener("click", () => update({ pose: { bones: {} }, playing: false }));
+$("skinning").addEventListener("change", (e) => attempt(() => {
+  state.rig.skinning = e.target.value;
+}));
+$("weight-mode").addEventListener("change", (e) => {
+  const weightOptions = { ...state.weightOptions, mode: e.target.value };
+  attempt(() => {
+    state.rig.computeWeights(weightOptions);
+    update({ weightOptions });
+    refreshRig(state.rig);
+  });
+});
+$("delete-bone").addEventListener("click", () => {
+  const name = state.selected;
+  if (!name) return;
+  const doomed = state.skeleton.bones.find((b) => b.name === name);
+  const remaining = state.skeleton.bones
+    .filter((b) => b.name !== name)
+    .map((b) => (b.parent === name ? { ...b, parent: doomed.parent } : b))
+    .map((b) => (b.parent === undefined ? (({ parent, ...rest }) => rest)(b) : b));
+  setSkeleton({ bones: remaining });
+  select(null);
 });
 
-$("show-mask").addEventListener("change", (event) => update({ showMask: event.target.checked }));
-
-await loadSprite("t-rex.png", await decodeUrl(DEFAULT_SPRITE));
-// For tests and the console: the loaded core.
+await loadSprite("t-rex.png", await decodeUrl(asset("t-rex.png")), { sample: true });
+requestAnimationFrame(frame);
+// For tests and the console: the loaded core and the editor state.
 globalThis.spriteRig = spriteRig;
+globalThis.editor = { state, view, getBones: () => bones, getPositions: () => positions };
 document.body.dataset.ready = "true";

@@ -43,14 +43,20 @@ describe("editor page in Chromium", () => {
     const expected = nativeMaskStats(128)["t-rex.png"];
     const shown = await page.$eval("#mask-info", (dl) => Number(dl.dataset.opaqueCount));
     assert.equal(shown, expected.opaqueCount);
-    // The canvas really has the sprite drawn: some pixels are not transparent.
-    const painted = await page.$eval("#view", (canvas) => {
-      const data = canvas.getContext("2d").getImageData(0, 0, canvas.width, canvas.height).data;
+    // The WebGL canvas really has the sprite drawn: count its non-transparent pixels.
+    const painted = await page.evaluate(() => {
+      const gl = document.getElementById("gl");
+      const copy = new OffscreenCanvas(gl.width, gl.height);
+      const ctx = copy.getContext("2d");
+      ctx.drawImage(gl, 0, 0);
+      const data = ctx.getImageData(0, 0, gl.width, gl.height).data;
       let n = 0;
       for (let i = 3; i < data.length; i += 4) if (data[i] > 0) n++;
       return n;
     });
-    assert.ok(painted > 10_000, `only ${painted} canvas pixels painted`);
+    assert.ok(painted > 50_000, `only ${painted} canvas pixels painted`);
+    // The mesh covers every opaque pixel.
+    assert.equal(await page.$eval("#mesh-info", (dl) => dl.dataset.outside), "0");
     mkdirSync(`${root}test-results`, { recursive: true });
     await page.screenshot({ path: `${root}test-results/editor.png` });
   });
@@ -106,6 +112,88 @@ describe("editor page in Chromium", () => {
     });
     const atOne = await page.$eval("#mask-info", (dl) => Number(dl.dataset.opaqueCount));
     assert.equal(atOne, nativeMaskStats(1)["t-rex.png"].opaqueCount);
+  });
+
+  test("the first visit plays a looping clip: vertices move over time", async () => {
+    const sample = () => page.evaluate(() => Array.from(globalThis.editor.getPositions()));
+    const a = await sample();
+    await page.waitForTimeout(300);
+    const b = await sample();
+    const moved = a.reduce((m, x, i) => Math.max(m, Math.abs(x - b[i])), 0);
+    assert.ok(moved > 0.5, `vertices moved only ${moved} px in 300 ms`);
+    assert.equal(await page.evaluate(() => globalThis.editor.state.clip), "idle");
+  });
+
+  test("dragging a bone in pose mode rotates it and bends the mesh", async () => {
+    await page.click("#reset-pose");
+    // Drag the tail bone from near its tail, a quarter turn around its head.
+    const { from, to, before } = await page.evaluate(() => {
+      const { state, view, getBones, getPositions } = globalThis.editor;
+      const i = state.skeleton.bones.findIndex((b) => b.name === "tail");
+      const bones = getBones();
+      const v = view();
+      const rect = document.getElementById("overlay").getBoundingClientRect();
+      const css = (x, y) => [rect.left + (x * v.scale + v.offsetX) * (rect.width / 640), rect.top + (y * v.scale + v.offsetY) * (rect.height / 640)];
+      const [hx, hy, tx, ty] = bones.slice(4 * i, 4 * i + 4);
+      const mx = hx + (tx - hx) * 0.8;
+      const my = hy + (ty - hy) * 0.8;
+      // Rotate the grab point 30 degrees clockwise about the head.
+      const a = Math.PI / 6;
+      const rx = hx + (mx - hx) * Math.cos(a) - (my - hy) * Math.sin(a);
+      const ry = hy + (mx - hx) * Math.sin(a) + (my - hy) * Math.cos(a);
+      return { from: css(mx, my), to: css(rx, ry), before: Array.from(getPositions()) };
+    });
+    await page.mouse.move(from[0], from[1]);
+    await page.mouse.down();
+    await page.mouse.move((from[0] + to[0]) / 2, (from[1] + to[1]) / 2);
+    await page.mouse.move(to[0], to[1]);
+    await page.mouse.up();
+    await page.waitForTimeout(100);
+    const { rotate, selected, playing, after } = await page.evaluate(() => ({
+      rotate: globalThis.editor.state.pose.bones.tail?.rotate,
+      selected: globalThis.editor.state.selected,
+      playing: globalThis.editor.state.playing,
+      after: Array.from(globalThis.editor.getPositions()),
+    }));
+    assert.equal(selected, "tail");
+    assert.equal(playing, false, "posing pauses playback");
+    assert.ok(Math.abs(rotate - 30) < 3, `tail rotated ${rotate} degrees`);
+    const moved = before.reduce((m, x, i) => Math.max(m, Math.abs(x - after[i])), 0);
+    assert.ok(moved > 5, `mesh moved ${moved} px`);
+    await page.screenshot({ path: `${root}test-results/editor-posed.png` });
+  });
+
+  test("weights mode shows the selected bone's heat map", async () => {
+    await page.check("input[name=mode][value=weights]");
+    await page.click("button[data-bone=leg_l]");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.selected), "leg_l");
+    await page.waitForTimeout(100);
+    await page.screenshot({ path: `${root}test-results/editor-weights.png` });
+    await page.check("input[name=mode][value=pose]");
+  });
+
+  test("drawing a bone in bones mode adds it and re-weights", async () => {
+    await page.check("input[name=mode][value=bones]");
+    await page.click("button[data-bone=head]");
+    const [from, to] = await page.evaluate(() => {
+      const { view } = globalThis.editor;
+      const v = view();
+      const rect = document.getElementById("overlay").getBoundingClientRect();
+      const css = (x, y) => [rect.left + (x * v.scale + v.offsetX) * (rect.width / 640), rect.top + (y * v.scale + v.offsetY) * (rect.height / 640)];
+      return [css(60, 62), css(40, 62)];
+    });
+    await page.mouse.move(from[0], from[1]);
+    await page.mouse.down();
+    await page.mouse.move(to[0], to[1]);
+    await page.mouse.up();
+    const skeleton = await page.evaluate(() => globalThis.editor.state.skeleton);
+    assert.equal(skeleton.bones.length, 9);
+    const added = skeleton.bones[8];
+    assert.equal(added.parent, "head");
+    assert.ok(Math.abs(added.head[0] - 60) < 1 && Math.abs(added.tail[0] - 40) < 1, JSON.stringify(added));
+    const weights = await page.evaluate(() => globalThis.editor.state.weights.bones.some((b) => b === 8));
+    assert.ok(weights, "the new bone has weights");
+    await page.check("input[name=mode][value=pose]");
   });
 
   test("no console errors, page errors or failed requests", () => {
