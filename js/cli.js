@@ -1,0 +1,315 @@
+// The command line's logic, separate from process handling so tests can drive it.
+import { existsSync, mkdirSync, readFileSync, renameSync, statSync, unlinkSync, writeFileSync } from "node:fs";
+import { basename, dirname, extname, join, resolve } from "node:path";
+import { parseArgs } from "node:util";
+import * as core from "./node.js";
+
+const USAGE = `usage:
+  sprite-rig rig IMAGE.png [more.png...] [--bones skeleton.json] [--out DIR|FILE] [--preview]
+                 [--threshold N] [--tolerance PX] [--min-angle DEG] [--max-area PX2] [--spacing PX]
+                 [--vertex-budget N] [--min-island-area PX] [--min-hole-area PX] [--no-holes]
+                 [--smoothness PX] [--influences K] [--weights geodesic|smoothed] [--quiet] [--json]
+  sprite-rig pose RIG.json (--pose pose.json | --clip NAME --time T) [--out skinned.json] [--png out.png] [--json]
+  sprite-rig info RIG.json [--json]`;
+
+/** A problem with the user's input: exit code 1, one line. */
+class InputError extends Error {
+  constructor(file, message) {
+    super(file ? `${file}: ${message}` : message);
+  }
+}
+
+const COMMON = { quiet: { type: "boolean", default: false }, json: { type: "boolean", default: false }, help: { type: "boolean", short: "h", default: false } };
+
+const RIG_OPTIONS = {
+  ...COMMON,
+  bones: { type: "string" },
+  out: { type: "string", short: "o" },
+  preview: { type: "boolean", default: false },
+  threshold: { type: "string" },
+  tolerance: { type: "string" },
+  "min-angle": { type: "string" },
+  "max-area": { type: "string" },
+  spacing: { type: "string" },
+  "vertex-budget": { type: "string" },
+  "min-island-area": { type: "string" },
+  "min-hole-area": { type: "string" },
+  "no-holes": { type: "boolean", default: false },
+  smoothness: { type: "string" },
+  influences: { type: "string" },
+  weights: { type: "string" },
+};
+
+const POSE_OPTIONS = { ...COMMON, pose: { type: "string" }, clip: { type: "string" }, time: { type: "string" }, out: { type: "string", short: "o" }, png: { type: "string" } };
+
+function numberFlag(values, flag) {
+  const raw = values[flag];
+  if (raw === undefined) return undefined;
+  const n = Number(raw);
+  if (raw.trim() === "" || !Number.isFinite(n)) throw new InputError(null, `--${flag} needs a number, got "${raw}"`);
+  return n;
+}
+
+function meshOptions(values) {
+  const o = {
+    threshold: numberFlag(values, "threshold"),
+    tolerance: numberFlag(values, "tolerance"),
+    minAngle: numberFlag(values, "min-angle"),
+    maxArea: numberFlag(values, "max-area"),
+    spacing: numberFlag(values, "spacing"),
+    vertexBudget: numberFlag(values, "vertex-budget"),
+    minIslandArea: numberFlag(values, "min-island-area"),
+    minHoleArea: numberFlag(values, "min-hole-area"),
+    keepHoles: values["no-holes"] ? false : undefined,
+  };
+  return Object.fromEntries(Object.entries(o).filter(([, v]) => v !== undefined));
+}
+
+function weightOptions(values) {
+  const mode = values.weights;
+  if (mode !== undefined && mode !== "geodesic" && mode !== "smoothed") {
+    throw new InputError(null, `--weights must be "geodesic" or "smoothed", got "${mode}"`);
+  }
+  const o = { smoothness: numberFlag(values, "smoothness"), influences: numberFlag(values, "influences"), mode };
+  return Object.fromEntries(Object.entries(o).filter(([, v]) => v !== undefined));
+}
+
+function readInput(file) {
+  try {
+    return readFileSync(file);
+  } catch (error) {
+    throw new InputError(file, error.code === "ENOENT" ? "no such file" : error.code === "EISDIR" ? "is a directory" : error.message);
+  }
+}
+
+function readJson(file) {
+  const text = readInput(file).toString("utf8");
+  try {
+    JSON.parse(text);
+  } catch (error) {
+    throw new InputError(file, `malformed JSON: ${error.message}`);
+  }
+  return text;
+}
+
+/** Writes all files or none: each goes to a temporary name first, then all are renamed. */
+function writeAll(files) {
+  const temps = [];
+  try {
+    for (const [path, data] of files) {
+      mkdirSync(dirname(path), { recursive: true });
+      const temp = `${path}.tmp-${process.pid}`;
+      writeFileSync(temp, data);
+      temps.push([temp, path]);
+    }
+    for (const [temp, path] of temps) renameSync(temp, path);
+  } catch (error) {
+    for (const [temp] of temps) if (existsSync(temp)) unlinkSync(temp);
+    throw error;
+  }
+}
+
+/** Turns a core error (with a `code`) into an input error for `file`. */
+function wrap(file, fn) {
+  try {
+    return fn();
+  } catch (error) {
+    if (error instanceof InputError) throw error;
+    if (error && typeof error.code === "string" && error.code !== "INTERNAL") throw new InputError(file, error.message);
+    throw error;
+  }
+}
+
+function progress(io, quiet, text) {
+  if (quiet || !io.stderr.isTTY) return;
+  io.stderr.write(`\r\x1b[K${text}`);
+}
+
+function outputPath(image, out, count) {
+  const stem = basename(image, extname(image));
+  if (!out) return join(dirname(image), `${stem}.rig.json`);
+  const isDir = (existsSync(out) && statSync(out).isDirectory()) || count > 1 || out.endsWith("/");
+  return isDir ? join(out, `${stem}.rig.json`) : out;
+}
+
+function rigCommand(positionals, values, io) {
+  if (positionals.length === 0) throw new InputError(null, "rig needs at least one image");
+  const mesh = meshOptions(values);
+  const weights = weightOptions(values);
+  const skeleton = values.bones ? readJson(values.bones) : null;
+  if (skeleton) {
+    // Checked once up front so a bad skeleton names its own file.
+    const probe = wrap(values.bones, () => core.Rig.fromRgba(new Uint8Array(4), 1, 1));
+    try {
+      wrap(values.bones, () => probe.setSkeleton(skeleton));
+    } finally {
+      probe.free();
+    }
+  }
+  if (values.preview && typeof core.renderPreview !== "function") throw new InputError(null, "--preview is not available in this build");
+  const results = [];
+  positionals.forEach((image, i) => {
+    progress(io, values.quiet, `rigging ${i + 1}/${positionals.length} ${basename(image)}`);
+    try {
+      const png = readInput(image);
+      const rig = wrap(image, () => core.Rig.fromPng(new Uint8Array(png.buffer, png.byteOffset, png.length), mesh));
+      try {
+        if (skeleton) {
+          wrap(image, () => rig.setSkeleton(skeleton));
+          wrap(image, () => rig.computeWeights(weights));
+        }
+        const out = resolve(outputPath(image, values.out, positionals.length));
+        const files = [[out, rig.save()]];
+        if (values.preview) {
+          const preview = out.replace(/\.json$/, "") + ".preview.png";
+          files.push([preview, core.renderPreview(rig)]);
+        }
+        writeAll(files);
+        const q = rig.quality();
+        results.push({ image, ok: true, out: files.map(([p]) => p), vertices: q.vertexCount, triangles: q.triangleCount, minAngle: q.minAngle });
+      } finally {
+        rig.free();
+      }
+    } catch (error) {
+      if (!(error instanceof InputError)) throw error;
+      results.push({ image, ok: false, error: error.message });
+    }
+  });
+  progress(io, values.quiet, "");
+  const failed = results.filter((r) => !r.ok);
+  if (values.json) {
+    io.stdout.write(`${JSON.stringify({ results }, null, 2)}\n`);
+  } else {
+    for (const r of results) {
+      if (r.ok && !values.quiet) io.stdout.write(`${r.out.join(", ")}: ${r.vertices} vertices, ${r.triangles} triangles, min angle ${r.minAngle.toFixed(1)}°\n`);
+    }
+    for (const r of failed) io.stderr.write(`sprite-rig: ${r.error}\n`);
+    if (positionals.length > 1 && failed.length) {
+      io.stderr.write(`sprite-rig: ${results.length - failed.length} of ${results.length} rigged; failed: ${failed.map((r) => r.image).join(", ")}\n`);
+    }
+  }
+  return failed.length ? 1 : 0;
+}
+
+function loadRig(file) {
+  const text = readInput(file).toString("utf8");
+  return wrap(file, () => core.Rig.fromJSON(text));
+}
+
+function poseCommand(positionals, values, io) {
+  if (positionals.length !== 1) throw new InputError(null, "pose needs exactly one rig document");
+  const [file] = positionals;
+  if (values.pose && values.clip) throw new InputError(null, "give --pose or --clip, not both");
+  if (!values.pose && !values.clip) throw new InputError(null, "pose needs --pose FILE or --clip NAME --time T");
+  if (!values.out && !values.png) throw new InputError(null, "pose needs --out FILE and/or --png FILE");
+  const pose = values.pose ? readJson(values.pose) : null;
+  const time = values.clip ? numberFlag(values, "time") ?? 0 : 0;
+  if (values.png && typeof core.renderPose !== "function") throw new InputError(null, "--png is not available in this build");
+  const rig = loadRig(file);
+  try {
+    const sample = pose ?? wrap(file, () => rig.sampleClip(values.clip, time));
+    const doc = rig.toJSON();
+    const layers = doc.layers.map((layer, i) => ({ name: layer.name, vertices: Array.from(wrap(values.pose ?? file, () => rig.skin(sample, i)), shortestFloat32) }));
+    const files = [];
+    if (values.out) files.push([resolve(values.out), `${JSON.stringify({ layers })}\n`]);
+    if (values.png) files.push([resolve(values.png), core.renderPose(rig, sample)]);
+    writeAll(files);
+    if (values.json) io.stdout.write(`${JSON.stringify({ written: files.map(([p]) => p) })}\n`);
+    else if (!values.quiet) io.stdout.write(`${files.map(([p]) => p).join(", ")}\n`);
+  } finally {
+    rig.free();
+  }
+  return 0;
+}
+
+function infoCommand(positionals, values, io) {
+  if (positionals.length !== 1) throw new InputError(null, "info needs exactly one rig document");
+  const [file] = positionals;
+  const rig = loadRig(file);
+  try {
+    const doc = rig.toJSON();
+    const layers = doc.layers.map((layer, i) => {
+      const vertices = layer.mesh.vertices.length / 2;
+      const w = layer.weights;
+      const used = w ? countInfluences(w) : null;
+      return {
+        name: layer.name,
+        vertices,
+        triangles: layer.mesh.triangles.length / 3,
+        loops: layer.mesh.loops?.length ?? 0,
+        quality: rig.quality(i),
+        weights: w ? { influences: w.influences, verticesByInfluencesUsed: used, unreached: rig.weights(i)?.unreachable.length ?? 0 } : null,
+      };
+    });
+    const info = { file, width: doc.width, height: doc.height, bones: doc.skeleton.bones.length, clips: (doc.clips ?? []).map((c) => c.name), skinning: doc.skinning, layers };
+    if (values.json) {
+      io.stdout.write(`${JSON.stringify(info, null, 2)}\n`);
+    } else {
+      io.stdout.write(`${file}: ${info.width}x${info.height}, ${info.bones} bones, ${info.layers.length} layers, clips: ${info.clips.join(", ") || "none"}, skinning ${info.skinning}\n`);
+      for (const l of layers) {
+        io.stdout.write(`  layer ${l.name}: ${l.vertices} vertices, ${l.triangles} triangles, ${l.loops} boundary loops\n`);
+        if (l.weights) {
+          const byK = l.weights.verticesByInfluencesUsed.map((n, k) => `${k}: ${n}`).join(", ");
+          io.stdout.write(`    weights: up to ${l.weights.influences} influences; vertices by influences used {${byK}}\n`);
+        } else {
+          io.stdout.write("    weights: none\n");
+        }
+      }
+    }
+  } finally {
+    rig.free();
+  }
+  return 0;
+}
+
+/** The shortest decimal that reads back as the same float32 (as the rig document writes them). */
+function shortestFloat32(x) {
+  for (let p = 1; p < 9; p++) {
+    const y = Number(x.toPrecision(p));
+    if (Math.fround(y) === x) return y;
+  }
+  return Number(x.toPrecision(9));
+}
+
+/** How many vertices use 0, 1, ... K influences (non-zero weights). */
+function countInfluences(w) {
+  const k = w.influences;
+  const counts = new Array(k + 1).fill(0);
+  for (let v = 0; v < w.values.length / k; v++) {
+    let used = 0;
+    for (let j = 0; j < k; j++) if (w.values[v * k + j] > 0) used++;
+    counts[used]++;
+  }
+  return counts;
+}
+
+/** Runs the command line; resolves to the exit code. */
+export async function main(argv, io) {
+  const [command, ...rest] = argv;
+  const commands = { rig: [rigCommand, RIG_OPTIONS], pose: [poseCommand, POSE_OPTIONS], info: [infoCommand, COMMON] };
+  if (!command || command === "--help" || command === "-h") {
+    io.stdout.write(`${USAGE}\n`);
+    return command ? 0 : 1;
+  }
+  const entry = commands[command];
+  if (!entry) {
+    io.stderr.write(`sprite-rig: unknown command "${command}" (commands: rig, pose, info; see sprite-rig --help)\n`);
+    return 1;
+  }
+  const [run, options] = entry;
+  try {
+    const { values, positionals } = parseArgs({ args: rest, options, allowPositionals: true, strict: true });
+    if (values.help) {
+      io.stdout.write(`${USAGE}\n`);
+      return 0;
+    }
+    return run(positionals, values, io);
+  } catch (error) {
+    if (error instanceof InputError || error?.code?.startsWith?.("ERR_PARSE_ARGS")) {
+      io.stderr.write(`sprite-rig: ${error.message}\n`);
+      return 1;
+    }
+    io.stderr.write(`sprite-rig: internal error: ${error?.stack ?? error}\n`);
+    return 2;
+  }
+}

@@ -1,0 +1,141 @@
+// The sprite-rig command line, run as a real process: every command on the fixture sprites,
+// and each bad input named in the issue gives exit code 1, one clear line, and no output file.
+import assert from "node:assert/strict";
+import { spawnSync } from "node:child_process";
+import { existsSync, mkdtempSync, readdirSync, readFileSync, writeFileSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
+import { describe, test } from "node:test";
+import { Rig } from "sprite-rig";
+import { fixturesDir, pngBytes, root, spriteNames } from "./helpers/fixtures.js";
+
+const bin = join(root, "bin/sprite-rig.js");
+const skeleton = join(root, "tests/skeletons/t-rex.json");
+
+function run(args, cwd) {
+  const r = spawnSync(process.execPath, [bin, ...args], { cwd, encoding: "utf8" });
+  return { code: r.status, stdout: r.stdout, stderr: r.stderr };
+}
+
+const tmp = () => mkdtempSync(join(tmpdir(), "sprite-rig-cli-"));
+
+/** Asserts exit 1 with exactly one stderr line matching `pattern`, and nothing written in `dir`. */
+function assertBadInput(result, pattern, dir, allowed = []) {
+  assert.equal(result.code, 1, `exit code for: ${result.stderr}`);
+  const lines = result.stderr.trim().split("\n");
+  assert.equal(lines.length, 1, `one line: ${result.stderr}`);
+  assert.match(lines[0], pattern);
+  assert.deepEqual(readdirSync(dir).filter((f) => !allowed.includes(f)), [], "no output written");
+}
+
+describe("sprite-rig rig / info / pose", () => {
+  test("rig meshes all eight sprites into a folder, each a valid rig document", () => {
+    const dir = tmp();
+    const r = run(["rig", ...spriteNames.map((n) => fixturesDir + n), "--out", `${dir}/`]);
+    assert.equal(r.code, 0, r.stderr);
+    assert.deepEqual(readdirSync(dir).sort(), spriteNames.map((n) => n.replace(".png", ".rig.json")).sort());
+    for (const n of spriteNames) {
+      const rig = Rig.fromJSON(readFileSync(join(dir, n.replace(".png", ".rig.json")), "utf8"));
+      assert.ok(rig.mesh().indices.length > 0, n);
+      rig.free();
+    }
+    assert.equal(r.stdout.trim().split("\n").length, 8);
+  });
+
+  test("rig --bones weights the mesh; info reports it; --json is machine-readable", () => {
+    const dir = tmp();
+    const out = join(dir, "t.json");
+    assert.equal(run(["rig", fixturesDir + "t-rex.png", "--bones", skeleton, "--out", out, "--tolerance", "1.5", "--influences", "3", "--quiet"]).code, 0);
+    const doc = JSON.parse(readFileSync(out, "utf8"));
+    assert.equal(doc.layers[0].weights.influences, 3);
+    assert.equal(doc.skeleton.bones.length, 8);
+    const info = run(["info", out]);
+    assert.equal(info.code, 0, info.stderr);
+    assert.match(info.stdout, /8 bones, 1 layers/);
+    assert.match(info.stdout, /weights: up to 3 influences/);
+    const json = JSON.parse(run(["info", out, "--json"]).stdout);
+    assert.equal(json.layers[0].vertices, doc.layers[0].mesh.vertices.length / 2);
+  });
+
+  test("pose writes skinned vertices per layer, from a pose file or a clip", () => {
+    const dir = tmp();
+    const rig = Rig.fromPng(pngBytes("t-rex.png"));
+    rig.setSkeleton(JSON.parse(readFileSync(skeleton, "utf8")));
+    rig.computeWeights();
+    rig.setClip({ name: "wag", duration: 1, bones: { tail: { rotate: [{ time: 0, value: 0 }, { time: 1, value: 40 }] } } });
+    const rigFile = join(dir, "rig.json");
+    writeFileSync(rigFile, rig.save());
+    writeFileSync(join(dir, "pose.json"), JSON.stringify({ bones: { tail: { rotate: 20 } } }));
+    assert.equal(run(["pose", rigFile, "--pose", join(dir, "pose.json"), "--out", join(dir, "a.json")]).code, 0);
+    assert.equal(run(["pose", rigFile, "--clip", "wag", "--time", "0.5", "--out", join(dir, "b.json")]).code, 0);
+    const a = JSON.parse(readFileSync(join(dir, "a.json"), "utf8"));
+    const b = JSON.parse(readFileSync(join(dir, "b.json"), "utf8"));
+    assert.equal(a.layers[0].name, "sprite");
+    // Written in the shortest decimal form that reads back as the same float32.
+    assert.deepEqual(a.layers[0].vertices.map(Math.fround), Array.from(rig.skin({ bones: { tail: { rotate: 20 } } })));
+    assert.deepEqual(b.layers[0].vertices, a.layers[0].vertices, "the clip at 0.5 s is the same 20 degree pose");
+  });
+
+  test("one bad file in a batch does not stop the others, and the summary names it", () => {
+    const dir = tmp();
+    const r = run(["rig", fixturesDir + "cat.png", join(dir, "missing.png"), fixturesDir + "crab.png", "--out", `${dir}/out/`]);
+    assert.equal(r.code, 1);
+    assert.deepEqual(readdirSync(join(dir, "out")).sort(), ["cat.rig.json", "crab.rig.json"]);
+    assert.match(r.stderr, /missing\.png: no such file/);
+    assert.match(r.stderr, /2 of 3 rigged; failed: .*missing\.png/);
+  });
+});
+
+describe("sprite-rig bad input: exit 1, one line, no partial output", () => {
+  const png = readFileSync(fixturesDir + "t-rex.png");
+
+  test("missing file, not a PNG, truncated PNG, PNG claiming 100000x100000", () => {
+    const dir = tmp();
+    writeFileSync(join(dir, "text.png"), "hello");
+    writeFileSync(join(dir, "cut.png"), png.subarray(0, png.length >> 1));
+    const huge = Buffer.from(png.subarray(0, 33));
+    huge.writeUInt32BE(100000, 16);
+    huge.writeUInt32BE(100000, 20);
+    writeFileSync(join(dir, "huge.png"), huge);
+    const inputs = ["text.png", "cut.png", "huge.png"];
+    assertBadInput(run(["rig", join(dir, "nope.png"), "--out", join(dir, "o.json")]), /nope\.png: no such file$/, dir, inputs);
+    assertBadInput(run(["rig", join(dir, "text.png"), "--out", join(dir, "o.json")]), /text\.png: not a readable PNG: missing PNG signature$/, dir, inputs);
+    assertBadInput(run(["rig", join(dir, "cut.png"), "--out", join(dir, "o.json")]), /cut\.png: not a readable PNG: /, dir, inputs);
+    assertBadInput(run(["rig", join(dir, "huge.png"), "--out", join(dir, "o.json")]), /huge\.png: image too large: image side limit exceeded: 100000 is over the maximum of 16384$/, dir, inputs);
+  });
+
+  test("skeletons with an unknown parent, a non-finite number, or malformed JSON", () => {
+    const dir = tmp();
+    writeFileSync(join(dir, "parent.json"), JSON.stringify({ bones: [{ name: "a", parent: "ghost", head: [0, 0], tail: [1, 1] }] }));
+    writeFileSync(join(dir, "nan.json"), '{"bones": [{"name": "a", "head": [1e999, 0], "tail": [1, 1]}]}');
+    writeFileSync(join(dir, "broken.json"), '{"bones": [');
+    const inputs = ["parent.json", "nan.json", "broken.json"];
+    const rigWith = (s) => run(["rig", fixturesDir + "t-rex.png", "--bones", join(dir, s), "--out", join(dir, "o.json")]);
+    assertBadInput(rigWith("parent.json"), /parent\.json: .*ghost/, dir, inputs);
+    assertBadInput(rigWith("nan.json"), /nan\.json: .*(finite|number)/, dir, inputs);
+    assertBadInput(rigWith("broken.json"), /broken\.json: malformed JSON/, dir, inputs);
+  });
+
+  test("a rig document with an out-of-range index, and a pose naming an unknown bone", () => {
+    const dir = tmp();
+    const rig = Rig.fromPng(pngBytes("cat.png"));
+    const doc = rig.toJSON();
+    doc.layers[0].mesh.triangles[2] = 99999;
+    writeFileSync(join(dir, "bad.rig.json"), JSON.stringify(doc));
+    writeFileSync(join(dir, "good.rig.json"), rig.save());
+    writeFileSync(join(dir, "pose.json"), JSON.stringify({ bones: { wing: { rotate: 3 } } }));
+    const inputs = ["bad.rig.json", "good.rig.json", "pose.json"];
+    assertBadInput(run(["info", join(dir, "bad.rig.json")]), /bad\.rig\.json: invalid rig document at layers\[0\]\.mesh\.triangles\[2\]: index 99999 is out of range/, dir, inputs);
+    assertBadInput(run(["pose", join(dir, "bad.rig.json"), "--pose", join(dir, "pose.json"), "--out", join(dir, "o.json")]), /bad\.rig\.json: invalid rig document/, dir, inputs);
+    assertBadInput(run(["pose", join(dir, "good.rig.json"), "--pose", join(dir, "pose.json"), "--out", join(dir, "o.json")]), /pose\.json: pose names bone "wing"/, dir, inputs);
+    assertBadInput(run(["pose", join(dir, "good.rig.json"), "--clip", "walk", "--out", join(dir, "o.json")]), /good\.rig\.json: no clip is named "walk"/, dir, inputs);
+  });
+
+  test("usage errors", () => {
+    const dir = tmp();
+    assertBadInput(run(["dance"], dir), /unknown command "dance"/, dir, []);
+    assertBadInput(run(["rig", fixturesDir + "cat.png", "--tolerance", "lots", "--out", join(dir, "o.json")]), /--tolerance needs a number, got "lots"/, dir);
+    assertBadInput(run(["rig", fixturesDir + "cat.png", "--bogus"], dir), /Unknown option '--bogus'/, dir);
+    assert.equal(existsSync(join(dir, "o.json")), false);
+  });
+});
