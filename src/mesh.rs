@@ -39,7 +39,7 @@
 //! | 1xN or Nx1 image | meshed like any other |
 //! | islands touching only at a corner | one island (opaque pixels are 8-connected) with a narrow neck |
 //! | options out of range | [`MeshError`] naming the option |
-//! | refinement out of budget | `Ok`, best mesh so far, [`MeshWarning::RefinementIncomplete`] |
+//! | refinement out of budget | `Ok`: refined again at lower angles (30, 25, 20, 15, 10, 0 degrees) until one completes, [`MeshWarning::AngleLowered`]; if none does, the one with the largest smallest angle and [`MeshWarning::RefinementIncomplete`] |
 //!
 //! ```
 //! use sprite_rig::mesh::{build_mesh, MeshOptions};
@@ -305,6 +305,17 @@ pub enum MeshWarning {
         /// Requested minimum, degrees.
         requested_deg: f64,
     },
+    /// Refinement at the requested angle ran out of vertex budget, so the mesh was
+    /// refined at a lower angle limit instead (the first of 30, 25, 20, 15, 10, 0
+    /// degrees below the request that completes).
+    AngleLowered {
+        /// Requested minimum angle, degrees.
+        requested_deg: f64,
+        /// Angle limit of the returned mesh, degrees.
+        used_deg: f64,
+        /// The vertex budget.
+        vertex_budget: usize,
+    },
     /// The simplified outline alone has more vertices than the budget allows.
     OutlineOverBudget {
         /// Vertices of the simplified outline.
@@ -328,6 +339,14 @@ impl fmt::Display for MeshWarning {
             } => write!(
                 f,
                 "smallest angle {achieved_deg:.2} degrees is below the requested {requested_deg} degrees"
+            ),
+            MeshWarning::AngleLowered {
+                requested_deg,
+                used_deg,
+                vertex_budget,
+            } => write!(
+                f,
+                "refinement at {requested_deg} degrees ran out of the vertex budget of {vertex_budget}; the mesh was refined at {used_deg} degrees instead"
             ),
             MeshWarning::OutlineOverBudget {
                 outline_vertices,
@@ -584,7 +603,15 @@ pub fn build_mesh(mask: &Mask, options: &MeshOptions) -> Result<Mesh, MeshError>
                 vertex_budget: options.vertex_budget,
             });
         }
-        triangulate(vertices, edges, options)?
+        let (t, used_deg) = triangulate_best(&vertices, &edges, options)?;
+        if used_deg < options.min_angle_deg {
+            warnings.push(MeshWarning::AngleLowered {
+                requested_deg: options.min_angle_deg,
+                used_deg,
+                vertex_budget: options.vertex_budget,
+            });
+        }
+        t
     };
     if !refinement_complete {
         warnings.push(MeshWarning::RefinementIncomplete {
@@ -629,10 +656,52 @@ type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
 /// Positions, triangles and whether refinement completed.
 type Triangulated = (Vec<DVec2>, Vec<[u32; 3]>, bool);
 
+/// Angle limits tried, in order, after refinement at the requested angle runs out of
+/// vertex budget (only those below the requested angle).
+const FALLBACK_ANGLES_DEG: [f64; 6] = [30.0, 25.0, 20.0, 15.0, 10.0, 0.0];
+
+/// Refines at the requested angle; if that runs out of budget, at lower angles in turn.
+/// Returns the first complete refinement, or else the one with the largest smallest
+/// angle, and the angle limit it used.
+fn triangulate_best(
+    vertices: &[Point2<f64>],
+    edges: &[[usize; 2]],
+    options: &MeshOptions,
+) -> Result<(Triangulated, f64), MeshError> {
+    let requested = options.min_angle_deg;
+    let angles = std::iter::once(requested)
+        .chain(FALLBACK_ANGLES_DEG.into_iter().filter(|&a| a < requested));
+    let mut best: Option<(Triangulated, f64, f64)> = None;
+    for angle in angles {
+        let t = triangulate(vertices.to_vec(), edges.to_vec(), options, angle)?;
+        if t.2 {
+            return Ok((t, angle));
+        }
+        let achieved = smallest_angle_deg(&t.0, &t.1);
+        if best.as_ref().is_none_or(|b| achieved > b.2) {
+            best = Some((t, angle, achieved));
+        }
+    }
+    match best {
+        Some((t, angle, _)) => Ok((t, angle)),
+        None => triangulate(vertices.to_vec(), edges.to_vec(), options, requested)
+            .map(|t| (t, requested)),
+    }
+}
+
+fn smallest_angle_deg(positions: &[DVec2], triangles: &[[u32; 3]]) -> f64 {
+    let pos = |i: u32| positions.get(i as usize).copied().unwrap_or(DVec2::ZERO);
+    triangles
+        .iter()
+        .map(|t| min_angle_deg(pos(t[0]), pos(t[1]), pos(t[2])))
+        .fold(f64::INFINITY, f64::min)
+}
+
 fn triangulate(
     vertices: Vec<Point2<f64>>,
     edges: Vec<[usize; 2]>,
     options: &MeshOptions,
+    angle_deg: f64,
 ) -> Result<Triangulated, MeshError> {
     let mut conflicts = 0usize;
     let mut cdt: Cdt =
@@ -648,7 +717,7 @@ fn triangulate(
     }
     let mut params = RefinementParameters::<f64>::new()
         .exclude_outer_faces(true)
-        .with_angle_limit(AngleLimit::from_deg(options.min_angle_deg))
+        .with_angle_limit(AngleLimit::from_deg(angle_deg))
         .with_max_additional_vertices(options.vertex_budget.saturating_sub(cdt.num_vertices()));
     if let Some(a) = options.max_triangle_area {
         params = params.with_max_allowed_area(a);

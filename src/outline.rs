@@ -80,8 +80,10 @@
 //! assert_eq!(outline.rings()[1].kind, RingKind::Hole);
 //!
 //! let simple = simplify(&outline, &SimplifyOptions::default());
-//! // Marching squares cuts each square corner once: 8 vertices per ring.
-//! assert_eq!(simple.ring_points(0).len(), 8);
+//! // Marching squares cuts each corner (8 points per ring after merging collinear
+//! // ones); four vertices suffice, each chord passing just inside a corner pixel centre.
+//! assert_eq!(simple.ring_points(0).len(), 4);
+//! assert_eq!(simple.ring_points(1).len(), 4);
 //! assert!(simple.max_distance() <= 1.0);
 //! # Ok(())
 //! # }
@@ -898,9 +900,9 @@ impl<'a> Simplifier<'a> {
         let mut k = self.rings[r].next[i];
         while k != j {
             removed += 1;
-            k = self.rings[r].next[k];
-            if k == usize::MAX {
-                return false;
+            k = self.rings[r].next.get(k).copied().unwrap_or(usize::MAX);
+            if k == usize::MAX || removed > n {
+                return false; // j is not ahead of i on the ring: refuse
             }
         }
         if self.rings[r].kept_count - removed < 3 {
@@ -1008,9 +1010,10 @@ impl<'a> Simplifier<'a> {
     fn replace(&mut self, r: usize, i: usize, j: usize) {
         let mut k = i;
         let mut removed = 0;
+        let n = self.rings[r].points.len();
         while k != j {
-            let nk = self.rings[r].next[k];
-            if nk == usize::MAX {
+            let nk = self.rings[r].next.get(k).copied().unwrap_or(usize::MAX);
+            if nk == usize::MAX || removed > n {
                 break;
             }
             let (p, q) = (self.rings[r].points[k], self.rings[r].points[nk]);

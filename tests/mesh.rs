@@ -350,8 +350,11 @@ both_targets! {
         let budget = full.quality().outline_vertex_count + 20;
         let mesh = build_mesh(&mask, &MeshOptions::default().with_vertex_budget(budget)).unwrap();
         let q = mesh.quality();
-        assert!(!q.refinement_complete);
-        assert!(q.warnings.contains(&MeshWarning::RefinementIncomplete { vertex_budget: budget }));
+        // Either a lower angle limit completed within the budget, or none did.
+        let lowered = q.warnings.iter().any(|w| matches!(w, MeshWarning::AngleLowered { requested_deg, used_deg, .. } if *requested_deg == 25.0 && *used_deg < 25.0));
+        let incomplete = q.warnings.contains(&MeshWarning::RefinementIncomplete { vertex_budget: budget });
+        assert!(lowered, "{:?}", q.warnings);
+        assert_eq!(incomplete, !q.refinement_complete);
         assert!(q.vertex_count <= budget, "{} > {budget}", q.vertex_count);
         assert!(opaque_outside(&mesh, &mask).is_empty());
         assert_eq!(boundary_rings(&mesh).len(), 1);
@@ -359,6 +362,22 @@ both_targets! {
         let tiny = build_mesh(&mask, &MeshOptions::default().with_vertex_budget(10)).unwrap();
         assert!(tiny.quality().warnings.iter().any(|w| matches!(w, MeshWarning::OutlineOverBudget { .. })));
         assert!(opaque_outside(&tiny, &mask).is_empty());
+    }
+
+    fn an_angle_refinement_cannot_reach_falls_back_to_a_lower_one() {
+        // 34 degrees exhausts the budget on real sprites; the mesh is refined at 30.
+        let mask = Mask::from_png(SPRITES[7].1, 128).unwrap();
+        let mesh = build_mesh(&mask, &MeshOptions::default().with_min_angle_deg(34.0)).unwrap();
+        let q = mesh.quality();
+        assert!(q.warnings.contains(&MeshWarning::AngleLowered { requested_deg: 34.0, used_deg: 30.0, vertex_budget: 20_000 }), "{:?}", q.warnings);
+        assert_eq!(
+            q.warnings[0].to_string(),
+            "refinement at 34 degrees ran out of the vertex budget of 20000; the mesh was refined at 30 degrees instead"
+        );
+        assert!(q.refinement_complete && q.min_angle_deg >= 30.0);
+        assert!(q.vertex_count < 5_000, "{}", q.vertex_count);
+        assert!(q.warnings.iter().any(|w| matches!(w, MeshWarning::MinAngleNotReached { .. })));
+        assert!(opaque_outside(&mesh, &mask).is_empty());
     }
 
     fn max_area_and_angle_options_take_effect() {
