@@ -60,6 +60,16 @@
 //! A final pass removes vertices closer than `min_vertex_spacing` to a neighbour where the
 //! same three conditions allow it.
 //!
+//! Condition 2 is stricter than the coverage guarantee needs (transparent centres stay
+//! outside too), which is what makes the topology argument this simple. Its price: the
+//! outline stays in the corridor, about a pixel wide, between opaque and transparent
+//! centres, so a tolerance above about one pixel rarely removes more vertices; a smaller
+//! one does add vertices. Vertices are always traced points.
+//!
+//! Cost: tracing is linear in the pixels (component labels work on runs of equal pixels);
+//! simplification is Douglas–Peucker's, plus, per accepted chord, work proportional to
+//! its length (crossings row by row, a uniform grid of segments for condition 3).
+//!
 //! ```
 //! use sprite_rig::outline::{simplify, trace, RingKind, SimplifyOptions};
 //! use sprite_rig::Mask;
@@ -207,8 +217,8 @@ impl Outline {
                 *g = true;
             }
         }
-        // Parents come before children in raster order of first pixels? Not always, so
-        // walk each region's ancestor chain instead.
+        // A region goes if it or any ancestor is dropped: walk each ancestor chain (the
+        // step cap only guards against a malformed parent cycle).
         let mut removed = vec![false; n];
         for (i, slot) in removed.iter_mut().enumerate() {
             let mut cur = Some(i);
