@@ -179,6 +179,50 @@ both_targets! {
         }
     }
 
+    fn legs_one_pixel_apart_are_never_welded() {
+        // One island shaped like an upside-down U: two 5 px legs 1 px apart (column 12),
+        // joined at the top. The slot belongs to the same ring as both legs.
+        let mask = shape(26, 40, |x, y| (2..35).contains(&y) && ((7..12).contains(&x) || (13..18).contains(&x) || y < 6));
+        for tolerance in [1.0, 3.0] {
+            let mesh = build_mesh(&mask, &MeshOptions::default().with_tolerance(tolerance)).unwrap();
+            let rings = assert_valid_full_coverage(&mesh, &mask);
+            assert_eq!(rings.len(), 1);
+            let grid = TriangleGrid::new(&mesh);
+            for y in 6..40 {
+                assert!(!grid.contains(centre(12, y)), "slot pixel (12, {y}) covered at tolerance {tolerance}");
+            }
+        }
+    }
+
+    fn nested_island_in_a_hole_and_dropping_the_hole() {
+        // A 30x30 square with a 14x14 hole holding a 4x4 island.
+        let mask = shape(36, 36, |x, y| {
+            let outer = (3..33).contains(&x) && (3..33).contains(&y);
+            let hole = (11..25).contains(&x) && (11..25).contains(&y);
+            let inner = (16..20).contains(&x) && (16..20).contains(&y);
+            (outer && !hole) || inner
+        });
+        let mesh = build_mesh(&mask, &MeshOptions::default()).unwrap();
+        assert_valid_full_coverage(&mesh, &mask);
+        let loops: Vec<(RingKind, usize)> = mesh.boundary_loops().iter().map(|l| (l.kind, l.island)).collect();
+        assert_eq!(loops, [(RingKind::Outer, 0), (RingKind::Hole, 0), (RingKind::Outer, 1)]);
+        // A hole below the minimum area is filled with what it holds: one loop, every
+        // opaque pixel still covered, the hole's transparent pixels now inside.
+        let filled = build_mesh(&mask, &MeshOptions::default().with_min_hole_area(14 * 14)).unwrap();
+        let q = filled.quality();
+        assert_eq!((q.mask_loops, q.mask_loops_kept, q.mesh_loops), (3, 1, 1));
+        assert_eq!(q.dropped.len(), 1);
+        assert_eq!((q.dropped[0].kind, q.dropped[0].pixel_area), (RegionKind::Hole, 14 * 14 - 16));
+        assert!(opaque_outside(&filled, &mask).is_empty());
+        assert_eq!(q.transparent_pixels_inside, 14 * 14 - 16);
+        // An island below the minimum area goes with its pixels, and only those are outside.
+        let speck = build_mesh(&mask, &MeshOptions::default().with_min_island_area(17)).unwrap();
+        let q = speck.quality();
+        assert_eq!((q.mask_loops_kept, q.mesh_loops), (2, 2));
+        assert_eq!(opaque_outside(&speck, &mask).len(), 16);
+        assert_eq!((q.opaque_pixels_outside, q.opaque_pixels_dropped), (16, 16));
+    }
+
     fn a_ring_keeps_its_hole() {
         let mask = shape(40, 40, |x, y| {
             let d = (f64::from(x) - 19.5).hypot(f64::from(y) - 19.5);
