@@ -674,7 +674,9 @@ fn triangulate_best(
     let mut best: Option<(Triangulated, f64, f64)> = None;
     for angle in angles {
         let t = triangulate(vertices.to_vec(), edges.to_vec(), options, angle)?;
-        if t.2 {
+        // Done if complete, or if the outline alone fills the budget: no angle limit
+        // could add a vertex, so retrying would only repeat the same triangulation.
+        if t.2 || vertices.len() >= options.vertex_budget {
             return Ok((t, angle));
         }
         let achieved = smallest_angle_deg(&t.0, &t.1);

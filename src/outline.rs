@@ -101,7 +101,6 @@
 
 use crate::mask::{Mask, PixelRect};
 use glam::DVec2;
-use std::collections::HashMap;
 
 /// Crossings are kept at least this fraction of a grid edge away from each pixel centre
 /// (0.2 keeps sub-pixel detail and avoids needle-thin features that refinement would
@@ -440,10 +439,18 @@ impl Labels {
 /// Per component: opaque?, pixel area (image pixels only), bbox `[x0, y0, x1, y1]`.
 type ComponentInfo = (bool, u64, [usize; 4]);
 
-/// Key of a grid edge between two samples: horizontal edges from `(sx, sy)` to
-/// `(sx + 1, sy)` and vertical ones from `(sx, sy)` to `(sx, sy + 1)`.
-fn edge_key(horizontal: bool, sx: usize, sy: usize) -> u64 {
-    (u64::from(horizontal) << 63) | ((sy as u64) << 32) | sx as u64
+/// The falling edge a contour leaves a cell by after entering through rising edge `r`.
+/// Corners are TL, TR, BR, BL; edge k joins corner k and corner k + 1.
+fn pair_falling(c: [bool; 4], r: usize) -> usize {
+    let saddle = c[0] == c[2] && c[1] == c[3] && c[0] != c[1];
+    if saddle {
+        // Opaque 8-connected: cut around each transparent corner, so the rising edge
+        // pairs with the falling edge just before it.
+        return (r + 3) % 4;
+    }
+    (0..4)
+        .find(|&k| c[k] && !c[(k + 1) % 4])
+        .unwrap_or((r + 1) % 4)
 }
 
 /// Traces the outline of `mask` at `threshold` (a pixel is opaque when alpha >= threshold).
@@ -491,77 +498,87 @@ pub fn trace(mask: &Mask, threshold: u8) -> Outline {
         )
     };
 
-    // next[edge] = the edge the contour goes to from this one, opaque side on the left.
-    let mut next: HashMap<u64, u64> = HashMap::new();
-    let mut order: Vec<u64> = Vec::new();
-    for cy in 0..grid.sh - 1 {
-        for cx in 0..grid.sw - 1 {
-            // Corners clockwise on screen: TL, TR, BR, BL.
-            let tl = grid.is_opaque(cx, cy);
-            let tr = grid.is_opaque(cx + 1, cy);
-            let br = grid.is_opaque(cx + 1, cy + 1);
-            let bl = grid.is_opaque(cx, cy + 1);
-            if tl == tr && tr == br && br == bl {
+    // Contour following, cell to cell. In each cell the corners are taken clockwise on
+    // screen (TL, TR, BR, BL) and edge k runs from corner k to corner k + 1 (top, right,
+    // bottom, left). An edge is *rising* in a cell when it goes from a transparent to an
+    // opaque corner; each crossed grid edge is rising in exactly one of its two cells.
+    // The contour enters a cell through a rising edge and leaves through a falling one,
+    // which keeps the opaque side on its left.
+    let corners = |cx: usize, cy: usize| {
+        [
+            grid.is_opaque(cx, cy),
+            grid.is_opaque(cx + 1, cy),
+            grid.is_opaque(cx + 1, cy + 1),
+            grid.is_opaque(cx, cy + 1),
+        ]
+    };
+    // Global id of edge k of cell (cx, cy): horizontal edges first, then vertical ones.
+    let (sw, sh) = (grid.sw, grid.sh);
+    let edge_id = |cx: usize, cy: usize, k: usize| -> (bool, usize, usize, usize) {
+        let (horizontal, sx, sy) = match k {
+            0 => (true, cx, cy),
+            1 => (false, cx + 1, cy),
+            2 => (true, cx, cy + 1),
+            _ => (false, cx, cy),
+        };
+        let id = if horizontal { 0 } else { sw * sh } + sy * sw + sx;
+        (horizontal, sx, sy, id)
+    };
+    let mut visited = vec![0u64; (2 * sw * sh).div_ceil(64)];
+    let mut mark = |id: usize| -> bool {
+        // Returns whether the id was already marked.
+        match visited.get_mut(id / 64) {
+            Some(word) => {
+                let bit = 1u64 << (id % 64);
+                let was = *word & bit != 0;
+                *word |= bit;
+                was
+            }
+            None => true,
+        }
+    };
+    let mut rings: Vec<(Vec<DVec2>, usize, usize)> = Vec::new();
+    let max_steps = 2 * sw * sh;
+    for cy in 0..sh - 1 {
+        for cx in 0..sw - 1 {
+            let c = corners(cx, cy);
+            if c[0] == c[1] && c[1] == c[2] && c[2] == c[3] {
                 continue;
             }
-            let c = [tl, tr, br, bl];
-            // Cell edges, each from corner k to corner k+1: top, right, bottom, left.
-            let edges = [
-                edge_key(true, cx, cy),
-                edge_key(false, cx + 1, cy),
-                edge_key(true, cx, cy + 1),
-                edge_key(false, cx, cy),
-            ];
-            let rising: Vec<usize> = (0..4).filter(|&k| !c[k] && c[(k + 1) % 4]).collect();
-            let falling: Vec<usize> = (0..4).filter(|&k| c[k] && !c[(k + 1) % 4]).collect();
-            match (rising.as_slice(), falling.as_slice()) {
-                ([r], [f]) => {
-                    next.insert(edges[*r], edges[*f]);
-                    order.push(edges[*r]);
+            for k0 in 0..4 {
+                if c[k0] || !c[(k0 + 1) % 4] {
+                    continue; // not rising
                 }
-                ([r0, r1], [_, _]) => {
-                    // Saddle: opaque 8-connected, so the cut goes around each transparent
-                    // corner: a rising edge pairs with the falling edge just before it.
-                    for &r in [r0, r1] {
-                        let f = (r + 3) % 4;
-                        next.insert(edges[r], edges[f]);
-                        order.push(edges[r]);
+                let (h0, sx0, sy0, id0) = edge_id(cx, cy, k0);
+                if mark(id0) {
+                    continue;
+                }
+                let (p, o, tr) = crossing(h0, sx0, sy0);
+                let mut points = vec![p];
+                let (mut x, mut y, mut k, mut corners_here) = (cx, cy, k0, c);
+                for _ in 0..max_steps {
+                    // Leave through the falling edge paired with rising edge k.
+                    let f = pair_falling(corners_here, k);
+                    // Step into the neighbour across edge f, where it is rising.
+                    let (nx, ny, nk) = match f {
+                        0 if y > 0 => (x, y - 1, 2),
+                        1 if x + 2 < sw => (x + 1, y, 3),
+                        2 if y + 2 < sh => (x, y + 1, 0),
+                        3 if x > 0 => (x - 1, y, 1),
+                        _ => break, // cannot happen: the border samples are transparent
+                    };
+                    let (h, sx, sy, id) = edge_id(nx, ny, nk);
+                    if mark(id) {
+                        break; // back at the start
                     }
+                    points.push(crossing(h, sx, sy).0);
+                    (x, y, k) = (nx, ny, nk);
+                    corners_here = corners(x, y);
                 }
-                _ => {}
+                if points.len() >= 3 {
+                    rings.push((points, o, tr));
+                }
             }
-        }
-    }
-
-    // Follow the links into rings.
-    let mut seen: HashMap<u64, ()> = HashMap::with_capacity(next.len());
-    let mut rings: Vec<(Vec<DVec2>, usize, usize)> = Vec::new();
-    for &start in &order {
-        if seen.contains_key(&start) {
-            continue;
-        }
-        let mut points = Vec::new();
-        let mut cur = start;
-        let mut sides = (0, 0);
-        loop {
-            if seen.insert(cur, ()).is_some() {
-                break;
-            }
-            let horizontal = cur >> 63 == 1;
-            let sy = ((cur >> 32) & 0x7fff_ffff) as usize;
-            let sx = (cur & 0xffff_ffff) as usize;
-            let (p, o, tr) = crossing(horizontal, sx, sy);
-            if points.is_empty() {
-                sides = (o, tr);
-            }
-            points.push(p);
-            match next.get(&cur) {
-                Some(&n) => cur = n,
-                None => break,
-            }
-        }
-        if points.len() >= 3 {
-            rings.push((points, sides.0, sides.1));
         }
     }
 
