@@ -1,4 +1,5 @@
-//! Degenerate large inputs, timed: `cargo run --release --example stress`.
+//! Degenerate large inputs (long strips, checkerboards, noise), timed:
+//! `cargo run --release --example stress`.
 use sprite_rig::{build_mesh, Mask, MeshOptions};
 use std::time::Instant;
 
@@ -79,6 +80,3 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     run("4096 opaque", 4096, 4096, |_, _| 255, &d)?;
     Ok(())
 }
-
-#[allow(dead_code)]
-fn stages() {}

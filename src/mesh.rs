@@ -96,6 +96,9 @@ pub struct MeshOptions {
     /// follows the outline's features).
     pub max_triangle_area: Option<f64>,
     /// Most vertices the mesh may have, outline included. Default 20 000; must be >= 1.
+    /// Refinement stops there (see [`MeshWarning::AngleLowered`] and
+    /// [`MeshWarning::RefinementIncomplete`]); an outline that alone has more vertices is
+    /// still meshed, unrefined, with [`MeshWarning::OutlineOverBudget`].
     pub vertex_budget: usize,
     /// Islands with fewer opaque pixels are dropped (reported). Default 16.
     pub min_island_area: u64,
