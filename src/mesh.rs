@@ -15,8 +15,17 @@
 //!   (islands plus holes, with the corner rule of [`crate::outline`]: opaque pixels
 //!   8-connected, transparent pixels 4-connected). Gaps stay open, nothing is welded.
 //! - **Tolerance**: the mesh outline is within `tolerance` pixels of the traced outline.
+//! - **No transparent pixel inside** either, unless a hole was filled: simplification
+//!   moves no pixel centre across the outline, so with nothing dropped the mesh covers
+//!   exactly the opaque pixel centres (IoU 1 by pixel centres).
 //! - The minimum angle is the requested one unless the outline itself has a sharper
 //!   corner or the vertex budget runs out; both cases are reported as warnings.
+//! - Outline vertices closer than `min_vertex_spacing` to a ring neighbour are removed
+//!   wherever the guarantees above allow. Refinement may still put vertices closer near
+//!   features one or two pixels wide; the report counts such edges.
+//!
+//! Tracing and simplification are hand-written (see [`crate::outline`]); triangulation
+//! and refinement are spade's.
 //!
 //! ## Conventions
 //!
