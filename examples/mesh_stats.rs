@@ -62,7 +62,7 @@ fn outline_json(mask: &Mask) -> String {
             'find: for y in b.y..b.y + b.height {
                 for x in b.x..b.x + b.width {
                     let c = glam::DVec2::new(f64::from(x) + 0.5, f64::from(y) + 0.5);
-                    if !mask.is_opaque(x.into(), y.into()) && inside(c, &pts) {
+                    if !mask.is_opaque(x.into(), y.into()) && inside(c, pts) {
                         holes.push(format!("[{},{}]", c.x, c.y));
                         break 'find;
                     }

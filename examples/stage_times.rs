@@ -23,7 +23,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t = Instant::now();
     let mesh = build_mesh(&mask, &MeshOptions::default())?;
     let t_all = t.elapsed();
-    let n: usize = (0..s.ring_count()).map(|r| s.ring_indices(r).len()).sum();
+    let n: usize = (0..s.ring_count()).map(|r| s.ring_points(r).len()).sum();
     println!(
         "trace {:?}, simplify {:?} ({} -> {n} points), build_mesh total {:?}, {} triangles",
         t_trace,

@@ -595,7 +595,7 @@ pub fn build_mesh(mask: &Mask, options: &MeshOptions) -> Result<Mesh, MeshError>
         let pts = simple.ring_points(r);
         let base = vertices.len();
         let n = pts.len();
-        for p in &pts {
+        for p in pts {
             vertices.push(Point2::new(p.x, p.y));
         }
         for k in 0..n {
