@@ -822,25 +822,49 @@ impl SegmentIndex {
         (cx(lo.x), cy(lo.y), cx(hi.x), cy(hi.y))
     }
 
+    /// Indices of the cells holding a point within `pad` of segment `a b`: per column of
+    /// cells, only the rows the segment passes (so a long diagonal costs its length, not
+    /// its bounding box).
+    fn cells_near(&self, a: DVec2, b: DVec2, pad: f64) -> Vec<usize> {
+        let (x0, _, x1, _) = self.cell_range(a, b, pad);
+        let (sx0, sx1) = (a.x.min(b.x), a.x.max(b.x));
+        let y_at = |x: f64| {
+            let dx = b.x - a.x;
+            if dx.abs() <= f64::EPSILON {
+                return (a.y.min(b.y), a.y.max(b.y));
+            }
+            let t = ((x - a.x) / dx).clamp(0.0, 1.0);
+            let y = a.y + (b.y - a.y) * t;
+            (y, y)
+        };
+        let row = |v: f64| ((v / GRID_CELL).floor().max(0.0) as usize).min(self.rows - 1);
+        let mut out = Vec::new();
+        for cx in x0..=x1 {
+            let lo = (cx as f64 * GRID_CELL - pad).max(sx0);
+            let hi = ((cx + 1) as f64 * GRID_CELL + pad).min(sx1);
+            let (l0, h0) = y_at(lo);
+            let (l1, h1) = y_at(hi);
+            let (ylo, yhi) = (l0.min(l1), h0.max(h1));
+            for cy in row(ylo - pad)..=row(yhi + pad) {
+                out.push(cy * self.cols + cx);
+            }
+        }
+        out
+    }
+
     fn insert(&mut self, key: (u32, u32), a: DVec2, b: DVec2) {
-        let (x0, y0, x1, y1) = self.cell_range(a, b, 0.0);
-        for y in y0..=y1 {
-            for x in x0..=x1 {
-                if let Some(cell) = self.cells.get_mut(y * self.cols + x) {
-                    cell.push(key);
-                }
+        for c in self.cells_near(a, b, 0.0) {
+            if let Some(cell) = self.cells.get_mut(c) {
+                cell.push(key);
             }
         }
     }
 
     fn remove(&mut self, key: (u32, u32), a: DVec2, b: DVec2) {
-        let (x0, y0, x1, y1) = self.cell_range(a, b, 0.0);
-        for y in y0..=y1 {
-            for x in x0..=x1 {
-                if let Some(cell) = self.cells.get_mut(y * self.cols + x) {
-                    if let Some(pos) = cell.iter().position(|&k| k == key) {
-                        cell.swap_remove(pos);
-                    }
+        for c in self.cells_near(a, b, 0.0) {
+            if let Some(cell) = self.cells.get_mut(c) {
+                if let Some(pos) = cell.iter().position(|&k| k == key) {
+                    cell.swap_remove(pos);
                 }
             }
         }
@@ -981,10 +1005,9 @@ impl<'a> Simplifier<'a> {
         let n = ring.points.len();
         let (a, b) = (ring.points[i], ring.points[j]);
         let span = (j + n - i) % n;
-        let (x0, y0, x1, y1) = self.index.cell_range(a, b, RING_CLEARANCE);
-        for cy in y0..=y1 {
-            for cx in x0..=x1 {
-                let Some(cell) = self.index.cells.get(cy * self.index.cols + cx) else {
+        for c in self.index.cells_near(a, b, RING_CLEARANCE) {
+            {
+                let Some(cell) = self.index.cells.get(c) else {
                     continue;
                 };
                 for &(sr, ss) in cell {
@@ -1239,6 +1262,8 @@ pub fn simplify(outline: &Outline, options: &SimplifyOptions) -> SimplifiedOutli
 /// Sample spacing (px) when measuring a corner vertex's edges against the traced run; the
 /// measured distance plus half of it bounds the true one (distance is 1-Lipschitz).
 const CORNER_SAMPLE: f64 = 0.2;
+/// Traced segments ahead of the current one that each sample is measured against.
+const CORNER_WINDOW: usize = 12;
 
 /// Second pass: two neighbouring vertices `v1 v2` between `u` and `w` become one vertex
 /// where the lines `u v1` and `w v2` meet (beyond both), if all three conditions of the
@@ -1378,16 +1403,29 @@ impl<'a> CornerPass<'a> {
                 return false;
             }
         }
+        // The other direction: samples along both new edges, each against a window of the
+        // traced run that moves along with them. A window's distance is an upper bound of
+        // the distance to the whole run, so this errs only towards refusing.
         let run: Vec<DVec2> = self.run_points(r, from, to).collect();
+        let segs = run.len().saturating_sub(1);
+        if segs == 0 {
+            return false;
+        }
+        let seg_d = |x: DVec2, j: usize| point_segment_distance(x, run[j], run[j + 1]);
+        let mut j = 0;
         for (e0, e1) in [(a, p), (p, c)] {
             let steps = (e0.distance(e1) / CORNER_SAMPLE).ceil().max(1.0) as usize;
             for k in 0..=steps {
                 let x = e0 + (e1 - e0) * (k as f64 / steps as f64);
-                let d = run
-                    .windows(2)
-                    .map(|w| point_segment_distance(x, w[0], w[1]))
-                    .fold(f64::INFINITY, f64::min)
-                    + CORNER_SAMPLE / 2.0;
+                let mut best = (seg_d(x, j), j);
+                for jj in j + 1..(j + 1 + CORNER_WINDOW).min(segs) {
+                    let d = seg_d(x, jj);
+                    if d < best.0 {
+                        best = (d, jj);
+                    }
+                }
+                j = best.1;
+                let d = best.0 + CORNER_SAMPLE / 2.0;
                 if d > tol {
                     return false;
                 }
@@ -1429,10 +1467,9 @@ impl<'a> CornerPass<'a> {
         skip: [usize; 3],
         shared: Option<(usize, DVec2, DVec2)>,
     ) -> bool {
-        let (x0, y0, x1, y1) = self.index.cell_range(e.0, e.1, RING_CLEARANCE);
-        for cy in y0..=y1 {
-            for cx in x0..=x1 {
-                let Some(cell) = self.index.cells.get(cy * self.index.cols + cx) else {
+        for c in self.index.cells_near(e.0, e.1, RING_CLEARANCE) {
+            {
+                let Some(cell) = self.index.cells.get(c) else {
                     continue;
                 };
                 for &(sr, ss) in cell {
