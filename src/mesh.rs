@@ -15,8 +15,17 @@
 //!   (islands plus holes, with the corner rule of [`crate::outline`]: opaque pixels
 //!   8-connected, transparent pixels 4-connected). Gaps stay open, nothing is welded.
 //! - **Tolerance**: the mesh outline is within `tolerance` pixels of the traced outline.
+//! - **No transparent pixel inside** either, unless a hole was filled: simplification
+//!   moves no pixel centre across the outline, so with nothing dropped the mesh covers
+//!   exactly the opaque pixel centres (IoU 1 by pixel centres).
 //! - The minimum angle is the requested one unless the outline itself has a sharper
 //!   corner or the vertex budget runs out; both cases are reported as warnings.
+//! - Outline vertices closer than `min_vertex_spacing` to a ring neighbour are removed
+//!   wherever the guarantees above allow. Refinement may still put vertices closer near
+//!   features one or two pixels wide; the report counts such edges.
+//!
+//! Tracing and simplification are hand-written (see [`crate::outline`]); triangulation
+//! and refinement are spade's.
 //!
 //! ## Conventions
 //!
@@ -39,7 +48,7 @@
 //! | 1xN or Nx1 image | meshed like any other |
 //! | islands touching only at a corner | one island (opaque pixels are 8-connected) with a narrow neck |
 //! | options out of range | [`MeshError`] naming the option |
-//! | refinement out of budget | `Ok`, best mesh so far, [`MeshWarning::RefinementIncomplete`] |
+//! | refinement out of budget | `Ok`: refined again at lower angles (30, 25, 20, 15, 10, 0 degrees) until one completes, [`MeshWarning::AngleLowered`]; if none does, the one with the largest smallest angle and [`MeshWarning::RefinementIncomplete`] |
 //!
 //! ```
 //! use sprite_rig::mesh::{build_mesh, MeshOptions};
@@ -96,6 +105,9 @@ pub struct MeshOptions {
     /// follows the outline's features).
     pub max_triangle_area: Option<f64>,
     /// Most vertices the mesh may have, outline included. Default 20 000; must be >= 1.
+    /// Refinement stops there (see [`MeshWarning::AngleLowered`] and
+    /// [`MeshWarning::RefinementIncomplete`]); an outline that alone has more vertices is
+    /// still meshed, unrefined, with [`MeshWarning::OutlineOverBudget`].
     pub vertex_budget: usize,
     /// Islands with fewer opaque pixels are dropped (reported). Default 16.
     pub min_island_area: u64,
@@ -305,6 +317,17 @@ pub enum MeshWarning {
         /// Requested minimum, degrees.
         requested_deg: f64,
     },
+    /// Refinement at the requested angle ran out of vertex budget, so the mesh was
+    /// refined at a lower angle limit instead (the first of 30, 25, 20, 15, 10, 0
+    /// degrees below the request that completes).
+    AngleLowered {
+        /// Requested minimum angle, degrees.
+        requested_deg: f64,
+        /// Angle limit of the returned mesh, degrees.
+        used_deg: f64,
+        /// The vertex budget.
+        vertex_budget: usize,
+    },
     /// The simplified outline alone has more vertices than the budget allows.
     OutlineOverBudget {
         /// Vertices of the simplified outline.
@@ -328,6 +351,14 @@ impl fmt::Display for MeshWarning {
             } => write!(
                 f,
                 "smallest angle {achieved_deg:.2} degrees is below the requested {requested_deg} degrees"
+            ),
+            MeshWarning::AngleLowered {
+                requested_deg,
+                used_deg,
+                vertex_budget,
+            } => write!(
+                f,
+                "refinement at {requested_deg} degrees ran out of the vertex budget of {vertex_budget}; the mesh was refined at {used_deg} degrees instead"
             ),
             MeshWarning::OutlineOverBudget {
                 outline_vertices,
@@ -564,7 +595,7 @@ pub fn build_mesh(mask: &Mask, options: &MeshOptions) -> Result<Mesh, MeshError>
         let pts = simple.ring_points(r);
         let base = vertices.len();
         let n = pts.len();
-        for p in &pts {
+        for p in pts {
             vertices.push(Point2::new(p.x, p.y));
         }
         for k in 0..n {
@@ -584,7 +615,15 @@ pub fn build_mesh(mask: &Mask, options: &MeshOptions) -> Result<Mesh, MeshError>
                 vertex_budget: options.vertex_budget,
             });
         }
-        triangulate(vertices, edges, options)?
+        let (t, used_deg) = triangulate_best(&vertices, &edges, options)?;
+        if used_deg < options.min_angle_deg {
+            warnings.push(MeshWarning::AngleLowered {
+                requested_deg: options.min_angle_deg,
+                used_deg,
+                vertex_budget: options.vertex_budget,
+            });
+        }
+        t
     };
     if !refinement_complete {
         warnings.push(MeshWarning::RefinementIncomplete {
@@ -629,10 +668,54 @@ type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
 /// Positions, triangles and whether refinement completed.
 type Triangulated = (Vec<DVec2>, Vec<[u32; 3]>, bool);
 
+/// Angle limits tried, in order, after refinement at the requested angle runs out of
+/// vertex budget (only those below the requested angle).
+const FALLBACK_ANGLES_DEG: [f64; 6] = [30.0, 25.0, 20.0, 15.0, 10.0, 0.0];
+
+/// Refines at the requested angle; if that runs out of budget, at lower angles in turn.
+/// Returns the first complete refinement, or else the one with the largest smallest
+/// angle, and the angle limit it used.
+fn triangulate_best(
+    vertices: &[Point2<f64>],
+    edges: &[[usize; 2]],
+    options: &MeshOptions,
+) -> Result<(Triangulated, f64), MeshError> {
+    let requested = options.min_angle_deg;
+    let angles = std::iter::once(requested)
+        .chain(FALLBACK_ANGLES_DEG.into_iter().filter(|&a| a < requested));
+    let mut best: Option<(Triangulated, f64, f64)> = None;
+    for angle in angles {
+        let t = triangulate(vertices.to_vec(), edges.to_vec(), options, angle)?;
+        // Done if complete, or if the outline alone fills the budget: no angle limit
+        // could add a vertex, so retrying would only repeat the same triangulation.
+        if t.2 || vertices.len() >= options.vertex_budget {
+            return Ok((t, angle));
+        }
+        let achieved = smallest_angle_deg(&t.0, &t.1);
+        if best.as_ref().is_none_or(|b| achieved > b.2) {
+            best = Some((t, angle, achieved));
+        }
+    }
+    match best {
+        Some((t, angle, _)) => Ok((t, angle)),
+        None => triangulate(vertices.to_vec(), edges.to_vec(), options, requested)
+            .map(|t| (t, requested)),
+    }
+}
+
+fn smallest_angle_deg(positions: &[DVec2], triangles: &[[u32; 3]]) -> f64 {
+    let pos = |i: u32| positions.get(i as usize).copied().unwrap_or(DVec2::ZERO);
+    triangles
+        .iter()
+        .map(|t| min_angle_deg(pos(t[0]), pos(t[1]), pos(t[2])))
+        .fold(f64::INFINITY, f64::min)
+}
+
 fn triangulate(
     vertices: Vec<Point2<f64>>,
     edges: Vec<[usize; 2]>,
     options: &MeshOptions,
+    angle_deg: f64,
 ) -> Result<Triangulated, MeshError> {
     let mut conflicts = 0usize;
     let mut cdt: Cdt =
@@ -648,7 +731,7 @@ fn triangulate(
     }
     let mut params = RefinementParameters::<f64>::new()
         .exclude_outer_faces(true)
-        .with_angle_limit(AngleLimit::from_deg(options.min_angle_deg))
+        .with_angle_limit(AngleLimit::from_deg(angle_deg))
         .with_max_additional_vertices(options.vertex_budget.saturating_sub(cdt.num_vertices()));
     if let Some(a) = options.max_triangle_area {
         params = params.with_max_allowed_area(a);

@@ -179,6 +179,50 @@ both_targets! {
         }
     }
 
+    fn legs_one_pixel_apart_are_never_welded() {
+        // One island shaped like an upside-down U: two 5 px legs 1 px apart (column 12),
+        // joined at the top. The slot belongs to the same ring as both legs.
+        let mask = shape(26, 40, |x, y| (2..35).contains(&y) && ((7..12).contains(&x) || (13..18).contains(&x) || y < 6));
+        for tolerance in [1.0, 3.0] {
+            let mesh = build_mesh(&mask, &MeshOptions::default().with_tolerance(tolerance)).unwrap();
+            let rings = assert_valid_full_coverage(&mesh, &mask);
+            assert_eq!(rings.len(), 1);
+            let grid = TriangleGrid::new(&mesh);
+            for y in 6..40 {
+                assert!(!grid.contains(centre(12, y)), "slot pixel (12, {y}) covered at tolerance {tolerance}");
+            }
+        }
+    }
+
+    fn nested_island_in_a_hole_and_dropping_the_hole() {
+        // A 30x30 square with a 14x14 hole holding a 4x4 island.
+        let mask = shape(36, 36, |x, y| {
+            let outer = (3..33).contains(&x) && (3..33).contains(&y);
+            let hole = (11..25).contains(&x) && (11..25).contains(&y);
+            let inner = (16..20).contains(&x) && (16..20).contains(&y);
+            (outer && !hole) || inner
+        });
+        let mesh = build_mesh(&mask, &MeshOptions::default()).unwrap();
+        assert_valid_full_coverage(&mesh, &mask);
+        let loops: Vec<(RingKind, usize)> = mesh.boundary_loops().iter().map(|l| (l.kind, l.island)).collect();
+        assert_eq!(loops, [(RingKind::Outer, 0), (RingKind::Hole, 0), (RingKind::Outer, 1)]);
+        // A hole below the minimum area is filled with what it holds: one loop, every
+        // opaque pixel still covered, the hole's transparent pixels now inside.
+        let filled = build_mesh(&mask, &MeshOptions::default().with_min_hole_area(14 * 14)).unwrap();
+        let q = filled.quality();
+        assert_eq!((q.mask_loops, q.mask_loops_kept, q.mesh_loops), (3, 1, 1));
+        assert_eq!(q.dropped.len(), 1);
+        assert_eq!((q.dropped[0].kind, q.dropped[0].pixel_area), (RegionKind::Hole, 14 * 14 - 16));
+        assert!(opaque_outside(&filled, &mask).is_empty());
+        assert_eq!(q.transparent_pixels_inside, 14 * 14 - 16);
+        // An island below the minimum area goes with its pixels, and only those are outside.
+        let speck = build_mesh(&mask, &MeshOptions::default().with_min_island_area(17)).unwrap();
+        let q = speck.quality();
+        assert_eq!((q.mask_loops_kept, q.mesh_loops), (2, 2));
+        assert_eq!(opaque_outside(&speck, &mask).len(), 16);
+        assert_eq!((q.opaque_pixels_outside, q.opaque_pixels_dropped), (16, 16));
+    }
+
     fn a_ring_keeps_its_hole() {
         let mask = shape(40, 40, |x, y| {
             let d = (f64::from(x) - 19.5).hypot(f64::from(y) - 19.5);
@@ -350,8 +394,11 @@ both_targets! {
         let budget = full.quality().outline_vertex_count + 20;
         let mesh = build_mesh(&mask, &MeshOptions::default().with_vertex_budget(budget)).unwrap();
         let q = mesh.quality();
-        assert!(!q.refinement_complete);
-        assert!(q.warnings.contains(&MeshWarning::RefinementIncomplete { vertex_budget: budget }));
+        // Either a lower angle limit completed within the budget, or none did.
+        let lowered = q.warnings.iter().any(|w| matches!(w, MeshWarning::AngleLowered { requested_deg, used_deg, .. } if *requested_deg == 25.0 && *used_deg < 25.0));
+        let incomplete = q.warnings.contains(&MeshWarning::RefinementIncomplete { vertex_budget: budget });
+        assert!(lowered, "{:?}", q.warnings);
+        assert_eq!(incomplete, !q.refinement_complete);
         assert!(q.vertex_count <= budget, "{} > {budget}", q.vertex_count);
         assert!(opaque_outside(&mesh, &mask).is_empty());
         assert_eq!(boundary_rings(&mesh).len(), 1);
@@ -359,6 +406,22 @@ both_targets! {
         let tiny = build_mesh(&mask, &MeshOptions::default().with_vertex_budget(10)).unwrap();
         assert!(tiny.quality().warnings.iter().any(|w| matches!(w, MeshWarning::OutlineOverBudget { .. })));
         assert!(opaque_outside(&tiny, &mask).is_empty());
+    }
+
+    fn an_angle_refinement_cannot_reach_falls_back_to_a_lower_one() {
+        // 34 degrees exhausts the budget on real sprites; the mesh is refined at 30.
+        let mask = Mask::from_png(SPRITES[7].1, 128).unwrap();
+        let mesh = build_mesh(&mask, &MeshOptions::default().with_min_angle_deg(34.0)).unwrap();
+        let q = mesh.quality();
+        assert!(q.warnings.contains(&MeshWarning::AngleLowered { requested_deg: 34.0, used_deg: 30.0, vertex_budget: 20_000 }), "{:?}", q.warnings);
+        assert_eq!(
+            q.warnings[0].to_string(),
+            "refinement at 34 degrees ran out of the vertex budget of 20000; the mesh was refined at 30 degrees instead"
+        );
+        assert!(q.refinement_complete && q.min_angle_deg >= 30.0);
+        assert!(q.vertex_count < 5_000, "{}", q.vertex_count);
+        assert!(q.warnings.iter().any(|w| matches!(w, MeshWarning::MinAngleNotReached { .. })));
+        assert!(opaque_outside(&mesh, &mask).is_empty());
     }
 
     fn max_area_and_angle_options_take_effect() {
