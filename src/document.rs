@@ -32,6 +32,8 @@
 use crate::animation::Clip;
 use crate::limits::{Limit, LimitError, MAX_DOCUMENT_BYTES, MAX_VERTICES};
 use crate::mask::{PixelRect, RgbaImage};
+use crate::mesh::MeshQuality;
+use crate::outline::RegionKind;
 use crate::skeleton::{Bone, Skeleton};
 use crate::skin::SkinMode;
 use base64::Engine as _;
@@ -215,6 +217,83 @@ pub struct Layer {
     /// The weights; absent before they are computed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub weights: Option<WeightData>,
+    /// The quality report of the meshing that made `mesh` (informational, not checked).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quality: Option<QualityReport>,
+}
+
+/// A region left out of a mesh, as the document stores it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+pub struct DroppedReport {
+    /// `"island"` (removed) or `"hole"` (filled).
+    pub kind: String,
+    /// Its pixel count.
+    pub pixel_area: u64,
+    /// Its bounding box in image pixels.
+    pub bbox: PixelRect,
+}
+
+/// A layer's mesh quality report as the document stores it (see [`MeshQuality`] for each
+/// field's meaning; `minAngle` is in degrees, warnings are sentences).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[allow(missing_docs)]
+pub struct QualityReport {
+    pub vertex_count: usize,
+    pub triangle_count: usize,
+    pub outline_vertex_count: usize,
+    pub min_angle: f64,
+    pub share_under_20_deg: f64,
+    pub opaque_pixels_outside: u64,
+    pub opaque_pixels_dropped: u64,
+    pub transparent_pixels_inside: u64,
+    pub iou: f64,
+    pub outline_max_distance: f64,
+    pub mask_loops: usize,
+    pub mask_loops_kept: usize,
+    pub mesh_loops: usize,
+    pub dropped: Vec<DroppedReport>,
+    pub min_edge_length: f64,
+    pub edges_below_min_spacing: usize,
+    pub refinement_complete: bool,
+    pub warnings: Vec<String>,
+}
+
+impl From<&MeshQuality> for QualityReport {
+    fn from(q: &MeshQuality) -> Self {
+        Self {
+            vertex_count: q.vertex_count,
+            triangle_count: q.triangle_count,
+            outline_vertex_count: q.outline_vertex_count,
+            min_angle: q.min_angle_deg,
+            share_under_20_deg: q.share_under_20_deg,
+            opaque_pixels_outside: q.opaque_pixels_outside,
+            opaque_pixels_dropped: q.opaque_pixels_dropped,
+            transparent_pixels_inside: q.transparent_pixels_inside,
+            iou: q.iou,
+            outline_max_distance: q.outline_max_distance,
+            mask_loops: q.mask_loops,
+            mask_loops_kept: q.mask_loops_kept,
+            mesh_loops: q.mesh_loops,
+            dropped: q
+                .dropped
+                .iter()
+                .map(|d| DroppedReport {
+                    kind: match d.kind {
+                        RegionKind::Island => "island".into(),
+                        RegionKind::Hole => "hole".into(),
+                    },
+                    pixel_area: d.pixel_area,
+                    bbox: d.bbox,
+                })
+                .collect(),
+            min_edge_length: q.min_edge_length,
+            edges_below_min_spacing: q.edges_below_min_spacing,
+            refinement_complete: q.refinement_complete,
+            warnings: q.warnings.iter().map(ToString::to_string).collect(),
+        }
+    }
 }
 
 fn yes() -> bool {
@@ -634,7 +713,8 @@ fn json_path_at(json: &str, line: usize, column: usize) -> String {
                 }
             }
             ':' => {
-                if let (Some(Frame::Object(key)), Some(k)) = (stack.last_mut(), pending_key.take()) {
+                if let (Some(Frame::Object(key)), Some(k)) = (stack.last_mut(), pending_key.take())
+                {
                     *key = Some(k);
                 }
             }

@@ -28,7 +28,7 @@
 use crate::animation::{Clip, Wrap};
 use crate::distance::{bone_distance_field, DistanceField, Metric};
 use crate::document::{
-    DocumentError, ImageEntry, Layer, MeshData, MeshLoop, RigDocument, WeightData,
+    DocumentError, ImageEntry, Layer, MeshData, MeshLoop, QualityReport, RigDocument, WeightData,
 };
 use crate::mask::{Mask, MaskError, PixelRect, RgbaImage};
 use crate::mesh::{build_mesh, Mesh, MeshError, MeshOptions, MeshQuality};
@@ -98,8 +98,6 @@ pub struct Rig {
     doc: RigDocument,
     /// Decoded pixels of `doc.images`, same order (`None` for an image only referenced).
     pixels: Vec<Option<RgbaImage>>,
-    /// Per layer: the quality report of its last meshing (`None` when loaded from a document).
-    quality: Vec<Option<MeshQuality>>,
     /// Per layer: the unreachable vertices of its last weighting.
     unreachable: Vec<Vec<u32>>,
     rest: RestSkeleton,
@@ -243,12 +241,12 @@ impl Rig {
             bones: None,
             mesh,
             weights: None,
+            quality: Some(QualityReport::from(&quality)),
         });
         let rest = RestSkeleton::from_skeleton(&doc.skeleton)?;
         Ok(Self {
             doc,
             pixels: vec![Some(image)],
-            quality: vec![Some(quality)],
             unreachable: vec![Vec::new()],
             rest,
             mesh_options: options.clone(),
@@ -283,7 +281,6 @@ impl Rig {
         Ok(Self {
             doc,
             pixels,
-            quality: vec![None; n],
             unreachable: vec![Vec::new(); n],
             rest,
             mesh_options: MeshOptions::default(),
@@ -310,10 +307,10 @@ impl Rig {
         &self.doc.skeleton
     }
 
-    /// The quality report of layer `layer`'s last meshing, if it was meshed in this session.
+    /// The quality report of layer `layer`'s meshing, if the document has one.
     #[must_use]
-    pub fn quality(&self, layer: usize) -> Option<&MeshQuality> {
-        self.quality.get(layer).and_then(Option::as_ref)
+    pub fn quality(&self, layer: usize) -> Option<&QualityReport> {
+        self.doc.layers.get(layer).and_then(|l| l.quality.as_ref())
     }
 
     /// Vertices of layer `layer` that no bone reached geodesically at the last weighting.
@@ -351,9 +348,7 @@ impl Rig {
             if let (Some((mesh, quality)), Some(layer)) = (result, self.doc.layers.get_mut(i)) {
                 layer.mesh = mesh;
                 layer.weights = None;
-                if let Some(q) = self.quality.get_mut(i) {
-                    *q = Some(quality);
-                }
+                layer.quality = Some(QualityReport::from(&quality));
             }
         }
         self.mesh_options = options.clone();

@@ -28,7 +28,7 @@ fn sample() -> RigDocument {
         uvs: vec![
             0.0390625,
             0.0390625,
-            0.392578125,
+            0.3925781,
             0.0390625,
             0.0390625,
             0.3916,
@@ -56,6 +56,7 @@ fn sample() -> RigDocument {
         bones: None,
         mesh: mesh.clone(),
         weights: Some(weights),
+        quality: None,
     });
     doc.layers.push(Layer {
         name: "arm".into(),
@@ -71,6 +72,7 @@ fn sample() -> RigDocument {
         bones: Some(vec!["neck".into()]),
         mesh,
         weights: None,
+        quality: None,
     });
     doc.clips.push(
         Clip::from_json(r#"{"name": "nod", "duration": 1, "bones": {"neck": {"rotate": [{"time": 0, "value": 0}, {"time": 0.5, "value": -20, "interpolation": {"bezier": [0.25, 0.1, 0.25, 1]}}]}}, "drawOrder": [{"time": 0, "order": ["arm", "body"]}]}"#)

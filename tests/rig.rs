@@ -28,7 +28,7 @@ both_targets! {
         let skeleton = rig.skeleton();
         // The tail and its child move together under the tail's rotation.
         let chain = [skeleton.index_of("tail").unwrap() as u16, skeleton.index_of("tail_tip").unwrap() as u16];
-        let pivot = Vec2::from(skeleton.bones()[chain[0] as usize].head);
+        let pivot = skeleton.bones()[chain[0] as usize].head;
         let pose = Pose::from_json(r#"{"bones": {"tail": {"rotate": 60}}}"#).unwrap();
         let posed = rig.skin(&pose).unwrap().remove(0);
         let rest = &layer.mesh.vertices;

@@ -16,7 +16,6 @@ use js_sys::{Reflect, Uint8Array, Uint8ClampedArray};
 use wasm_bindgen::prelude::*;
 
 mod image;
-mod quality;
 mod rig;
 mod skin;
 

@@ -394,15 +394,18 @@ impl Rig {
         Ok(out.into())
     }
 
-    /// The quality report of a layer's last meshing (default layer 0), or `null` for a
-    /// layer loaded from a document and not re-meshed.
+    /// The quality report of a layer's meshing (default layer 0), or `null` for a layer
+    /// whose document has none.
     #[wasm_bindgen(unchecked_return_type = "object | null")]
     pub fn quality(&self, layer: Option<f64>) -> Result<JsValue, JsValue> {
         let i = layer_index(layer)?;
         self.layer(i)?;
         match self.core.quality(i) {
-            Some(q) => serde_wasm_bindgen::to_value(&super::quality::QualityJs::from(q))
-                .map_err(|e| js_error("BAD_ARGUMENT", &e.to_string())),
+            Some(q) => {
+                let text = serde_json::to_string(q)
+                    .map_err(|e| js_error("BAD_ARGUMENT", &e.to_string()))?;
+                js_sys::JSON::parse(&text)
+            }
             None => Ok(JsValue::NULL),
         }
     }
