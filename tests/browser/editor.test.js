@@ -112,6 +112,10 @@ describe("editor page in Chromium", () => {
     });
     const atOne = await page.$eval("#mask-info", (dl) => Number(dl.dataset.opaqueCount));
     assert.equal(atOne, nativeMaskStats(1)["t-rex.png"].opaqueCount);
+    await page.$eval("#threshold", (input) => {
+      input.value = "128";
+      input.dispatchEvent(new Event("input"));
+    });
   });
 
   test("the first visit plays a looping clip: vertices move over time", async () => {

@@ -128,3 +128,17 @@ describe("Rig", () => {
     assert.throws(() => rig.mesh());
   });
 });
+
+test("saved rig documents validate against docs/rig.schema.json", async () => {
+  const { default: Ajv2020 } = await import("ajv/dist/2020.js");
+  const schema = JSON.parse(readFileSync(new URL("../../docs/rig.schema.json", import.meta.url), "utf8"));
+  const validate = new Ajv2020({ allErrors: true }).compile(schema);
+  const rig = rigged();
+  rig.setClip({ name: "wag", duration: 1, bones: { tail: { rotate: [{ time: 0, value: 0, interpolation: { bezier: [0.25, 0.1, 0.25, 1] } }] } }, drawOrder: [{ time: 0, order: ["sprite"] }] });
+  const doc = JSON.parse(rig.save());
+  assert.ok(validate(doc), JSON.stringify(validate.errors));
+  // The schema has teeth: a renamed field fails it.
+  doc.layers[0].mesh.verts = doc.layers[0].mesh.vertices;
+  delete doc.layers[0].mesh.vertices;
+  assert.equal(validate(doc), false);
+});
