@@ -203,6 +203,11 @@ pub struct Layer {
     /// The part of the image the layer uses; absent for the whole image.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub region: Option<PixelRect>,
+    /// Only this island of the image (after the region): islands are the 8-connected opaque
+    /// parts at the rig's threshold, numbered in raster order of their first pixel. Absent
+    /// for every island.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub island: Option<u32>,
     /// Back-to-front position: lower draws first. Default 0; ties keep list order.
     #[serde(default)]
     pub draw_order: i32,

@@ -459,6 +459,38 @@ fn pair_falling(c: [bool; 4], r: usize) -> usize {
         .unwrap_or((r + 1) % 4)
 }
 
+/// The island of every pixel: for pixel `(x, y)` at index `y * width + x`, the index of its
+/// island (opaque pixels 8-connected, the same rule as [`trace`]), numbered in raster order
+/// of each island's first pixel, or `u32::MAX` for a transparent pixel. Returns the labels
+/// and the number of islands.
+#[must_use]
+pub fn island_labels(mask: &Mask, threshold: u8) -> (Vec<u32>, u32) {
+    let grid = Grid::new(mask, threshold);
+    let labels = grid.label();
+    // Component label -> island ordinal (opaque components only, in label order).
+    let mut ordinal = vec![u32::MAX; labels.info.len()];
+    let mut count = 0u32;
+    for (label, component) in labels.info.iter().enumerate() {
+        if component.0 && component.1 > 0 {
+            if let Some(o) = ordinal.get_mut(label) {
+                *o = count;
+            }
+            count += 1;
+        }
+    }
+    let (w, h) = (mask.width() as usize, mask.height() as usize);
+    let mut out = vec![u32::MAX; w * h];
+    for (i, slot) in out.iter_mut().enumerate() {
+        let (x, y) = (i % w, i / w);
+        // Samples are padded by one on every side.
+        let label = labels.at((y + 1) * grid.sw + x + 1);
+        if grid.is_opaque(x + 1, y + 1) {
+            *slot = ordinal.get(label).copied().unwrap_or(u32::MAX);
+        }
+    }
+    (out, count)
+}
+
 /// Traces the outline of `mask` at `threshold` (a pixel is opaque when alpha >= threshold).
 ///
 /// Returns every island and hole with its ring; no region is dropped here (see

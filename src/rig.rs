@@ -32,7 +32,7 @@ use crate::document::{
 };
 use crate::mask::{Mask, MaskError, PixelRect, RgbaImage};
 use crate::mesh::{build_mesh, Mesh, MeshError, MeshOptions, MeshQuality};
-use crate::outline::RingKind;
+use crate::outline::{island_labels, RingKind};
 use crate::skeleton::{Skeleton, SkeletonError};
 use crate::skin::{
     skin, Influences, Pose, PoseError, RestSkeleton, SkinError, SkinMatrices, SkinMode,
@@ -104,15 +104,31 @@ pub struct Rig {
     mesh_options: MeshOptions,
 }
 
-/// Meshes `image` (restricted to `region`) and converts the mesh to document form.
+/// What part of an image a layer uses.
+#[derive(Debug, Clone, Copy, Default)]
+struct Part {
+    region: Option<PixelRect>,
+    island: Option<u32>,
+}
+
+impl Part {
+    fn of(layer: &Layer) -> Self {
+        Self {
+            region: layer.region,
+            island: layer.island,
+        }
+    }
+}
+
+/// Meshes the `part` of `image` and converts the mesh to document form.
 fn mesh_image(
     image: &RgbaImage,
-    region: Option<PixelRect>,
+    part: Part,
     options: &MeshOptions,
 ) -> Result<(MeshData, MeshQuality), RigError> {
     let mask = layer_mask(
         image,
-        region,
+        part,
         options.threshold.unwrap_or(crate::DEFAULT_THRESHOLD),
     )?;
     let mesh = build_mesh(&mask, options)?;
@@ -136,14 +152,10 @@ fn mesh_data(mesh: &Mesh) -> MeshData {
     }
 }
 
-/// The mask of `image`, with everything outside `region` transparent.
-fn layer_mask(
-    image: &RgbaImage,
-    region: Option<PixelRect>,
-    threshold: u8,
-) -> Result<Mask, MaskError> {
+/// The mask of `image`, with everything outside the part's region and island transparent.
+fn layer_mask(image: &RgbaImage, part: Part, threshold: u8) -> Result<Mask, MaskError> {
     let mut alpha = image.alpha_channel();
-    if let Some(r) = region {
+    if let Some(r) = part.region {
         let w = image.width() as usize;
         for (i, a) in alpha.iter_mut().enumerate() {
             let (x, y) = ((i % w) as u32, (i / w) as u32);
@@ -151,6 +163,17 @@ fn layer_mask(
             if !inside {
                 *a = 0;
             }
+        }
+    }
+    let mask = Mask::from_alpha(image.width(), image.height(), alpha, threshold)?;
+    let Some(island) = part.island else {
+        return Ok(mask);
+    };
+    let (labels, _) = island_labels(&mask, threshold);
+    let mut alpha = mask.alpha().to_vec();
+    for (a, &label) in alpha.iter_mut().zip(&labels) {
+        if label != island {
+            *a = 0;
         }
     }
     Mask::from_alpha(image.width(), image.height(), alpha, threshold)
@@ -222,7 +245,7 @@ impl Rig {
     }
 
     fn from_image(image: RgbaImage, png: &[u8], options: &MeshOptions) -> Result<Self, RigError> {
-        let (mesh, quality) = mesh_image(&image, None, options)?;
+        let (mesh, quality) = mesh_image(&image, Part::default(), options)?;
         let mut doc = RigDocument::new(image.width(), image.height())?;
         let entry = ImageEntry {
             name: "sprite".into(),
@@ -236,6 +259,7 @@ impl Rig {
             name: "sprite".into(),
             image: Some("sprite".into()),
             region: None,
+            island: None,
             draw_order: 0,
             visible: true,
             bones: None,
@@ -340,7 +364,7 @@ impl Rig {
         let mut meshed = Vec::with_capacity(self.doc.layers.len());
         for layer in &self.doc.layers {
             meshed.push(match self.layer_image(layer) {
-                Some(image) => Some(mesh_image(image, layer.region, options)?),
+                Some(image) => Some(mesh_image(image, Part::of(layer), options)?),
                 None => None,
             });
         }
@@ -411,7 +435,7 @@ impl Rig {
                     layer.name
                 )));
             };
-            let mask = layer_mask(image, layer.region, threshold)?;
+            let mask = layer_mask(image, Part::of(layer), threshold)?;
             let mut layer_options = options.clone();
             if let Some(names) = &layer.bones {
                 let allowed = names
@@ -472,8 +496,166 @@ impl Rig {
             .mesh_options
             .threshold
             .unwrap_or(crate::DEFAULT_THRESHOLD);
-        let mask = layer_mask(image, l.region, threshold)?;
+        let mask = layer_mask(image, Part::of(l), threshold)?;
         bone_distance_field(&mask, b, metric).map_err(|e| RigError::NotFound(e.to_string()))
+    }
+
+    fn layer_at(&self, layer: usize) -> Result<&Layer, RigError> {
+        self.doc.layers.get(layer).ok_or_else(|| {
+            RigError::NotFound(format!(
+                "no layer {layer} (the rig has {})",
+                self.doc.layers.len()
+            ))
+        })
+    }
+
+    /// Adds a layer meshed from another PNG (placed at the canvas origin), with the rig's
+    /// mesh options. The PNG is embedded under the layer's name.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] when the name is empty or taken by a layer or image,
+    /// [`RigError::Image`] or [`RigError::Mesh`]; the rig is then unchanged.
+    pub fn add_layer_png(&mut self, name: &str, png: &[u8]) -> Result<usize, RigError> {
+        if name.is_empty()
+            || self.doc.layers.iter().any(|l| l.name == name)
+            || self.doc.images.iter().any(|i| i.name == name)
+        {
+            return Err(RigError::NotFound(format!(
+                "layer name \"{name}\" is empty or already used"
+            )));
+        }
+        let image = RgbaImage::from_png(png)?;
+        let (mesh, quality) = mesh_image(&image, Part::default(), &self.mesh_options)?;
+        let draw_order = self
+            .doc
+            .layers
+            .iter()
+            .map(|l| l.draw_order)
+            .max()
+            .map_or(0, |d| d.saturating_add(1));
+        self.doc.images.push(ImageEntry {
+            name: name.to_owned(),
+            png: Some(base64_encode(png)),
+            uri: None,
+            width: image.width(),
+            height: image.height(),
+        });
+        self.pixels.push(Some(image));
+        self.doc.layers.push(Layer {
+            name: name.to_owned(),
+            image: Some(name.to_owned()),
+            region: None,
+            island: None,
+            draw_order,
+            visible: true,
+            bones: None,
+            mesh,
+            weights: None,
+            quality: Some(QualityReport::from(&quality)),
+        });
+        self.unreachable.push(Vec::new());
+        Ok(self.doc.layers.len() - 1)
+    }
+
+    /// Splits layer `layer` into one layer per island of its image (named `name.1`,
+    /// `name.2`, ... in raster order of each island's first pixel), each meshed on its own
+    /// with the rig's mesh options, keeping the layer's region, draw order, visibility and
+    /// allowed bones. Weights are dropped. Returns the number of layers it became (1 when
+    /// the layer has one island, and then nothing changes).
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] for a missing layer, one without pixels, or names already
+    /// taken; [`RigError::Mesh`]; the rig is then unchanged.
+    pub fn split_islands(&mut self, layer: usize) -> Result<usize, RigError> {
+        let l = self.layer_at(layer)?;
+        let image = self
+            .layer_image(l)
+            .ok_or_else(|| RigError::NotFound(format!("layer {layer} has no pixels")))?;
+        let threshold = self
+            .mesh_options
+            .threshold
+            .unwrap_or(crate::DEFAULT_THRESHOLD);
+        let (_, count) = island_labels(&layer_mask(image, Part::of(l), threshold)?, threshold);
+        if count <= 1 || l.island.is_some() {
+            return Ok(1);
+        }
+        let mut parts = Vec::with_capacity(count as usize);
+        for k in 0..count {
+            let name = format!("{}.{}", l.name, k + 1);
+            if self.doc.layers.iter().any(|o| o.name == name) {
+                return Err(RigError::NotFound(format!(
+                    "layer name \"{name}\" is already used"
+                )));
+            }
+            let part = Part {
+                region: l.region,
+                island: Some(k),
+            };
+            let (mesh, quality) = mesh_image(image, part, &self.mesh_options)?;
+            parts.push(Layer {
+                name,
+                island: Some(k),
+                mesh,
+                weights: None,
+                quality: Some(QualityReport::from(&quality)),
+                ..l.clone()
+            });
+        }
+        let n = parts.len();
+        self.doc.layers.splice(layer..=layer, parts);
+        self.unreachable
+            .splice(layer..=layer, std::iter::repeat_with(Vec::new).take(n));
+        Ok(n)
+    }
+
+    /// Sets which bones may influence layer `layer` (`None` for all) and drops its weights.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] for a missing layer or an unknown bone name.
+    pub fn set_layer_bones(
+        &mut self,
+        layer: usize,
+        bones: Option<Vec<String>>,
+    ) -> Result<(), RigError> {
+        self.layer_at(layer)?;
+        if let Some(name) = bones
+            .iter()
+            .flatten()
+            .find(|b| self.doc.skeleton.index_of(b).is_none())
+        {
+            return Err(RigError::NotFound(format!("no bone is named \"{name}\"")));
+        }
+        if let Some(l) = self.doc.layers.get_mut(layer) {
+            l.bones = bones;
+            l.weights = None;
+        }
+        Ok(())
+    }
+
+    /// Sets layer `layer`'s draw order (lower draws first) and visibility.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] for a missing layer.
+    pub fn set_layer_display(
+        &mut self,
+        layer: usize,
+        draw_order: i32,
+        visible: bool,
+    ) -> Result<(), RigError> {
+        self.layer_at(layer)?;
+        if let Some(l) = self.doc.layers.get_mut(layer) {
+            l.draw_order = draw_order;
+            l.visible = visible;
+        }
+        Ok(())
+    }
+
+    /// Layer indices in drawing order (back to front): by draw order, ties in list order.
+    #[must_use]
+    pub fn draw_order(&self) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..self.doc.layers.len()).collect();
+        order.sort_by_key(|&i| self.doc.layers.get(i).map_or(0, |l| l.draw_order));
+        order
     }
 
     /// Sets how vertices follow bones.

@@ -44,6 +44,7 @@ fn sample() -> RigDocument {
         name: "body".into(),
         image: Some("t-rex".into()),
         region: None,
+        island: None,
         draw_order: 0,
         visible: true,
         bones: None,
@@ -54,6 +55,7 @@ fn sample() -> RigDocument {
     doc.layers.push(Layer {
         name: "arm".into(),
         image: Some("t-rex".into()),
+        island: Some(0),
         region: Some(sprite_rig::PixelRect {
             x: 30,
             y: 90,

@@ -101,4 +101,52 @@ both_targets! {
         assert!(rig.document().layers[0].weights.is_none());
         assert!(rig.quality(0).is_some());
     }
+
+    fn an_image_splits_into_layers_by_island_each_with_its_own_bones() {
+        // Two blobs on one 64x32 image: x 4..28 and x 36..60.
+        let mut rgba = vec![0u8; 64 * 32 * 4];
+        for y in 4..28 {
+            for x in (4..28).chain(36..60) {
+                rgba[(y * 64 + x) * 4 + 3] = 255;
+            }
+        }
+        let mut rig = Rig::from_rgba(64, 32, rgba, &MeshOptions::default()).unwrap();
+        assert_eq!(rig.document().layers[0].mesh.loops.len(), 2);
+        assert_eq!(rig.split_islands(0).unwrap(), 2);
+        let names: Vec<&str> = rig.document().layers.iter().map(|l| l.name.as_str()).collect();
+        assert_eq!(names, ["sprite.1", "sprite.2"]);
+        for (i, layer) in rig.document().layers.iter().enumerate() {
+            assert_eq!(layer.island, Some(i as u32));
+            assert_eq!(layer.mesh.loops.len(), 1, "layer {i} has one outline");
+            let xs = layer.mesh.vertices.chunks_exact(2).map(|p| p[0]);
+            let (lo, hi) = xs.fold((f32::MAX, f32::MIN), |(lo, hi), x| (lo.min(x), hi.max(x)));
+            assert!(if i == 0 { hi < 32.0 } else { lo > 32.0 }, "layer {i} spans x {lo}..{hi}");
+        }
+        assert_eq!(rig.split_islands(0).unwrap(), 1, "an island layer does not split again");
+        rig.set_skeleton(Skeleton::from_json(r#"{"bones": [{"name": "left", "head": [8, 16], "tail": [24, 16]}, {"name": "right", "head": [40, 16], "tail": [56, 16]}]}"#).unwrap()).unwrap();
+        // The right blob moves only with the left bone: an arm on its own layer.
+        rig.set_layer_bones(1, Some(vec!["left".into()])).unwrap();
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        let w = rig.document().layers[1].weights.as_ref().unwrap();
+        for (b, v) in w.bones.iter().zip(&w.values) {
+            assert!(*b == 0 || *v == 0.0, "layer 1 has weight {v} for bone {b}");
+        }
+        assert!(matches!(rig.set_layer_bones(0, Some(vec!["wing".into()])), Err(RigError::NotFound(_))));
+        rig.set_layer_display(0, 5, false).unwrap();
+        assert_eq!(rig.draw_order(), [1, 0]);
+        let saved = rig.to_json().unwrap();
+        assert_eq!(Rig::from_json(&saved).unwrap().to_json().unwrap(), saved);
+    }
+
+    fn another_png_becomes_a_layer() {
+        let mut rig = Rig::from_png(T_REX, &MeshOptions::default()).unwrap();
+        let cat = include_bytes!("fixtures/cat.png");
+        assert_eq!(rig.add_layer_png("cat", cat).unwrap(), 1);
+        assert!(matches!(rig.add_layer_png("cat", cat), Err(RigError::NotFound(_))));
+        assert!(matches!(rig.add_layer_png("dog", &cat[..100]), Err(RigError::Image(_))));
+        assert_eq!(rig.document().layers.len(), 2);
+        assert_eq!(rig.draw_order(), [0, 1], "a new layer draws in front");
+        let posed = rig.skin(&Pose::default()).unwrap();
+        assert_eq!(posed.len(), 2);
+    }
 }
