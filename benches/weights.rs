@@ -1,1 +1,87 @@
-fn main() {}
+//! Weights benchmarks: 256² with 12 bones, 1024² with 32 bones, 2048² with 64 bones, each
+//! against one bone's full-image distance pass on the same mask (the baseline the issue
+//! asks the bone count to be compared with). Synthetic masks: the t-rex fixture upscaled.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use glam::Vec2;
+use sprite_rig::distance::distance_field;
+use sprite_rig::weights::compute_weights;
+use sprite_rig::{Bone, Mask, Metric, Skeleton, WeightOptions, DEFAULT_THRESHOLD};
+use std::time::Duration;
+
+const T_REX: &[u8] = include_bytes!("../tests/fixtures/t-rex.png");
+
+/// The t-rex mask scaled to `side` x `side` (nearest neighbour).
+fn scaled_mask(side: u32) -> Mask {
+    let base = Mask::from_png(T_REX, DEFAULT_THRESHOLD).unwrap();
+    let (bw, bh) = (base.width(), base.height());
+    let alpha = (0..side * side)
+        .map(|i| {
+            let (x, y) = (i % side, i / side);
+            base.alpha_at(i64::from(x * bw / side), i64::from(y * bh / side))
+        })
+        .collect();
+    Mask::from_alpha(side, side, alpha, DEFAULT_THRESHOLD).unwrap()
+}
+
+/// `n` short bones spread over the opaque pixels (a deterministic sample along rows).
+fn bones(mask: &Mask, n: usize) -> Skeleton {
+    let opaque: Vec<Vec2> = (0..mask.height())
+        .flat_map(|y| (0..mask.width()).map(move |x| (x, y)))
+        .filter(|&(x, y)| mask.is_opaque(i64::from(x), i64::from(y)))
+        .map(|(x, y)| Vec2::new(x as f32 + 0.5, y as f32 + 0.5))
+        .collect();
+    let scale = mask.width() as f32 / 256.0;
+    let bones = (0..n)
+        .map(|i| {
+            // Golden-ratio stride through the opaque pixels.
+            let j = ((i as f64 * 0.618_033_988_75).fract() * opaque.len() as f64) as usize;
+            let head = opaque[j];
+            Bone::new(format!("b{i}"), head, head + Vec2::new(6.0, 3.0) * scale)
+        })
+        .collect();
+    Skeleton::new(bones).unwrap()
+}
+
+/// Mesh vertices: every 8th pixel of the upscaled image that is opaque (no triangles, so
+/// the benchmark measures the distance work, not mesh processing).
+fn vertices(mask: &Mask) -> Vec<Vec2> {
+    let step = (mask.width() / 64).max(2);
+    let mut v = Vec::new();
+    for y in (0..mask.height()).step_by(step as usize) {
+        for x in (0..mask.width()).step_by(step as usize) {
+            if mask.is_opaque(i64::from(x), i64::from(y)) {
+                v.push(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+            }
+        }
+    }
+    v
+}
+
+fn bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("weights");
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(3));
+    for (side, n) in [(256u32, 12usize), (1024, 32), (2048, 64)] {
+        let mask = scaled_mask(side);
+        let skel = bones(&mask, n);
+        let verts = vertices(&mask);
+        let options = WeightOptions::default().with_smoothness(16.0 * side as f32 / 256.0);
+        let b0 = skel.bone(0).unwrap().clone();
+        group.bench_with_input(
+            BenchmarkId::new("one_bone_full_pass", side),
+            &mask,
+            |b, m| b.iter(|| distance_field(m, b0.head, b0.tail, Metric::Chamfer).unwrap()),
+        );
+        group.bench_with_input(
+            BenchmarkId::new(format!("{n}_bones"), side),
+            &mask,
+            |b, m| b.iter(|| compute_weights(m, &skel, &verts, &[], &options).unwrap()),
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

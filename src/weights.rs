@@ -751,97 +751,18 @@ fn incident_triangles(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
     inc
 }
 
-/// Bones that reached each pixel: the first `cap` inline, any further in `overflow`.
+/// Per opaque pixel, a few slots of (bone, scaled distance `d/s`), each either settled
+/// (final) or tentative (pushed on the heap, not yet popped, kept to avoid pushing the
+/// same bone again with a longer distance). Settled labels beyond the slots go to
+/// `overflow` (only with mixed smoothness can more than `K` settle at a pixel).
 struct Labels {
     cap: usize,
-    count: Vec<u8>,
+    compact: Vec<u32>,
+    used: Vec<u8>,
     bone: Vec<u16>,
-    dist: Vec<f32>,
-    overflow: HashMap<usize, Vec<(u16, f32)>>,
-}
-
-impl Labels {
-    fn new(cells: usize, cap: usize) -> Self {
-        Self {
-            cap,
-            count: vec![0; cells],
-            bone: vec![0; cells * cap],
-            dist: vec![0.0; cells * cap],
-            overflow: HashMap::new(),
-        }
-    }
-
-    fn for_each(&self, i: usize, mut f: impl FnMut(u16, f32) -> bool) {
-        let n = usize::from(self.count.get(i).copied().unwrap_or(0)).min(self.cap);
-        let start = i * self.cap;
-        if let (Some(bs), Some(ds)) = (
-            self.bone.get(start..start + n),
-            self.dist.get(start..start + n),
-        ) {
-            for (&b, &d) in bs.iter().zip(ds) {
-                if !f(b, d) {
-                    return;
-                }
-            }
-        }
-        if usize::from(self.count.get(i).copied().unwrap_or(0)) > self.cap {
-            if let Some(extra) = self.overflow.get(&i) {
-                for &(b, d) in extra {
-                    if !f(b, d) {
-                        return;
-                    }
-                }
-            }
-        }
-    }
-
-    fn push(&mut self, i: usize, b: u16, d: f32) {
-        let Some(count) = self.count.get_mut(i) else {
-            return;
-        };
-        let n = usize::from(*count);
-        if n < self.cap {
-            let slot = i * self.cap + n;
-            if let Some(s) = self.bone.get_mut(slot) {
-                *s = b;
-            }
-            if let Some(s) = self.dist.get_mut(slot) {
-                *s = d;
-            }
-        } else {
-            self.overflow.entry(i).or_default().push((b, d));
-        }
-        *count = count.saturating_add(1);
-    }
-
-    /// Whether bone `b` (scaled distance `key`, smoothness `s`) cannot matter at `i` or
-    /// behind it, or is already there.
-    fn blocks(&self, i: usize, b: u16, key: f32, s: f32, rule: &Pruning<'_>) -> bool {
-        let Pruning { bones, k, log_cut } = *rule;
-        let mut nearer = 0usize;
-        let mut blocked = false;
-        self.for_each(i, |c, d| {
-            if c == b {
-                blocked = true;
-                return false;
-            }
-            let Some(cb) = bones.get(usize::from(c)) else {
-                return true;
-            };
-            if cb.smoothness >= s {
-                let kc = d / cb.smoothness;
-                if kc <= key {
-                    nearer += 1;
-                    if nearer >= k || kc + log_cut < key {
-                        blocked = true;
-                        return false;
-                    }
-                }
-            }
-            true
-        });
-        blocked
-    }
+    key: Vec<f32>,
+    settled: Vec<bool>,
+    overflow: HashMap<u32, Vec<(u16, f32)>>,
 }
 
 /// What [`Labels::blocks`] needs besides the pixel and the label.
@@ -852,6 +773,211 @@ struct Pruning<'a> {
     log_cut: f32,
 }
 
+impl Labels {
+    fn new(grid: &Grid, cap: usize) -> Self {
+        let mut compact = vec![u32::MAX; grid.len()];
+        let mut n = 0u32;
+        for (i, slot) in compact.iter_mut().enumerate() {
+            if grid.is_opaque(i) {
+                *slot = n;
+                n += 1;
+            }
+        }
+        let n = n as usize;
+        Self {
+            cap,
+            compact,
+            used: vec![0; n],
+            bone: vec![0; n * cap],
+            key: vec![0.0; n * cap],
+            settled: vec![false; n * cap],
+            overflow: HashMap::new(),
+        }
+    }
+
+    fn cell(&self, i: usize) -> Option<usize> {
+        self.compact
+            .get(i)
+            .copied()
+            .filter(|&c| c != u32::MAX)
+            .map(|c| c as usize)
+    }
+
+    fn range(&self, c: usize) -> std::ops::Range<usize> {
+        let n = usize::from(self.used.get(c).copied().unwrap_or(0));
+        c * self.cap..c * self.cap + n
+    }
+
+    /// Calls `f(bone, d/s)` for every settled label of padded pixel `i`.
+    fn for_each_settled(&self, i: usize, mut f: impl FnMut(u16, f32)) {
+        let Some(c) = self.cell(i) else {
+            return;
+        };
+        for slot in self.range(c) {
+            if self.settled.get(slot) == Some(&true) {
+                if let (Some(&b), Some(&k)) = (self.bone.get(slot), self.key.get(slot)) {
+                    f(b, k);
+                }
+            }
+        }
+        if let Some(extra) = self.overflow.get(&(c as u32)) {
+            for &(b, k) in extra {
+                f(b, k);
+            }
+        }
+    }
+
+    /// Whether bone `b` at scaled distance `key` is already settled at compact pixel `c`
+    /// or can no longer matter there or behind it: `K` settled bones of at least its
+    /// smoothness are no further, or one of them is `ln(1/epsilon)` nearer.
+    fn blocks(&self, c: usize, b: u16, key: f32, rule: &Pruning<'_>) -> bool {
+        let s = rule
+            .bones
+            .get(usize::from(b))
+            .map_or(1.0, |lb| lb.smoothness);
+        let mut nearer = 0usize;
+        let mut check = |cb: u16, kc: f32| -> bool {
+            if cb == b {
+                return true;
+            }
+            let sc = rule
+                .bones
+                .get(usize::from(cb))
+                .map_or(0.0, |lb| lb.smoothness);
+            if sc >= s && kc <= key {
+                nearer += 1;
+                if nearer >= rule.k || kc + rule.log_cut < key {
+                    return true;
+                }
+            }
+            false
+        };
+        for slot in self.range(c) {
+            if self.settled.get(slot) == Some(&true) {
+                if let (Some(&cb), Some(&kc)) = (self.bone.get(slot), self.key.get(slot)) {
+                    if check(cb, kc) {
+                        return true;
+                    }
+                }
+            }
+        }
+        if let Some(extra) = self.overflow.get(&(c as u32)) {
+            for &(cb, kc) in extra {
+                if check(cb, kc) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    fn find(&self, c: usize, b: u16) -> Option<usize> {
+        self.range(c)
+            .find(|&slot| self.bone.get(slot) == Some(&b) && self.settled.get(slot) == Some(&false))
+    }
+
+    fn write(&mut self, slot: usize, b: u16, key: f32, settled: bool) {
+        if let Some(x) = self.bone.get_mut(slot) {
+            *x = b;
+        }
+        if let Some(x) = self.key.get_mut(slot) {
+            *x = key;
+        }
+        if let Some(x) = self.settled.get_mut(slot) {
+            *x = settled;
+        }
+    }
+
+    /// Appends a slot to compact pixel `c` if there is room; returns it.
+    fn append(&mut self, c: usize) -> Option<usize> {
+        let used = self.used.get_mut(c)?;
+        if usize::from(*used) >= self.cap {
+            return None;
+        }
+        let slot = c * self.cap + usize::from(*used);
+        *used += 1;
+        Some(slot)
+    }
+
+    /// Removes a slot of compact pixel `c` (the last slot moves into its place).
+    fn remove(&mut self, c: usize, slot: usize) {
+        let Some(used) = self.used.get_mut(c) else {
+            return;
+        };
+        if *used == 0 {
+            return;
+        }
+        *used -= 1;
+        let last = c * self.cap + usize::from(*used);
+        if last != slot {
+            let (b, k, f) = (
+                self.bone.get(last).copied().unwrap_or(0),
+                self.key.get(last).copied().unwrap_or(0.0),
+                self.settled.get(last).copied().unwrap_or(false),
+            );
+            self.write(slot, b, k, f);
+        }
+    }
+
+    /// A neighbour offers bone `b` at `key` to padded pixel `i`: whether to push it.
+    fn offer(&mut self, i: usize, b: u16, key: f32, rule: &Pruning<'_>) -> bool {
+        let Some(c) = self.cell(i) else {
+            return false;
+        };
+        if self.blocks(c, b, key, rule) {
+            return false;
+        }
+        match self.find(c, b) {
+            Some(slot) => {
+                if self.key.get(slot).is_some_and(|&k| k <= key) {
+                    return false;
+                }
+                self.write(slot, b, key, false);
+            }
+            None => {
+                if let Some(slot) = self.append(c) {
+                    self.write(slot, b, key, false);
+                }
+            }
+        }
+        true
+    }
+
+    /// Bone `b` popped at `key` at padded pixel `i`: whether it settles there (and spreads).
+    fn settle(&mut self, i: usize, b: u16, key: f32, rule: &Pruning<'_>) -> bool {
+        let Some(c) = self.cell(i) else {
+            return false;
+        };
+        let pending = self.find(c, b);
+        if self.blocks(c, b, key, rule) {
+            if let Some(slot) = pending {
+                self.remove(c, slot);
+            }
+            return false;
+        }
+        if let Some(slot) = pending {
+            if self.key.get(slot).is_some_and(|&k| k < key) {
+                return false; // a shorter path is still on the heap
+            }
+            self.write(slot, b, key, true);
+            return true;
+        }
+        if let Some(slot) = self.append(c) {
+            self.write(slot, b, key, true);
+            return true;
+        }
+        // Full: take a tentative slot (only costs duplicate pushes), else overflow.
+        let tentative = self
+            .range(c)
+            .find(|&slot| self.settled.get(slot) == Some(&false));
+        match tentative {
+            Some(slot) => self.write(slot, b, key, true),
+            None => self.overflow.entry(c as u32).or_default().push((b, key)),
+        }
+        true
+    }
+}
+
 /// One Dijkstra for all bones, keeping per pixel only the bones that can matter.
 fn propagate_labels(
     grid: &Grid,
@@ -860,16 +986,19 @@ fn propagate_labels(
     k: usize,
     log_cut: f32,
 ) -> Labels {
-    let mut labels = Labels::new(grid.len(), k);
+    let mut labels = Labels::new(grid, k + 2);
     let rule = Pruning { bones, k, log_cut };
     let mut heap = BinaryHeap::new();
     for (bi, bone) in bones.iter().enumerate() {
         for (i, d) in grid.seeds(bone.head, bone.tail) {
-            heap.push(Entry {
-                key: d / bone.smoothness,
-                node: i as u32,
-                tag: bi as u32,
-            });
+            let key = d / bone.smoothness;
+            if labels.offer(i, bi as u16, key, &rule) {
+                heap.push(Entry {
+                    key,
+                    node: i as u32,
+                    tag: bi as u32,
+                });
+            }
         }
     }
     while let Some(Entry { key, node, tag }) = heap.pop() {
@@ -878,25 +1007,22 @@ fn propagate_labels(
         let Some(bone) = bones.get(tag as usize) else {
             continue;
         };
-        let s = bone.smoothness;
-        if labels.blocks(i, b, key, s, &rule) {
+        if !labels.settle(i, b, key, &rule) {
             continue;
         }
-        let d = key * s;
-        labels.push(i, b, d);
+        let inv_s = 1.0 / bone.smoothness;
         for step in &stencil.steps {
             let Some(j) = step_target(grid, i, step) else {
                 continue;
             };
-            let nkey = (d + step.len) / s;
-            if labels.blocks(j, b, nkey, s, &rule) {
-                continue;
+            let nkey = key + step.len * inv_s;
+            if labels.offer(j, b, nkey, &rule) {
+                heap.push(Entry {
+                    key: nkey,
+                    node: j as u32,
+                    tag,
+                });
             }
-            heap.push(Entry {
-                key: nkey,
-                node: j as u32,
-                tag,
-            });
         }
     }
     labels
@@ -940,12 +1066,7 @@ fn lookup_vertex(
                 continue;
             }
             let mut min = f32::INFINITY;
-            labels.for_each(i, |b, d| {
-                if let Some(lb) = bones.get(usize::from(b)) {
-                    min = min.min(d / lb.smoothness);
-                }
-                true
-            });
+            labels.for_each_settled(i, |_, key| min = min.min(key));
             if min.is_finite() && best.is_none_or(|(m, _)| min < m) {
                 best = Some((min, i));
             }
@@ -955,11 +1076,10 @@ fn lookup_vertex(
             let (x, y) = grid.coords(i);
             // Add the sub-pixel offset from the pixel centre to the vertex.
             let offset = Grid::centre(x, y).distance(v).min(0.75);
-            labels.for_each(i, |b, d| {
+            labels.for_each_settled(i, |b, key| {
                 if let Some(lb) = bones.get(usize::from(b)) {
-                    keys.push((b, (d + offset) / lb.smoothness));
+                    keys.push((b, key + offset / lb.smoothness));
                 }
-                true
             });
             return Some(keys);
         }
