@@ -56,7 +56,6 @@ use crate::mask::Mask;
 use crate::skeleton::{segment_distance, Bone};
 use glam::Vec2;
 use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 use std::fmt;
 
 /// How distance is measured inside the mask.
@@ -621,6 +620,108 @@ impl Ord for Entry {
     }
 }
 
+/// A monotone bucket queue: Dial's algorithm with each bucket sorted when it is reached.
+/// The pop order is exactly Dijkstra's (smallest key first) as long as every push made
+/// while a key is processed lies at least `width` above it, which holds when `width` is
+/// at most the smallest step; `span` (the largest step) sizes the ring. Entries outside
+/// the ring's window wait in a sorted list.
+pub(crate) struct BucketQueue {
+    width: f32,
+    ring: Vec<Vec<Entry>>,
+    /// The bucket being processed, sorted with the smallest key last.
+    current: Vec<Entry>,
+    cur: u64,
+    started: bool,
+    in_ring: usize,
+    /// Entries beyond the ring's window, sorted with the smallest key last.
+    pending: Vec<Entry>,
+}
+
+impl BucketQueue {
+    pub(crate) fn new(width: f32, span: f32, mut initial: Vec<Entry>) -> Self {
+        let width = if width.is_finite() && width > 0.0 {
+            width
+        } else {
+            1.0
+        };
+        let buckets = (span / width).ceil();
+        let buckets = if buckets.is_finite() {
+            buckets.clamp(1.0, 1.0e5) as usize
+        } else {
+            1
+        };
+        initial.sort_unstable_by(|a, b| b.key.total_cmp(&a.key));
+        let mut q = Self {
+            width,
+            ring: vec![Vec::new(); buckets + 2],
+            current: Vec::new(),
+            cur: 0,
+            started: false,
+            in_ring: 0,
+            pending: initial,
+        };
+        if let Some(e) = q.pending.last() {
+            q.cur = q.bucket(e.key);
+        }
+        q
+    }
+
+    fn bucket(&self, key: f32) -> u64 {
+        (key / self.width).max(0.0) as u64
+    }
+
+    pub(crate) fn push(&mut self, e: Entry) {
+        let a = self.bucket(e.key);
+        let r = self.ring.len() as u64;
+        if self.started && a <= self.cur {
+            // Only by rounding: keep the current bucket sorted.
+            let pos = self.current.partition_point(|x| x.key > e.key);
+            self.current.insert(pos, e);
+        } else if a >= self.cur + r {
+            let pos = self.pending.partition_point(|x| x.key > e.key);
+            self.pending.insert(pos, e);
+        } else if let Some(bucket) = self.ring.get_mut((a % r) as usize) {
+            bucket.push(e);
+            self.in_ring += 1;
+        }
+    }
+
+    pub(crate) fn pop(&mut self) -> Option<Entry> {
+        loop {
+            if let Some(e) = self.current.pop() {
+                return Some(e);
+            }
+            if self.started {
+                self.cur += 1;
+            } else {
+                self.started = true;
+            }
+            if self.in_ring == 0 {
+                let next = self.pending.last()?.key;
+                self.cur = self.cur.max(self.bucket(next));
+            }
+            let r = self.ring.len() as u64;
+            while let Some(&e) = self.pending.last() {
+                let a = self.bucket(e.key);
+                if a >= self.cur + r {
+                    break;
+                }
+                self.pending.pop();
+                if let Some(bucket) = self.ring.get_mut((a.max(self.cur) % r) as usize) {
+                    bucket.push(e);
+                    self.in_ring += 1;
+                }
+            }
+            if let Some(bucket) = self.ring.get_mut((self.cur % r) as usize) {
+                std::mem::swap(bucket, &mut self.current);
+                self.in_ring -= self.current.len();
+                self.current
+                    .sort_unstable_by(|a, b| b.key.total_cmp(&a.key));
+            }
+        }
+    }
+}
+
 /// Whether the step from padded cell `i` lands on an opaque cell through opaque cells;
 /// returns the target.
 #[inline]
@@ -650,12 +751,12 @@ pub(crate) fn propagate(
     cutoff: f32,
     dist: &mut [f32],
 ) {
-    let mut heap = BinaryHeap::new();
+    let mut initial = Vec::with_capacity(seeds.len());
     for &(i, d) in seeds {
         if let Some(slot) = dist.get_mut(i) {
             if d < *slot && d <= cutoff {
                 *slot = d;
-                heap.push(Entry {
+                initial.push(Entry {
                     key: d,
                     node: i as u32,
                     tag: 0,
@@ -663,6 +764,8 @@ pub(crate) fn propagate(
             }
         }
     }
+    let longest = stencil.steps.iter().map(|s| s.len).fold(1.0, f32::max);
+    let mut heap = BucketQueue::new(1.0, longest, initial);
     while let Some(Entry { key, node, .. }) = heap.pop() {
         let i = node as usize;
         if dist.get(i).is_none_or(|&d| key > d) {

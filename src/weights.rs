@@ -72,12 +72,12 @@
 //! # }
 //! ```
 
-use crate::distance::{step_target, Entry, Grid, Metric, Stencil};
+use crate::distance::{step_target, BucketQueue, Entry, Grid, Metric, Stencil};
 use crate::limits::{LimitError, MAX_BONES};
 use crate::mask::Mask;
 use crate::skeleton::{segment_distance, Skeleton};
 use glam::Vec2;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::HashMap;
 use std::fmt;
 
 /// Largest number of influences per vertex ([`WeightOptions::max_influences`]).
@@ -762,10 +762,11 @@ struct Labels {
     bone: Vec<u16>,
     key: Vec<f32>,
     settled: Vec<bool>,
+    spilled: Vec<bool>,
     overflow: HashMap<u32, Vec<(u16, f32)>>,
 }
 
-/// What [`Labels::blocks`] needs besides the pixel and the label.
+/// What [`Labels::scan`] needs besides the pixel and the label.
 #[derive(Clone, Copy)]
 struct Pruning<'a> {
     bones: &'a [LocalBone],
@@ -791,6 +792,7 @@ impl Labels {
             bone: vec![0; n * cap],
             key: vec![0.0; n * cap],
             settled: vec![false; n * cap],
+            spilled: vec![false; n],
             overflow: HashMap::new(),
         }
     }
@@ -820,22 +822,26 @@ impl Labels {
                 }
             }
         }
-        if let Some(extra) = self.overflow.get(&(c as u32)) {
-            for &(b, k) in extra {
-                f(b, k);
+        if self.spilled.get(c) == Some(&true) {
+            if let Some(extra) = self.overflow.get(&(c as u32)) {
+                for &(b, k) in extra {
+                    f(b, k);
+                }
             }
         }
     }
 
     /// Whether bone `b` at scaled distance `key` is already settled at compact pixel `c`
-    /// or can no longer matter there or behind it: `K` settled bones of at least its
-    /// smoothness are no further, or one of them is `ln(1/epsilon)` nearer.
-    fn blocks(&self, c: usize, b: u16, key: f32, rule: &Pruning<'_>) -> bool {
+    /// or can no longer matter there or behind it (`K` settled bones of at least its
+    /// smoothness are no further, or one of them is `ln(1/epsilon)` nearer), and the slot
+    /// holding `b` as tentative, if any.
+    fn scan(&self, c: usize, b: u16, key: f32, rule: &Pruning<'_>) -> (bool, Option<usize>) {
         let s = rule
             .bones
             .get(usize::from(b))
             .map_or(1.0, |lb| lb.smoothness);
         let mut nearer = 0usize;
+        let mut pending = None;
         let mut check = |cb: u16, kc: f32| -> bool {
             if cb == b {
                 return true;
@@ -853,27 +859,31 @@ impl Labels {
             false
         };
         for slot in self.range(c) {
-            if self.settled.get(slot) == Some(&true) {
-                if let (Some(&cb), Some(&kc)) = (self.bone.get(slot), self.key.get(slot)) {
+            let (Some(&cb), Some(&kc), Some(&settled)) = (
+                self.bone.get(slot),
+                self.key.get(slot),
+                self.settled.get(slot),
+            ) else {
+                continue;
+            };
+            if settled {
+                if check(cb, kc) {
+                    return (true, None);
+                }
+            } else if cb == b {
+                pending = Some(slot);
+            }
+        }
+        if self.spilled.get(c) == Some(&true) {
+            if let Some(extra) = self.overflow.get(&(c as u32)) {
+                for &(cb, kc) in extra {
                     if check(cb, kc) {
-                        return true;
+                        return (true, None);
                     }
                 }
             }
         }
-        if let Some(extra) = self.overflow.get(&(c as u32)) {
-            for &(cb, kc) in extra {
-                if check(cb, kc) {
-                    return true;
-                }
-            }
-        }
-        false
-    }
-
-    fn find(&self, c: usize, b: u16) -> Option<usize> {
-        self.range(c)
-            .find(|&slot| self.bone.get(slot) == Some(&b) && self.settled.get(slot) == Some(&false))
+        (false, pending)
     }
 
     fn write(&mut self, slot: usize, b: u16, key: f32, settled: bool) {
@@ -924,10 +934,11 @@ impl Labels {
         let Some(c) = self.cell(i) else {
             return false;
         };
-        if self.blocks(c, b, key, rule) {
+        let (blocked, pending) = self.scan(c, b, key, rule);
+        if blocked {
             return false;
         }
-        match self.find(c, b) {
+        match pending {
             Some(slot) => {
                 if self.key.get(slot).is_some_and(|&k| k <= key) {
                     return false;
@@ -948,9 +959,13 @@ impl Labels {
         let Some(c) = self.cell(i) else {
             return false;
         };
-        let pending = self.find(c, b);
-        if self.blocks(c, b, key, rule) {
-            if let Some(slot) = pending {
+        let (blocked, pending) = self.scan(c, b, key, rule);
+        if blocked {
+            // Any tentative slot of `b` here is dead too; free it.
+            let dead = self.range(c).find(|&slot| {
+                self.bone.get(slot) == Some(&b) && self.settled.get(slot) == Some(&false)
+            });
+            if let Some(slot) = dead {
                 self.remove(c, slot);
             }
             return false;
@@ -972,7 +987,12 @@ impl Labels {
             .find(|&slot| self.settled.get(slot) == Some(&false));
         match tentative {
             Some(slot) => self.write(slot, b, key, true),
-            None => self.overflow.entry(c as u32).or_default().push((b, key)),
+            None => {
+                self.overflow.entry(c as u32).or_default().push((b, key));
+                if let Some(flag) = self.spilled.get_mut(c) {
+                    *flag = true;
+                }
+            }
         }
         true
     }
@@ -988,12 +1008,12 @@ fn propagate_labels(
 ) -> Labels {
     let mut labels = Labels::new(grid, k + 2);
     let rule = Pruning { bones, k, log_cut };
-    let mut heap = BinaryHeap::new();
+    let mut initial = Vec::new();
     for (bi, bone) in bones.iter().enumerate() {
         for (i, d) in grid.seeds(bone.head, bone.tail) {
             let key = d / bone.smoothness;
             if labels.offer(i, bi as u16, key, &rule) {
-                heap.push(Entry {
+                initial.push(Entry {
                     key,
                     node: i as u32,
                     tag: bi as u32,
@@ -1001,6 +1021,14 @@ fn propagate_labels(
             }
         }
     }
+    // Smallest step in key units is 1 / largest smoothness; largest is sqrt(13) / smallest.
+    let longest = stencil.steps.iter().map(|s| s.len).fold(1.0, f32::max);
+    let s_max = bones.iter().map(|b| b.smoothness).fold(0.0, f32::max);
+    let s_min = bones
+        .iter()
+        .map(|b| b.smoothness)
+        .fold(f32::INFINITY, f32::min);
+    let mut heap = BucketQueue::new(1.0 / s_max, longest / s_min, initial);
     while let Some(Entry { key, node, tag }) = heap.pop() {
         let i = node as usize;
         let b = tag as u16;

@@ -83,10 +83,10 @@ fn bleed(
     )
     .unwrap();
     assert_normalized(&straight);
-    let (g, n) = max_weight_where(&geo, &vertices, bone, |v| pred(v));
+    let (g, n) = max_weight_where(&geo, &vertices, bone, pred);
     assert!(n > 20, "only {n} vertices in the region");
-    let (s, _) = max_weight_where(&smooth, &vertices, bone, |v| pred(v));
-    let (e, _) = max_weight_where(&straight, &vertices, bone, |v| pred(v));
+    let (s, _) = max_weight_where(&smooth, &vertices, bone, pred);
+    let (e, _) = max_weight_where(&straight, &vertices, bone, pred);
     (g, s, e)
 }
 
@@ -153,7 +153,7 @@ both_targets! {
         let mask = mask_from_fn(64, 64, |x, y| {
             let (dx, dy) = (x as f32 - 31.5, y as f32 - 31.5);
             let r2 = dx * dx + dy * dy;
-            r2 <= 30.0 * 30.0 && r2 >= 6.0 * 6.0 && !(x == 31 && y > 36)
+            (36.0..=900.0).contains(&r2) && !(x == 31 && y > 36)
         });
         let mut vertices = Vec::new();
         for y in (1..64).step_by(3) {
@@ -194,6 +194,7 @@ both_targets! {
                     .iter()
                     .map(|b| distance_field(&mask, b.head, b.tail, Metric::Chamfer).unwrap())
                     .collect();
+                let (mut ties, mut checked) = (0, 0);
                 for (vi, v) in vertices.iter().enumerate() {
                     let (x, y) = (v.x as i64, v.y as i64);
                     let mut keys: Vec<(u16, f32)> = fields
@@ -211,6 +212,12 @@ both_targets! {
                     }
                     let total: f32 = keys.iter().map(|e| e.1).sum();
                     keys.sort_by(|a, b| b.1.total_cmp(&a.1));
+                    // A tie at the K-th place may go either way.
+                    if keys.len() > k && (keys[k - 1].1 - keys[k].1).abs() <= 1e-4 * keys[k - 1].1 {
+                        ties += 1;
+                        continue;
+                    }
+                    checked += 1;
                     keys.truncate(k);
                     keys.retain(|e| e.1 / total >= 1e-4);
                     let kept: f32 = keys.iter().map(|e| e.1).sum();
@@ -223,6 +230,7 @@ both_targets! {
                         );
                     }
                 }
+                assert!(ties * 20 < checked, "{ties} ties, {checked} checked");
             }
         }
     }
@@ -329,7 +337,7 @@ both_targets! {
 
     fn unreachable_island_falls_back_and_is_listed() {
         // Two blobs; every bone is in the left one.
-        let mask = mask_from_fn(60, 20, |x, _| x < 25 || x >= 35);
+        let mask = mask_from_fn(60, 20, |x, _| !(25..35).contains(&x));
         let skel = skeleton(&[("a", [5.0, 10.0], [15.0, 10.0]), ("b", [20.0, 3.0], [20.0, 17.0])]);
         let (vertices, triangles) = grid_mesh(&mask, 2);
         let w = compute_weights(&mask, &skel, &vertices, &triangles, &WeightOptions::default()).unwrap();
