@@ -751,17 +751,26 @@ fn incident_triangles(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
     inc
 }
 
-/// Per opaque pixel, a few slots of (bone, scaled distance `d/s`), each either settled
-/// (final) or tentative (pushed on the heap, not yet popped, kept to avoid pushing the
-/// same bone again with a longer distance). Settled labels beyond the slots go to
-/// `overflow` (only with mixed smoothness can more than `K` settle at a pixel).
+/// One label slot: a bone and its scaled distance `d/s`, empty, tentative (pushed on the
+/// queue, not yet popped; kept so the same bone is not pushed again with a longer
+/// distance) or settled (final).
+#[derive(Clone, Copy, Default)]
+struct Slot {
+    key: f32,
+    bone: u16,
+    state: u8,
+}
+
+const EMPTY: u8 = 0;
+const TENTATIVE: u8 = 1;
+const SETTLED: u8 = 2;
+
+/// Per opaque pixel, `cap` slots in one run of memory. Settled labels beyond the slots go
+/// to `overflow` (only with mixed smoothness can more than `K` settle at a pixel).
 struct Labels {
     cap: usize,
     compact: Vec<u32>,
-    used: Vec<u8>,
-    bone: Vec<u16>,
-    key: Vec<f32>,
-    settled: Vec<bool>,
+    slots: Vec<Slot>,
     spilled: Vec<bool>,
     overflow: HashMap<u32, Vec<(u16, f32)>>,
 }
@@ -772,6 +781,7 @@ struct Pruning<'a> {
     bones: &'a [LocalBone],
     k: usize,
     log_cut: f32,
+    uniform: bool,
 }
 
 impl Labels {
@@ -788,10 +798,7 @@ impl Labels {
         Self {
             cap,
             compact,
-            used: vec![0; n],
-            bone: vec![0; n * cap],
-            key: vec![0.0; n * cap],
-            settled: vec![false; n * cap],
+            slots: vec![Slot::default(); n * cap],
             spilled: vec![false; n],
             overflow: HashMap::new(),
         }
@@ -805,9 +812,17 @@ impl Labels {
             .map(|c| c as usize)
     }
 
-    fn range(&self, c: usize) -> std::ops::Range<usize> {
-        let n = usize::from(self.used.get(c).copied().unwrap_or(0));
-        c * self.cap..c * self.cap + n
+    fn slots(&self, c: usize) -> &[Slot] {
+        self.slots
+            .get(c * self.cap..(c + 1) * self.cap)
+            .unwrap_or_default()
+    }
+
+    fn slots_mut(&mut self, c: usize) -> &mut [Slot] {
+        let cap = self.cap;
+        self.slots
+            .get_mut(c * cap..(c + 1) * cap)
+            .unwrap_or_default()
     }
 
     /// Calls `f(bone, d/s)` for every settled label of padded pixel `i`.
@@ -815,11 +830,9 @@ impl Labels {
         let Some(c) = self.cell(i) else {
             return;
         };
-        for slot in self.range(c) {
-            if self.settled.get(slot) == Some(&true) {
-                if let (Some(&b), Some(&k)) = (self.bone.get(slot), self.key.get(slot)) {
-                    f(b, k);
-                }
+        for slot in self.slots(c) {
+            if slot.state == SETTLED {
+                f(slot.bone, slot.key);
             }
         }
         if self.spilled.get(c) == Some(&true) {
@@ -836,21 +849,27 @@ impl Labels {
     /// smoothness are no further, or one of them is `ln(1/epsilon)` nearer), and the slot
     /// holding `b` as tentative, if any.
     fn scan(&self, c: usize, b: u16, key: f32, rule: &Pruning<'_>) -> (bool, Option<usize>) {
-        let s = rule
-            .bones
-            .get(usize::from(b))
-            .map_or(1.0, |lb| lb.smoothness);
+        let s = if rule.uniform {
+            0.0
+        } else {
+            rule.bones
+                .get(usize::from(b))
+                .map_or(1.0, |lb| lb.smoothness)
+        };
         let mut nearer = 0usize;
         let mut pending = None;
         let mut check = |cb: u16, kc: f32| -> bool {
             if cb == b {
                 return true;
             }
-            let sc = rule
-                .bones
-                .get(usize::from(cb))
-                .map_or(0.0, |lb| lb.smoothness);
-            if sc >= s && kc <= key {
+            if kc <= key
+                && (rule.uniform
+                    || rule
+                        .bones
+                        .get(usize::from(cb))
+                        .map_or(0.0, |lb| lb.smoothness)
+                        >= s)
+            {
                 nearer += 1;
                 if nearer >= rule.k || kc + rule.log_cut < key {
                     return true;
@@ -858,20 +877,13 @@ impl Labels {
             }
             false
         };
-        for slot in self.range(c) {
-            let (Some(&cb), Some(&kc), Some(&settled)) = (
-                self.bone.get(slot),
-                self.key.get(slot),
-                self.settled.get(slot),
-            ) else {
-                continue;
-            };
-            if settled {
-                if check(cb, kc) {
+        for (n, slot) in self.slots(c).iter().enumerate() {
+            if slot.state == SETTLED {
+                if check(slot.bone, slot.key) {
                     return (true, None);
                 }
-            } else if cb == b {
-                pending = Some(slot);
+            } else if slot.state == TENTATIVE && slot.bone == b {
+                pending = Some(n);
             }
         }
         if self.spilled.get(c) == Some(&true) {
@@ -886,49 +898,6 @@ impl Labels {
         (false, pending)
     }
 
-    fn write(&mut self, slot: usize, b: u16, key: f32, settled: bool) {
-        if let Some(x) = self.bone.get_mut(slot) {
-            *x = b;
-        }
-        if let Some(x) = self.key.get_mut(slot) {
-            *x = key;
-        }
-        if let Some(x) = self.settled.get_mut(slot) {
-            *x = settled;
-        }
-    }
-
-    /// Appends a slot to compact pixel `c` if there is room; returns it.
-    fn append(&mut self, c: usize) -> Option<usize> {
-        let used = self.used.get_mut(c)?;
-        if usize::from(*used) >= self.cap {
-            return None;
-        }
-        let slot = c * self.cap + usize::from(*used);
-        *used += 1;
-        Some(slot)
-    }
-
-    /// Removes a slot of compact pixel `c` (the last slot moves into its place).
-    fn remove(&mut self, c: usize, slot: usize) {
-        let Some(used) = self.used.get_mut(c) else {
-            return;
-        };
-        if *used == 0 {
-            return;
-        }
-        *used -= 1;
-        let last = c * self.cap + usize::from(*used);
-        if last != slot {
-            let (b, k, f) = (
-                self.bone.get(last).copied().unwrap_or(0),
-                self.key.get(last).copied().unwrap_or(0.0),
-                self.settled.get(last).copied().unwrap_or(false),
-            );
-            self.write(slot, b, k, f);
-        }
-    }
-
     /// A neighbour offers bone `b` at `key` to padded pixel `i`: whether to push it.
     fn offer(&mut self, i: usize, b: u16, key: f32, rule: &Pruning<'_>) -> bool {
         let Some(c) = self.cell(i) else {
@@ -938,16 +907,21 @@ impl Labels {
         if blocked {
             return false;
         }
-        match pending {
+        let slots = self.slots_mut(c);
+        match pending.and_then(|n| slots.get_mut(n)) {
             Some(slot) => {
-                if self.key.get(slot).is_some_and(|&k| k <= key) {
+                if slot.key <= key {
                     return false;
                 }
-                self.write(slot, b, key, false);
+                slot.key = key;
             }
             None => {
-                if let Some(slot) = self.append(c) {
-                    self.write(slot, b, key, false);
+                if let Some(slot) = slots.iter_mut().find(|s| s.state == EMPTY) {
+                    *slot = Slot {
+                        key,
+                        bone: b,
+                        state: TENTATIVE,
+                    };
                 }
             }
         }
@@ -960,42 +934,62 @@ impl Labels {
             return false;
         };
         let (blocked, pending) = self.scan(c, b, key, rule);
+        let slots = self.slots_mut(c);
         if blocked {
             // Any tentative slot of `b` here is dead too; free it.
-            let dead = self.range(c).find(|&slot| {
-                self.bone.get(slot) == Some(&b) && self.settled.get(slot) == Some(&false)
-            });
-            if let Some(slot) = dead {
-                self.remove(c, slot);
+            if let Some(slot) = slots
+                .iter_mut()
+                .find(|s| s.state == TENTATIVE && s.bone == b)
+            {
+                slot.state = EMPTY;
             }
             return false;
         }
-        if let Some(slot) = pending {
-            if self.key.get(slot).is_some_and(|&k| k < key) {
-                return false; // a shorter path is still on the heap
+        if let Some(slot) = pending.and_then(|n| slots.get_mut(n)) {
+            if slot.key < key {
+                return false; // a shorter path is still on the queue
             }
-            self.write(slot, b, key, true);
+            slot.state = SETTLED;
+            slot.key = key;
             return true;
         }
-        if let Some(slot) = self.append(c) {
-            self.write(slot, b, key, true);
+        let settled = Slot {
+            key,
+            bone: b,
+            state: SETTLED,
+        };
+        // An empty slot, else a tentative one (that only costs duplicate pushes).
+        if let Some(slot) = slots.iter_mut().find(|s| s.state == EMPTY) {
+            *slot = settled;
             return true;
         }
-        // Full: take a tentative slot (only costs duplicate pushes), else overflow.
-        let tentative = self
-            .range(c)
-            .find(|&slot| self.settled.get(slot) == Some(&false));
-        match tentative {
-            Some(slot) => self.write(slot, b, key, true),
-            None => {
-                self.overflow.entry(c as u32).or_default().push((b, key));
-                if let Some(flag) = self.spilled.get_mut(c) {
-                    *flag = true;
-                }
-            }
+        if let Some(slot) = slots.iter_mut().find(|s| s.state == TENTATIVE) {
+            *slot = settled;
+            return true;
+        }
+        self.overflow.entry(c as u32).or_default().push((b, key));
+        if let Some(flag) = self.spilled.get_mut(c) {
+            *flag = true;
         }
         true
     }
+}
+
+/// Per padded pixel, a bit per stencil step that may be taken from it.
+fn step_masks(grid: &Grid, stencil: &Stencil) -> Vec<u32> {
+    (0..grid.len())
+        .map(|i| {
+            if !grid.is_opaque(i) {
+                return 0;
+            }
+            stencil
+                .steps
+                .iter()
+                .enumerate()
+                .filter(|(_, step)| step_target(grid, i, step).is_some())
+                .fold(0u32, |m, (n, _)| m | (1 << n))
+        })
+        .collect()
 }
 
 /// One Dijkstra for all bones, keeping per pixel only the bones that can matter.
@@ -1007,7 +1001,17 @@ fn propagate_labels(
     log_cut: f32,
 ) -> Labels {
     let mut labels = Labels::new(grid, k + 2);
-    let rule = Pruning { bones, k, log_cut };
+    let s_max = bones.iter().map(|b| b.smoothness).fold(0.0, f32::max);
+    let s_min = bones
+        .iter()
+        .map(|b| b.smoothness)
+        .fold(f32::INFINITY, f32::min);
+    let rule = Pruning {
+        bones,
+        k,
+        log_cut,
+        uniform: s_max == s_min,
+    };
     let mut initial = Vec::new();
     for (bi, bone) in bones.iter().enumerate() {
         for (i, d) in grid.seeds(bone.head, bone.tail) {
@@ -1023,13 +1027,10 @@ fn propagate_labels(
     }
     // Smallest step in key units is 1 / largest smoothness; largest is sqrt(13) / smallest.
     let longest = stencil.steps.iter().map(|s| s.len).fold(1.0, f32::max);
-    let s_max = bones.iter().map(|b| b.smoothness).fold(0.0, f32::max);
-    let s_min = bones
-        .iter()
-        .map(|b| b.smoothness)
-        .fold(f32::INFINITY, f32::min);
-    let mut heap = BucketQueue::new(1.0 / s_max, longest / s_min, initial);
-    while let Some(Entry { key, node, tag }) = heap.pop() {
+    let mut queue = BucketQueue::new(1.0 / s_max, longest / s_min, initial);
+    let masks = step_masks(grid, stencil);
+    let steps: Vec<(isize, f32)> = stencil.steps.iter().map(|s| (s.offset, s.len)).collect();
+    while let Some(Entry { key, node, tag }) = queue.pop() {
         let i = node as usize;
         let b = tag as u16;
         let Some(bone) = bones.get(tag as usize) else {
@@ -1039,13 +1040,19 @@ fn propagate_labels(
             continue;
         }
         let inv_s = 1.0 / bone.smoothness;
-        for step in &stencil.steps {
-            let Some(j) = step_target(grid, i, step) else {
+        let mut mask = masks.get(i).copied().unwrap_or(0);
+        while mask != 0 {
+            let n = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            let Some(&(offset, len)) = steps.get(n) else {
                 continue;
             };
-            let nkey = key + step.len * inv_s;
+            let Some(j) = i.checked_add_signed(offset) else {
+                continue;
+            };
+            let nkey = key + len * inv_s;
             if labels.offer(j, b, nkey, &rule) {
-                heap.push(Entry {
+                queue.push(Entry {
                     key: nkey,
                     node: j as u32,
                     tag,

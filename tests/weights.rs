@@ -558,5 +558,9 @@ both_targets! {
         let (e, s) = results[0];
         assert!(e > 0.3 && e < 1.2, "{e}");
         assert!(s >= e, "smoothed {s} should keep at least the exponential rule's {e}");
+        assert!(s >= 0.85, "smoothed keeps only {s} of the elbow area");
+        for &(e, s) in &results[1..] {
+            assert!(s >= e - 0.01, "smoothed {s} vs exponential {e}");
+        }
     }
 }
