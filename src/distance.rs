@@ -620,11 +620,12 @@ impl Ord for Entry {
     }
 }
 
-/// A monotone bucket queue: Dial's algorithm with each bucket sorted when it is reached.
-/// The pop order is exactly Dijkstra's (smallest key first) as long as every push made
-/// while a key is processed lies at least `width` above it, which holds when `width` is
-/// at most the smallest step; `span` (the largest step) sizes the ring. Entries outside
-/// the ring's window wait in a sorted list.
+/// A monotone bucket queue (Dial's algorithm): keys are grouped in buckets of `width`,
+/// buckets are taken in increasing order, and within a bucket entries come by pixel index
+/// (for memory locality). With `width` at most the smallest step, no entry can improve
+/// another of its own bucket, so a Dijkstra that skips entries above the node's best
+/// known key stays exact; `span` (the largest step) sizes the ring. Entries outside the
+/// ring's window wait in a list sorted by key.
 pub(crate) struct BucketQueue {
     width: f32,
     ring: Vec<Vec<Entry>>,
@@ -674,9 +675,8 @@ impl BucketQueue {
         let a = self.bucket(e.key);
         let r = self.ring.len() as u64;
         if self.started && a <= self.cur {
-            // Only by rounding: keep the current bucket sorted.
-            let pos = self.current.partition_point(|x| x.key > e.key);
-            self.current.insert(pos, e);
+            // Only by rounding: process it within the current bucket.
+            self.current.push(e);
         } else if a >= self.cur + r {
             let pos = self.pending.partition_point(|x| x.key > e.key);
             self.pending.insert(pos, e);
@@ -715,8 +715,9 @@ impl BucketQueue {
             if let Some(bucket) = self.ring.get_mut((self.cur % r) as usize) {
                 std::mem::swap(bucket, &mut self.current);
                 self.in_ring -= self.current.len();
-                self.current
-                    .sort_unstable_by(|a, b| b.key.total_cmp(&a.key));
+                // Within a bucket any order is exact (see the type's docs); by pixel
+                // index, largest first since `pop` takes from the end, for locality.
+                self.current.sort_unstable_by(|a, b| b.node.cmp(&a.node));
             }
         }
     }
