@@ -622,10 +622,10 @@ impl Ord for Entry {
 
 /// A monotone bucket queue (Dial's algorithm): keys are grouped in buckets of `width`,
 /// buckets are taken in increasing order, and within a bucket entries come by pixel index
-/// (for memory locality). With `width` at most the smallest step, no entry can improve
-/// another of its own bucket, so a Dijkstra that skips entries above the node's best
-/// known key stays exact; `span` (the largest step) sizes the ring. Entries outside the
-/// ring's window wait in a list sorted by key.
+/// (for memory locality) and, for one pixel, by increasing key. With `width` at most the
+/// smallest step no entry can improve another of its own bucket, so every pixel sees its
+/// entries in exactly Dijkstra's order; `span` (the largest step) sizes the ring.
+/// Entries outside the ring's window wait in a list sorted by key.
 pub(crate) struct BucketQueue {
     width: f32,
     ring: Vec<Vec<Entry>>,
@@ -715,9 +715,10 @@ impl BucketQueue {
             if let Some(bucket) = self.ring.get_mut((self.cur % r) as usize) {
                 std::mem::swap(bucket, &mut self.current);
                 self.in_ring -= self.current.len();
-                // Within a bucket any order is exact (see the type's docs); by pixel
-                // index, largest first since `pop` takes from the end, for locality.
-                self.current.sort_unstable_by(|a, b| b.node.cmp(&a.node));
+                // By pixel (for locality), then by key: every pixel still sees its own
+                // entries in increasing key order. Largest first: `pop` takes the end.
+                self.current
+                    .sort_unstable_by(|a, b| b.node.cmp(&a.node).then(b.key.total_cmp(&a.key)));
             }
         }
     }

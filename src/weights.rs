@@ -1000,7 +1000,7 @@ fn propagate_labels(
     k: usize,
     log_cut: f32,
 ) -> Labels {
-    let mut labels = Labels::new(grid, k + 2);
+    let mut labels = Labels::new(grid, k + 1);
     let s_max = bones.iter().map(|b| b.smoothness).fold(0.0, f32::max);
     let s_min = bones
         .iter()
