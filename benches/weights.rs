@@ -1,6 +1,8 @@
 //! Weights benchmarks: 256² with 12 bones, 1024² with 32 bones, 2048² with 64 bones, each
 //! against one bone's full-image distance pass on the same mask (the baseline the issue
-//! asks the bone count to be compared with). Synthetic masks: the t-rex fixture upscaled.
+//! asks the bone count to be compared with), and 1024² with 8, 32 and 64 bones to show how
+//! the work grows with the bone count. Synthetic masks: the t-rex fixture upscaled.
+//! Run: `cargo bench --bench weights` (filter with e.g. `-- 1024`).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use glam::Vec2;
@@ -79,6 +81,22 @@ fn bench(c: &mut Criterion) {
             &mask,
             |b, m| b.iter(|| compute_weights(m, &skel, &verts, &[], &options).unwrap()),
         );
+    }
+    group.finish();
+
+    // The same 1024² mask with 8, 32 and 64 bones: the work should barely grow.
+    let mut group = c.benchmark_group("bone_count_1024");
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(3));
+    let mask = scaled_mask(1024);
+    let verts = vertices(&mask);
+    let options = WeightOptions::default().with_smoothness(64.0);
+    for n in [8usize, 32, 64] {
+        let skel = bones(&mask, n);
+        group.bench_with_input(BenchmarkId::from_parameter(n), &skel, |b, s| {
+            b.iter(|| compute_weights(&mask, s, &verts, &[], &options).unwrap())
+        });
     }
     group.finish();
 }

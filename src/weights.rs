@@ -25,8 +25,12 @@
 //! that can still matter: a bone stops spreading at a pixel where `K` bones of at least its
 //! smoothness are already nearer, or one such bone is so much nearer that this bone's
 //! weight is below `epsilon` of it (`d/s > d'/s' + ln(1/epsilon)`). Both conditions then
-//! hold at every pixel behind it, so the pruning is exact; the work grows with `K`, not
-//! with the number of bones.
+//! hold at every pixel behind it, so the pruning is exact (a test checks it against one
+//! full field per bone); each pixel settles about `K` bones whatever their number. The
+//! queue is a bucket queue (Dial's algorithm) whose buckets are no wider than the
+//! smallest step, taken pixel by pixel, which keeps the order exact and the memory access
+//! local. Measured (release, 2-core machine): about 13-15 times one bone's full-image
+//! pass, for 12 bones on 256² as for 32 bones on 1024² (see `benches/weights.rs`).
 //!
 //! **Modes** ([`WeightMode`]): `Geodesic` is the rule above. `Smoothed` is geodesic bone
 //! heat: per bone, the screened Poisson problem `(c L + M H) w = M H p` over the mesh,
