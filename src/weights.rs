@@ -29,8 +29,10 @@
 //! full field per bone); each pixel settles about `K` bones whatever their number. The
 //! queue is a bucket queue (Dial's algorithm) whose buckets are no wider than the
 //! smallest step, taken pixel by pixel, which keeps the order exact and the memory access
-//! local. Measured (release, 2-core machine): about 13-15 times one bone's full-image
-//! pass, for 12 bones on 256² as for 32 bones on 1024² (see `benches/weights.rs`).
+//! local. Measured (release, 2-core machine, noisy): 10x one bone's full-image pass for
+//! 12 bones on 256², 15x for 32 bones on 1024², 26x for 64 bones on 2048² (the larger
+//! label arrays miss the caches); on 1024² the time grows only from 0.89 s to 1.05 s to
+//! 1.20 s for 8, 32 and 64 bones (see `benches/weights.rs`).
 //!
 //! **Modes** ([`WeightMode`]): `Geodesic` is the rule above. `Smoothed` is geodesic bone
 //! heat: per bone, the screened Poisson problem `(c L + M H) w = M H p` over the mesh,
