@@ -25,8 +25,14 @@
 //! that can still matter: a bone stops spreading at a pixel where `K` bones of at least its
 //! smoothness are already nearer, or one such bone is so much nearer that this bone's
 //! weight is below `epsilon` of it (`d/s > d'/s' + ln(1/epsilon)`). Both conditions then
-//! hold at every pixel behind it, so the pruning is exact; the work grows with `K`, not
-//! with the number of bones.
+//! hold at every pixel behind it, so the pruning is exact (a test checks it against one
+//! full field per bone); each pixel settles about `K` bones whatever their number. The
+//! queue is a bucket queue (Dial's algorithm) whose buckets are no wider than the
+//! smallest step, taken pixel by pixel, which keeps the order exact and the memory access
+//! local. Measured (release, 2-core machine, noisy): 10x one bone's full-image pass for
+//! 12 bones on 256², 15x for 32 bones on 1024², 26x for 64 bones on 2048² (the larger
+//! label arrays miss the caches); on 1024² the time grows only from 0.89 s to 1.05 s to
+//! 1.20 s for 8, 32 and 64 bones (see `benches/weights.rs`).
 //!
 //! **Modes** ([`WeightMode`]): `Geodesic` is the rule above. `Smoothed` is geodesic bone
 //! heat: per bone, the screened Poisson problem `(c L + M H) w = M H p` over the mesh,
@@ -72,12 +78,12 @@
 //! # }
 //! ```
 
-use crate::distance::{step_target, Entry, Grid, Metric, Stencil};
+use crate::distance::{step_target, BucketQueue, Entry, Grid, Metric, Stencil};
 use crate::limits::{LimitError, MAX_BONES};
 use crate::mask::Mask;
 use crate::skeleton::{segment_distance, Skeleton};
 use glam::Vec2;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::HashMap;
 use std::fmt;
 
 /// Largest number of influences per vertex ([`WeightOptions::max_influences`]).
@@ -751,105 +757,245 @@ fn incident_triangles(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
     inc
 }
 
-/// Bones that reached each pixel: the first `cap` inline, any further in `overflow`.
+/// One label slot: a bone and its scaled distance `d/s`, empty, tentative (pushed on the
+/// queue, not yet popped; kept so the same bone is not pushed again with a longer
+/// distance) or settled (final).
+#[derive(Clone, Copy, Default)]
+struct Slot {
+    key: f32,
+    bone: u16,
+    state: u8,
+}
+
+const EMPTY: u8 = 0;
+const TENTATIVE: u8 = 1;
+const SETTLED: u8 = 2;
+
+/// Per opaque pixel, `cap` slots in one run of memory. Settled labels beyond the slots go
+/// to `overflow` (only with mixed smoothness can more than `K` settle at a pixel).
 struct Labels {
     cap: usize,
-    count: Vec<u8>,
-    bone: Vec<u16>,
-    dist: Vec<f32>,
-    overflow: HashMap<usize, Vec<(u16, f32)>>,
+    compact: Vec<u32>,
+    slots: Vec<Slot>,
+    spilled: Vec<bool>,
+    overflow: HashMap<u32, Vec<(u16, f32)>>,
 }
 
-impl Labels {
-    fn new(cells: usize, cap: usize) -> Self {
-        Self {
-            cap,
-            count: vec![0; cells],
-            bone: vec![0; cells * cap],
-            dist: vec![0.0; cells * cap],
-            overflow: HashMap::new(),
-        }
-    }
-
-    fn for_each(&self, i: usize, mut f: impl FnMut(u16, f32) -> bool) {
-        let n = usize::from(self.count.get(i).copied().unwrap_or(0)).min(self.cap);
-        let start = i * self.cap;
-        if let (Some(bs), Some(ds)) = (
-            self.bone.get(start..start + n),
-            self.dist.get(start..start + n),
-        ) {
-            for (&b, &d) in bs.iter().zip(ds) {
-                if !f(b, d) {
-                    return;
-                }
-            }
-        }
-        if usize::from(self.count.get(i).copied().unwrap_or(0)) > self.cap {
-            if let Some(extra) = self.overflow.get(&i) {
-                for &(b, d) in extra {
-                    if !f(b, d) {
-                        return;
-                    }
-                }
-            }
-        }
-    }
-
-    fn push(&mut self, i: usize, b: u16, d: f32) {
-        let Some(count) = self.count.get_mut(i) else {
-            return;
-        };
-        let n = usize::from(*count);
-        if n < self.cap {
-            let slot = i * self.cap + n;
-            if let Some(s) = self.bone.get_mut(slot) {
-                *s = b;
-            }
-            if let Some(s) = self.dist.get_mut(slot) {
-                *s = d;
-            }
-        } else {
-            self.overflow.entry(i).or_default().push((b, d));
-        }
-        *count = count.saturating_add(1);
-    }
-
-    /// Whether bone `b` (scaled distance `key`, smoothness `s`) cannot matter at `i` or
-    /// behind it, or is already there.
-    fn blocks(&self, i: usize, b: u16, key: f32, s: f32, rule: &Pruning<'_>) -> bool {
-        let Pruning { bones, k, log_cut } = *rule;
-        let mut nearer = 0usize;
-        let mut blocked = false;
-        self.for_each(i, |c, d| {
-            if c == b {
-                blocked = true;
-                return false;
-            }
-            let Some(cb) = bones.get(usize::from(c)) else {
-                return true;
-            };
-            if cb.smoothness >= s {
-                let kc = d / cb.smoothness;
-                if kc <= key {
-                    nearer += 1;
-                    if nearer >= k || kc + log_cut < key {
-                        blocked = true;
-                        return false;
-                    }
-                }
-            }
-            true
-        });
-        blocked
-    }
-}
-
-/// What [`Labels::blocks`] needs besides the pixel and the label.
+/// What [`Labels::scan`] needs besides the pixel and the label.
 #[derive(Clone, Copy)]
 struct Pruning<'a> {
     bones: &'a [LocalBone],
     k: usize,
     log_cut: f32,
+    uniform: bool,
+}
+
+impl Labels {
+    fn new(grid: &Grid, cap: usize) -> Self {
+        let mut compact = vec![u32::MAX; grid.len()];
+        let mut n = 0u32;
+        for (i, slot) in compact.iter_mut().enumerate() {
+            if grid.is_opaque(i) {
+                *slot = n;
+                n += 1;
+            }
+        }
+        let n = n as usize;
+        Self {
+            cap,
+            compact,
+            slots: vec![Slot::default(); n * cap],
+            spilled: vec![false; n],
+            overflow: HashMap::new(),
+        }
+    }
+
+    fn cell(&self, i: usize) -> Option<usize> {
+        self.compact
+            .get(i)
+            .copied()
+            .filter(|&c| c != u32::MAX)
+            .map(|c| c as usize)
+    }
+
+    fn slots(&self, c: usize) -> &[Slot] {
+        self.slots
+            .get(c * self.cap..(c + 1) * self.cap)
+            .unwrap_or_default()
+    }
+
+    fn slots_mut(&mut self, c: usize) -> &mut [Slot] {
+        let cap = self.cap;
+        self.slots
+            .get_mut(c * cap..(c + 1) * cap)
+            .unwrap_or_default()
+    }
+
+    /// Calls `f(bone, d/s)` for every settled label of padded pixel `i`.
+    fn for_each_settled(&self, i: usize, mut f: impl FnMut(u16, f32)) {
+        let Some(c) = self.cell(i) else {
+            return;
+        };
+        for slot in self.slots(c) {
+            if slot.state == SETTLED {
+                f(slot.bone, slot.key);
+            }
+        }
+        if self.spilled.get(c) == Some(&true) {
+            if let Some(extra) = self.overflow.get(&(c as u32)) {
+                for &(b, k) in extra {
+                    f(b, k);
+                }
+            }
+        }
+    }
+
+    /// Whether bone `b` at scaled distance `key` is already settled at compact pixel `c`
+    /// or can no longer matter there or behind it (`K` settled bones of at least its
+    /// smoothness are no further, or one of them is `ln(1/epsilon)` nearer), and the slot
+    /// holding `b` as tentative, if any.
+    fn scan(&self, c: usize, b: u16, key: f32, rule: &Pruning<'_>) -> (bool, Option<usize>) {
+        let s = if rule.uniform {
+            0.0
+        } else {
+            rule.bones
+                .get(usize::from(b))
+                .map_or(1.0, |lb| lb.smoothness)
+        };
+        let mut nearer = 0usize;
+        let mut pending = None;
+        let mut check = |cb: u16, kc: f32| -> bool {
+            if cb == b {
+                return true;
+            }
+            if kc <= key
+                && (rule.uniform
+                    || rule
+                        .bones
+                        .get(usize::from(cb))
+                        .map_or(0.0, |lb| lb.smoothness)
+                        >= s)
+            {
+                nearer += 1;
+                if nearer >= rule.k || kc + rule.log_cut < key {
+                    return true;
+                }
+            }
+            false
+        };
+        for (n, slot) in self.slots(c).iter().enumerate() {
+            if slot.state == SETTLED {
+                if check(slot.bone, slot.key) {
+                    return (true, None);
+                }
+            } else if slot.state == TENTATIVE && slot.bone == b {
+                pending = Some(n);
+            }
+        }
+        if self.spilled.get(c) == Some(&true) {
+            if let Some(extra) = self.overflow.get(&(c as u32)) {
+                for &(cb, kc) in extra {
+                    if check(cb, kc) {
+                        return (true, None);
+                    }
+                }
+            }
+        }
+        (false, pending)
+    }
+
+    /// A neighbour offers bone `b` at `key` to padded pixel `i`: whether to push it.
+    fn offer(&mut self, i: usize, b: u16, key: f32, rule: &Pruning<'_>) -> bool {
+        let Some(c) = self.cell(i) else {
+            return false;
+        };
+        let (blocked, pending) = self.scan(c, b, key, rule);
+        if blocked {
+            return false;
+        }
+        let slots = self.slots_mut(c);
+        match pending.and_then(|n| slots.get_mut(n)) {
+            Some(slot) => {
+                if slot.key <= key {
+                    return false;
+                }
+                slot.key = key;
+            }
+            None => {
+                if let Some(slot) = slots.iter_mut().find(|s| s.state == EMPTY) {
+                    *slot = Slot {
+                        key,
+                        bone: b,
+                        state: TENTATIVE,
+                    };
+                }
+            }
+        }
+        true
+    }
+
+    /// Bone `b` popped at `key` at padded pixel `i`: whether it settles there (and spreads).
+    fn settle(&mut self, i: usize, b: u16, key: f32, rule: &Pruning<'_>) -> bool {
+        let Some(c) = self.cell(i) else {
+            return false;
+        };
+        let (blocked, pending) = self.scan(c, b, key, rule);
+        let slots = self.slots_mut(c);
+        if blocked {
+            // Any tentative slot of `b` here is dead too; free it.
+            if let Some(slot) = slots
+                .iter_mut()
+                .find(|s| s.state == TENTATIVE && s.bone == b)
+            {
+                slot.state = EMPTY;
+            }
+            return false;
+        }
+        if let Some(slot) = pending.and_then(|n| slots.get_mut(n)) {
+            if slot.key < key {
+                return false; // a shorter path is still on the queue
+            }
+            slot.state = SETTLED;
+            slot.key = key;
+            return true;
+        }
+        let settled = Slot {
+            key,
+            bone: b,
+            state: SETTLED,
+        };
+        // An empty slot, else a tentative one (that only costs duplicate pushes).
+        if let Some(slot) = slots.iter_mut().find(|s| s.state == EMPTY) {
+            *slot = settled;
+            return true;
+        }
+        if let Some(slot) = slots.iter_mut().find(|s| s.state == TENTATIVE) {
+            *slot = settled;
+            return true;
+        }
+        self.overflow.entry(c as u32).or_default().push((b, key));
+        if let Some(flag) = self.spilled.get_mut(c) {
+            *flag = true;
+        }
+        true
+    }
+}
+
+/// Per padded pixel, a bit per stencil step that may be taken from it.
+fn step_masks(grid: &Grid, stencil: &Stencil) -> Vec<u32> {
+    (0..grid.len())
+        .map(|i| {
+            if !grid.is_opaque(i) {
+                return 0;
+            }
+            stencil
+                .steps
+                .iter()
+                .enumerate()
+                .filter(|(_, step)| step_target(grid, i, step).is_some())
+                .fold(0u32, |m, (n, _)| m | (1 << n))
+        })
+        .collect()
 }
 
 /// One Dijkstra for all bones, keeping per pixel only the bones that can matter.
@@ -860,43 +1006,64 @@ fn propagate_labels(
     k: usize,
     log_cut: f32,
 ) -> Labels {
-    let mut labels = Labels::new(grid.len(), k);
-    let rule = Pruning { bones, k, log_cut };
-    let mut heap = BinaryHeap::new();
+    let mut labels = Labels::new(grid, k + 1);
+    let s_max = bones.iter().map(|b| b.smoothness).fold(0.0, f32::max);
+    let s_min = bones
+        .iter()
+        .map(|b| b.smoothness)
+        .fold(f32::INFINITY, f32::min);
+    let rule = Pruning {
+        bones,
+        k,
+        log_cut,
+        uniform: s_max == s_min,
+    };
+    let mut initial = Vec::new();
     for (bi, bone) in bones.iter().enumerate() {
         for (i, d) in grid.seeds(bone.head, bone.tail) {
-            heap.push(Entry {
-                key: d / bone.smoothness,
-                node: i as u32,
-                tag: bi as u32,
-            });
+            let key = d / bone.smoothness;
+            if labels.offer(i, bi as u16, key, &rule) {
+                initial.push(Entry {
+                    key,
+                    node: i as u32,
+                    tag: bi as u32,
+                });
+            }
         }
     }
-    while let Some(Entry { key, node, tag }) = heap.pop() {
+    // Smallest step in key units is 1 / largest smoothness; largest is sqrt(13) / smallest.
+    let longest = stencil.steps.iter().map(|s| s.len).fold(1.0, f32::max);
+    let mut queue = BucketQueue::new(1.0 / s_max, longest / s_min, initial);
+    let masks = step_masks(grid, stencil);
+    let steps: Vec<(isize, f32)> = stencil.steps.iter().map(|s| (s.offset, s.len)).collect();
+    while let Some(Entry { key, node, tag }) = queue.pop() {
         let i = node as usize;
         let b = tag as u16;
         let Some(bone) = bones.get(tag as usize) else {
             continue;
         };
-        let s = bone.smoothness;
-        if labels.blocks(i, b, key, s, &rule) {
+        if !labels.settle(i, b, key, &rule) {
             continue;
         }
-        let d = key * s;
-        labels.push(i, b, d);
-        for step in &stencil.steps {
-            let Some(j) = step_target(grid, i, step) else {
+        let inv_s = 1.0 / bone.smoothness;
+        let mut mask = masks.get(i).copied().unwrap_or(0);
+        while mask != 0 {
+            let n = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            let Some(&(offset, len)) = steps.get(n) else {
                 continue;
             };
-            let nkey = (d + step.len) / s;
-            if labels.blocks(j, b, nkey, s, &rule) {
+            let Some(j) = i.checked_add_signed(offset) else {
                 continue;
+            };
+            let nkey = key + len * inv_s;
+            if labels.offer(j, b, nkey, &rule) {
+                queue.push(Entry {
+                    key: nkey,
+                    node: j as u32,
+                    tag,
+                });
             }
-            heap.push(Entry {
-                key: nkey,
-                node: j as u32,
-                tag,
-            });
         }
     }
     labels
@@ -940,12 +1107,7 @@ fn lookup_vertex(
                 continue;
             }
             let mut min = f32::INFINITY;
-            labels.for_each(i, |b, d| {
-                if let Some(lb) = bones.get(usize::from(b)) {
-                    min = min.min(d / lb.smoothness);
-                }
-                true
-            });
+            labels.for_each_settled(i, |_, key| min = min.min(key));
             if min.is_finite() && best.is_none_or(|(m, _)| min < m) {
                 best = Some((min, i));
             }
@@ -955,11 +1117,10 @@ fn lookup_vertex(
             let (x, y) = grid.coords(i);
             // Add the sub-pixel offset from the pixel centre to the vertex.
             let offset = Grid::centre(x, y).distance(v).min(0.75);
-            labels.for_each(i, |b, d| {
+            labels.for_each_settled(i, |b, key| {
                 if let Some(lb) = bones.get(usize::from(b)) {
-                    keys.push((b, (d + offset) / lb.smoothness));
+                    keys.push((b, key + offset / lb.smoothness));
                 }
-                true
             });
             return Some(keys);
         }
