@@ -505,6 +505,104 @@ impl Rig {
         self.core.set_clip(clip).map_err(|e| rig_error(&e))
     }
 
+    /// Names of the layers, in list order.
+    #[wasm_bindgen(getter, js_name = layerNames)]
+    #[must_use]
+    pub fn layer_names(&self) -> Vec<String> {
+        self.core
+            .document()
+            .layers
+            .iter()
+            .map(|l| l.name.clone())
+            .collect()
+    }
+
+    /// Layer indices back to front (by draw order, ties in list order).
+    #[wasm_bindgen(js_name = drawOrder)]
+    #[must_use]
+    pub fn draw_order(&self) -> Vec<u32> {
+        self.core
+            .draw_order()
+            .into_iter()
+            .map(|i| u32::try_from(i).unwrap_or(u32::MAX))
+            .collect()
+    }
+
+    /// Adds a layer meshed from another PNG (placed at the canvas origin); returns its index.
+    ///
+    /// Throws `NOT_FOUND` (name empty or taken), `BAD_IMAGE`, `LIMIT` or `BAD_OPTION`.
+    #[wasm_bindgen(js_name = addLayerPng)]
+    pub fn add_layer_png(
+        &mut self,
+        name: &str,
+        #[wasm_bindgen(unchecked_param_type = "Uint8Array")] png: &JsValue,
+    ) -> Result<usize, JsValue> {
+        let png = bytes("png", png)?;
+        self.core
+            .add_layer_png(name, &png)
+            .map_err(|e| rig_error(&e))
+    }
+
+    /// Splits a layer (default 0) into one layer per island; returns how many it became.
+    /// Weights of the new layers are dropped.
+    ///
+    /// Throws `NOT_FOUND` or `BAD_OPTION`.
+    #[wasm_bindgen(js_name = splitIslands)]
+    pub fn split_islands(&mut self, layer: Option<f64>) -> Result<usize, JsValue> {
+        let i = layer_index(layer)?;
+        self.core.split_islands(i).map_err(|e| rig_error(&e))
+    }
+
+    /// Sets the bones allowed to influence a layer (`null` for all); its weights are dropped.
+    ///
+    /// Throws `NOT_FOUND` for an unknown layer or bone.
+    #[wasm_bindgen(js_name = setLayerBones)]
+    pub fn set_layer_bones(
+        &mut self,
+        layer: f64,
+        #[wasm_bindgen(unchecked_param_type = "string[] | null")] bones: &JsValue,
+    ) -> Result<(), JsValue> {
+        let i = layer_index(Some(layer))?;
+        let names: Option<Vec<String>> = if bones.is_null() || bones.is_undefined() {
+            None
+        } else {
+            Some(serde_wasm_bindgen::from_value(bones.clone()).map_err(|e| {
+                js_error(
+                    "BAD_ARGUMENT",
+                    &format!("bones must be an array of names: {e}"),
+                )
+            })?)
+        };
+        self.core
+            .set_layer_bones(i, names)
+            .map_err(|e| rig_error(&e))
+    }
+
+    /// Sets a layer's draw order (lower draws first) and visibility.
+    ///
+    /// Throws `NOT_FOUND` for an unknown layer, `BAD_ARGUMENT` for a non-integer order.
+    #[wasm_bindgen(js_name = setLayerDisplay)]
+    pub fn set_layer_display(
+        &mut self,
+        layer: f64,
+        draw_order: f64,
+        visible: bool,
+    ) -> Result<(), JsValue> {
+        let i = layer_index(Some(layer))?;
+        if !draw_order.is_finite()
+            || draw_order.fract() != 0.0
+            || draw_order.abs() > f64::from(i32::MAX)
+        {
+            return Err(js_error(
+                "BAD_ARGUMENT",
+                &format!("drawOrder must be a whole number, got {draw_order}"),
+            ));
+        }
+        self.core
+            .set_layer_display(i, draw_order as i32, visible)
+            .map_err(|e| rig_error(&e))
+    }
+
     /// Names of the clips.
     #[wasm_bindgen(getter, js_name = clipNames)]
     #[must_use]

@@ -142,3 +142,24 @@ test("saved rig documents validate against docs/rig.schema.json", async () => {
   delete doc.layers[0].mesh.vertices;
   assert.equal(validate(doc), false);
 });
+
+test("layers: split by island, add another PNG, allowed bones and draw order", () => {
+  // Two blobs on one 64x32 image.
+  const rgba = new Uint8Array(64 * 32 * 4);
+  for (let y = 4; y < 28; y++) for (let x = 0; x < 64; x++) if ((x >= 4 && x < 28) || (x >= 36 && x < 60)) rgba[(y * 64 + x) * 4 + 3] = 255;
+  const rig = Rig.fromRgba(rgba, 64, 32);
+  assert.equal(rig.splitIslands(0), 2);
+  assert.deepEqual(rig.layerNames, ["sprite.1", "sprite.2"]);
+  rig.setSkeleton({ bones: [{ name: "left", head: [8, 16], tail: [24, 16] }, { name: "right", head: [40, 16], tail: [56, 16] }] });
+  rig.setLayerBones(1, ["left"]);
+  rig.computeWeights();
+  const w = rig.weights(1);
+  for (let i = 0; i < w.values.length; i++) assert.ok(w.bones[i] === 0 || w.values[i] === 0);
+  assert.equal(rig.addLayerPng("cat", pngBytes("cat.png")), 2);
+  rig.setLayerDisplay(0, 9, true);
+  assert.deepEqual(Array.from(rig.drawOrder()), [1, 2, 0]);
+  assertCode(() => rig.setLayerBones(0, ["wing"]), "NOT_FOUND", /wing/);
+  assertCode(() => rig.addLayerPng("cat", pngBytes("cat.png")), "NOT_FOUND", /already used/);
+  assertCode(() => rig.setLayerDisplay(0, 1.5, true), "BAD_ARGUMENT");
+  assert.equal(Rig.fromJSON(rig.save()).save(), rig.save());
+});
