@@ -19,6 +19,7 @@
 //! | bone weights (geodesic, smoothed, brush edits) | [`weights`] | done |
 //! | outline: islands, holes, tracing, simplification | [`outline`] | done |
 //! | triangle mesh and quality report | [`mesh`] | done |
+//! | pictures: posed sprites, wireframes, heat maps, PNG | [`render`] | done |
 //!
 //! See `ARCHITECTURE.md` for the stages still to come and which file owns each.
 //!
@@ -51,6 +52,7 @@ pub mod limits;
 pub mod mask;
 pub mod mesh;
 pub mod outline;
+pub mod render;
 pub mod rig;
 pub mod skeleton;
 pub mod skin;

@@ -134,6 +134,17 @@ impl RgbaImage {
         })
     }
 
+    /// Wraps a buffer whose size the caller has already validated (for the render stage,
+    /// whose canvases are checked when made): `width` and `height` within the limits and
+    /// non-zero, `rgba.len() == 4 * width * height`.
+    pub(crate) fn from_validated_rgba(width: u32, height: u32, rgba: Vec<u8>) -> Self {
+        Self {
+            width,
+            height,
+            rgba,
+        }
+    }
+
     /// Decodes a PNG (any bit depth or colour type) into RGBA8.
     ///
     /// The size is read from the PNG header and checked against the limits before
