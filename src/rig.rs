@@ -180,24 +180,6 @@ fn weight_data(w: &Weights) -> WeightData {
     }
 }
 
-fn encode_png(image: &RgbaImage) -> Result<Vec<u8>, RigError> {
-    use image::ImageEncoder as _;
-    let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(
-            image.as_rgba(),
-            image.width(),
-            image.height(),
-            image::ExtendedColorType::Rgba8,
-        )
-        .map_err(|e| {
-            RigError::Image(MaskError::Png {
-                message: e.to_string(),
-            })
-        })?;
-    Ok(png)
-}
-
 impl Rig {
     /// A rig of one layer (`"sprite"`) meshed from straight-alpha RGBA8 pixels; the pixels
     /// are embedded in the document as a PNG.
@@ -211,7 +193,9 @@ impl Rig {
         options: &MeshOptions,
     ) -> Result<Self, RigError> {
         let image = RgbaImage::from_rgba(width, height, rgba)?;
-        let png = encode_png(&image)?;
+        let png = crate::render::encode_png(&image).map_err(|e| MaskError::Png {
+            message: e.to_string(),
+        })?;
         Self::from_image(image, &png, options)
     }
 
