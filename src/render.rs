@@ -590,8 +590,8 @@ fn line_pixels(a: Point, b: Point, r: f64, within: Span, mut visit: impl FnMut(u
 // Canvas
 
 /// A picture being drawn: premultiplied RGBA as `f32` in `0..1` per channel, row-major from
-/// the top-left pixel. See the [module docs](self) for coordinates, the fill rule, sampling
-/// and blending.
+/// the top-left pixel (16 bytes per pixel, so blending many layers loses no precision). See
+/// the [module docs](self) for coordinates, the fill rule, sampling and blending.
 #[derive(Clone, PartialEq)]
 pub struct Canvas {
     width: u32,
@@ -838,10 +838,11 @@ impl Canvas {
         check_size("line width", width)?;
         let mut edges: Vec<(u32, u32)> = triangles
             .chunks_exact(3)
-            .flat_map(|t| match *t {
-                [a, b, c] => vec![(a, b), (b, c), (c, a)],
-                _ => Vec::new(),
+            .filter_map(|t| match *t {
+                [a, b, c] => Some([(a, b), (b, c), (c, a)]),
+                _ => None,
             })
+            .flatten()
             .map(|(a, b)| (a.min(b), a.max(b)))
             .collect();
         edges.sort_unstable();
