@@ -40,7 +40,7 @@ const RIG_OPTIONS = {
   weights: { type: "string" },
 };
 
-const POSE_OPTIONS = { ...COMMON, pose: { type: "string" }, clip: { type: "string" }, time: { type: "string" }, out: { type: "string", short: "o" }, png: { type: "string" } };
+const POSE_OPTIONS = { ...COMMON, pose: { type: "string" }, clip: { type: "string" }, time: { type: "string" }, out: { type: "string", short: "o" }, png: { type: "string" }, scale: { type: "string" } };
 
 function numberFlag(values, flag) {
   const raw = values[flag];
@@ -146,7 +146,6 @@ function rigCommand(positionals, values, io) {
       probe.free();
     }
   }
-  if (values.preview && typeof core.renderPreview !== "function") throw new InputError(null, "--preview is not available in this build");
   const results = [];
   positionals.forEach((image, i) => {
     progress(io, values.quiet, `rigging ${i + 1}/${positionals.length} ${basename(image)}`);
@@ -162,7 +161,7 @@ function rigCommand(positionals, values, io) {
         const files = [[out, rig.save()]];
         if (values.preview) {
           const preview = out.replace(/\.json$/, "") + ".preview.png";
-          files.push([preview, core.renderPreview(rig)]);
+          files.push([preview, wrap(image, () => rig.renderPreview())]);
         }
         writeAll(files);
         const q = rig.quality();
@@ -204,7 +203,6 @@ function poseCommand(positionals, values, io) {
   if (!values.out && !values.png) throw new InputError(null, "pose needs --out FILE and/or --png FILE");
   const pose = values.pose ? readJson(values.pose) : null;
   const time = values.clip ? numberFlag(values, "time") ?? 0 : 0;
-  if (values.png && typeof core.renderPose !== "function") throw new InputError(null, "--png is not available in this build");
   const rig = loadRig(file);
   try {
     const sample = pose ?? wrap(file, () => rig.sampleClip(values.clip, time));
@@ -212,7 +210,7 @@ function poseCommand(positionals, values, io) {
     const layers = doc.layers.map((layer, i) => ({ name: layer.name, vertices: Array.from(wrap(values.pose ?? file, () => rig.skin(sample, i)), shortestFloat32) }));
     const files = [];
     if (values.out) files.push([resolve(values.out), `${JSON.stringify({ layers })}\n`]);
-    if (values.png) files.push([resolve(values.png), core.renderPose(rig, sample)]);
+    if (values.png) files.push([resolve(values.png), wrap(file, () => rig.renderPose(sample, numberFlag(values, "scale") ?? 1))]);
     writeAll(files);
     if (values.json) io.stdout.write(`${JSON.stringify({ written: files.map(([p]) => p) })}\n`);
     else if (!values.quiet) io.stdout.write(`${files.map(([p]) => p).join(", ")}\n`);

@@ -33,6 +33,7 @@ use crate::document::{
 use crate::mask::{Mask, MaskError, PixelRect, RgbaImage};
 use crate::mesh::{build_mesh, Mesh, MeshError, MeshOptions, MeshQuality};
 use crate::outline::{island_labels, RingKind};
+use crate::render::{scale_positions, Canvas, RenderError};
 use crate::skeleton::{Skeleton, SkeletonError};
 use crate::skin::{
     skin, Influences, Pose, PoseError, RestSkeleton, SkinError, SkinMatrices, SkinMode,
@@ -59,6 +60,8 @@ pub enum RigError {
     Skin(SkinError),
     /// A document could not be read or written.
     Document(DocumentError),
+    /// Rendering failed (canvas too large).
+    Render(RenderError),
     /// A layer index, clip name or similar does not exist.
     NotFound(String),
 }
@@ -73,6 +76,7 @@ impl fmt::Display for RigError {
             RigError::Pose(e) => write!(f, "{e}"),
             RigError::Skin(e) => write!(f, "{e}"),
             RigError::Document(e) => write!(f, "{e}"),
+            RigError::Render(e) => write!(f, "{e}"),
             RigError::NotFound(what) => write!(f, "{what}"),
         }
     }
@@ -90,7 +94,7 @@ macro_rules! from_error {
     };
 }
 from_error!(MaskError => Image, MeshError => Mesh, SkeletonError => Skeleton, WeightError => Weights,
-    PoseError => Pose, SkinError => Skin, DocumentError => Document);
+    PoseError => Pose, SkinError => Skin, DocumentError => Document, RenderError => Render);
 
 /// A rig being built or played: the document plus derived state.
 #[derive(Debug, Clone)]
@@ -640,6 +644,111 @@ impl Rig {
         let mut order: Vec<usize> = (0..self.doc.layers.len()).collect();
         order.sort_by_key(|&i| self.doc.layers.get(i).map_or(0, |l| l.draw_order));
         order
+    }
+
+    /// Renders every visible layer under `pose`, back to front, at `scale` times the canvas
+    /// size, with the software rasterizer (the same on every target).
+    ///
+    /// # Errors
+    /// [`RigError::Pose`] for a bad pose, [`RigError::Render`] for a canvas over the limits
+    /// or a scale that is not a positive finite number.
+    pub fn render_pose(&self, pose: &Pose, scale: f32) -> Result<RgbaImage, RigError> {
+        let mut canvas = self.canvas(scale)?;
+        let posed = self.skin(pose)?;
+        for i in self.draw_order() {
+            let (Some(layer), Some(positions)) = (self.doc.layers.get(i), posed.get(i)) else {
+                continue;
+            };
+            let Some(image) = self.layer_image(layer).filter(|_| layer.visible) else {
+                continue;
+            };
+            let positions = scale_positions(positions, scale, [0.0, 0.0]);
+            canvas.draw_textured_mesh(image, &positions, &layer.mesh.uvs, &layer.mesh.triangles)?;
+        }
+        Ok(canvas.into_image())
+    }
+
+    /// A contact sheet of the rig at rest, as PNG bytes: the first tile is every layer with its
+    /// mesh wireframe and the bones; then one tile per bone with that bone's weights as a heat
+    /// map over the sprite (dark blue 0, red 0.5, yellow 1), in skeleton order, left to right
+    /// and top to bottom.
+    ///
+    /// # Errors
+    /// [`RigError::Render`] when the sheet would exceed the image limits.
+    pub fn render_preview(&self) -> Result<Vec<u8>, RigError> {
+        let (w, h) = (self.doc.width, self.doc.height);
+        let tiles = 1 + self.doc.skeleton.len();
+        let columns = (tiles as f64).sqrt().ceil().max(1.0) as u32;
+        let rows = (tiles as u32).div_ceil(columns);
+        let mut sheet = Canvas::filled(
+            w.saturating_mul(columns),
+            h.saturating_mul(rows),
+            [40, 42, 46, 255],
+        )?;
+        let order = self.draw_order();
+        for tile in 0..tiles as u32 {
+            let offset = [((tile % columns) * w) as f32, ((tile / columns) * h) as f32];
+            for &i in &order {
+                let Some(layer) = self.doc.layers.get(i).filter(|l| l.visible) else {
+                    continue;
+                };
+                let Some(image) = self.layer_image(layer) else {
+                    continue;
+                };
+                let positions = scale_positions(&layer.mesh.vertices, 1.0, offset);
+                let (m, t) = (&layer.mesh, &layer.mesh.triangles);
+                if tile == 0 {
+                    sheet.draw_textured_mesh(image, &positions, &m.uvs, t)?;
+                    sheet.draw_wireframe(&positions, t, 0.6, [79, 195, 247, 200])?;
+                    continue;
+                }
+                let bone = (tile - 1) as u16;
+                let heat: Vec<f32> = match &layer.weights {
+                    Some(w) => {
+                        let k = (w.influences as usize).max(1);
+                        w.bones
+                            .chunks_exact(k)
+                            .zip(w.values.chunks_exact(k))
+                            .map(|(b, v)| {
+                                b.iter()
+                                    .zip(v)
+                                    .filter(|(b, _)| **b == bone)
+                                    .map(|(_, v)| *v)
+                                    .sum()
+                            })
+                            .collect()
+                    }
+                    None => vec![0.0; m.vertex_count()],
+                };
+                sheet.draw_heat_mesh(&positions, t, &heat, 1.0, Some((image, &m.uvs)))?;
+            }
+            let bones = self.doc.skeleton.bones();
+            for (b, bone) in bones.iter().enumerate() {
+                let selected = tile as usize == b + 1;
+                if tile != 0 && !selected {
+                    continue;
+                }
+                let at = |p: Vec2| [p.x + offset[0], p.y + offset[1]];
+                let color = if selected {
+                    [255, 255, 255, 255]
+                } else {
+                    [255, 255, 255, 220]
+                };
+                sheet.draw_line(at(bone.head), at(bone.tail), 2.0, color)?;
+                sheet.draw_disc(at(bone.head), 3.0, color)?;
+            }
+        }
+        Ok(sheet.to_png()?)
+    }
+
+    fn canvas(&self, scale: f32) -> Result<Canvas, RigError> {
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(RigError::NotFound(format!(
+                "render scale must be a positive number, got {scale}"
+            )));
+        }
+        let size = |v: u32| (v as f32 * scale).round().max(1.0) as u32;
+        Ok(Canvas::new(size(self.doc.width), size(self.doc.height))?)
     }
 
     /// Sets how vertices follow bones.

@@ -149,4 +149,24 @@ both_targets! {
         let posed = rig.skin(&Pose::default()).unwrap();
         assert_eq!(posed.len(), 2);
     }
+
+    fn rendering_at_rest_reproduces_the_sprite_and_a_pose_moves_only_the_tail() {
+        let rig = rigged();
+        let source = sprite_rig::RgbaImage::from_png(T_REX).unwrap();
+        let rest = rig.render_pose(&Pose::default(), 1.0).unwrap();
+        for (s, r) in source.as_rgba().chunks_exact(4).zip(rest.as_rgba().chunks_exact(4)) {
+            if s[3] >= 128 {
+                assert!(s[3].abs_diff(r[3]) <= 2, "alpha {} rendered as {}", s[3], r[3]);
+            }
+        }
+        let wag = rig.render_pose(&Pose::from_json(r#"{"bones": {"tail": {"rotate": -40}}}"#).unwrap(), 1.0).unwrap();
+        let px = |img: &sprite_rig::RgbaImage, x: usize, y: usize| img.as_rgba()[(y * 256 + x) * 4 + 3];
+        let moved = (60..150).flat_map(|y| (200..245).map(move |x| (x, y))).filter(|&(x, y)| px(&rest, x, y).abs_diff(px(&wag, x, y)) > 100).count();
+        assert!(moved > 200, "{moved} tail pixels changed");
+        let head_changed = (32..110).flat_map(|y| (17..110).map(move |x| (x, y))).filter(|&(x, y)| px(&rest, x, y) != px(&wag, x, y)).count();
+        assert_eq!(head_changed, 0);
+        let sheet = sprite_rig::RgbaImage::from_png(&rig.render_preview().unwrap()).unwrap();
+        assert_eq!((sheet.width(), sheet.height()), (768, 768));
+        assert!(rig.render_pose(&Pose::default(), 0.0).is_err());
+    }
 }

@@ -70,6 +70,8 @@ fn rig_error(e: &RigError) -> JsValue {
         RigError::Skin(_) => "BAD_ARGUMENT",
         RigError::Document(crate::document::DocumentError::Limit(LimitError { .. })) => "LIMIT",
         RigError::Document(_) => "BAD_DOCUMENT",
+        RigError::Render(crate::render::RenderError::Limit(_)) => "LIMIT",
+        RigError::Render(_) => "BAD_ARGUMENT",
         RigError::NotFound(_) => "NOT_FOUND",
     };
     js_error(code, &e.to_string())
@@ -503,6 +505,34 @@ impl Rig {
         let text = json_text("clip", clip)?;
         let clip = Clip::from_json(&text).map_err(|e| js_error("BAD_DOCUMENT", &e.to_string()))?;
         self.core.set_clip(clip).map_err(|e| rig_error(&e))
+    }
+
+    /// Renders the rig under `pose` (pose JSON, object or text) to PNG bytes at `scale`
+    /// (default 1) times the canvas size, with the core's software rasterizer.
+    ///
+    /// Throws `BAD_POSE`, `LIMIT` or `BAD_ARGUMENT`.
+    #[wasm_bindgen(js_name = renderPose)]
+    pub fn render_pose(
+        &self,
+        #[wasm_bindgen(unchecked_param_type = "PoseJson | string")] pose: &JsValue,
+        scale: Option<f32>,
+    ) -> Result<Vec<u8>, JsValue> {
+        let text = json_text("pose", pose)?;
+        let pose = Pose::from_json(&text).map_err(|e| js_error("BAD_POSE", &e.to_string()))?;
+        let image = self
+            .core
+            .render_pose(&pose, scale.unwrap_or(1.0))
+            .map_err(|e| rig_error(&e))?;
+        crate::render::encode_png(&image).map_err(|e| rig_error(&RigError::Render(e)))
+    }
+
+    /// A PNG contact sheet at rest: the sprite with its wireframe and bones, then one heat
+    /// map tile per bone (in skeleton order).
+    ///
+    /// Throws `LIMIT` when the sheet would be too large.
+    #[wasm_bindgen(js_name = renderPreview)]
+    pub fn render_preview(&self) -> Result<Vec<u8>, JsValue> {
+        self.core.render_preview().map_err(|e| rig_error(&e))
     }
 
     /// Names of the layers, in list order.

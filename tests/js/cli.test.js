@@ -7,6 +7,7 @@ import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { describe, test } from "node:test";
 import { Rig } from "sprite-rig";
+import { PNG } from "pngjs";
 import { fixturesDir, pngBytes, root, spriteNames } from "./helpers/fixtures.js";
 
 const bin = join(root, "bin/sprite-rig.js");
@@ -74,6 +75,40 @@ describe("sprite-rig rig / info / pose", () => {
     // Written in the shortest decimal form that reads back as the same float32.
     assert.deepEqual(a.layers[0].vertices.map(Math.fround), Array.from(rig.skin({ bones: { tail: { rotate: 20 } } })));
     assert.deepEqual(b.layers[0].vertices, a.layers[0].vertices, "the clip at 0.5 s is the same 20 degree pose");
+  });
+
+  test("rig --preview writes a contact sheet: the sprite, then one heat map per bone", () => {
+    const dir = tmp();
+    const r = run(["rig", fixturesDir + "t-rex.png", "--bones", skeleton, "--out", join(dir, "t.rig.json"), "--preview"]);
+    assert.equal(r.code, 0, r.stderr);
+    const sheet = PNG.sync.read(readFileSync(join(dir, "t.rig.preview.png")));
+    // 1 + 8 tiles of 256 x 256 in a 3 x 3 grid.
+    assert.deepEqual([sheet.width, sheet.height], [768, 768]);
+  });
+
+  test("pose --png renders the posed sprite: the rotated tail moved, the head did not", () => {
+    const dir = tmp();
+    const rig = join(dir, "t.rig.json");
+    assert.equal(run(["rig", fixturesDir + "t-rex.png", "--bones", skeleton, "--out", rig, "--quiet"]).code, 0);
+    writeFileSync(join(dir, "rest.json"), "{}");
+    writeFileSync(join(dir, "wag.json"), JSON.stringify({ bones: { tail: { rotate: -40 } } }));
+    assert.equal(run(["pose", rig, "--pose", join(dir, "rest.json"), "--png", join(dir, "rest.png")]).code, 0);
+    assert.equal(run(["pose", rig, "--pose", join(dir, "wag.json"), "--png", join(dir, "wag.png")]).code, 0);
+    const rest = PNG.sync.read(readFileSync(join(dir, "rest.png")));
+    const wag = PNG.sync.read(readFileSync(join(dir, "wag.png")));
+    const source = PNG.sync.read(readFileSync(fixturesDir + "t-rex.png"));
+    const diff = (a, b, x0, y0, x1, y1) => {
+      let worst = 0;
+      for (let y = y0; y < y1; y++) for (let x = x0; x < x1; x++) for (let c = 0; c < 4; c++) worst = Math.max(worst, Math.abs(a.data[(y * 256 + x) * 4 + c] - b.data[(y * 256 + x) * 4 + c]));
+      return worst;
+    };
+    // At rest the render is the sprite itself wherever the mesh covers it: every pixel at or
+    // above the threshold (pixels below it may fall outside the mesh).
+    let alphaOff = 0;
+    for (let i = 3; i < rest.data.length; i += 4) if (source.data[i] >= 128) alphaOff = Math.max(alphaOff, Math.abs(rest.data[i] - source.data[i]));
+    assert.ok(alphaOff <= 2, `rest render alpha differs by ${alphaOff}`);
+    assert.ok(diff(rest, wag, 17, 32, 110, 120) <= 2, "head and arm unchanged");
+    assert.ok(diff(rest, wag, 200, 60, 245, 150) > 100, "tail moved");
   });
 
   test("one bad file in a batch does not stop the others, and the summary names it", () => {
