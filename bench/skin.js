@@ -52,6 +52,45 @@ for (const vertices of [10_000, 100_000]) {
   skinner.free();
 }
 
+// Elbow scene: an arm 100 x 16 px along x, elbow at x = 50, the forearm bent 90 degrees;
+// weights ramp from the upper arm to the forearm over 20 px. Area kept by the triangles
+// within 20 px of the elbow (1 = no loss), for both skinning modes.
+function elbowArea() {
+  const cols = 51;
+  const rows = 9;
+  const rest = new Float32Array(cols * rows * 2);
+  for (let r = 0; r < rows; r++) for (let c = 0; c < cols; c++) rest.set([(100 * c) / (cols - 1), -8 + (16 * r) / (rows - 1)], 2 * (r * cols + c));
+  const tris = [];
+  for (let r = 0; r < rows - 1; r++) {
+    for (let c = 0; c < cols - 1; c++) {
+      const i = r * cols + c;
+      tris.push([i, i + 1, i + cols + 1], [i, i + cols + 1, i + cols]);
+    }
+  }
+  const near = tris.filter((t) => t.every((i) => rest[2 * i] >= 30 && rest[2 * i] <= 70));
+  const n = cols * rows;
+  const bones = new Uint16Array(n * 2);
+  const values = new Float32Array(n * 2);
+  for (let v = 0; v < n; v++) {
+    const t = Math.min(1, Math.max(0, (rest[2 * v] - 40) / 20));
+    bones.set([0, 1], 2 * v);
+    values.set([1 - t, t], 2 * v);
+  }
+  // Bone 1 turns 90 degrees about the elbow (50, 0): canvas-style [a, b, c, d, e, f].
+  const transforms = new Float32Array([1, 0, 0, 1, 0, 0, 0, 1, -1, 0, 50, -50]);
+  const area = (p) => near.reduce((sum, [a, b, c]) => sum + Math.abs((p[2 * b] - p[2 * a]) * (p[2 * c + 1] - p[2 * a + 1]) - (p[2 * b + 1] - p[2 * a + 1]) * (p[2 * c] - p[2 * a])) / 2, 0);
+  const skinner = new Skinner(rest, 2, bones, values, 2);
+  const out = new Float32Array(rest.length);
+  const kept = {};
+  for (const mode of ["linear", "dualComplex"]) {
+    skinner.skin(transforms, out, mode);
+    kept[mode] = area(out) / area(rest);
+  }
+  skinner.free();
+  return kept;
+}
+const elbow = elbowArea();
+
 const fmt = (x) => x.toFixed(2);
 console.log("| vertices | floor ns/v | plain JS ns/v | wasm scalar ns/v | wasm SIMD ns/v | dual-complex ns/v | SIMD / floor | plain JS / SIMD |");
 console.log("| --- | --- | --- | --- | --- | --- | --- | --- |");
@@ -59,5 +98,6 @@ for (const r of results) {
   const n = r.nsPerVertex;
   console.log(`| ${r.vertices} | ${fmt(n.memcpyFloor)} | ${fmt(n.plainJs)} | ${fmt(n.wasmScalar)} | ${fmt(n.wasmSimd)} | ${fmt(n.wasmDualComplex)} | ${fmt(r.simdVsFloor)} | ${fmt(r.plainJsVsSimd)} |`);
 }
+console.log(`\nElbow area kept (90-degree bend, 20 px blend): linear blend ${elbow.linear.toFixed(3)}, dual-complex ${elbow.dualComplex.toFixed(3)}`);
 const jsonAt = process.argv.indexOf("--json");
-if (jsonAt > 0) writeFileSync(process.argv[jsonAt + 1], `${JSON.stringify({ skinning: results }, null, 2)}\n`);
+if (jsonAt > 0) writeFileSync(process.argv[jsonAt + 1], `${JSON.stringify({ skinning: results, elbowAreaKept: elbow }, null, 2)}\n`);
