@@ -246,6 +246,15 @@ function infoCommand(positionals, values, io) {
       io.stdout.write(`${file}: ${info.width}x${info.height}, ${info.bones} bones, ${info.layers.length} layers, clips: ${info.clips.join(", ") || "none"}, skinning ${info.skinning}\n`);
       for (const l of layers) {
         io.stdout.write(`  layer ${l.name}: ${l.vertices} vertices, ${l.triangles} triangles, ${l.loops} boundary loops\n`);
+        const q = l.quality;
+        if (q) {
+          io.stdout.write(
+            `    mesh: min angle ${q.minAngle.toFixed(1)}°, ${(q.shareUnder20Deg * 100).toFixed(1)}% under 20°, ` +
+              `${q.opaquePixelsOutside - q.opaquePixelsDropped} opaque px outside, ${q.transparentPixelsInside} transparent px inside, ` +
+              `IoU ${q.iou.toFixed(4)}, outline error ${q.outlineMaxDistance.toFixed(2)} px, loops ${q.meshLoops}/${q.maskLoopsKept}` +
+              `${q.dropped.length ? `, ${q.dropped.length} specks dropped` : ""}${q.warnings.length ? `; warnings: ${q.warnings.join("; ")}` : ""}\n`,
+          );
+        }
         if (l.weights) {
           const byK = l.weights.verticesByInfluencesUsed.map((n, k) => `${k}: ${n}`).join(", ");
           io.stdout.write(`    weights: up to ${l.weights.influences} influences; vertices by influences used {${byK}}\n`);

@@ -1,8 +1,11 @@
 // Node entry: instantiates the WebAssembly module synchronously from the file beside the
-// generated bindings, so `import { maskFromRgba } from "sprite-rig"` works with no init step.
+// generated bindings, so `import { Rig } from "sprite-rig"` (or `require`) works with no
+// init step.
 import { readFileSync } from "node:fs";
-import { initSync } from "../pkg/sprite_rig.js";
+import * as raw from "../pkg/sprite_rig.js";
+import { guardedApi } from "./guard.js";
 
-initSync({ module: readFileSync(new URL("../pkg/sprite_rig_bg.wasm", import.meta.url)) });
+raw.initSync({ module: readFileSync(new URL("../pkg/sprite_rig_bg.wasm", import.meta.url)) });
 
-export * from "../pkg/sprite_rig.js";
+const api = guardedApi(raw);
+export const { Rig, Skinner, maskFromRgba, maskFromPng, decodePng, version, __panicForTests } = api;

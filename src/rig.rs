@@ -35,6 +35,7 @@ use crate::mesh::{build_mesh, Mesh, MeshError, MeshOptions, MeshQuality};
 use crate::outline::{island_labels, RingKind};
 use crate::render::{scale_positions, Canvas, RenderError};
 use crate::skeleton::{Skeleton, SkeletonError};
+use crate::skin::{chain_ik, two_bone_ik, BoneTransform, IkError, IkOptions};
 use crate::skin::{
     skin, Influences, Pose, PoseError, RestSkeleton, SkinError, SkinMatrices, SkinMode,
 };
@@ -62,6 +63,8 @@ pub enum RigError {
     Document(DocumentError),
     /// Rendering failed (canvas too large).
     Render(RenderError),
+    /// An IK request could not be solved.
+    Ik(IkError),
     /// A layer index, clip name or similar does not exist.
     NotFound(String),
 }
@@ -77,6 +80,7 @@ impl fmt::Display for RigError {
             RigError::Skin(e) => write!(f, "{e}"),
             RigError::Document(e) => write!(f, "{e}"),
             RigError::Render(e) => write!(f, "{e}"),
+            RigError::Ik(e) => write!(f, "{e}"),
             RigError::NotFound(what) => write!(f, "{what}"),
         }
     }
@@ -94,7 +98,7 @@ macro_rules! from_error {
     };
 }
 from_error!(MaskError => Image, MeshError => Mesh, SkeletonError => Skeleton, WeightError => Weights,
-    PoseError => Pose, SkinError => Skin, DocumentError => Document, RenderError => Render);
+    PoseError => Pose, SkinError => Skin, DocumentError => Document, RenderError => Render, IkError => Ik);
 
 /// A rig being built or played: the document plus derived state.
 #[derive(Debug, Clone)]
@@ -791,6 +795,48 @@ impl Rig {
     pub fn skin_transforms(&self, pose: &Pose) -> Result<Vec<glam::Affine2>, RigError> {
         let transforms = pose.transforms_for(&self.doc.skeleton)?;
         Ok(self.rest.skin_transforms(&transforms)?)
+    }
+
+    /// Pulls the end of the chain `bones` (names, from the chain's root to its end effector,
+    /// whose tail reaches for `target` in image pixels) toward `target`, starting from `pose`,
+    /// and returns the new pose. Two bones where the second is the first's child use the
+    /// analytic two-bone solver (bend side and stretch from `options`); other chains use CCD.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] for an unknown bone, [`RigError::Pose`] for a bad pose,
+    /// [`RigError::Ik`] for bad numbers or an empty chain.
+    pub fn solve_ik(
+        &self,
+        pose: &Pose,
+        bones: &[String],
+        target: Vec2,
+        options: &IkOptions,
+    ) -> Result<Pose, RigError> {
+        let skeleton = &self.doc.skeleton;
+        let chain: Vec<usize> = bones
+            .iter()
+            .map(|n| {
+                skeleton
+                    .index_of(n)
+                    .ok_or_else(|| RigError::NotFound(format!("no bone is named \"{n}\"")))
+            })
+            .collect::<Result<_, _>>()?;
+        let mut transforms = pose.transforms_for(skeleton)?;
+        match chain.as_slice() {
+            [a, b] if skeleton.parent_of(*b) == Some(*a) => {
+                two_bone_ik(&self.rest, &mut transforms, *a, *b, target, options)?;
+            }
+            _ => chain_ik(&self.rest, &mut transforms, &chain, target, options)?,
+        }
+        let mut out = pose.clone();
+        for (i, t) in transforms.iter().enumerate() {
+            if let Some(bone) = skeleton.bone(i) {
+                if *t != BoneTransform::IDENTITY || out.bones.contains_key(&bone.name) {
+                    out.bones.insert(bone.name.clone(), *t);
+                }
+            }
+        }
+        Ok(out)
     }
 
     /// Head and tail of every bone under `pose`, in image pixels, skeleton order.

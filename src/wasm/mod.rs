@@ -10,6 +10,9 @@
 //! | `BAD_IMAGE` | image bytes or sizes are wrong (buffer length, zero size, unreadable PNG) |
 //! | `BAD_OPTION` | an option is out of its documented range |
 //! | `LIMIT` | a documented limit (see `limits`) was exceeded |
+//! | `BAD_SKELETON`, `BAD_POSE`, `BAD_DOCUMENT` | skeleton, pose, clip or rig document JSON is invalid (the message says where) |
+//! | `NOT_FOUND` | a layer, bone or clip named does not exist |
+//! | `INTERNAL` | a bug: a Rust panic, reported with its message by the JS entries (`js/guard.js`); reload the module after it |
 
 use crate::mask::{MaskError, DEFAULT_THRESHOLD};
 use js_sys::{Reflect, Uint8Array, Uint8ClampedArray};
@@ -106,6 +109,35 @@ pub(crate) fn bytes(name: &str, value: &JsValue) -> Result<Vec<u8>, JsValue> {
             &format!("{name} must be a Uint8Array or Uint8ClampedArray"),
         ))
     }
+}
+
+thread_local! {
+    static LAST_PANIC: std::cell::RefCell<Option<String>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Runs when the module is instantiated: keeps the message of any panic, so the JS entry can
+/// report it as an `Error` with code `INTERNAL` instead of a bare `RuntimeError: unreachable`.
+#[wasm_bindgen(start)]
+pub fn start() {
+    std::panic::set_hook(Box::new(|info| {
+        let message = info.to_string();
+        LAST_PANIC.with(|p| *p.borrow_mut() = Some(message));
+    }));
+}
+
+/// The message of the last panic, once (then `undefined`). Used by the JS entries.
+#[wasm_bindgen(js_name = takePanicMessage)]
+#[must_use]
+pub fn take_panic_message() -> Option<String> {
+    LAST_PANIC.with(|p| p.borrow_mut().take())
+}
+
+/// Panics on purpose, so tests can check that a panic reaches JS as an `INTERNAL` error.
+#[doc(hidden)]
+#[wasm_bindgen(js_name = __panicForTests)]
+pub fn panic_for_tests(message: &str) {
+    // A deliberate panic: the only one in the crate, reachable only from this test hook.
+    std::panic::panic_any(message.to_owned());
 }
 
 /// The crate version, for checking which build is loaded.

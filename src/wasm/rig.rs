@@ -10,7 +10,7 @@ use crate::limits::LimitError;
 use crate::mesh::MeshOptions;
 use crate::rig::{Rig as CoreRig, RigError};
 use crate::skeleton::{Skeleton, SkeletonError};
-use crate::skin::{Pose, SkinMode};
+use crate::skin::{IkOptions, Pose, SkinMode};
 use crate::weights::{WeightMode, WeightOptions};
 use js_sys::{Float32Array, Uint16Array, Uint32Array};
 use serde::Deserialize;
@@ -56,6 +56,15 @@ export interface RigMesh {
 }
 /** A layer's weights: `influences` entries per vertex. */
 export interface RigWeights { influences: number; bones: Uint16Array; values: Float32Array; unreachable: Uint32Array }
+/** An IK request: a chain of bone names from its root to its end, whose tail reaches for `target`. */
+export interface IkRequest {
+  bones: string[];
+  /** Image pixels. */ target: [number, number];
+  /** 0..1 blend from the given pose to the solution (1). */ mix?: number;
+  /** Two-bone chains: joint clockwise on screen of the root-target line (true). */ bendClockwise?: boolean;
+  /** Two-bone chains: stretch to reach farther targets (false). */ stretch?: boolean;
+  /** Longer chains: most CCD passes (32). */ iterations?: number;
+}
 /** A distance field in image pixels; Infinity where the bone cannot reach. */
 export interface DistanceFieldData { width: number; height: number; values: Float32Array }
 "#;
@@ -72,6 +81,7 @@ fn rig_error(e: &RigError) -> JsValue {
         RigError::Document(_) => "BAD_DOCUMENT",
         RigError::Render(crate::render::RenderError::Limit(_)) => "LIMIT",
         RigError::Render(_) => "BAD_ARGUMENT",
+        RigError::Ik(_) => "BAD_ARGUMENT",
         RigError::NotFound(_) => "NOT_FOUND",
     };
     js_error(code, &e.to_string())
@@ -155,6 +165,17 @@ impl JsMeshOptions {
         }
         o
     }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+struct JsIkRequest {
+    bones: Vec<String>,
+    target: [f32; 2],
+    mix: Option<f32>,
+    bend_clockwise: Option<bool>,
+    stretch: Option<bool>,
+    iterations: Option<u32>,
 }
 
 #[derive(Deserialize, Default)]
@@ -462,6 +483,44 @@ impl Rig {
             .flat_map(|[h, t]| [h.x, h.y, t.x, t.y])
             .collect();
         Ok(Float32Array::from(flat.as_slice()))
+    }
+
+    /// Inverse kinematics: starting from `pose`, turns the bones of `request.bones` so the
+    /// chain's end reaches toward `request.target`, and returns the new pose (pose JSON).
+    ///
+    /// Throws `BAD_POSE`, `NOT_FOUND` (unknown bone) or `BAD_ARGUMENT` (bad request).
+    #[wasm_bindgen(js_name = solveIk, unchecked_return_type = "PoseJson")]
+    pub fn solve_ik(
+        &self,
+        #[wasm_bindgen(unchecked_param_type = "PoseJson | string")] pose: &JsValue,
+        #[wasm_bindgen(unchecked_param_type = "IkRequest")] request: &JsValue,
+    ) -> Result<JsValue, JsValue> {
+        let text = json_text("pose", pose)?;
+        let pose = Pose::from_json(&text).map_err(|e| js_error("BAD_POSE", &e.to_string()))?;
+        let request_text = json_text("request", request)?;
+        let r: JsIkRequest = serde_json::from_str(&request_text)
+            .map_err(|e| js_error("BAD_ARGUMENT", &format!("bad IK request: {e}")))?;
+        let mut options = IkOptions::default();
+        if let Some(v) = r.mix {
+            options = options.with_mix(v);
+        }
+        if let Some(v) = r.bend_clockwise {
+            options = options.with_bend_clockwise(v);
+        }
+        if let Some(v) = r.stretch {
+            options = options.with_stretch(v);
+        }
+        if let Some(v) = r.iterations {
+            options = options.with_max_iterations(v);
+        }
+        let target = glam::Vec2::from(r.target);
+        let solved = self
+            .core
+            .solve_ik(&pose, &r.bones, target, &options)
+            .map_err(|e| rig_error(&e))?;
+        let out =
+            serde_json::to_string(&solved).map_err(|e| js_error("BAD_POSE", &e.to_string()))?;
+        js_sys::JSON::parse(&out)
     }
 
     /// Skins a layer at `time` seconds of clip `name` (looping), as `skin`.

@@ -54,6 +54,7 @@ describe("sprite-rig rig / info / pose", () => {
     assert.equal(info.code, 0, info.stderr);
     assert.match(info.stdout, /8 bones, 1 layers/);
     assert.match(info.stdout, /weights: up to 3 influences/);
+    assert.match(info.stdout, /mesh: min angle \d+\.\d°, .* 0 opaque px outside, .*loops 1\/1/);
     const json = JSON.parse(run(["info", out, "--json"]).stdout);
     assert.equal(json.layers[0].vertices, doc.layers[0].mesh.vertices.length / 2);
   });

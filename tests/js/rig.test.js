@@ -3,7 +3,7 @@
 import assert from "node:assert/strict";
 import { readFileSync } from "node:fs";
 import { describe, test } from "node:test";
-import { Rig } from "sprite-rig";
+import { Rig, __panicForTests, version } from "sprite-rig";
 import { decodeWithPngjs, fixturesDir, pngBytes } from "./helpers/fixtures.js";
 
 const skeleton = JSON.parse(readFileSync(new URL("../skeletons/t-rex.json", import.meta.url), "utf8"));
@@ -162,4 +162,33 @@ test("layers: split by island, add another PNG, allowed bones and draw order", (
   assertCode(() => rig.addLayerPng("cat", pngBytes("cat.png")), "NOT_FOUND", /already used/);
   assertCode(() => rig.setLayerDisplay(0, 1.5, true), "BAD_ARGUMENT");
   assert.equal(Rig.fromJSON(rig.save()).save(), rig.save());
+});
+
+test("IK: a two-bone leg and a longer chain reach their targets", () => {
+  const rig = Rig.fromRgba(new Uint8Array(200 * 200 * 4).fill(255), 200, 200);
+  rig.setSkeleton({ bones: [
+    { name: "upper", head: [20, 100], tail: [60, 100] },
+    { name: "fore", parent: "upper", head: [60, 100], tail: [90, 100] },
+    { name: "hand", parent: "fore", head: [90, 100], tail: [100, 100] },
+  ] });
+  const tipOf = (pose, i) => {
+    const b = rig.poseBones(pose);
+    return [b[4 * i + 2], b[4 * i + 3]];
+  };
+  const pose = rig.solveIk({}, { bones: ["upper", "fore"], target: [50, 140] });
+  const [x, y] = tipOf(pose, 1);
+  assert.ok(Math.hypot(x - 50, y - 140) < 0.01, `two-bone end at ${x}, ${y}`);
+  const chain = rig.solveIk({}, { bones: ["upper", "fore", "hand"], target: [40, 150], iterations: 200 });
+  const [cx, cy] = tipOf(chain, 2);
+  assert.ok(Math.hypot(cx - 40, cy - 150) < 0.01, `chain end at ${cx}, ${cy}`);
+  const half = rig.solveIk({}, { bones: ["upper", "fore"], target: [50, 140], mix: 0.5 });
+  assert.ok(Math.abs(half.bones.upper.rotate - pose.bones.upper.rotate / 2) < 1e-3);
+  assertCode(() => rig.solveIk({}, { bones: ["upper", "wing"], target: [0, 0] }), "NOT_FOUND", /wing/);
+  assertCode(() => rig.solveIk({}, { bones: ["upper"], target: [0, 0], mix: 3 }), "BAD_ARGUMENT", /mix/);
+  assertCode(() => rig.solveIk({}, { bones: ["upper"] }), "BAD_ARGUMENT", /missing field `target`/);
+});
+
+test("a Rust panic reaches JS as an Error with code INTERNAL and its message", () => {
+  assertCode(() => __panicForTests("deliberate"), "INTERNAL", /internal error \(please report\): panicked at .*deliberate/s);
+  assert.match(version(), /^\d/);
 });
