@@ -469,27 +469,30 @@ impl Rig {
         bone: &str,
         metric: Metric,
     ) -> Result<DistanceField, RigError> {
-        let l = self.doc.layers.get(layer).ok_or_else(|| {
-            RigError::NotFound(format!(
-                "no layer {layer} (the rig has {})",
-                self.doc.layers.len()
-            ))
-        })?;
         let b = self
             .doc
             .skeleton
             .index_of(bone)
             .and_then(|i| self.doc.skeleton.bone(i))
             .ok_or_else(|| RigError::NotFound(format!("no bone is named \"{bone}\"")))?;
+        let mask = self.mask_at(layer)?;
+        bone_distance_field(&mask, b, metric).map_err(|e| RigError::NotFound(e.to_string()))
+    }
+
+    /// The alpha threshold of the rig's meshing (and so of its masks).
+    fn threshold(&self) -> u8 {
+        self.mesh_options
+            .threshold
+            .unwrap_or(crate::DEFAULT_THRESHOLD)
+    }
+
+    /// The mask of layer `layer`: its image, restricted to its region and island.
+    fn mask_at(&self, layer: usize) -> Result<Mask, RigError> {
+        let l = self.layer_at(layer)?;
         let image = self
             .layer_image(l)
             .ok_or_else(|| RigError::NotFound(format!("layer {layer} has no pixels")))?;
-        let threshold = self
-            .mesh_options
-            .threshold
-            .unwrap_or(crate::DEFAULT_THRESHOLD);
-        let mask = layer_mask(image, Part::of(l), threshold)?;
-        bone_distance_field(&mask, b, metric).map_err(|e| RigError::NotFound(e.to_string()))
+        Ok(layer_mask(image, Part::of(l), self.threshold())?)
     }
 
     fn layer_at(&self, layer: usize) -> Result<&Layer, RigError> {
@@ -559,15 +562,11 @@ impl Rig {
     /// [`RigError::NotFound`] for a missing layer, one without pixels, or names already
     /// taken; [`RigError::Mesh`]; the rig is then unchanged.
     pub fn split_islands(&mut self, layer: usize) -> Result<usize, RigError> {
+        let (_, count) = island_labels(&self.mask_at(layer)?, self.threshold());
         let l = self.layer_at(layer)?;
         let image = self
             .layer_image(l)
             .ok_or_else(|| RigError::NotFound(format!("layer {layer} has no pixels")))?;
-        let threshold = self
-            .mesh_options
-            .threshold
-            .unwrap_or(crate::DEFAULT_THRESHOLD);
-        let (_, count) = island_labels(&layer_mask(image, Part::of(l), threshold)?, threshold);
         if count <= 1 || l.island.is_some() {
             return Ok(1);
         }

@@ -243,6 +243,13 @@ impl<'a> Influences<'a> {
         self.bones.len() / self.k
     }
 
+    /// Each vertex's `k` bone indices and weights, in vertex order.
+    fn rows(&self) -> impl Iterator<Item = (&'a [u16], &'a [f32])> {
+        self.bones
+            .chunks_exact(self.k)
+            .zip(self.values.chunks_exact(self.k))
+    }
+
     /// `(bone, weight)` pairs of a vertex (including zero-weight slots); empty past the end.
     pub fn of(&self, vertex: usize) -> impl Iterator<Item = (usize, f32)> + 'a {
         let start = vertex.saturating_mul(self.k);
@@ -435,12 +442,8 @@ fn linear_scalar(
     matrices: &SkinMatrices,
     out: &mut [f32],
 ) {
-    let k = influences.k;
     let vertices = rest.chunks_exact(2).zip(out.chunks_exact_mut(2));
-    let per_vertex = influences
-        .bones
-        .chunks_exact(k)
-        .zip(influences.values.chunks_exact(k));
+    let per_vertex = influences.rows();
     for ((p, o), (bones, values)) in vertices.zip(per_vertex) {
         let mut m = [0.0f32; 6];
         for (&bone, &w) in bones.iter().zip(values) {
@@ -462,12 +465,8 @@ fn dual_complex(
     matrices: &SkinMatrices,
     out: &mut [f32],
 ) {
-    let k = influences.k;
     let vertices = rest.chunks_exact(2).zip(out.chunks_exact_mut(2));
-    let per_vertex = influences
-        .bones
-        .chunks_exact(k)
-        .zip(influences.values.chunks_exact(k));
+    let per_vertex = influences.rows();
     for ((p, o), (bones, values)) in vertices.zip(per_vertex) {
         // The dominant bone sets the sign of every other rotation (q and -q are the same motion).
         let dominant = bones
