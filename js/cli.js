@@ -120,9 +120,16 @@ function wrap(file, fn) {
   }
 }
 
-function progress(io, quiet, text) {
+/** A progress bar on stderr, only when it is a terminal and not --quiet; `fraction` 0..1. */
+function progress(io, quiet, fraction, text) {
   if (quiet || !io.stderr.isTTY) return;
-  io.stderr.write(`\r\x1b[K${text}`);
+  if (fraction === null) {
+    io.stderr.write("\r\x1b[K");
+    return;
+  }
+  const width = 24;
+  const filled = Math.round(Math.min(1, Math.max(0, fraction)) * width);
+  io.stderr.write(`\r\x1b[K[${"#".repeat(filled)}${".".repeat(width - filled)}] ${Math.round(fraction * 100)}% ${text}`);
 }
 
 function outputPath(image, out, count) {
@@ -148,15 +155,19 @@ function rigCommand(positionals, values, io) {
   }
   const results = [];
   positionals.forEach((image, i) => {
-    progress(io, values.quiet, `rigging ${i + 1}/${positionals.length} ${basename(image)}`);
+    // Three stages per image: decode and mesh, weights, write.
+    const stage = (k, what) => progress(io, values.quiet, (i + k / 3) / positionals.length, `${i + 1}/${positionals.length} ${basename(image)}: ${what}`);
+    stage(0, "meshing");
     try {
       const png = readInput(image);
       const rig = wrap(image, () => core.Rig.fromPng(new Uint8Array(png.buffer, png.byteOffset, png.length), mesh));
       try {
         if (skeleton) {
+          stage(1, "weighting");
           wrap(image, () => rig.setSkeleton(skeleton));
           wrap(image, () => rig.computeWeights(weights));
         }
+        stage(2, "writing");
         const out = resolve(outputPath(image, values.out, positionals.length));
         const files = [[out, rig.save()]];
         if (values.preview) {
@@ -174,7 +185,7 @@ function rigCommand(positionals, values, io) {
       results.push({ image, ok: false, error: error.message });
     }
   });
-  progress(io, values.quiet, "");
+  progress(io, values.quiet, null, "");
   const failed = results.filter((r) => !r.ok);
   if (values.json) {
     io.stdout.write(`${JSON.stringify({ results }, null, 2)}\n`);

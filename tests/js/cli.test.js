@@ -175,3 +175,15 @@ describe("sprite-rig bad input: exit 1, one line, no partial output", () => {
     assert.equal(existsSync(join(dir, "o.json")), false);
   });
 });
+
+test("a progress bar goes to stderr only when it is a terminal, and never with --quiet", async () => {
+  const { main } = await import("../../js/cli.js");
+  const sink = (isTTY) => ({ isTTY, text: "", write(s) { this.text += s; } });
+  const dir = tmp();
+  for (const [isTTY, quiet, expectBar] of [[true, false, true], [false, false, false], [true, true, false]]) {
+    const io = { stdout: sink(false), stderr: sink(isTTY) };
+    const args = ["rig", fixturesDir + "cat.png", fixturesDir + "crab.png", "--out", `${dir}/`, ...(quiet ? ["--quiet"] : [])];
+    assert.equal(await main(args, io), 0);
+    assert.equal(/\[#+\.*\] \d+% 2\/2 crab\.png: writing/.test(io.stderr.text), expectBar, io.stderr.text);
+  }
+});
