@@ -200,6 +200,20 @@ describe("editor page in Chromium", () => {
     await page.check("input[name=mode][value=pose]");
   });
 
+  test("opening another sprite with the file picker meshes it, with no bones yet", async () => {
+    await page.setInputFiles("#file", `${root}tests/fixtures/crab.png`);
+    await page.waitForFunction(() => globalThis.editor.state.sprite?.name === "crab.png", null, { timeout: 30_000 });
+    const { bones, triangles, outside } = await page.evaluate(() => ({
+      bones: globalThis.editor.state.skeleton.bones.length,
+      triangles: globalThis.editor.state.mesh.indices.length / 3,
+      outside: document.getElementById("mesh-info").dataset.outside,
+    }));
+    assert.equal(bones, 0);
+    assert.ok(triangles > 100, `${triangles} triangles`);
+    assert.equal(outside, "0");
+    assert.equal(await page.$eval("#mask-info", (dl) => Number(dl.dataset.opaqueCount)), nativeMaskStats(128)["crab.png"].opaqueCount);
+  });
+
   test("no console errors, page errors or failed requests", () => {
     assert.deepEqual(consoleErrors, []);
   });
