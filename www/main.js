@@ -7,6 +7,7 @@ import { drawOverlay } from "./overlay.js";
 import { renderBonePanel, renderMaskPanel, renderMeshPanel, renderStatus } from "./panels.js";
 import { SpriteRenderer } from "./render.js";
 import { state, subscribe, update } from "./state.js";
+import { clipOf, deleteKeysAt, keyPose, renderKeys } from "./timeline.js";
 import { installTools } from "./tools.js";
 
 const { Rig, maskFromRgba } = spriteRig;
@@ -80,10 +81,12 @@ async function loadSprite(name, decoded, { sample = false } = {}) {
     for (const clip of await (await fetch(asset("t-rex.clips.json"))).json()) rig.setClip(clip);
   }
   reweight(rig);
-  state.rig?.free();
+  const previous = state.rig;
   renderer.setImage(sprite.bitmap);
-  update({ sprite, mask: maskFromRgba(sprite.rgba, sprite.width, sprite.height, state.meshOptions.threshold), pose: { bones: {} }, selected: null, time: 0, playing: sample });
+  update({ rig, sprite, mask: maskFromRgba(sprite.rgba, sprite.width, sprite.height, state.meshOptions.threshold), pose: { bones: {} }, selected: null, time: 0, playing: sample });
   refreshRig(rig);
+  // Freed only once nothing refers to it any more.
+  previous?.free();
 }
 
 function remesh(changes) {
@@ -115,7 +118,13 @@ function frame(now) {
   const dt = frame.last === undefined ? 0 : (now - frame.last) / 1000;
   frame.last = now;
   if (state.rig && state.mesh) {
-    if (state.playing && state.clip) state.time += dt;
+    if (state.playing && state.clip) {
+      state.time += dt;
+      const d = duration();
+      const t = ((state.time % d) + d) % d;
+      $("scrub").value = String(t / d);
+      $("time").value = `${t.toFixed(2)} s`;
+    }
     const pose = currentPose();
     try {
       state.rig.skin(pose, 0, positions);
@@ -140,7 +149,40 @@ function frame(now) {
   requestAnimationFrame(frame);
 }
 
+/** Duration of the current clip in seconds (1 when there is none). */
+const duration = () => (state.clip && clipOf(state.rig, state.clip)?.duration) || 1;
+
+/** Pauses at `time` with the clip's pose there, ready to edit and key. */
+function scrub(time) {
+  const pose = state.clip ? state.rig.sampleClip(state.clip, time) : state.pose;
+  update({ time, pose, playing: false });
+}
+
+function replaceClip(clip) {
+  attempt(() => {
+    state.rig.setClip(clip);
+    update({ clipVersion: (state.clipVersion ?? 0) + 1 });
+  });
+}
+
+function renderTimeline(s) {
+  const select = $("clip");
+  const names = s.rig?.clipNames ?? [];
+  const wanted = [...names, "+ new clip"];
+  if (select.options.length !== wanted.length || [...select.options].some((o, i) => o.value !== wanted[i])) {
+    select.replaceChildren(...wanted.map((n) => Object.assign(document.createElement("option"), { value: n, textContent: n })));
+  }
+  select.value = s.clip ?? "+ new clip";
+  const d = duration();
+  const t = ((s.time % d) + d) % d;
+  if (document.activeElement !== $("scrub")) $("scrub").value = String(t / d);
+  $("time").value = `${t.toFixed(2)} s`;
+  if (s.rig && s.clip) renderKeys($("keys"), clipOf(s.rig, s.clip), { onScrub: scrub, onDelete: (time) => replaceClip(deleteKeysAt(clipOf(state.rig, state.clip), time)) });
+  else $("keys").replaceChildren();
+}
+
 subscribe((s) => {
+  renderTimeline(s);
   renderMaskPanel($("mask-info"), s);
   renderMeshPanel($("mesh-info"), $("warnings"), s);
   renderBonePanel($("bones"), s, (name) => select(name));
@@ -208,6 +250,23 @@ for (const radio of document.querySelectorAll("input[name=mode]")) {
     refreshHeat();
   });
 }
+$("clip").addEventListener("change", (e) => {
+  if (e.target.value !== "+ new clip") {
+    update({ clip: e.target.value, time: 0 });
+    return;
+  }
+  let n = 1;
+  while (state.rig.clipNames.includes(`clip${n}`)) n++;
+  replaceClip({ name: `clip${n}`, duration: 2, bones: {} });
+  update({ clip: `clip${n}`, time: 0, playing: false });
+});
+$("scrub").addEventListener("input", (e) => scrub(Number(e.target.value) * duration()));
+$("key").addEventListener("click", () => {
+  if (!state.clip) return;
+  const d = duration();
+  const time = Math.min(d, ((state.time % d) + d) % d);
+  replaceClip(keyPose(clipOf(state.rig, state.clip), state.pose, Number(time.toFixed(3)), $("interpolation").value));
+});
 $("play").addEventListener("click", () => update({ playing: !state.playing && Boolean(state.clip) }));
 $("reset-pose").addEventListener("click", () => update({ pose: { bones: {} }, playing: false }));
 $("skinning").addEventListener("change", (e) => attempt(() => {

@@ -200,6 +200,42 @@ describe("editor page in Chromium", () => {
     await page.check("input[name=mode][value=pose]");
   });
 
+  test("the timeline keys the edited pose at the playhead and deletes keys", async () => {
+    await page.click("#reset-pose");
+    await page.selectOption("#clip", "idle");
+    // Scrub to the middle of the 2 s clip (pauses there with the clip's pose).
+    await page.$eval("#scrub", (input) => {
+      input.value = "0.25";
+      input.dispatchEvent(new Event("input"));
+    });
+    const scrubbed = await page.evaluate(() => ({ time: globalThis.editor.state.time, playing: globalThis.editor.state.playing }));
+    assert.ok(Math.abs(scrubbed.time - 0.5) < 1e-6 && !scrubbed.playing, JSON.stringify(scrubbed));
+    // Edit the pose at the playhead: the leg this time.
+    await page.evaluate(() => {
+      const { state } = globalThis.editor;
+      state.pose = { bones: { ...state.pose.bones, leg_l: { rotate: 25 } } };
+    });
+    await page.selectOption("#interpolation", "ease");
+    await page.click("#key");
+    const key = await page.evaluate(() => {
+      const clip = globalThis.editor.state.rig.toJSON().clips.find((c) => c.name === "idle");
+      return clip.bones.leg_l?.rotate?.find((k) => Math.abs(k.time - 0.5) < 1e-3);
+    });
+    assert.ok(key && Math.abs(key.value - 25) < 1e-4, JSON.stringify(key));
+    assert.deepEqual(key.interpolation, { bezier: [0.42, 0, 0.58, 1] });
+    // Sampling the clip there now gives the keyed pose.
+    const sampled = await page.evaluate(() => globalThis.editor.state.rig.sampleClip("idle", 0.5).bones.leg_l.rotate);
+    assert.ok(Math.abs(sampled - 25) < 1e-3, `sampled ${sampled}`);
+    // Delete the keys at 0.5 s with the key list's × button.
+    await page.click("#keys li:has(button[data-time='0.5']) button:last-child");
+    const left = await page.evaluate(() => {
+      const clip = globalThis.editor.state.rig.toJSON().clips.find((c) => c.name === "idle");
+      return (clip.bones.leg_l?.rotate ?? []).length;
+    });
+    assert.equal(left, 0);
+    await page.click("#play");
+  });
+
   test("opening another sprite with the file picker meshes it, with no bones yet", async () => {
     await page.setInputFiles("#file", `${root}tests/fixtures/crab.png`);
     await page.waitForFunction(() => globalThis.editor.state.sprite?.name === "crab.png", null, { timeout: 30_000 });
