@@ -253,4 +253,21 @@ both_targets! {
         assert!(matches!(err, DocumentError::Limit(_)));
         assert_eq!(err.to_string(), "rig document too large: document bytes limit exceeded: 268435457 is over the maximum of 268435456");
     }
+
+    fn f64_report_numbers_round_trip_exactly() {
+        // "0.9190485415447049" read back as ...048 before serde_json's exact float parsing
+        // (17 significant digits take its approximate slow path).
+        let mut doc = sample();
+        let rig = sprite_rig::rig::Rig::from_png(T_REX, &sprite_rig::mesh::MeshOptions::default()).unwrap();
+        let mut quality = rig.quality(0).unwrap().clone();
+        for (i, x) in [0.9190485415447049, 0.1 + 0.2, 1.0 / 3.0, 2.0f64.sqrt()].into_iter().enumerate() {
+            quality.outline_max_distance = x;
+            quality.iou = x / (i as f64 + 2.0);
+            doc.layers[0].quality = Some(quality.clone());
+            let saved = doc.to_json().unwrap();
+            let loaded = RigDocument::from_json(&saved).unwrap();
+            assert_eq!(loaded.layers[0].quality.as_ref().unwrap().outline_max_distance, x);
+            assert_eq!(loaded.to_json().unwrap(), saved);
+        }
+    }
 }

@@ -250,6 +250,44 @@ for (const radio of document.querySelectorAll("input[name=mode]")) {
     refreshHeat();
   });
 }
+$("save-rig").addEventListener("click", () => {
+  if (!state.rig) return;
+  const blob = new Blob([state.rig.save()], { type: "application/json" });
+  const link = Object.assign(document.createElement("a"), { href: URL.createObjectURL(blob), download: `${(state.sprite?.name ?? "sprite").replace(/\.[^.]*$/, "")}.rig.json` });
+  link.click();
+  URL.revokeObjectURL(link.href);
+});
+
+/** Opens a rig document: validated by the core first; on any error nothing changes. */
+async function openRig(file) {
+  let rig;
+  try {
+    rig = Rig.fromJSON(await file.text());
+  } catch (error) {
+    update({ error });
+    return;
+  }
+  const doc = rig.toJSON();
+  const image = doc.images?.find((i) => i.name === doc.layers[0]?.image);
+  if (!image?.png) {
+    rig.free();
+    update({ error: Object.assign(new Error(`${file.name}: the rig has no embedded image to show`), { code: "BAD_DOCUMENT" }) });
+    return;
+  }
+  const bytes = Uint8Array.from(atob(image.png), (c) => c.charCodeAt(0));
+  const decoded = await decodeBlob(new Blob([bytes], { type: "image/png" }));
+  const previous = state.rig;
+  renderer.setImage(decoded.bitmap);
+  update({ rig, sprite: { name: file.name, ...decoded }, mask: maskFromRgba(decoded.rgba, decoded.width, decoded.height, state.meshOptions.threshold), pose: { bones: {} }, selected: null, time: 0, playing: rig.clipNames.length > 0 });
+  refreshRig(rig);
+  previous?.free();
+}
+$("open-rig").addEventListener("change", async (e) => {
+  const file = e.target.files?.[0];
+  e.target.value = "";
+  if (file) await openRig(file);
+});
+
 $("clip").addEventListener("change", (e) => {
   if (e.target.value !== "+ new clip") {
     update({ clip: e.target.value, time: 0 });

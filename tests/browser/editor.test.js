@@ -250,6 +250,26 @@ describe("editor page in Chromium", () => {
     assert.equal(await page.$eval("#mask-info", (dl) => Number(dl.dataset.opaqueCount)), nativeMaskStats(128)["crab.png"].opaqueCount);
   });
 
+  test("a rig document with a bad index shows an error and changes nothing; a good one opens", async () => {
+    const saved = await page.evaluate(() => globalThis.editor.state.rig.save());
+    const before = await page.evaluate(() => ({ name: globalThis.editor.state.sprite.name, triangles: globalThis.editor.state.mesh.indices.length }));
+    const bad = JSON.parse(saved);
+    bad.layers[0].mesh.triangles[0] = 123456;
+    await page.setInputFiles("#open-rig", { name: "bad.rig.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(bad)) });
+    await page.waitForFunction(() => globalThis.editor.state.error !== null);
+    const status = await page.$eval("#status", (p) => p.textContent);
+    assert.match(status, /^BAD_DOCUMENT: invalid rig document at layers\[0\]\.mesh\.triangles\[0\]: index 123456 is out of range/);
+    const after = await page.evaluate(() => ({ name: globalThis.editor.state.sprite.name, triangles: globalThis.editor.state.mesh.indices.length }));
+    assert.deepEqual(after, before);
+    // A good document (the saved one) opens, with its skeleton.
+    await page.setInputFiles("#open-rig", { name: "good.rig.json", mimeType: "application/json", buffer: Buffer.from(saved) });
+    await page.waitForFunction(() => globalThis.editor.state.sprite.name === "good.rig.json");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.error), null);
+    const reopened = await page.evaluate(() => globalThis.editor.state.rig.save());
+    const at = [...reopened].findIndex((c, i) => c !== saved[i]);
+    assert.ok(reopened === saved, `reopened document differs at ${at}: ${reopened.slice(Math.max(0, at - 60), at + 60)} vs ${saved.slice(Math.max(0, at - 60), at + 60)}`);
+  });
+
   test("no console errors, page errors or failed requests", () => {
     assert.deepEqual(consoleErrors, []);
   });
