@@ -4,6 +4,7 @@
 import * as spriteRig from "../js/browser.js";
 import { decodeBlob, decodeUrl, watchImageSources } from "./loader.js";
 import { drawOverlay } from "./overlay.js";
+import { createHistory } from "./history.js";
 import { renderBonePanel, renderMaskPanel, renderMeshPanel, renderStatus } from "./panels.js";
 import { SpriteRenderer } from "./render.js";
 import { state, subscribe, update } from "./state.js";
@@ -31,16 +32,37 @@ function view() {
   return { scale, offsetX: (glCanvas.width - s.width * scale) / 2, offsetY: (glCanvas.height - s.height * scale) / 2 };
 }
 
-/** Runs `fn` and shows its error without losing the current state. */
+const history = createHistory();
+
+/** Runs the rig edit `fn` as one undoable step; on error shows it and keeps the state. */
 function attempt(fn) {
+  const before = state.rig?.save();
   try {
-    fn();
+    if (before === undefined) fn();
+    else history.record(before, fn);
     return true;
   } catch (error) {
     console.warn(error);
+    // A failed edit may have half-run in JS; put the document back exactly.
+    if (before !== undefined && state.rig.save() !== before) restore(before);
     update({ error });
     return false;
   }
+}
+
+/** Replaces the rig by the document `json` (an undo or redo snapshot). */
+function restore(json) {
+  const rig = Rig.fromJSON(json);
+  const previous = state.rig;
+  update({ rig, playing: false });
+  refreshRig(rig);
+  previous?.free();
+}
+
+function undoRedo(direction) {
+  if (!state.rig) return;
+  const json = direction === "undo" ? history.undo(state.rig.save()) : history.redo(state.rig.save());
+  if (json) restore(json);
 }
 
 /** Reads mesh, weights and quality back from the rig after it changed. */
@@ -81,6 +103,7 @@ async function loadSprite(name, decoded, { sample = false } = {}) {
     for (const clip of await (await fetch(asset("t-rex.clips.json"))).json()) rig.setClip(clip);
   }
   reweight(rig);
+  history.clear();
   const previous = state.rig;
   renderer.setImage(sprite.bitmap);
   update({ rig, sprite, mask: maskFromRgba(sprite.rgba, sprite.width, sprite.height, state.meshOptions.threshold), pose: { bones: {} }, selected: null, time: 0, playing: sample });
@@ -250,6 +273,14 @@ for (const radio of document.querySelectorAll("input[name=mode]")) {
     refreshHeat();
   });
 }
+$("undo").addEventListener("click", () => undoRedo("undo"));
+$("redo").addEventListener("click", () => undoRedo("redo"));
+window.addEventListener("keydown", (event) => {
+  if (!(event.ctrlKey || event.metaKey) || event.key.toLowerCase() !== "z") return;
+  event.preventDefault();
+  undoRedo(event.shiftKey ? "redo" : "undo");
+});
+
 $("save-rig").addEventListener("click", () => {
   if (!state.rig) return;
   const blob = new Blob([state.rig.save()], { type: "application/json" });
@@ -274,6 +305,7 @@ async function openRig(file) {
     update({ error: Object.assign(new Error(`${file.name}: the rig has no embedded image to show`), { code: "BAD_DOCUMENT" }) });
     return;
   }
+  history.clear();
   const bytes = Uint8Array.from(atob(image.png), (c) => c.charCodeAt(0));
   const decoded = await decodeBlob(new Blob([bytes], { type: "image/png" }));
   const previous = state.rig;
@@ -326,7 +358,18 @@ $("delete-bone").addEventListener("click", () => {
     .filter((b) => b.name !== name)
     .map((b) => (b.parent === name ? { ...b, parent: doomed.parent } : b))
     .map((b) => (b.parent === undefined ? (({ parent, ...rest }) => rest)(b) : b));
-  setSkeleton({ bones: remaining });
+  // One undoable edit: drop the bone's keys from every clip, then the bone itself.
+  attempt(() => {
+    for (const clip of state.rig.toJSON().clips ?? []) {
+      if (clip.bones?.[name]) {
+        delete clip.bones[name];
+        state.rig.setClip(clip);
+      }
+    }
+    state.rig.setSkeleton({ bones: remaining });
+    reweight(state.rig);
+    refreshRig(state.rig);
+  });
   select(null);
 });
 

@@ -236,6 +236,21 @@ describe("editor page in Chromium", () => {
     await page.click("#play");
   });
 
+  test("undo and redo (Ctrl+Z, Ctrl+Shift+Z) restore the rig exactly", async () => {
+    const before = await page.evaluate(() => globalThis.editor.state.rig.save());
+    const count = await page.evaluate(() => globalThis.editor.state.skeleton.bones.length);
+    await page.click("button[data-bone=arm]");
+    await page.click("#delete-bone");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.skeleton.bones.length), count - 1);
+    const edited = await page.evaluate(() => globalThis.editor.state.rig.save());
+    await page.keyboard.press("Control+z");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.rig.save()), before, "undo gives back the exact document");
+    await page.keyboard.press("Control+Shift+z");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.rig.save()), edited, "redo repeats the edit");
+    await page.click("#undo");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.skeleton.bones.length), count);
+  });
+
   test("opening another sprite with the file picker meshes it, with no bones yet", async () => {
     await page.setInputFiles("#file", `${root}tests/fixtures/crab.png`);
     await page.waitForFunction(() => globalThis.editor.state.sprite?.name === "crab.png", null, { timeout: 30_000 });

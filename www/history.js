@@ -1,0 +1,40 @@
+// Undo and redo for every edit of the rig: a snapshot of the rig document (its exact JSON)
+// is taken before each edit; undo and redo swap snapshots. Snapshots are whole documents,
+// so restoring one goes through the core's validation like any opened file.
+
+const LIMIT = 50;
+
+export function createHistory() {
+  const undo = [];
+  const redo = [];
+  return {
+    /** Runs `edit()`; if it succeeds, `before` (the document before it) becomes undoable. */
+    record(before, edit) {
+      edit();
+      undo.push(before);
+      if (undo.length > LIMIT) undo.shift();
+      redo.length = 0;
+    },
+    /** The document to restore for undo, given the current one; null when nothing to undo. */
+    undo(current) {
+      if (!undo.length) return null;
+      redo.push(current);
+      return undo.pop();
+    },
+    redo(current) {
+      if (!redo.length) return null;
+      undo.push(current);
+      return redo.pop();
+    },
+    clear() {
+      undo.length = 0;
+      redo.length = 0;
+    },
+    get canUndo() {
+      return undo.length > 0;
+    },
+    get canRedo() {
+      return redo.length > 0;
+    },
+  };
+}
