@@ -4,6 +4,7 @@
 import * as spriteRig from "../js/browser.js";
 import { decodeBlob, decodeUrl, watchImageSources } from "./loader.js";
 import { drawOverlay } from "./overlay.js";
+import { loadWork, scheduleSave } from "./autosave.js";
 import { createHistory } from "./history.js";
 import { renderBonePanel, renderMaskPanel, renderMeshPanel, renderStatus } from "./panels.js";
 import { SpriteRenderer } from "./render.js";
@@ -40,6 +41,7 @@ function attempt(fn) {
   try {
     if (before === undefined) fn();
     else history.record(before, fn);
+    autosave();
     return true;
   } catch (error) {
     console.warn(error);
@@ -48,6 +50,10 @@ function attempt(fn) {
     update({ error });
     return false;
   }
+}
+
+function autosave() {
+  scheduleSave(() => (state.rig ? { name: state.sprite?.name ?? "sprite", json: state.rig.save() } : null));
 }
 
 /** Replaces the rig by the document `json` (an undo or redo snapshot). */
@@ -62,7 +68,10 @@ function restore(json) {
 function undoRedo(direction) {
   if (!state.rig) return;
   const json = direction === "undo" ? history.undo(state.rig.save()) : history.redo(state.rig.save());
-  if (json) restore(json);
+  if (json) {
+    restore(json);
+    autosave();
+  }
 }
 
 /** Reads mesh, weights and quality back from the rig after it changed. */
@@ -110,6 +119,7 @@ async function loadSprite(name, decoded, { sample = false } = {}) {
   refreshRig(rig);
   // Freed only once nothing refers to it any more.
   previous?.free();
+  autosave();
 }
 
 function remesh(changes) {
@@ -291,19 +301,24 @@ $("save-rig").addEventListener("click", () => {
 
 /** Opens a rig document: validated by the core first; on any error nothing changes. */
 async function openRig(file) {
+  return openRigText(file.name, await file.text());
+}
+
+async function openRigText(name, text) {
+  const file = { name };
   let rig;
   try {
-    rig = Rig.fromJSON(await file.text());
+    rig = Rig.fromJSON(text);
   } catch (error) {
     update({ error });
-    return;
+    return false;
   }
   const doc = rig.toJSON();
   const image = doc.images?.find((i) => i.name === doc.layers[0]?.image);
   if (!image?.png) {
     rig.free();
     update({ error: Object.assign(new Error(`${file.name}: the rig has no embedded image to show`), { code: "BAD_DOCUMENT" }) });
-    return;
+    return false;
   }
   history.clear();
   const bytes = Uint8Array.from(atob(image.png), (c) => c.charCodeAt(0));
@@ -313,6 +328,8 @@ async function openRig(file) {
   update({ rig, sprite: { name: file.name, ...decoded }, mask: maskFromRgba(decoded.rgba, decoded.width, decoded.height, state.meshOptions.threshold), pose: { bones: {} }, selected: null, time: 0, playing: rig.clipNames.length > 0 });
   refreshRig(rig);
   previous?.free();
+  autosave();
+  return true;
 }
 $("open-rig").addEventListener("change", async (e) => {
   const file = e.target.files?.[0];
@@ -373,7 +390,12 @@ $("delete-bone").addEventListener("click", () => {
   select(null);
 });
 
-await loadSprite("t-rex.png", await decodeUrl(asset("t-rex.png")), { sample: true });
+// A reload restores the autosaved work; the first visit opens the sample rig.
+const saved = await loadWork().catch(() => undefined);
+if (!saved || !(await openRigText(saved.name, saved.json))) {
+  await loadSprite("t-rex.png", await decodeUrl(asset("t-rex.png")), { sample: true });
+  update({ error: null });
+}
 requestAnimationFrame(frame);
 // For tests and the console: the loaded core and the editor state.
 globalThis.spriteRig = spriteRig;

@@ -285,6 +285,29 @@ describe("editor page in Chromium", () => {
     assert.ok(reopened === saved, `reopened document differs at ${at}: ${reopened.slice(Math.max(0, at - 60), at + 60)} vs ${saved.slice(Math.max(0, at - 60), at + 60)}`);
   });
 
+  test("a reload restores the autosaved work exactly", async () => {
+    // An edit: the crab gets a bone (drawn in bones mode).
+    await page.check("input[name=mode][value=bones]");
+    const [from, to] = await page.evaluate(() => {
+      const v = globalThis.editor.view();
+      const rect = document.getElementById("overlay").getBoundingClientRect();
+      const css = (x, y) => [rect.left + (x * v.scale + v.offsetX) * (rect.width / 640), rect.top + (y * v.scale + v.offsetY) * (rect.height / 640)];
+      return [css(100, 128), css(156, 128)];
+    });
+    await page.mouse.move(from[0], from[1]);
+    await page.mouse.down();
+    await page.mouse.move(to[0], to[1]);
+    await page.mouse.up();
+    const before = await page.evaluate(() => globalThis.editor.state.rig.save());
+    await page.waitForTimeout(600);
+    await page.reload();
+    await page.waitForSelector("body[data-ready=true]", { timeout: 60_000 });
+    const after = await page.evaluate(() => globalThis.editor.state.rig.save());
+    assert.equal(after.length, before.length);
+    assert.ok(after === before, "the restored document is byte-identical");
+    assert.equal(JSON.parse(after).skeleton.bones.length, 1);
+  });
+
   test("no console errors, page errors or failed requests", () => {
     assert.deepEqual(consoleErrors, []);
   });

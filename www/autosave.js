@@ -1,0 +1,42 @@
+// Autosave: the rig document is kept in IndexedDB after every edit, and a reload restores
+// it exactly (it goes through the core's validation like an opened file).
+
+const DB = "sprite-rig";
+const STORE = "autosave";
+
+function openDb() {
+  return new Promise((resolve, reject) => {
+    const request = indexedDB.open(DB, 1);
+    request.onupgradeneeded = () => request.result.createObjectStore(STORE);
+    request.onsuccess = () => resolve(request.result);
+    request.onerror = () => reject(request.error);
+  });
+}
+
+function run(mode, fn) {
+  return openDb().then(
+    (db) =>
+      new Promise((resolve, reject) => {
+        const tx = db.transaction(STORE, mode);
+        const request = fn(tx.objectStore(STORE));
+        tx.oncomplete = () => resolve(request.result);
+        tx.onerror = () => reject(tx.error);
+      }),
+  );
+}
+
+/** Stores `{ name, json }` as the current work. */
+export const saveWork = (name, json) => run("readwrite", (store) => store.put({ name, json, savedAt: Date.now() }, "current"));
+
+/** The stored work `{ name, json }`, or undefined. */
+export const loadWork = () => run("readonly", (store) => store.get("current"));
+
+let timer = null;
+/** Saves `get()` (which returns `{ name, json }`) once edits pause for `delay` ms. */
+export function scheduleSave(get, delay = 250) {
+  clearTimeout(timer);
+  timer = setTimeout(() => {
+    const work = get();
+    if (work) saveWork(work.name, work.json).catch((error) => console.warn("autosave failed", error));
+  }, delay);
+}
