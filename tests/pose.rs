@@ -51,7 +51,13 @@ both_targets! {
         assert!(err.to_string().starts_with("malformed pose JSON: invalid type: string \"x\", expected f32 at line 1"), "{err}");
         let err = Pose::from_json(r#"{"bones": {"a": {"spin": 3}}}"#).unwrap_err();
         assert!(err.to_string().contains("unknown field `spin`"), "{err}");
+        // A number too large for f32 is refused while parsing ...
         let err = Pose::from_json(r#"{"bones": {"a": {"rotate": 1e39}}}"#).unwrap_err();
+        assert_eq!(err.to_string(), "malformed pose JSON: number out of range at line 1 column 31");
+        // ... and a non-finite number built in code by validation.
+        let mut pose = Pose::default();
+        pose.bones.insert("a".into(), BoneTransform::rotation(f32::NAN));
+        let err = pose.validate().unwrap_err();
         assert_eq!(err.to_string(), "pose of bone \"a\" has a number that is not finite");
     }
 

@@ -126,9 +126,9 @@ both_targets! {
         assert_eq!(e.to_string(), "bone \"a\" has a non-finite tail");
         let e = Skeleton::new(vec![Bone::new("a", Vec2::ZERO, Vec2::ZERO).with_smoothness(f32::NAN)]).unwrap_err();
         assert_eq!(e.to_string(), "bone \"a\" has a non-finite smoothness");
-        // A JSON number too large for f32 becomes infinite and is refused.
+        // A JSON number too large for f32 is refused while parsing, with its position.
         let e = err(r#"{"bones": [{"name": "big", "head": [1e39, 0], "tail": [0, 0]}]}"#);
-        assert_eq!(e.to_string(), "bone \"big\" has a non-finite head");
+        assert_eq!(e.to_string(), "invalid skeleton JSON: number out of range at line 1 column 40");
     }
 
     fn smoothness_must_be_above_zero() {
