@@ -1,0 +1,56 @@
+// `npm run bench`: runs the wasm-in-node benchmarks and writes bench/results.json and
+// bench/RESULTS.md (with the machine they ran on). Every figure with a baseline is a ratio
+// to that baseline timed in the same process: the machines are shared and noisy.
+import { execFileSync } from "node:child_process";
+import { mkdtempSync, readFileSync, statSync, writeFileSync } from "node:fs";
+import { cpus, tmpdir, totalmem } from "node:os";
+import { join } from "node:path";
+import { gzipSync } from "node:zlib";
+
+const here = new URL(".", import.meta.url);
+const dir = mkdtempSync(join(tmpdir(), "sprite-rig-bench-"));
+const run = (script) => {
+  const out = join(dir, `${script}.json`);
+  execFileSync(process.execPath, [new URL(script, here).pathname, "--json", out], { stdio: ["ignore", "inherit", "inherit"] });
+  return JSON.parse(readFileSync(out, "utf8"));
+};
+
+const skin = run("skin.js");
+const weights = run("weights.js");
+const wasmPath = new URL("../pkg/sprite_rig_bg.wasm", here);
+const wasm = { rawBytes: statSync(wasmPath).size, gzipBytes: gzipSync(readFileSync(wasmPath), { level: 9 }).length };
+const machine = { cpu: cpus()[0]?.model ?? "unknown", cores: cpus().length, memoryGiB: Math.round(totalmem() / 2 ** 30), node: process.version, date: new Date().toISOString() };
+const results = { machine, wasm, ...skin, ...weights };
+writeFileSync(new URL("results.json", here), `${JSON.stringify(results, null, 2)}\n`);
+
+const f = (x, d = 2) => x.toFixed(d);
+const md = [
+  "# Benchmark results",
+  "",
+  `Written by \`npm run bench\` on ${machine.cpu} (${machine.cores} cores, ${machine.memoryGiB} GiB), node ${machine.node}, ${machine.date.slice(0, 10)}.`,
+  "Times are medians; ratios are against baselines timed in the same process.",
+  "",
+  `wasm: ${wasm.rawBytes} bytes, ${wasm.gzipBytes} gzipped.`,
+  "",
+  "## Skinning (wasm in node, 4 influences, 32 bones)",
+  "",
+  "| vertices | memcpy floor ns/v | plain JS ns/v | wasm scalar ns/v | wasm SIMD ns/v | dual-complex ns/v | SIMD / floor | plain JS / SIMD |",
+  "| --- | --- | --- | --- | --- | --- | --- | --- |",
+  ...skin.skinning.map((r) => {
+    const n = r.nsPerVertex;
+    return `| ${r.vertices} | ${f(n.memcpyFloor)} | ${f(n.plainJs)} | ${f(n.wasmScalar)} | ${f(n.wasmSimd)} | ${f(n.wasmDualComplex)} | ${f(r.simdVsFloor)} | ${f(r.plainJsVsSimd)} |`;
+  }),
+  "",
+  `Elbow area kept (90-degree bend): linear blend ${f(skin.elbowAreaKept.linear, 3)}, dual-complex ${f(skin.elbowAreaKept.dualComplex, 3)}.`,
+  "",
+  "## Weights (wasm in node, t-rex upscaled)",
+  "",
+  "| image | bones | vertices | one distance pass ms | one-bone weights ms | all bones ms | / one pass | / one-bone weights |",
+  "| --- | --- | --- | --- | --- | --- | --- | --- |",
+  ...weights.weights.map((r) => `| ${r.size}² | ${r.bones} | ${r.vertices} | ${f(r.onePassMs, 1)} | ${f(r.oneBoneWeightsMs, 1)} | ${f(r.allBonesMs, 1)} | ${f(r.ratioToPass, 1)}x | ${f(r.ratioToOneBone, 1)}x |`),
+  "",
+  "Native criterion benches (`cargo bench --bench mesh`, `cargo bench --bench weights`) print their own figures; meshing is summarised in `bench/MESH.md`.",
+  "",
+];
+writeFileSync(new URL("RESULTS.md", here), md.join("\n"));
+console.log("wrote bench/results.json and bench/RESULTS.md");
