@@ -67,6 +67,9 @@ pub enum RigError {
     Ik(IkError),
     /// A layer index, clip name or similar does not exist.
     NotFound(String),
+    /// The request conflicts with the rig: a name already used, or a skeleton that drops
+    /// a bone a clip or layer still needs.
+    Invalid(String),
 }
 
 impl fmt::Display for RigError {
@@ -81,7 +84,7 @@ impl fmt::Display for RigError {
             RigError::Document(e) => write!(f, "{e}"),
             RigError::Render(e) => write!(f, "{e}"),
             RigError::Ik(e) => write!(f, "{e}"),
-            RigError::NotFound(what) => write!(f, "{what}"),
+            RigError::NotFound(what) | RigError::Invalid(what) => write!(f, "{what}"),
         }
     }
 }
@@ -375,11 +378,11 @@ impl Rig {
     /// clip or a layer's allowed bones name a bone the new skeleton lacks.
     ///
     /// # Errors
-    /// [`RigError::NotFound`] naming the clip or layer; the rig is then unchanged.
+    /// [`RigError::Invalid`] naming the clip or layer; the rig is then unchanged.
     pub fn set_skeleton(&mut self, skeleton: Skeleton) -> Result<(), RigError> {
         for clip in &self.doc.clips {
             if let Some(bone) = clip.bones.keys().find(|b| skeleton.index_of(b).is_none()) {
-                return Err(RigError::NotFound(format!(
+                return Err(RigError::Invalid(format!(
                     "clip \"{}\" animates bone \"{bone}\", which the new skeleton does not have",
                     clip.name
                 )));
@@ -392,7 +395,7 @@ impl Rig {
                 .flatten()
                 .find(|b| skeleton.index_of(b).is_none())
             {
-                return Err(RigError::NotFound(format!(
+                return Err(RigError::Invalid(format!(
                     "layer \"{}\" allows bone \"{bone}\", which the new skeleton does not have",
                     layer.name
                 )));
@@ -508,14 +511,14 @@ impl Rig {
     /// mesh options. The PNG is embedded under the layer's name.
     ///
     /// # Errors
-    /// [`RigError::NotFound`] when the name is empty or taken by a layer or image,
+    /// [`RigError::Invalid`] when the name is empty or taken by a layer or image,
     /// [`RigError::Image`] or [`RigError::Mesh`]; the rig is then unchanged.
     pub fn add_layer_png(&mut self, name: &str, png: &[u8]) -> Result<usize, RigError> {
         if name.is_empty()
             || self.doc.layers.iter().any(|l| l.name == name)
             || self.doc.images.iter().any(|i| i.name == name)
         {
-            return Err(RigError::NotFound(format!(
+            return Err(RigError::Invalid(format!(
                 "layer name \"{name}\" is empty or already used"
             )));
         }
@@ -559,8 +562,8 @@ impl Rig {
     /// the layer has one island, and then nothing changes).
     ///
     /// # Errors
-    /// [`RigError::NotFound`] for a missing layer, one without pixels, or names already
-    /// taken; [`RigError::Mesh`]; the rig is then unchanged.
+    /// [`RigError::NotFound`] for a missing layer or one without pixels,
+    /// [`RigError::Invalid`] for names already taken; [`RigError::Mesh`]; the rig is then unchanged.
     pub fn split_islands(&mut self, layer: usize) -> Result<usize, RigError> {
         let (_, count) = island_labels(&self.mask_at(layer)?, self.threshold());
         let l = self.layer_at(layer)?;
@@ -574,7 +577,7 @@ impl Rig {
         for k in 0..count {
             let name = format!("{}.{}", l.name, k + 1);
             if self.doc.layers.iter().any(|o| o.name == name) {
-                return Err(RigError::NotFound(format!(
+                return Err(RigError::Invalid(format!(
                     "layer name \"{name}\" is already used"
                 )));
             }
@@ -746,9 +749,11 @@ impl Rig {
 
     fn canvas(&self, scale: f32) -> Result<Canvas, RigError> {
         if !(scale.is_finite() && scale > 0.0) {
-            return Err(RigError::NotFound(format!(
-                "render scale must be a positive number, got {scale}"
-            )));
+            return Err(RigError::Render(RenderError::BadParameter {
+                what: "render scale",
+                value: scale,
+                expected: "a finite number above 0",
+            }));
         }
         let size = |v: u32| (v as f32 * scale).round().max(1.0) as u32;
         Ok(Canvas::new(size(self.doc.width), size(self.doc.height))?)

@@ -142,7 +142,7 @@ both_targets! {
         let mut rig = Rig::from_png(T_REX, &MeshOptions::default()).unwrap();
         let cat = include_bytes!("fixtures/cat.png");
         assert_eq!(rig.add_layer_png("cat", cat).unwrap(), 1);
-        assert!(matches!(rig.add_layer_png("cat", cat), Err(RigError::NotFound(_))));
+        assert!(matches!(rig.add_layer_png("cat", cat), Err(RigError::Invalid(_))));
         assert!(matches!(rig.add_layer_png("dog", &cat[..100]), Err(RigError::Image(_))));
         assert_eq!(rig.document().layers.len(), 2);
         assert_eq!(rig.draw_order(), [0, 1], "a new layer draws in front");
@@ -167,6 +167,8 @@ both_targets! {
         assert_eq!(head_changed, 0);
         let sheet = sprite_rig::RgbaImage::from_png(&rig.render_preview().unwrap()).unwrap();
         assert_eq!((sheet.width(), sheet.height()), (768, 768));
-        assert!(rig.render_pose(&Pose::default(), 0.0).is_err());
+        let err = rig.render_pose(&Pose::default(), 0.0).unwrap_err();
+        assert!(matches!(err, RigError::Render(_)), "{err:?}");
+        assert_eq!(err.to_string(), "render scale is 0: expected a finite number above 0");
     }
 }

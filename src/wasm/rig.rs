@@ -83,6 +83,7 @@ fn rig_error(e: &RigError) -> JsValue {
         RigError::Render(_) => "BAD_ARGUMENT",
         RigError::Ik(_) => "BAD_ARGUMENT",
         RigError::NotFound(_) => "NOT_FOUND",
+        RigError::Invalid(_) => "BAD_ARGUMENT",
     };
     js_error(code, &e.to_string())
 }
@@ -346,7 +347,7 @@ impl Rig {
 
     /// Sets the skeleton (skeleton JSON, as an object or text); weights are dropped.
     ///
-    /// Throws `BAD_SKELETON`, `LIMIT` or `NOT_FOUND` (a clip animates a removed bone).
+    /// Throws `BAD_SKELETON`, `LIMIT` or `BAD_ARGUMENT` (a clip animates a removed bone).
     #[wasm_bindgen(js_name = setSkeleton)]
     pub fn set_skeleton(
         &mut self,
@@ -619,7 +620,7 @@ impl Rig {
 
     /// Adds a layer meshed from another PNG (placed at the canvas origin); returns its index.
     ///
-    /// Throws `NOT_FOUND` (name empty or taken), `BAD_IMAGE`, `LIMIT` or `BAD_OPTION`.
+    /// Throws `BAD_ARGUMENT` (name empty or taken), `BAD_IMAGE`, `LIMIT` or `BAD_OPTION`.
     #[wasm_bindgen(js_name = addLayerPng)]
     pub fn add_layer_png(
         &mut self,

@@ -159,7 +159,7 @@ test("layers: split by island, add another PNG, allowed bones and draw order", (
   rig.setLayerDisplay(0, 9, true);
   assert.deepEqual(Array.from(rig.drawOrder()), [1, 2, 0]);
   assertCode(() => rig.setLayerBones(0, ["wing"]), "NOT_FOUND", /wing/);
-  assertCode(() => rig.addLayerPng("cat", pngBytes("cat.png")), "NOT_FOUND", /already used/);
+  assertCode(() => rig.addLayerPng("cat", pngBytes("cat.png")), "BAD_ARGUMENT", /already used/);
   assertCode(() => rig.setLayerDisplay(0, 1.5, true), "BAD_ARGUMENT");
   assert.equal(Rig.fromJSON(rig.save()).save(), rig.save());
 });
