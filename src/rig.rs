@@ -872,18 +872,33 @@ impl Rig {
     /// [`RigError::Pose`] for a bad pose, [`RigError::Skin`] for weights that do not fit.
     pub fn skin(&self, pose: &Pose) -> Result<Vec<Vec<f32>>, RigError> {
         let matrices = SkinMatrices::new(&self.skin_transforms(pose)?)?;
-        let mut out = Vec::with_capacity(self.doc.layers.len());
-        for layer in &self.doc.layers {
-            let rest = &layer.mesh.vertices;
-            let mut posed = rest.clone();
-            if let Some(w) = &layer.weights {
-                let influences =
-                    Influences::new(w.influences as usize, &w.bones, &w.values, matrices.len())?;
-                skin(self.doc.skinning, rest, &influences, &matrices, &mut posed)?;
-            }
-            out.push(posed);
+        self.doc
+            .layers
+            .iter()
+            .map(|layer| self.skin_with(layer, &matrices))
+            .collect()
+    }
+
+    /// Layer `layer`'s vertices under `pose`, as [`Rig::skin`] gives them, without skinning
+    /// the other layers.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] for a missing layer, or as [`Rig::skin`].
+    pub fn skin_layer(&self, pose: &Pose, layer: usize) -> Result<Vec<f32>, RigError> {
+        let layer = self.layer_at(layer)?;
+        let matrices = SkinMatrices::new(&self.skin_transforms(pose)?)?;
+        self.skin_with(layer, &matrices)
+    }
+
+    fn skin_with(&self, layer: &Layer, matrices: &SkinMatrices) -> Result<Vec<f32>, RigError> {
+        let rest = &layer.mesh.vertices;
+        let mut posed = rest.clone();
+        if let Some(w) = &layer.weights {
+            let influences =
+                Influences::new(w.influences as usize, &w.bones, &w.values, matrices.len())?;
+            skin(self.doc.skinning, rest, &influences, matrices, &mut posed)?;
         }
-        Ok(out)
+        Ok(posed)
     }
 }
 

@@ -171,4 +171,15 @@ both_targets! {
         assert!(matches!(err, RigError::Render(_)), "{err:?}");
         assert_eq!(err.to_string(), "render scale is 0: expected a finite number above 0");
     }
+
+    fn skinning_one_layer_equals_that_layer_of_skinning_all() {
+        let mut rig = rigged();
+        rig.add_layer_png("cat", include_bytes!("fixtures/cat.png")).unwrap();
+        let pose = Pose::from_json(r#"{"bones": {"tail": {"rotate": 30}}}"#).unwrap();
+        let all = rig.skin(&pose).unwrap();
+        for (i, layer) in all.iter().enumerate() {
+            assert_eq!(&rig.skin_layer(&pose, i).unwrap(), layer);
+        }
+        assert!(matches!(rig.skin_layer(&pose, 2), Err(RigError::NotFound(_))));
+    }
 }

@@ -762,12 +762,7 @@ impl Rig {
                 ));
             }
         }
-        let mut posed = self.core.skin(pose).map_err(|e| rig_error(&e))?;
-        let layer_positions = if i < posed.len() {
-            posed.swap_remove(i)
-        } else {
-            Vec::new()
-        };
+        let layer_positions = self.core.skin_layer(pose, i).map_err(|e| rig_error(&e))?;
         let out = out.unwrap_or_else(|| Float32Array::new_with_length(expected as u32));
         out.copy_from(&layer_positions);
         Ok(out)
