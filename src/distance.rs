@@ -312,6 +312,42 @@ impl Grid {
         self.opaque.get(i).copied().unwrap_or(false)
     }
 
+    /// Per padded cell, whether every cell within `reach` of it (a square of side
+    /// `2 * reach + 1`) is opaque: from there every step of a stencil reaching no further
+    /// is open, with no need to check the cells it crosses. Two running counts, O(cells).
+    pub(crate) fn interior(&self, reach: usize) -> Vec<bool> {
+        let n = self.opaque.len();
+        let span = 2 * reach + 1;
+        let mut rows = vec![false; n];
+        for (y, row) in self.opaque.chunks_exact(self.pw).enumerate() {
+            let mut run = 0usize;
+            for (x, &o) in row.iter().enumerate() {
+                run = if o { run + 1 } else { 0 };
+                if run >= span {
+                    if let Some(r) = rows.get_mut(y * self.pw + x - reach) {
+                        *r = true;
+                    }
+                }
+            }
+        }
+        let mut inside = vec![false; n];
+        let mut runs = vec![0usize; self.pw];
+        for (y, row) in rows.chunks_exact(self.pw).enumerate() {
+            for ((x, &o), run) in row.iter().enumerate().zip(runs.iter_mut()) {
+                *run = if o { *run + 1 } else { 0 };
+                if *run >= span {
+                    if let Some(c) = (y + 1)
+                        .checked_sub(reach + 1)
+                        .and_then(|yc| inside.get_mut(yc * self.pw + x))
+                    {
+                        *c = true;
+                    }
+                }
+            }
+        }
+        inside
+    }
+
     /// Padded values back to one value per image pixel.
     pub(crate) fn unpad(&self, padded: &[f32]) -> Vec<f32> {
         let mut out = Vec::with_capacity(self.w * self.h);
@@ -511,6 +547,8 @@ pub(crate) struct Step {
 /// The neighbour steps of a metric.
 pub(crate) struct Stencil {
     pub(crate) steps: Vec<Step>,
+    /// The largest `|dx|` or `|dy|` of a step.
+    pub(crate) reach: usize,
 }
 
 impl Stencil {
@@ -530,6 +568,11 @@ impl Stencil {
                 }
             }
         }
+        let reach = dirs
+            .iter()
+            .map(|&(x, y)| x.unsigned_abs().max(y.unsigned_abs()) as usize)
+            .max()
+            .unwrap_or(1);
         let pw = grid.pw as isize;
         let off = |(cx, cy): (i32, i32)| cy as isize * pw + cx as isize;
         let steps = dirs
@@ -544,7 +587,7 @@ impl Stencil {
                 }
             })
             .collect();
-        Self { steps }
+        Self { steps, reach }
     }
 }
 
@@ -717,8 +760,9 @@ impl BucketQueue {
                 self.in_ring -= self.current.len();
                 // By pixel (for locality), then by key: every pixel still sees its own
                 // entries in increasing key order. Largest first: `pop` takes the end.
-                self.current
-                    .sort_unstable_by(|a, b| b.node.cmp(&a.node).then(b.key.total_cmp(&a.key)));
+                self.current.sort_unstable_by_key(|e| {
+                    std::cmp::Reverse(((e.node as u64) << 32) | u64::from((e.key + 0.0).to_bits()))
+                });
             }
         }
     }
@@ -768,13 +812,20 @@ pub(crate) fn propagate(
     }
     let longest = stencil.steps.iter().map(|s| s.len).fold(1.0, f32::max);
     let mut heap = BucketQueue::new(1.0, longest, initial);
+    let interior = grid.interior(stencil.reach);
     while let Some(Entry { key, node, .. }) = heap.pop() {
         let i = node as usize;
         if dist.get(i).is_none_or(|&d| key > d) {
             continue;
         }
+        let deep = interior.get(i) == Some(&true);
         for step in &stencil.steps {
-            let Some(j) = step_target(grid, i, step) else {
+            let target = if deep {
+                i.checked_add_signed(step.offset)
+            } else {
+                step_target(grid, i, step)
+            };
+            let Some(j) = target else {
                 continue;
             };
             let nd = key + step.len;

@@ -667,14 +667,17 @@ fn compute_for_bones(
                     list
                 })
                 .collect();
-            smoothed = smooth_over_mesh(
-                vertices,
-                triangles,
-                &target,
-                &nearest,
-                bones.len(),
-                options.smoothing,
-                options.epsilon,
+            smoothed = geodesic_envelope(
+                smooth_over_mesh(
+                    vertices,
+                    triangles,
+                    &target,
+                    &nearest,
+                    bones.len(),
+                    options.smoothing,
+                    options.epsilon,
+                ),
+                &full,
             );
             &smoothed
         }
@@ -760,7 +763,7 @@ fn incident_triangles(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
 /// One label slot: a bone and its scaled distance `d/s`, empty, tentative (pushed on the
 /// queue, not yet popped; kept so the same bone is not pushed again with a longer
 /// distance) or settled (final).
-#[derive(Clone, Copy, Default)]
+#[derive(Clone, Copy)]
 struct Slot {
     key: f32,
     bone: u16,
@@ -768,6 +771,14 @@ struct Slot {
 }
 
 const EMPTY: u8 = 0;
+/// The bone of an empty slot (bones are below `MAX_BONES`), so a search for a bone never
+/// stops at an empty slot.
+const NONE: u16 = u16::MAX;
+const EMPTY_SLOT: Slot = Slot {
+    key: f32::INFINITY,
+    bone: NONE,
+    state: EMPTY,
+};
 const TENTATIVE: u8 = 1;
 const SETTLED: u8 = 2;
 
@@ -775,10 +786,32 @@ const SETTLED: u8 = 2;
 /// to `overflow` (only with mixed smoothness can more than `K` settle at a pixel).
 struct Labels {
     cap: usize,
-    compact: Vec<u32>,
+    /// Per padded pixel: its compact index (`u32::MAX` if transparent) and, with uniform
+    /// smoothness, the scaled distance from which a new bone is blocked there (the `K`-th
+    /// smallest settled one, or the smallest plus `ln(1/epsilon)`); side by side so an
+    /// offer reads one place and most offers stop there.
+    pixels: Vec<Pixel>,
+    /// Whether [`Pixel::settled`] names bones exactly (at most 32 bones).
+    exact_bits: bool,
     slots: Vec<Slot>,
     spilled: Vec<bool>,
     overflow: HashMap<u32, Vec<(u16, f32)>>,
+}
+
+/// What an offer reads first at a padded pixel.
+#[derive(Clone, Copy)]
+struct Pixel {
+    /// Compact index, `u32::MAX` if transparent.
+    cell: u32,
+    /// Uniform smoothness only: keys at or above this are refused (see [`Labels::pixels`]).
+    limit: f32,
+    /// Bit `b % 32` set for every bone `b` settled here.
+    settled: u32,
+    /// The last bone pushed on the queue for this pixel, and its key: an offer of the same
+    /// bone with no smaller key is refused at once (the front of one bone offers each
+    /// pixel up to 32 times in a row).
+    pushed_key: f32,
+    pushed_bone: u16,
 }
 
 /// What [`Labels::scan`] needs besides the pixel and the label.
@@ -791,29 +824,40 @@ struct Pruning<'a> {
 }
 
 impl Labels {
-    fn new(grid: &Grid, cap: usize) -> Self {
-        let mut compact = vec![u32::MAX; grid.len()];
+    fn new(grid: &Grid, cap: usize, bone_count: usize) -> Self {
+        let mut pixels = vec![
+            Pixel {
+                cell: u32::MAX,
+                limit: f32::NEG_INFINITY,
+                settled: 0,
+                pushed_key: f32::INFINITY,
+                pushed_bone: NONE,
+            };
+            grid.len()
+        ];
         let mut n = 0u32;
-        for (i, slot) in compact.iter_mut().enumerate() {
+        for (i, px) in pixels.iter_mut().enumerate() {
             if grid.is_opaque(i) {
-                *slot = n;
+                px.cell = n;
+                px.limit = f32::INFINITY;
                 n += 1;
             }
         }
         let n = n as usize;
         Self {
             cap,
-            compact,
-            slots: vec![Slot::default(); n * cap],
+            pixels,
+            exact_bits: bone_count <= 32,
+            slots: vec![EMPTY_SLOT; n * cap],
             spilled: vec![false; n],
             overflow: HashMap::new(),
         }
     }
 
     fn cell(&self, i: usize) -> Option<usize> {
-        self.compact
+        self.pixels
             .get(i)
-            .copied()
+            .map(|px| px.cell)
             .filter(|&c| c != u32::MAX)
             .map(|c| c as usize)
     }
@@ -904,8 +948,75 @@ impl Labels {
         (false, pending)
     }
 
+    /// Whether the bound of padded pixel `i` refuses `key` (uniform smoothness only).
+    #[inline]
+    fn blocked(&self, i: usize, key: f32) -> bool {
+        self.pixels.get(i).is_none_or(|px| key >= px.limit)
+    }
+
+    /// Recomputes the bound of padded pixel `i` (compact `c`) after a label settled there.
+    fn update_block(&mut self, i: usize, c: usize, rule: &Pruning<'_>) {
+        if !rule.uniform {
+            return;
+        }
+        // The `K` smallest settled keys, in increasing order.
+        let mut smallest = [f32::INFINITY; MAX_INFLUENCES];
+        let k = rule.k.clamp(1, MAX_INFLUENCES);
+        let mut insert = |key: f32| {
+            let Some(top) = smallest.get_mut(..k) else {
+                return;
+            };
+            if top.last().is_some_and(|&last| key < last) {
+                let at = top.partition_point(|&x| x <= key);
+                if let Some(tail) = top.get_mut(at..) {
+                    tail.rotate_right(1);
+                    if let Some(first) = tail.first_mut() {
+                        *first = key;
+                    }
+                }
+            }
+        };
+        for slot in self.slots(c) {
+            if slot.state == SETTLED {
+                insert(slot.key);
+            }
+        }
+        if self.spilled.get(c) == Some(&true) {
+            if let Some(extra) = self.overflow.get(&(c as u32)) {
+                for &(_, key) in extra {
+                    insert(key);
+                }
+            }
+        }
+        let kth = smallest.get(k - 1).copied().unwrap_or(f32::INFINITY);
+        let cut = smallest.first().copied().unwrap_or(f32::INFINITY) + rule.log_cut;
+        if let Some(px) = self.pixels.get_mut(i) {
+            px.limit = kth.min(cut);
+        }
+    }
+
     /// A neighbour offers bone `b` at `key` to padded pixel `i`: whether to push it.
     fn offer(&mut self, i: usize, b: u16, key: f32, rule: &Pruning<'_>) -> bool {
+        if rule.uniform {
+            let exact = self.exact_bits;
+            let Some(&px) = self.pixels.get(i) else {
+                return false;
+            };
+            if key >= px.limit
+                || (px.pushed_bone == b && px.pushed_key <= key)
+                || (exact && px.settled & (1 << (b & 31)) != 0)
+            {
+                return false;
+            }
+            let pushed = self.offer_uniform(px.cell as usize, b, key);
+            if pushed {
+                if let Some(px) = self.pixels.get_mut(i) {
+                    px.pushed_bone = b;
+                    px.pushed_key = key;
+                }
+            }
+            return pushed;
+        }
         let Some(c) = self.cell(i) else {
             return false;
         };
@@ -939,18 +1050,111 @@ impl Labels {
         let Some(c) = self.cell(i) else {
             return false;
         };
-        let (blocked, pending) = self.scan(c, b, key, rule);
-        let slots = self.slots_mut(c);
-        if blocked {
-            // Any tentative slot of `b` here is dead too; free it.
-            if let Some(slot) = slots
-                .iter_mut()
-                .find(|s| s.state == TENTATIVE && s.bone == b)
-            {
-                slot.state = EMPTY;
+        if rule.uniform {
+            if self.blocked(i, key) {
+                self.free_tentative(c, b);
+                return false;
             }
+            let settled = self.settle_uniform(c, b, key);
+            if settled {
+                if let Some(px) = self.pixels.get_mut(i) {
+                    px.settled |= 1 << (b & 31);
+                }
+                self.update_block(i, c, rule);
+            }
+            return settled;
+        }
+        let settled = self.settle_at(c, b, key, rule);
+        if settled {
+            self.update_block(i, c, rule);
+        }
+        settled
+    }
+
+    /// [`Labels::offer`] with uniform smoothness, once the pixel's bound passed `key`.
+    #[inline]
+    fn offer_uniform(&mut self, c: usize, b: u16, key: f32) -> bool {
+        let cap = self.cap;
+        let Some(slots) = self.slots.get_mut(c * cap..(c + 1) * cap) else {
+            return false;
+        };
+        if let Some(slot) = slots.iter_mut().find(|s| s.bone == b) {
+            if slot.state == SETTLED || slot.key <= key {
+                return false;
+            }
+            slot.key = key;
+            return true;
+        }
+        if let Some(slot) = slots.iter_mut().find(|s| s.bone == NONE) {
+            *slot = Slot {
+                key,
+                bone: b,
+                state: TENTATIVE,
+            };
+        }
+        true
+    }
+
+    /// Settles `b` at compact pixel `c` with uniform smoothness, once the pixel's bound
+    /// passed `key`. When every slot holds a settled label, the largest gives way if `key`
+    /// is smaller (only the `K` smallest can matter, and the bound then refuses the one
+    /// dropped), so nothing overflows.
+    fn settle_uniform(&mut self, c: usize, b: u16, key: f32) -> bool {
+        let cap = self.cap;
+        let Some(slots) = self.slots.get_mut(c * cap..(c + 1) * cap) else {
+            return false;
+        };
+        let (mut empty, mut other, mut largest) = (None, None, None::<(usize, f32)>);
+        for (n, slot) in slots.iter_mut().enumerate() {
+            if slot.state == EMPTY {
+                empty = empty.or(Some(n));
+            } else if slot.bone == b {
+                if slot.state == SETTLED || slot.key < key {
+                    // Settled already, or a shorter path is still on the queue.
+                    return false;
+                }
+                slot.state = SETTLED;
+                slot.key = key;
+                return true;
+            } else if slot.state == TENTATIVE {
+                other = other.or(Some(n));
+            } else if largest.is_none_or(|(_, k)| slot.key > k) {
+                largest = Some((n, slot.key));
+            }
+        }
+        let at = match (empty, other, largest) {
+            (Some(n), _, _) | (None, Some(n), _) => n,
+            (None, None, Some((n, k))) if key < k => n,
+            _ => return false,
+        };
+        if let Some(slot) = slots.get_mut(at) {
+            *slot = Slot {
+                key,
+                bone: b,
+                state: SETTLED,
+            };
+        }
+        true
+    }
+
+    /// Frees a tentative slot of `b` at compact pixel `c`, if any (`b` is dead there).
+    fn free_tentative(&mut self, c: usize, b: u16) {
+        if let Some(slot) = self
+            .slots_mut(c)
+            .iter_mut()
+            .find(|s| s.state == TENTATIVE && s.bone == b)
+        {
+            *slot = EMPTY_SLOT;
+        }
+    }
+
+    fn settle_at(&mut self, c: usize, b: u16, key: f32, rule: &Pruning<'_>) -> bool {
+        let (blocked, pending) = self.scan(c, b, key, rule);
+        if blocked {
+            self.free_tentative(c, b);
             return false;
         }
+        let slots = self.slots_mut(c);
         if let Some(slot) = pending.and_then(|n| slots.get_mut(n)) {
             if slot.key < key {
                 return false; // a shorter path is still on the queue
@@ -981,12 +1185,18 @@ impl Labels {
     }
 }
 
-/// Per padded pixel, a bit per stencil step that may be taken from it.
+/// Per padded pixel, a bit per stencil step that may be taken from it. Pixels deep inside
+/// (every cell the stencil reaches is opaque) take every step without checking.
 fn step_masks(grid: &Grid, stencil: &Stencil) -> Vec<u32> {
+    let all = (0..stencil.steps.len().min(32)).fold(0u32, |m, n| m | (1 << n));
+    let interior = grid.interior(stencil.reach);
     (0..grid.len())
         .map(|i| {
             if !grid.is_opaque(i) {
                 return 0;
+            }
+            if interior.get(i) == Some(&true) {
+                return all;
             }
             stencil
                 .steps
@@ -1006,7 +1216,7 @@ fn propagate_labels(
     k: usize,
     log_cut: f32,
 ) -> Labels {
-    let mut labels = Labels::new(grid, k + 1);
+    let mut labels = Labels::new(grid, k + 1, bones.len());
     let s_max = bones.iter().map(|b| b.smoothness).fold(0.0, f32::max);
     let s_min = bones
         .iter()
@@ -1247,6 +1457,39 @@ fn smooth_over_mesh(
         normalize(list);
     }
     out
+}
+
+/// Below this exponential (geodesic) weight, a smoothed weight is scaled down in
+/// proportion, so diffusion over the mesh never carries a bone further than the geodesic
+/// rule does (where the geodesic weight is `e < ENVELOPE`, the weight becomes
+/// `w * e / ENVELOPE`, at most `e` wherever `w <= ENVELOPE`). Joints, where both bones
+/// have geodesic weights well above it, are left as smoothed.
+const ENVELOPE: f32 = 0.05;
+
+/// Applies [`ENVELOPE`] to smoothed lists with the exponential lists `full`; renormalizes.
+fn geodesic_envelope(
+    mut smoothed: Vec<Vec<(u16, f32)>>,
+    full: &[Vec<(u16, f32)>],
+) -> Vec<Vec<(u16, f32)>> {
+    for (list, geodesic) in smoothed.iter_mut().zip(full) {
+        let before = list.clone();
+        for (b, w) in list.iter_mut() {
+            let e = geodesic.iter().find(|g| g.0 == *b).map_or(0.0, |g| g.1);
+            if e < ENVELOPE {
+                *w *= e / ENVELOPE;
+            }
+        }
+        list.retain(|&(_, w)| w.is_finite() && w > 0.0);
+        if list.is_empty() {
+            *list = if geodesic.is_empty() {
+                before
+            } else {
+                geodesic.clone()
+            };
+        }
+        normalize(list);
+    }
+    smoothed
 }
 
 /// Lumped mass per vertex and cotangent edge weights (negative ones clamped to 0).

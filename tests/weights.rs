@@ -87,6 +87,7 @@ fn bleed(
     assert!(n > 20, "only {n} vertices in the region");
     let (s, _) = max_weight_where(&smooth, &vertices, bone, pred);
     let (e, _) = max_weight_where(&straight, &vertices, bone, pred);
+    eprintln!("bleed: geodesic {g:e}, smoothed {s:e}, straight line {e:e}");
     (g, s, e)
 }
 
@@ -249,6 +250,8 @@ both_targets! {
         println!("two legs: left-leg bone on the right leg's far half: geodesic {geo:.2e}, smoothed {smooth:.2e}, straight line {straight:.3}");
         assert!(geo <= 0.01, "geodesic bleeds {geo}");
         assert!(smooth <= 0.01, "smoothed bleeds {smooth}");
+        // The smoothed mode bleeds no more than the exponential rule (issue 4).
+        assert!(smooth <= geo, "smoothed bleeds {smooth}, more than geodesic {geo}");
         assert!(straight >= 0.1, "straight line should bleed: {straight}");
     }
 
@@ -264,6 +267,8 @@ both_targets! {
         println!("U: left bone on the right arm's far half: geodesic {geo:.2e}, smoothed {smooth:.2e}, straight line {straight:.3}");
         assert!(geo <= 0.01, "geodesic bleeds {geo}");
         assert!(smooth <= 0.01, "smoothed bleeds {smooth}");
+        // The smoothed mode bleeds no more than the exponential rule (issue 4).
+        assert!(smooth <= geo, "smoothed bleeds {smooth}, more than geodesic {geo}");
         assert!(straight >= 0.2, "straight line should bleed: {straight}");
     }
 
@@ -290,6 +295,8 @@ both_targets! {
         println!("spiral: outer bone on the inner quarter: geodesic {geo:.2e}, smoothed {smooth:.2e}, straight line {straight:.3}");
         assert!(geo <= 0.01, "geodesic bleeds {geo}");
         assert!(smooth <= 0.01, "smoothed bleeds {smooth}");
+        // The smoothed mode bleeds no more than the exponential rule (issue 4).
+        assert!(smooth <= geo, "smoothed bleeds {smooth}, more than geodesic {geo}");
         assert!(straight >= 0.2, "straight line should bleed: {straight}");
     }
 
