@@ -39,7 +39,7 @@ use crate::skin::{chain_ik, two_bone_ik, BoneTransform, IkError, IkOptions};
 use crate::skin::{
     skin, Influences, Pose, PoseError, RestSkeleton, SkinError, SkinMatrices, SkinMode,
 };
-use crate::weights::{compute_weights, WeightError, WeightOptions, Weights};
+use crate::weights::{compute_weights, Brush, BrushOp, WeightError, WeightOptions, Weights};
 use glam::Vec2;
 use std::fmt;
 
@@ -458,6 +458,66 @@ impl Rig {
             }
         }
         Ok(())
+    }
+
+    /// Paints layer `layer`'s weights for bone `bone` with `brush` (image pixels): set,
+    /// add, subtract or smooth, keeping every vertex's sum at 1; bones named in `locked`
+    /// keep their weights. Returns how many vertices changed. The edit lives in the
+    /// document's weights (a later [`Rig::compute_weights`] replaces it).
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] for a missing layer or bone, or a layer with no weights yet;
+    /// brush errors as [`RigError::Weights`]. The rig is then unchanged.
+    pub fn paint_weights(
+        &mut self,
+        layer: usize,
+        bone: &str,
+        op: BrushOp,
+        brush: &Brush,
+        locked: &[String],
+    ) -> Result<usize, RigError> {
+        let bone_count = self.doc.skeleton.len();
+        let find = |name: &str| {
+            self.doc
+                .skeleton
+                .index_of(name)
+                .and_then(|i| u16::try_from(i).ok())
+                .ok_or_else(|| RigError::NotFound(format!("no bone named \"{name}\"")))
+        };
+        let target = find(bone)?;
+        let locked = locked
+            .iter()
+            .map(|n| find(n))
+            .collect::<Result<Vec<u16>, RigError>>()?;
+        let l = self
+            .doc
+            .layers
+            .get(layer)
+            .ok_or_else(|| RigError::NotFound(format!("no layer {layer}")))?;
+        let data = l.weights.as_ref().ok_or_else(|| {
+            RigError::NotFound(format!(
+                "layer {layer} (\"{}\") has no weights yet to paint",
+                l.name
+            ))
+        })?;
+        let mut weights = Weights::from_parts(
+            usize::try_from(data.influences).unwrap_or(0),
+            bone_count,
+            data.bones.clone(),
+            data.values.clone(),
+        )?;
+        let changed = weights.apply_brush(
+            &positions(&l.mesh),
+            &triangles(&l.mesh),
+            target,
+            op,
+            brush,
+            &locked,
+        )?;
+        if let Some(l) = self.doc.layers.get_mut(layer) {
+            l.weights = Some(weight_data(&weights));
+        }
+        Ok(changed)
     }
 
     /// The geodesic distance field of bone `bone` over layer `layer`'s mask, image pixels

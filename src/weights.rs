@@ -383,6 +383,57 @@ impl Weights {
         }
     }
 
+    /// Weights from flat arrays as [`Weights::bones`] and [`Weights::values`] give them
+    /// (`stride` entries per vertex, for a skeleton of `bone_count` bones), for example
+    /// read back from a rig document. Unused entries hold weight 0.
+    ///
+    /// # Errors
+    /// [`WeightError::BadOption`] when the stride is not `1..=8` or the arrays do not fit
+    /// it; [`WeightError::UnknownBone`] for a bone index out of range; [`WeightError::BadOption`]
+    /// for a negative or non-finite weight.
+    pub fn from_parts(
+        stride: usize,
+        bone_count: usize,
+        bones: Vec<u16>,
+        values: Vec<f32>,
+    ) -> Result<Self, WeightError> {
+        if !(1..=MAX_INFLUENCES).contains(&stride)
+            || bones.len() != values.len()
+            || !bones.len().is_multiple_of(stride)
+        {
+            return Err(WeightError::BadOption {
+                option: "influences",
+                message: format!(
+                    "weights need 1..={MAX_INFLUENCES} entries per vertex and as many bones as values; got stride {stride}, {} bones, {} values",
+                    bones.len(),
+                    values.len()
+                ),
+            });
+        }
+        if let Some(&bone) = bones.iter().find(|&&b| usize::from(b) >= bone_count) {
+            return Err(WeightError::UnknownBone { bone });
+        }
+        if let Some(w) = values.iter().find(|w| !(w.is_finite() && **w >= 0.0)) {
+            return Err(WeightError::BadOption {
+                option: "values",
+                message: format!("weight {w} is not a finite number >= 0"),
+            });
+        }
+        let counts = values
+            .chunks_exact(stride)
+            .map(|c| c.iter().filter(|&&w| w > 0.0).count() as u8)
+            .collect();
+        Ok(Self {
+            stride,
+            bone_count,
+            bones,
+            values,
+            counts,
+            unreachable_vertices: Vec::new(),
+            unreachable_islands: Vec::new(),
+        })
+    }
+
     fn from_lists(
         stride: usize,
         bone_count: usize,

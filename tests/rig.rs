@@ -183,3 +183,42 @@ both_targets! {
         assert!(matches!(rig.skin_layer(&pose, 2), Err(RigError::NotFound(_))));
     }
 }
+
+both_targets! {
+    fn painting_weights_changes_only_the_brushed_vertices_and_keeps_sums_at_one() {
+        use sprite_rig::weights::{Brush, BrushOp, Falloff};
+        let mut rig = rigged();
+        let before = rig.document().clone();
+        let layer = &before.layers[0];
+        let head = rig.skeleton().bones()[rig.skeleton().index_of("tail").unwrap()].head;
+        let brush = Brush { centre: head, radius: 12.0, strength: 1.0, falloff: Falloff::Constant };
+        let changed = rig.paint_weights(0, "tail", BrushOp::Set(1.0), &brush, &[]).unwrap();
+        assert!(changed > 0, "no vertex changed");
+        let w = rig.document().layers[0].weights.as_ref().unwrap();
+        let k = w.influences as usize;
+        let tail = rig.skeleton().index_of("tail").unwrap() as u16;
+        let v = &layer.mesh.vertices;
+        let mut inside = 0;
+        for i in 0..v.len() / 2 {
+            let p = Vec2::new(v[2 * i], v[2 * i + 1]);
+            let sum: f32 = w.values[i * k..(i + 1) * k].iter().sum();
+            assert!((sum - 1.0).abs() < 1e-5, "vertex {i} sums to {sum}");
+            let weight: f32 = (0..k).filter(|&j| w.bones[i * k + j] == tail).map(|j| w.values[i * k + j]).sum();
+            if p.distance(head) <= 12.0 {
+                inside += 1;
+                assert!((weight - 1.0).abs() < 1e-5, "vertex {i} inside the brush has tail weight {weight}");
+            } else {
+                let old = layer.weights.as_ref().unwrap();
+                assert_eq!(&w.values[i * k..(i + 1) * k], &old.values[i * k..(i + 1) * k], "vertex {i} outside the brush changed");
+            }
+        }
+        assert_eq!(inside, changed);
+        // A bad stroke changes nothing.
+        let painted = rig.document().clone();
+        assert!(matches!(rig.paint_weights(0, "nope", BrushOp::Add, &brush, &[]), Err(RigError::NotFound(_))));
+        assert!(matches!(rig.paint_weights(3, "tail", BrushOp::Add, &brush, &[]), Err(RigError::NotFound(_))));
+        let bad = Brush { radius: f32::NAN, ..brush };
+        assert!(matches!(rig.paint_weights(0, "tail", BrushOp::Add, &bad, &[]), Err(RigError::Weights(_))));
+        assert_eq!(rig.document(), &painted);
+    }
+}

@@ -65,6 +65,17 @@ export interface IkRequest {
   /** Two-bone chains: stretch to reach farther targets (false). */ stretch?: boolean;
   /** Longer chains: most CCD passes (32). */ iterations?: number;
 }
+/** A weight-brush stroke in image pixels (see `paintWeights`). */
+export interface BrushStroke {
+  /** Bone whose weight is painted. */ bone: string;
+  /** `set` (towards `value`), `add`, `subtract` or `smooth` (towards the neighbours' mean). */ op: "set" | "add" | "subtract" | "smooth";
+  /** Target for `set`, 0..1 (default 1). */ value?: number;
+  /** Brush centre, image pixels. */ x: number; y: number;
+  /** Radius in pixels, > 0. */ radius: number;
+  /** Strength at the centre, 0..1 (default 0.5). */ strength?: number;
+  /** Falloff from centre to edge (default smooth). */ falloff?: "constant" | "linear" | "smooth";
+  /** Bones whose weights stay as they are. */ locked?: string[];
+}
 /** A distance field in image pixels; Infinity where the bone cannot reach. */
 export interface DistanceFieldData { width: number; height: number; values: Float32Array }
 "#;
@@ -177,6 +188,38 @@ struct JsIkRequest {
     bend_clockwise: Option<bool>,
     stretch: Option<bool>,
     iterations: Option<u32>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+struct JsBrushStroke {
+    bone: String,
+    op: JsBrushOp,
+    value: Option<f32>,
+    x: f32,
+    y: f32,
+    radius: f32,
+    strength: Option<f32>,
+    falloff: Option<JsFalloff>,
+    #[serde(default)]
+    locked: Vec<String>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "camelCase")]
+enum JsBrushOp {
+    Set,
+    Add,
+    Subtract,
+    Smooth,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "camelCase")]
+enum JsFalloff {
+    Constant,
+    Linear,
+    Smooth,
 }
 
 #[derive(Deserialize, Default)]
@@ -374,6 +417,50 @@ impl Rig {
     ) -> Result<(), JsValue> {
         let opts = options::<JsWeightOptions>("weightOptions", weight_options)?.build();
         self.core.compute_weights(&opts).map_err(|e| rig_error(&e))
+    }
+
+    /// Paints a layer's (default 0) weights with a brush stroke: set, add, subtract or
+    /// smooth one bone's weight around a point, every vertex's sum kept at 1, locked bones
+    /// untouched. Returns how many vertices changed.
+    ///
+    /// Throws `BAD_ARGUMENT` (a stroke that is not a `BrushStroke`), `BAD_OPTION` (radius,
+    /// strength or value out of range), `NOT_FOUND` (bone, layer, or no weights yet); the
+    /// rig is then unchanged.
+    #[wasm_bindgen(js_name = paintWeights)]
+    pub fn paint_weights(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "BrushStroke")] stroke: &JsValue,
+        layer: Option<f64>,
+    ) -> Result<usize, JsValue> {
+        let layer = layer_index(layer)?;
+        if stroke.is_undefined() || stroke.is_null() {
+            return Err(js_error(
+                "BAD_ARGUMENT",
+                "paintWeights needs a brush stroke",
+            ));
+        }
+        let text = json_text("stroke", stroke)?;
+        let s: JsBrushStroke = serde_json::from_str(&text)
+            .map_err(|e| js_error("BAD_ARGUMENT", &format!("bad brush stroke: {e}")))?;
+        let op = match s.op {
+            JsBrushOp::Set => crate::weights::BrushOp::Set(s.value.unwrap_or(1.0)),
+            JsBrushOp::Add => crate::weights::BrushOp::Add,
+            JsBrushOp::Subtract => crate::weights::BrushOp::Subtract,
+            JsBrushOp::Smooth => crate::weights::BrushOp::Smooth,
+        };
+        let brush = crate::weights::Brush {
+            centre: glam::Vec2::new(s.x, s.y),
+            radius: s.radius,
+            strength: s.strength.unwrap_or(0.5),
+            falloff: match s.falloff {
+                Some(JsFalloff::Constant) => crate::weights::Falloff::Constant,
+                Some(JsFalloff::Linear) => crate::weights::Falloff::Linear,
+                Some(JsFalloff::Smooth) | None => crate::weights::Falloff::Smooth,
+            },
+        };
+        self.core
+            .paint_weights(layer, &s.bone, op, &brush, &s.locked)
+            .map_err(|e| rig_error(&e))
     }
 
     /// A layer's mesh (default layer 0) as typed arrays (copies).

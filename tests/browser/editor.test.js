@@ -7,7 +7,8 @@ import { mkdirSync, readFileSync } from "node:fs";
 import { after, before, describe, test } from "node:test";
 import { chromium } from "playwright-core";
 import { startEditorServer } from "../../scripts/server.js";
-import { decodeWithPngjs, nativeMaskStats, root } from "../js/helpers/fixtures.js";
+import { Rig } from "../../js/node.js";
+import { decodeWithPngjs, nativeMaskStats, pngBytes, root } from "../js/helpers/fixtures.js";
 
 const chromiumPath = execFileSync("bash", ["-c", "command -v chromium || command -v chromium-browser"], { encoding: "utf8" }).trim();
 
@@ -125,6 +126,11 @@ describe("editor page in Chromium", () => {
     const b = await sample();
     const moved = a.reduce((m, x, i) => Math.max(m, Math.abs(x - b[i])), 0);
     assert.ok(moved > 0.5, `vertices moved only ${moved} px in 300 ms`);
+    // And the picture on screen changes: two screenshots of the stage differ.
+    const first = await page.locator("#gl").screenshot();
+    await page.waitForTimeout(300);
+    const second = await page.locator("#gl").screenshot();
+    assert.notDeepEqual(first, second, "two screenshots 300 ms apart are identical");
     assert.equal(await page.evaluate(() => globalThis.editor.state.clip), "idle");
   });
 
@@ -226,6 +232,25 @@ describe("editor page in Chromium", () => {
     // Sampling the clip there now gives the keyed pose.
     const sampled = await page.evaluate(() => globalThis.editor.state.rig.sampleClip("idle", 0.5).bones.leg_l.rotate);
     assert.ok(Math.abs(sampled - 25) < 1e-3, `sampled ${sampled}`);
+    // Scrubbed to 0.3 s, the mesh on screen is the core's skinning of its sampling there
+    // (the saved document, loaded by the core in node).
+    await page.$eval("#scrub", (input) => {
+      input.value = "0.15";
+      input.dispatchEvent(new Event("input"));
+    });
+    await page.waitForTimeout(100);
+    const { json, shown, time } = await page.evaluate(() => ({ json: globalThis.editor.state.rig.save(), shown: Array.from(globalThis.editor.getPositions()), time: globalThis.editor.state.time }));
+    const core = Rig.fromJSON(json);
+    const expected = core.skin(core.sampleClip("idle", time));
+    core.free();
+    assert.ok(Math.abs(time - 0.3) < 1e-6, `time ${time}`);
+    const worst = shown.reduce((m, x, i) => Math.max(m, Math.abs(x - expected[i])), 0);
+    assert.ok(worst < 1e-4, `the page's pose differs from the core's by ${worst} px`);
+    // Playing from there moves on in time.
+    await page.click("#play");
+    await page.waitForTimeout(200);
+    assert.ok(await page.evaluate((t) => globalThis.editor.state.time > t, time), "playing did not advance time");
+    await page.click("#play");
     // Delete the keys at 0.5 s with the key list's × button.
     await page.click("#keys li:has(button[data-time='0.5']) button:last-child");
     const left = await page.evaluate(() => {
@@ -263,6 +288,75 @@ describe("editor page in Chromium", () => {
     assert.ok(triangles > 100, `${triangles} triangles`);
     assert.equal(outside, "0");
     assert.equal(await page.$eval("#mask-info", (dl) => Number(dl.dataset.opaqueCount)), nativeMaskStats(128)["crab.png"].opaqueCount);
+    // The same options in the core (node, from the PNG bytes) give the same mesh.
+    const options = await page.evaluate(() => globalThis.editor.state.meshOptions);
+    const core = Rig.fromPng(pngBytes("crab.png"), options);
+    assert.equal(triangles, core.quality().triangleCount, "triangle count differs from the core's");
+    assert.equal(await page.$eval("#mesh-info", (dl) => Number(dl.dataset.triangles)), core.quality().triangleCount);
+    core.free();
+  });
+
+  test("two bones drawn with the mouse; rotating one changes pixels in its limb and not far away", async () => {
+    // On the crab (no bones yet): a body bone, then a left-claw bone chained from it.
+    const css = (x, y) =>
+      page.evaluate(([x, y]) => {
+        const v = globalThis.editor.view();
+        const rect = document.getElementById("overlay").getBoundingClientRect();
+        return [rect.left + (x * v.scale + v.offsetX) * (rect.width / 640), rect.top + (y * v.scale + v.offsetY) * (rect.height / 640)];
+      }, [x, y]);
+    const drag = async (from, to) => {
+      const [a, b] = [await css(...from), await css(...to)];
+      await page.mouse.move(a[0], a[1]);
+      await page.mouse.down();
+      await page.mouse.move((a[0] + b[0]) / 2, (a[1] + b[1]) / 2);
+      await page.mouse.move(b[0], b[1]);
+      await page.mouse.up();
+    };
+    await page.check("input[name=mode][value=bones]");
+    await drag([80, 150], [225, 172]);
+    await drag([70, 120], [80, 55]);
+    const skeleton = await page.evaluate(() => globalThis.editor.state.skeleton);
+    assert.equal(skeleton.bones.length, 2, JSON.stringify(skeleton));
+    assert.equal(skeleton.bones[1].parent, skeleton.bones[0].name);
+    await page.check("input[name=mode][value=pose]");
+    await page.waitForTimeout(100);
+    // Pixels of the stage in image-pixel boxes: [x0, y0, x1, y1].
+    const pixels = (boxes) =>
+      page.evaluate((boxes) => {
+        const gl = document.getElementById("gl");
+        const c = Object.assign(document.createElement("canvas"), { width: gl.width, height: gl.height });
+        const ctx = c.getContext("2d");
+        ctx.drawImage(gl, 0, 0);
+        const v = globalThis.editor.view();
+        return boxes.map(([x0, y0, x1, y1]) => {
+          const [cx, cy] = [Math.floor(x0 * v.scale + v.offsetX), Math.floor(y0 * v.scale + v.offsetY)];
+          const [w, h] = [Math.ceil((x1 - x0) * v.scale), Math.ceil((y1 - y0) * v.scale)];
+          return Array.from(ctx.getImageData(cx, cy, w, h).data);
+        });
+      }, boxes);
+    const claw = [55, 45, 100, 100];
+    const far = [200, 150, 250, 190]; // the right legs
+    const [clawBefore, farBefore] = await pixels([claw, far]);
+    // Rotate the claw bone 40 degrees about its head by dragging near its tail.
+    const a = (40 * Math.PI) / 180;
+    const grab = [70 + (80 - 70) * 0.8, 120 + (55 - 120) * 0.8];
+    const turned = [70 + (grab[0] - 70) * Math.cos(a) - (grab[1] - 120) * Math.sin(a), 120 + (grab[0] - 70) * Math.sin(a) + (grab[1] - 120) * Math.cos(a)];
+    await drag(grab, turned);
+    await page.waitForTimeout(100);
+    const rotate = await page.evaluate((name) => globalThis.editor.state.pose.bones[name]?.rotate, skeleton.bones[1].name);
+    assert.ok(Math.abs(rotate - 40) < 4, `claw rotated ${rotate} degrees`);
+    const [clawAfter, farAfter] = await pixels([claw, far]);
+    const changed = (p, q) => {
+      let n = 0;
+      for (let i = 0; i < p.length; i += 4) if (Math.max(...[0, 1, 2, 3].map((c) => Math.abs(p[i + c] - q[i + c]))) > 24) n++;
+      return n / (p.length / 4);
+    };
+    const clawChanged = changed(clawBefore, clawAfter);
+    const farChanged = changed(farBefore, farAfter);
+    assert.ok(clawChanged > 0.1, `only ${(clawChanged * 100).toFixed(1)}% of the claw's pixels changed`);
+    assert.ok(farChanged < 0.005, `${(farChanged * 100).toFixed(2)}% of the far legs' pixels changed`);
+    await page.screenshot({ path: `${root}test-results/editor-two-bones.png` });
+    await page.click("#reset-pose");
   });
 
   test("a rig document with a bad index shows an error and changes nothing; a good one opens", async () => {
@@ -287,6 +381,7 @@ describe("editor page in Chromium", () => {
 
   test("a reload restores the autosaved work exactly", async () => {
     // An edit: the crab gets a bone (drawn in bones mode).
+    const bonesBefore = await page.evaluate(() => globalThis.editor.state.skeleton.bones.length);
     await page.check("input[name=mode][value=bones]");
     const [from, to] = await page.evaluate(() => {
       const v = globalThis.editor.view();
@@ -305,7 +400,7 @@ describe("editor page in Chromium", () => {
     const after = await page.evaluate(() => globalThis.editor.state.rig.save());
     assert.equal(after.length, before.length);
     assert.ok(after === before, "the restored document is byte-identical");
-    assert.equal(JSON.parse(after).skeleton.bones.length, 1);
+    assert.equal(JSON.parse(after).skeleton.bones.length, bonesBefore + 1);
   });
 
   test("no console errors, page errors or failed requests", () => {
