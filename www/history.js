@@ -15,6 +15,12 @@ export function createHistory() {
       if (undo.length > LIMIT) undo.shift();
       redo.length = 0;
     },
+    /** Makes `before` undoable after an edit that already ran (a whole brush stroke). */
+    push(before) {
+      undo.push(before);
+      if (undo.length > LIMIT) undo.shift();
+      redo.length = 0;
+    },
     /** The document to restore for undo, given the current one; null when nothing to undo. */
     undo(current) {
       if (!undo.length) return null;

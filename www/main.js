@@ -6,8 +6,8 @@ import { decodeBlob, decodeUrl, watchImageSources } from "./loader.js";
 import { drawOverlay } from "./overlay.js";
 import { loadWork, scheduleSave } from "./autosave.js";
 import { createHistory } from "./history.js";
-import { renderBonePanel, renderMaskPanel, renderMeshPanel, renderStatus } from "./panels.js";
-import { SpriteRenderer } from "./render.js";
+import { renderBoneDetails, renderBonePanel, renderMaskPanel, renderMeshPanel, renderStatus } from "./panels.js";
+import { SpriteRenderer, boneColor } from "./render.js";
 import { state, subscribe, update } from "./state.js";
 import { clipOf, deleteKeysAt, keyPose, renderKeys } from "./timeline.js";
 import { installTools } from "./tools.js";
@@ -94,14 +94,54 @@ function refreshHeat() {
     renderer.setHeat(null, mesh ? mesh.positions.length / 2 : 0);
     return;
   }
-  const index = state.skeleton.bones.findIndex((b) => b.name === selected);
   const n = mesh.positions.length / 2;
-  const heat = new Float32Array(n);
   const k = weights.influences;
+  if (state.heatView === "all") {
+    // Every bone's colour, mixed by its weight.
+    const palette = state.skeleton.bones.map((_, i) => boneColor(i));
+    const colors = new Float32Array(n * 3);
+    for (let v = 0; v < n; v++) {
+      for (let j = 0; j < k; j++) {
+        const w = weights.values[v * k + j];
+        const c = palette[weights.bones[v * k + j]];
+        if (!w || !c) continue;
+        colors[3 * v] += w * c[0];
+        colors[3 * v + 1] += w * c[1];
+        colors[3 * v + 2] += w * c[2];
+      }
+    }
+    renderer.setColors(colors, n);
+    return;
+  }
+  const index = state.skeleton.bones.findIndex((b) => b.name === selected);
+  const heat = new Float32Array(n);
   for (let v = 0; v < n; v++) {
     for (let j = 0; j < k; j++) if (weights.bones[v * k + j] === index) heat[v] += weights.values[v * k + j];
   }
   renderer.setHeat(heat, n);
+}
+
+/** A brush stroke: the document before it (one undo step for the whole stroke). */
+let stroke = null;
+
+function paintAt([x, y]) {
+  const name = state.selected;
+  if (!name || !state.rig || !state.weights) return;
+  if (state.locked.includes(name)) {
+    update({ error: Object.assign(new Error(`the weights of "${name}" are locked`), { code: "LOCKED" }) });
+    return;
+  }
+  const { op, radius, strength } = state.brush;
+  const request = { bone: name, x, y, radius, strength, locked: state.locked.filter((b) => b !== name) };
+  if (op === "set" || op === "clear") Object.assign(request, { op: "set", value: op === "set" ? 1 : 0 });
+  else request.op = op;
+  try {
+    state.rig.paintWeights(request);
+    update({ weights: state.rig.weights(), error: null });
+    refreshHeat();
+  } catch (error) {
+    update({ error });
+  }
 }
 
 async function loadSprite(name, decoded, { sample = false } = {}) {
@@ -219,6 +259,7 @@ subscribe((s) => {
   renderMaskPanel($("mask-info"), s);
   renderMeshPanel($("mesh-info"), $("warnings"), s);
   renderBonePanel($("bones"), s, (name) => select(name));
+  renderBoneDetails({ box: $("bone-details"), name: $("bone-name"), parent: $("bone-parent"), smoothness: $("bone-smoothness"), smoothnessValue: $("bone-smoothness-value"), lock: $("brush-lock") }, s);
   renderStatus($("status"), s);
   $("play").textContent = s.playing ? "Pause" : "Play";
   $("play").disabled = !s.clip;
@@ -241,6 +282,28 @@ installTools(overlay, {
   },
   onDraft: (d) => {
     draft = d;
+  },
+  onPaintStart: () => {
+    stroke = state.rig?.save() ?? null;
+  },
+  onPaint: paintAt,
+  onPaintEnd: () => {
+    if (stroke !== null && state.rig && state.rig.save() !== stroke) {
+      history.push(stroke);
+      autosave();
+    }
+    stroke = null;
+  },
+  onIk: (name, target) => {
+    // Alt-drag: the bone and its parent (when there is one) reach for the pointer.
+    const bone = state.skeleton.bones.find((b) => b.name === name);
+    const chain = bone?.parent ? [bone.parent, name] : [name];
+    try {
+      const pose = state.rig.solveIk(state.playing ? currentPose() : state.pose, { bones: chain, target });
+      update({ pose, playing: false, error: null });
+    } catch (error) {
+      update({ error });
+    }
   },
   onBone: (head, tail) => {
     const existing = state.skeleton.bones;
@@ -286,9 +349,122 @@ for (const radio of document.querySelectorAll("input[name=mode]")) {
 $("undo").addEventListener("click", () => undoRedo("undo"));
 $("redo").addEventListener("click", () => undoRedo("redo"));
 window.addEventListener("keydown", (event) => {
-  if (!(event.ctrlKey || event.metaKey) || event.key.toLowerCase() !== "z") return;
-  event.preventDefault();
-  undoRedo(event.shiftKey ? "redo" : "undo");
+  if ((event.ctrlKey || event.metaKey) && event.key.toLowerCase() === "z") {
+    event.preventDefault();
+    undoRedo(event.shiftKey ? "redo" : "undo");
+    return;
+  }
+  // Single keys, except while typing in a field.
+  if (event.ctrlKey || event.metaKey || event.altKey || event.target.closest?.("input[type=text], select, textarea")) return;
+  const setMode = (mode) => {
+    document.querySelector(`input[name=mode][value=${mode}]`).checked = true;
+    update({ mode });
+    refreshHeat();
+  };
+  const actions = {
+    1: () => setMode("pose"),
+    2: () => setMode("bones"),
+    3: () => setMode("weights"),
+    " ": () => $("play").click(),
+    k: () => $("key").click(),
+    Delete: () => $("delete-bone").click(),
+    Backspace: () => $("delete-bone").click(),
+    w: () => $("wireframe").click(),
+    r: () => $("reset-pose").click(),
+    "?": () => ($("help").open ? $("help").close() : $("help").showModal()),
+  };
+  const action = actions[event.key] ?? actions[event.key.toLowerCase()];
+  if (action) {
+    event.preventDefault();
+    action();
+  }
+});
+$("help-button").addEventListener("click", () => $("help").showModal());
+
+// Weights view and brush.
+$("heat-view").addEventListener("change", (e) => {
+  update({ heatView: e.target.value });
+  refreshHeat();
+});
+$("brush-op").addEventListener("change", (e) => update({ brush: { ...state.brush, op: e.target.value } }));
+for (const [id, key] of [["brush-radius", "radius"], ["brush-strength", "strength"]]) {
+  $(id).addEventListener("input", (e) => {
+    $(`${id}-value`).value = e.target.value;
+    update({ brush: { ...state.brush, [key]: Number(e.target.value) } });
+  });
+}
+$("brush-lock").addEventListener("change", (e) => {
+  const name = state.selected;
+  if (!name) return;
+  const locked = state.locked.filter((b) => b !== name);
+  if (e.target.checked) locked.push(name);
+  update({ locked });
+});
+
+// The selected bone: rename, reparent, smoothness. Renaming rewrites the document (clips
+// and layers name bones) and goes through the core's validation like an opened file.
+function editDocument(change) {
+  const before = state.rig.save();
+  let rig;
+  try {
+    const doc = JSON.parse(before);
+    change(doc);
+    rig = Rig.fromJSON(JSON.stringify(doc));
+  } catch (error) {
+    update({ error });
+    return false;
+  }
+  history.push(before);
+  const previous = state.rig;
+  update({ rig });
+  reweight(rig);
+  refreshRig(rig);
+  previous.free();
+  autosave();
+  return true;
+}
+$("bone-name").addEventListener("change", (e) => {
+  const from = state.selected;
+  const to = e.target.value.trim();
+  if (!from || !to || to === from) return;
+  if (state.skeleton.bones.some((b) => b.name === to)) {
+    update({ error: Object.assign(new Error(`a bone named "${to}" already exists`), { code: "BAD_SKELETON" }) });
+    e.target.value = from;
+    return;
+  }
+  const renamed = editDocument((doc) => {
+    for (const b of doc.skeleton.bones) {
+      if (b.name === from) b.name = to;
+      if (b.parent === from) b.parent = to;
+    }
+    for (const clip of doc.clips ?? []) {
+      if (clip.bones?.[from]) {
+        clip.bones[to] = clip.bones[from];
+        delete clip.bones[from];
+      }
+    }
+    for (const layer of doc.layers ?? []) if (layer.bones) layer.bones = layer.bones.map((b) => (b === from ? to : b));
+  });
+  if (renamed) {
+    const pose = state.pose.bones[from] ? { bones: Object.fromEntries(Object.entries(state.pose.bones).map(([k, v]) => [k === from ? to : k, v])) } : state.pose;
+    update({ pose, locked: state.locked.map((b) => (b === from ? to : b)) });
+    select(to);
+  } else e.target.value = from;
+});
+$("bone-parent").addEventListener("change", (e) => {
+  const name = state.selected;
+  if (!name) return;
+  const parent = e.target.value;
+  setSkeleton({ bones: state.skeleton.bones.map((b) => (b.name !== name ? b : parent ? { ...b, parent } : (({ parent: _, ...rest }) => rest)(b))) });
+});
+$("bone-smoothness").addEventListener("change", (e) => {
+  const name = state.selected;
+  if (!name) return;
+  const value = Number(e.target.value);
+  setSkeleton({ bones: state.skeleton.bones.map((b) => (b.name !== name ? b : value > 0 ? { ...b, smoothness: value } : (({ smoothness: _, ...rest }) => rest)(b))) });
+});
+$("bone-smoothness").addEventListener("input", (e) => {
+  $("bone-smoothness-value").value = Number(e.target.value) > 0 ? `${e.target.value} px` : "default";
 });
 
 $("save-rig").addEventListener("click", () => {

@@ -81,6 +81,36 @@ export function renderBonePanel(list, state, onSelect) {
   );
 }
 
+/** The selected bone's name, parent and smoothness fields, and its brush lock. */
+export function renderBoneDetails({ box, name, parent, smoothness, smoothnessValue, lock }, state) {
+  const bone = state.skeleton.bones.find((b) => b.name === state.selected);
+  box.hidden = !bone;
+  lock.disabled = !bone;
+  lock.checked = Boolean(bone && state.locked.includes(bone.name));
+  if (!bone) return;
+  if (document.activeElement !== name) name.value = bone.name;
+  // A bone cannot hang from itself or from one of its descendants.
+  const below = new Set([bone.name]);
+  for (let grew = true; grew; ) {
+    grew = false;
+    for (const b of state.skeleton.bones) {
+      if (b.parent && below.has(b.parent) && !below.has(b.name)) {
+        below.add(b.name);
+        grew = true;
+      }
+    }
+  }
+  const options = ["", ...state.skeleton.bones.map((b) => b.name).filter((n) => !below.has(n))];
+  if (parent.options.length !== options.length || [...parent.options].some((o, i) => o.value !== options[i])) {
+    parent.replaceChildren(...options.map((n) => Object.assign(document.createElement("option"), { value: n, textContent: n || "(none: a root)" })));
+  }
+  parent.value = bone.parent ?? "";
+  if (document.activeElement !== smoothness) {
+    smoothness.value = String(bone.smoothness ?? 0);
+    smoothnessValue.value = bone.smoothness ? `${bone.smoothness} px` : "default";
+  }
+}
+
 /** The last error, progress, or what the current mode does. */
 export function renderStatus(p, state) {
   p.classList.toggle("error", Boolean(state.error));
@@ -92,9 +122,9 @@ export function renderStatus(p, state) {
     p.textContent = "Loading…";
   } else {
     p.textContent = {
-      pose: "Pose: drag a bone to rotate it (Shift-drag a root bone to move it).",
+      pose: "Pose: drag a bone to rotate it (Shift-drag a root bone to move it, Alt-drag for IK). ? for shortcuts.",
       bones: "Bones: drag to draw a bone; select a bone first to chain from it.",
-      weights: "Weights: click a bone to see its weights as a heat map.",
+      weights: "Weights: click a bone to see its weights; drag on the sprite to paint them with the brush.",
     }[state.mode];
   }
 }

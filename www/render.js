@@ -1,39 +1,35 @@
 // WebGL2 rendering of the skinned sprite: the image as a texture on the posed mesh, or a
-// heat map of one scalar per vertex (a bone's weight) over it. Positions are image pixels;
+// colour per vertex over it (a bone's weight as a heat map, or every bone's colour mixed by
+// weight). Positions are image pixels;
 // `view` maps them to the canvas: canvasPx = imagePx * scale + offset.
 
 const VERTEX = `#version 300 es
 in vec2 a_position;
 in vec2 a_uv;
-in float a_heat;
+in vec3 a_tint;
 uniform vec2 u_canvas;
 uniform float u_scale;
 uniform vec2 u_offset;
 out vec2 v_uv;
-out float v_heat;
+out vec3 v_tint;
 void main() {
   vec2 px = a_position * u_scale + u_offset;
   gl_Position = vec4(px / u_canvas * 2.0 - 1.0, 0.0, 1.0);
   gl_Position.y = -gl_Position.y;
   v_uv = a_uv;
-  v_heat = a_heat;
+  v_tint = a_tint;
 }`;
 
 const FRAGMENT = `#version 300 es
 precision mediump float;
 in vec2 v_uv;
-in float v_heat;
+in vec3 v_tint;
 uniform sampler2D u_image;
 uniform float u_heatMix;
 out vec4 color;
-vec3 ramp(float t) {
-  // Dark blue (0) to red (0.5) to yellow (1).
-  return clamp(vec3(2.0 * t, 2.0 * t - 1.0, 0.5 - t), 0.0, 1.0) + vec3(0.05, 0.05, 0.2) * (1.0 - t);
-}
 void main() {
   vec4 texel = texture(u_image, v_uv);
-  vec3 heat = ramp(clamp(v_heat, 0.0, 1.0)) * texel.a;
-  color = vec4(mix(texel.rgb, heat, u_heatMix), texel.a);
+  color = vec4(mix(texel.rgb, v_tint * texel.a, u_heatMix), texel.a);
 }`;
 
 function compile(gl, type, source) {
@@ -60,14 +56,14 @@ export class SpriteRenderer {
     this.loc = {
       position: gl.getAttribLocation(program, "a_position"),
       uv: gl.getAttribLocation(program, "a_uv"),
-      heat: gl.getAttribLocation(program, "a_heat"),
+      tint: gl.getAttribLocation(program, "a_tint"),
       canvas: gl.getUniformLocation(program, "u_canvas"),
       scale: gl.getUniformLocation(program, "u_scale"),
       offset: gl.getUniformLocation(program, "u_offset"),
       heatMix: gl.getUniformLocation(program, "u_heatMix"),
     };
     this.vao = gl.createVertexArray();
-    this.buffers = { position: gl.createBuffer(), uv: gl.createBuffer(), heat: gl.createBuffer(), index: gl.createBuffer() };
+    this.buffers = { position: gl.createBuffer(), uv: gl.createBuffer(), tint: gl.createBuffer(), index: gl.createBuffer() };
     this.texture = gl.createTexture();
     this.count = 0;
   }
@@ -99,15 +95,23 @@ export class SpriteRenderer {
     this.setHeat(null, uvs.length / 2);
   }
 
-  /** Per-vertex heat values in 0..1, or null for none. */
+  /** Per-vertex heat values in 0..1 (dark blue, red, yellow), or null for none. */
   setHeat(heat, vertexCount) {
+    if (!heat) return this.setColors(null, vertexCount);
+    const colors = new Float32Array(heat.length * 3);
+    heat.forEach((t, i) => colors.set(ramp(t), 3 * i));
+    this.setColors(colors, heat.length);
+  }
+
+  /** Per-vertex RGB colours (3 floats in 0..1 per vertex) over the sprite, or null. */
+  setColors(colors, vertexCount) {
     const gl = this.gl;
     gl.bindVertexArray(this.vao);
-    gl.bindBuffer(gl.ARRAY_BUFFER, this.buffers.heat);
-    gl.bufferData(gl.ARRAY_BUFFER, heat ?? new Float32Array(vertexCount), gl.DYNAMIC_DRAW);
-    gl.enableVertexAttribArray(this.loc.heat);
-    gl.vertexAttribPointer(this.loc.heat, 1, gl.FLOAT, false, 0, 0);
-    this.heatOn = Boolean(heat);
+    gl.bindBuffer(gl.ARRAY_BUFFER, this.buffers.tint);
+    gl.bufferData(gl.ARRAY_BUFFER, colors ?? new Float32Array(vertexCount * 3), gl.DYNAMIC_DRAW);
+    gl.enableVertexAttribArray(this.loc.tint);
+    gl.vertexAttribPointer(this.loc.tint, 3, gl.FLOAT, false, 0, 0);
+    this.heatOn = Boolean(colors);
   }
 
   /** Draws the mesh at `positions` (image pixels) through `view`. */
@@ -133,4 +137,21 @@ export class SpriteRenderer {
     gl.blendFunc(gl.ONE, gl.ONE_MINUS_SRC_ALPHA);
     gl.drawElements(gl.TRIANGLES, this.count, gl.UNSIGNED_INT, 0);
   }
+}
+
+/** The heat ramp: dark blue (0) to red (0.5) to yellow (1). */
+export function ramp(t) {
+  const x = Math.min(1, Math.max(0, t));
+  const c = (v) => Math.min(1, Math.max(0, v));
+  return [c(2 * x) + 0.05 * (1 - x), c(2 * x - 1) + 0.05 * (1 - x), c(0.5 - x) + 0.2 * (1 - x)];
+}
+
+/** A distinct colour per bone index (golden-angle hues), RGB in 0..1. */
+export function boneColor(index) {
+  const h = ((index * 137.508) % 360) / 60;
+  const f = (n) => {
+    const k = (n + h) % 6;
+    return 0.85 - 0.65 * Math.max(0, Math.min(k, 4 - k, 1));
+  };
+  return [f(5), f(3), f(1)];
 }

@@ -28,6 +28,12 @@ export const state = {
   clip: null,
   time: 0,
   showWireframe: true,
+  /** Weights mode: "selected" (heat map of the selected bone) or "all" (a colour per bone). */
+  heatView: "selected",
+  /** The weight brush: operation, radius in image pixels, strength 0..1. */
+  brush: { op: "add", radius: 12, strength: 0.3 },
+  /** Bones whose weights the brush leaves alone. */
+  locked: [],
   /** Progress of long work, 0..1, or null when idle. */
   progress: null,
   /** The last error shown to the user, or null. */

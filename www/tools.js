@@ -1,9 +1,9 @@
-// Pointer tools on the stage: select and rotate bones (pose mode, Shift drags a root bone),
-// draw new bones (bones mode, chained from the selected bone's tail), pick a bone for the
-// heat map (weights mode).
+// Pointer tools on the stage: select and rotate bones (pose mode, Shift drags a root bone,
+// Alt drags a chain's end by IK), draw new bones (bones mode, chained from the selected
+// bone), pick a bone for the heat map and paint its weights (weights mode).
 import { hitBone, toImage } from "./overlay.js";
 
-export function installTools(canvas, { getState, getView, getBones, onSelect, onPose, onDraft, onBone }) {
+export function installTools(canvas, { getState, getView, getBones, onSelect, onPose, onDraft, onBone, onPaintStart, onPaint, onPaintEnd, onIk }) {
   let drag = null;
   const point = (event) => {
     const rect = canvas.getBoundingClientRect();
@@ -24,6 +24,12 @@ export function installTools(canvas, { getState, getView, getBones, onSelect, on
       onDraft({ head, tail: head });
       return;
     }
+    if (state.mode === "weights" && hit < 0 && state.selected) {
+      drag = { kind: "paint" };
+      onPaintStart();
+      onPaint(toImage(view, x, y));
+      return;
+    }
     if (hit < 0) {
       onSelect(null);
       return;
@@ -34,6 +40,10 @@ export function installTools(canvas, { getState, getView, getBones, onSelect, on
     const [hx, hy] = toImage(view, x, y);
     const head = [bones[4 * hit], bones[4 * hit + 1]];
     const current = state.pose.bones[name] ?? {};
+    if (event.altKey) {
+      drag = { kind: "ik", name };
+      return;
+    }
     drag = {
       kind: event.shiftKey && !state.skeleton.bones[hit].parent ? "translate" : "rotate",
       name,
@@ -55,6 +65,10 @@ export function installTools(canvas, { getState, getView, getBones, onSelect, on
       // Image axes are y-down, so atan2 grows clockwise on screen, as bone rotation does.
       const angle = Math.atan2(y - drag.head[1], x - drag.head[0]);
       onPose(drag.name, { rotate: drag.rotate + ((angle - drag.startAngle) * 180) / Math.PI });
+    } else if (drag.kind === "paint") {
+      onPaint([x, y]);
+    } else if (drag.kind === "ik") {
+      onIk(drag.name, [x, y]);
     } else if (drag.kind === "translate") {
       onPose(drag.name, { translate: [drag.translate[0] + x - drag.start[0], drag.translate[1] + y - drag.start[1]] });
     }
@@ -66,6 +80,7 @@ export function installTools(canvas, { getState, getView, getBones, onSelect, on
       onDraft(null);
       if (length >= 3) onBone(drag.head, drag.tail);
     }
+    if (drag?.kind === "paint") onPaintEnd();
     drag = null;
   };
   canvas.addEventListener("pointerup", end);

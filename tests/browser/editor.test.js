@@ -179,7 +179,137 @@ describe("editor page in Chromium", () => {
     assert.equal(await page.evaluate(() => globalThis.editor.state.selected), "leg_l");
     await page.waitForTimeout(100);
     await page.screenshot({ path: `${root}test-results/editor-weights.png` });
+    // The all-bones view colours every bone: the picture changes.
+    const selectedView = await page.locator("#gl").screenshot();
+    await page.selectOption("#heat-view", "all");
+    await page.waitForTimeout(100);
+    assert.notDeepEqual(await page.locator("#gl").screenshot(), selectedView, "the all-bones view looks like the selected-bone view");
+    await page.screenshot({ path: `${root}test-results/editor-weights-all.png` });
+    await page.selectOption("#heat-view", "selected");
     await page.check("input[name=mode][value=pose]");
+  });
+
+  test("the weight brush paints the selected bone's weight, keeps sums at 1, and undoes as one step", async () => {
+    await page.check("input[name=mode][value=weights]");
+    await page.click("button[data-bone=leg_l]");
+    await page.selectOption("#brush-op", "set");
+    await page.$eval("#brush-strength", (input) => {
+      input.value = "1";
+      input.dispatchEvent(new Event("input"));
+    });
+    await page.$eval("#brush-radius", (input) => {
+      input.value = "20";
+      input.dispatchEvent(new Event("input"));
+    });
+    const before = await page.evaluate(() => globalThis.editor.state.rig.save());
+    // A stroke on the tail, far from the leg (so the leg's weight there is about 0).
+    const css = (x, y) =>
+      page.evaluate(([x, y]) => {
+        const v = globalThis.editor.view();
+        const rect = document.getElementById("overlay").getBoundingClientRect();
+        return [rect.left + (x * v.scale + v.offsetX) * (rect.width / 640), rect.top + (y * v.scale + v.offsetY) * (rect.height / 640)];
+      }, [x, y]);
+    const [a, b] = [await css(170, 150), await css(174, 146)];
+    await page.mouse.move(a[0], a[1]);
+    await page.mouse.down();
+    await page.mouse.move(b[0], b[1]);
+    await page.mouse.up();
+    const result = await page.evaluate(() => {
+      const { state } = globalThis.editor;
+      const { weights, mesh, skeleton } = state;
+      const leg = skeleton.bones.findIndex((bone) => bone.name === "leg_l");
+      const k = weights.influences;
+      let painted = 0;
+      let worstSum = 0;
+      for (let v = 0; v < mesh.positions.length / 2; v++) {
+        let sum = 0;
+        let w = 0;
+        for (let j = 0; j < k; j++) {
+          sum += weights.values[v * k + j];
+          if (weights.bones[v * k + j] === leg) w += weights.values[v * k + j];
+        }
+        worstSum = Math.max(worstSum, Math.abs(sum - 1));
+        const [x, y] = [mesh.positions[2 * v], mesh.positions[2 * v + 1]];
+        // Smooth falloff: at 8 of 20 px the stroke sets at least 0.64 of the way to 1.
+        if (Math.hypot(x - 170, y - 150) < 8 && w > 0.6) painted++;
+      }
+      return { painted, worstSum };
+    });
+    assert.ok(result.painted > 0, "no vertex under the brush got the leg's weight");
+    assert.ok(result.worstSum < 1e-4, `a vertex's weights sum to 1 ± ${result.worstSum}`);
+    // One undo takes the whole stroke back.
+    await page.keyboard.press("Control+z");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.rig.save()), before);
+    await page.selectOption("#brush-op", "add");
+    await page.check("input[name=mode][value=pose]");
+  });
+
+  test("Alt-drag in pose mode pulls a bone's tail to the pointer by IK", async () => {
+    await page.click("#reset-pose");
+    const { from, target, to } = await page.evaluate(() => {
+      const { state, view, getBones } = globalThis.editor;
+      const i = state.skeleton.bones.findIndex((b) => b.name === "head");
+      const bones = getBones();
+      const v = view();
+      const rect = document.getElementById("overlay").getBoundingClientRect();
+      const css = (x, y) => [rect.left + (x * v.scale + v.offsetX) * (rect.width / 640), rect.top + (y * v.scale + v.offsetY) * (rect.height / 640)];
+      const [hx, hy, tx, ty] = bones.slice(4 * i, 4 * i + 4);
+      const target = [tx - 12, ty + 10];
+      return { from: css(hx + (tx - hx) * 0.7, hy + (ty - hy) * 0.7), target, to: css(...target) };
+    });
+    await page.keyboard.down("Alt");
+    await page.mouse.move(from[0], from[1]);
+    await page.mouse.down();
+    await page.mouse.move((from[0] + to[0]) / 2, (from[1] + to[1]) / 2);
+    await page.mouse.move(to[0], to[1]);
+    await page.mouse.up();
+    await page.keyboard.up("Alt");
+    await page.waitForTimeout(100);
+    const tail = await page.evaluate(() => {
+      const { state, getBones } = globalThis.editor;
+      const i = state.skeleton.bones.findIndex((b) => b.name === "head");
+      return getBones().slice(4 * i + 2, 4 * i + 4);
+    });
+    const miss = Math.hypot(tail[0] - target[0], tail[1] - target[1]);
+    assert.ok(miss < 1.5, `the head's tail is ${miss} px from the IK target (status: ${await page.textContent("#status")})`);
+    const pose = await page.evaluate(() => globalThis.editor.state.pose);
+    assert.ok(pose.bones.neck?.rotate || pose.bones.head?.rotate, JSON.stringify(pose));
+    await page.click("#reset-pose");
+  });
+
+  test("renaming and reparenting the selected bone edit the skeleton and clips; undo restores", async () => {
+    const before = await page.evaluate(() => globalThis.editor.state.rig.save());
+    await page.click("button[data-bone=tail_tip]");
+    await page.fill("#bone-name", "tip");
+    await page.press("#bone-name", "Enter");
+    const renamed = await page.evaluate(() => globalThis.editor.state.rig.toJSON());
+    assert.ok(renamed.skeleton.bones.some((b) => b.name === "tip") && !renamed.skeleton.bones.some((b) => b.name === "tail_tip"));
+    assert.equal(await page.evaluate(() => globalThis.editor.state.selected), "tip");
+    await page.selectOption("#bone-parent", "body");
+    const reparented = await page.evaluate(() => globalThis.editor.state.skeleton.bones.find((b) => b.name === "tip"));
+    assert.equal(reparented.parent, "body");
+    // A name already taken is refused with a message, and nothing changes.
+    const current = await page.evaluate(() => globalThis.editor.state.rig.save());
+    await page.fill("#bone-name", "neck");
+    await page.press("#bone-name", "Enter");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.rig.save()), current);
+    assert.match(await page.textContent("#status"), /already exists/);
+    await page.click("#undo");
+    await page.click("#undo");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.rig.save()), before);
+  });
+
+  test("? opens the keyboard shortcuts and Escape closes them; number keys switch modes", async () => {
+    await page.click("#overlay", { position: { x: 5, y: 5 } });
+    await page.keyboard.press("?");
+    assert.equal(await page.evaluate(() => document.getElementById("help").open), true);
+    assert.match(await page.textContent("#help"), /undo/);
+    await page.keyboard.press("Escape");
+    assert.equal(await page.evaluate(() => document.getElementById("help").open), false);
+    await page.keyboard.press("2");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.mode), "bones");
+    await page.keyboard.press("1");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.mode), "pose");
   });
 
   test("drawing a bone in bones mode adds it and re-weights", async () => {
