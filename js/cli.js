@@ -10,7 +10,8 @@ const USAGE = `usage:
                  [--vertex-budget N] [--min-island-area PX] [--min-hole-area PX] [--no-holes]
                  [--smoothness PX] [--influences K] [--weights geodesic|smoothed] [--quiet] [--json]
   sprite-rig pose RIG.json (--pose pose.json | --clip NAME --time T) [--out skinned.json] [--png out.png] [--json]
-  sprite-rig info RIG.json [--json]`;
+  sprite-rig info RIG.json [--json]
+  sprite-rig export RIG.json --format spine|gltf|glb --out DIR [--json]`;
 
 /** A problem with the user's input: exit code 1, one line. */
 class InputError extends Error {
@@ -231,6 +232,42 @@ function poseCommand(positionals, values, io) {
   return 0;
 }
 
+const EXPORT_OPTIONS = { ...COMMON, format: { type: "string" }, out: { type: "string", short: "o" } };
+
+/** The file stem of a rig document: `t-rex.rig.json` and `t-rex.json` give `t-rex`. */
+function rigStem(file) {
+  return basename(file).replace(/\.json$/i, "").replace(/\.rig$/i, "") || "skeleton";
+}
+
+function exportCommand(positionals, values, io) {
+  if (positionals.length !== 1) throw new InputError(null, "export needs exactly one rig document");
+  const [file] = positionals;
+  const format = values.format;
+  if (!["spine", "gltf", "glb"].includes(format)) throw new InputError(null, `--format must be spine, gltf or glb, got "${format ?? ""}"`);
+  if (!values.out) throw new InputError(null, "export needs --out DIR");
+  const name = rigStem(file);
+  const dir = resolve(values.out);
+  if (existsSync(dir) && !statSync(dir).isDirectory()) throw new InputError(values.out, "is not a directory");
+  const rig = loadRig(file);
+  try {
+    const files = [];
+    if (format === "spine") {
+      const spine = wrap(file, () => rig.exportSpine(name));
+      files.push([join(dir, `${name}.json`), spine.json], [join(dir, `${name}.atlas`), spine.atlas], [join(dir, `${name}.png`), spine.png]);
+    } else if (format === "gltf") {
+      files.push([join(dir, `${name}.gltf`), wrap(file, () => rig.exportGltf(name))]);
+    } else {
+      files.push([join(dir, `${name}.glb`), wrap(file, () => rig.exportGlb(name))]);
+    }
+    writeAll(files);
+    if (values.json) io.stdout.write(`${JSON.stringify({ written: files.map(([p]) => p) })}\n`);
+    else if (!values.quiet) io.stdout.write(`${files.map(([p]) => p).join(", ")}\n`);
+  } finally {
+    rig.free();
+  }
+  return 0;
+}
+
 function infoCommand(positionals, values, io) {
   if (positionals.length !== 1) throw new InputError(null, "info needs exactly one rig document");
   const [file] = positionals;
@@ -304,14 +341,14 @@ function countInfluences(w) {
 /** Runs the command line; resolves to the exit code. */
 export async function main(argv, io) {
   const [command, ...rest] = argv;
-  const commands = { rig: [rigCommand, RIG_OPTIONS], pose: [poseCommand, POSE_OPTIONS], info: [infoCommand, COMMON] };
+  const commands = { rig: [rigCommand, RIG_OPTIONS], pose: [poseCommand, POSE_OPTIONS], info: [infoCommand, COMMON], export: [exportCommand, EXPORT_OPTIONS] };
   if (!command || command === "--help" || command === "-h") {
     io.stdout.write(`${USAGE}\n`);
     return command ? 0 : 1;
   }
   const entry = commands[command];
   if (!entry) {
-    io.stderr.write(`sprite-rig: unknown command "${command}" (commands: rig, pose, info; see sprite-rig --help)\n`);
+    io.stderr.write(`sprite-rig: unknown command "${command}" (commands: rig, pose, info, export; see sprite-rig --help)\n`);
     return 1;
   }
   const [run, options] = entry;

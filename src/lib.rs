@@ -20,6 +20,7 @@
 //! | outline: islands, holes, tracing, simplification | [`outline`] | done |
 //! | triangle mesh and quality report | [`mesh`] | done |
 //! | pictures: posed sprites, wireframes, heat maps, PNG | [`render`] | done |
+//! | Spine JSON and glTF 2.0 export | [`export`] | done |
 //!
 //! See `ARCHITECTURE.md` for the stages still to come and which file owns each.
 //!
@@ -48,6 +49,7 @@
 pub mod animation;
 pub mod distance;
 pub mod document;
+pub mod export;
 pub mod limits;
 pub mod mask;
 pub mod mesh;

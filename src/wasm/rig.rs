@@ -65,6 +65,8 @@ export interface IkRequest {
   /** Two-bone chains: stretch to reach farther targets (false). */ stretch?: boolean;
   /** Longer chains: most CCD passes (32). */ iterations?: number;
 }
+/** A Spine export: skeleton JSON text, atlas text and the atlas page PNG. */
+export interface SpineExport { json: string; atlas: string; png: Uint8Array }
 /** A distance field in image pixels; Infinity where the bone cannot reach. */
 export interface DistanceFieldData { width: number; height: number; values: Float32Array }
 "#;
@@ -84,6 +86,25 @@ fn rig_error(e: &RigError) -> JsValue {
         RigError::Ik(_) => "BAD_ARGUMENT",
         RigError::NotFound(_) => "NOT_FOUND",
         RigError::Invalid(_) => "BAD_ARGUMENT",
+    };
+    js_error(code, &e.to_string())
+}
+
+fn export_options(name: Option<String>) -> crate::export::ExportOptions {
+    let options = crate::export::ExportOptions::default();
+    match name {
+        Some(n) if !n.is_empty() => options.with_name(n),
+        _ => options,
+    }
+}
+
+fn export_error(e: &crate::export::ExportError) -> JsValue {
+    use crate::export::ExportError;
+    let code = match e {
+        ExportError::Document(crate::document::DocumentError::Limit(_))
+        | ExportError::TooLarge(_) => "LIMIT",
+        ExportError::Image(_) => "BAD_IMAGE",
+        _ => "BAD_DOCUMENT",
     };
     js_error(code, &e.to_string())
 }
@@ -593,6 +614,41 @@ impl Rig {
     #[wasm_bindgen(js_name = renderPreview)]
     pub fn render_preview(&self) -> Result<Vec<u8>, JsValue> {
         self.core.render_preview().map_err(|e| rig_error(&e))
+    }
+
+    /// Exports the rig as Spine 4.x JSON with its atlas and atlas page:
+    /// `{json, atlas, png}` (`png` a `Uint8Array`). `name` (default `"skeleton"`) is the base
+    /// file name the atlas gives its page (`NAME.png`). See docs/FORMAT.md, "Exports".
+    ///
+    /// Throws `BAD_DOCUMENT` (a layer without an embedded image), `BAD_IMAGE` or `LIMIT`.
+    #[wasm_bindgen(js_name = exportSpine, unchecked_return_type = "SpineExport")]
+    pub fn export_spine(&self, name: Option<String>) -> Result<JsValue, JsValue> {
+        let exported = crate::export::spine::to_spine(self.core.document(), &export_options(name))
+            .map_err(|e| export_error(&e))?;
+        let out = js_sys::Object::new();
+        set(&out, "json", &JsValue::from_str(&exported.json))?;
+        set(&out, "atlas", &JsValue::from_str(&exported.atlas))?;
+        set(&out, "png", &js_sys::Uint8Array::from(exported.png.as_slice()))?;
+        Ok(out.into())
+    }
+
+    /// Exports the rig as a glTF 2.0 `.gltf` JSON text with the buffer and images embedded
+    /// as `data:` URIs. `name` (default `"skeleton"`) names the scene and skin.
+    ///
+    /// Throws as `exportSpine`.
+    #[wasm_bindgen(js_name = exportGltf)]
+    pub fn export_gltf(&self, name: Option<String>) -> Result<String, JsValue> {
+        crate::export::gltf::to_gltf(self.core.document(), &export_options(name))
+            .map_err(|e| export_error(&e))
+    }
+
+    /// Exports the rig as binary glTF 2.0 (`.glb` bytes).
+    ///
+    /// Throws as `exportSpine`.
+    #[wasm_bindgen(js_name = exportGlb)]
+    pub fn export_glb(&self, name: Option<String>) -> Result<Vec<u8>, JsValue> {
+        crate::export::gltf::to_glb(self.core.document(), &export_options(name))
+            .map_err(|e| export_error(&e))
     }
 
     /// Names of the layers, in list order.
