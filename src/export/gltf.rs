@@ -111,7 +111,8 @@ impl Bin {
         while self.data.len() % 4 != 0 {
             self.data.push(0);
         }
-        let mut view = json!({"buffer": 0, "byteOffset": self.data.len(), "byteLength": bytes.len()});
+        let mut view =
+            json!({"buffer": 0, "byteOffset": self.data.len(), "byteLength": bytes.len()});
         if let Some(t) = target {
             view["target"] = json!(t);
         }
@@ -281,10 +282,22 @@ fn build(
                 .iter()
                 .flat_map(|&v| (v as u16).to_le_bytes())
                 .collect();
-            bin.integers(&bytes, UNSIGNED_SHORT, flat.len(), "SCALAR", ELEMENT_ARRAY_BUFFER)
+            bin.integers(
+                &bytes,
+                UNSIGNED_SHORT,
+                flat.len(),
+                "SCALAR",
+                ELEMENT_ARRAY_BUFFER,
+            )
         } else {
             let bytes: Vec<u8> = flat.iter().flat_map(|v| v.to_le_bytes()).collect();
-            bin.integers(&bytes, UNSIGNED_INT, flat.len(), "SCALAR", ELEMENT_ARRAY_BUFFER)
+            bin.integers(
+                &bytes,
+                UNSIGNED_INT,
+                flat.len(),
+                "SCALAR",
+                ELEMENT_ARRAY_BUFFER,
+            )
         };
         meshes.push(json!({
             "name": layer.name,
@@ -320,7 +333,9 @@ fn build(
                 let input = bin.floats(&times, 1, "SCALAR", None, true);
                 let output = bin.floats(&values, width, kind, None, false);
                 samplers.push(json!({"input": input, "output": output, "interpolation": mode}));
-                channels.push(json!({"sampler": samplers.len() - 1, "target": {"node": node, "path": path}}));
+                channels.push(
+                    json!({"sampler": samplers.len() - 1, "target": {"node": node, "path": path}}),
+                );
             };
             if !track.rotate.is_empty() {
                 let keys = rotation_keys(track, clip.duration);
@@ -468,7 +483,17 @@ fn bake<const N: usize>(
                 }
             }
             Interpolation::Bezier(_) => {
-                bake_bezier(a, b, ta, tb, tolerance, max_step, 0, &mut times, &mut values);
+                bake_bezier(
+                    a,
+                    b,
+                    ta,
+                    tb,
+                    tolerance,
+                    max_step,
+                    0,
+                    &mut times,
+                    &mut values,
+                );
             }
         }
     }
@@ -503,11 +528,8 @@ fn bake_bezier<const N: usize>(
         e.iter()
             .zip(v0.iter().zip(&v1))
             .all(|(e, (x, y))| (x + (y - x) * u - e).abs() <= tolerance)
-    }) && max_step.is_none_or(|step| {
-        v0.iter()
-            .zip(&v1)
-            .all(|(x, y)| (y - x).abs() <= step)
-    });
+    }) && max_step
+        .is_none_or(|step| v0.iter().zip(&v1).all(|(x, y)| (y - x).abs() <= step));
     let mid = time32(0.5 * (t0 + t1));
     if within || depth >= MAX_BAKE_DEPTH || mid <= t0 || mid >= t1 {
         return;

@@ -64,7 +64,11 @@ pub fn to_spine(
 ) -> Result<SpineExport, ExportError> {
     let model = Model::new(doc)?;
     let (png, page_size, regions) = atlas_page(&model)?;
-    let root_name = model.bones.first().map(|b| b.name.clone()).unwrap_or_default();
+    let root_name = model
+        .bones
+        .first()
+        .map(|b| b.name.clone())
+        .unwrap_or_default();
     let bones: Vec<Value> = model
         .bones
         .iter()
@@ -190,7 +194,11 @@ type Region = (String, [u32; 4]);
 fn atlas_page(model: &Model<'_>) -> Result<(Vec<u8>, (u32, u32), Vec<Region>), ExportError> {
     if let [only] = model.images.as_slice() {
         let (w, h) = (only.pixels.width(), only.pixels.height());
-        return Ok((only.png.clone(), (w, h), vec![(only.name.clone(), [0, 0, w, h])]));
+        return Ok((
+            only.png.clone(),
+            (w, h),
+            vec![(only.name.clone(), [0, 0, w, h])],
+        ));
     }
     let width = model
         .images
@@ -221,8 +229,8 @@ fn atlas_page(model: &Model<'_>) -> Result<(Vec<u8>, (u32, u32), Vec<Region>), E
             }
         }
     }
-    let page = RgbaImage::from_rgba(width, height, rgba)
-        .map_err(|e| ExportError::Image(e.to_string()))?;
+    let page =
+        RgbaImage::from_rgba(width, height, rgba).map_err(|e| ExportError::Image(e.to_string()))?;
     let png = crate::render::encode_png(&page).map_err(|e| ExportError::Image(e.to_string()))?;
     Ok((png, (width, height), regions))
 }
@@ -426,17 +434,10 @@ fn timeline<const N: usize>(keys: &[ExportKey<N>], fields: &[&str; N], tolerance
                 let mut value = [[0.0; 4]; N];
                 for (v, (&a, &b)) in value.iter_mut().zip(key.value.iter().zip(&next.value)) {
                     let dv = b - a;
-                    *v = [
-                        a,
-                        a + f64::from(y1) * dv,
-                        a + f64::from(y2) * dv,
-                        b,
-                    ]
-                    .map(round_f32);
+                    *v = [a, a + f64::from(y1) * dv, a + f64::from(y2) * dv, b].map(round_f32);
                 }
                 let piece = Piece {
-                    time: [t0, t0 + f64::from(x1) * dt, t0 + f64::from(x2) * dt, t1]
-                        .map(round_f32),
+                    time: [t0, t0 + f64::from(x1) * dt, t0 + f64::from(x2) * dt, t1].map(round_f32),
                     value,
                 };
                 let mut pieces = Vec::new();
@@ -470,7 +471,11 @@ mod tests {
 
     #[test]
     fn spine_bezier_of_a_straight_curve_is_the_line() {
-        let v = spine_bezier([0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0], [0.0, 10.0, 20.0, 30.0], 0.55);
+        let v = spine_bezier(
+            [0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0],
+            [0.0, 10.0, 20.0, 30.0],
+            0.55,
+        );
         assert!((v - 16.5).abs() < 1e-4, "{v}");
     }
 }

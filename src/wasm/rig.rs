@@ -628,7 +628,11 @@ impl Rig {
         let out = js_sys::Object::new();
         set(&out, "json", &JsValue::from_str(&exported.json))?;
         set(&out, "atlas", &JsValue::from_str(&exported.atlas))?;
-        set(&out, "png", &js_sys::Uint8Array::from(exported.png.as_slice()))?;
+        set(
+            &out,
+            "png",
+            &js_sys::Uint8Array::from(exported.png.as_slice()),
+        )?;
         Ok(out.into())
     }
 

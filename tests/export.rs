@@ -1,0 +1,547 @@
+//! Exports: the Spine JSON read back with Spine's own formulas (bone world transforms,
+//! weighted vertices, timelines with Spine's 10-piece Bezier evaluation) against
+//! `Rig::skin`; the glTF's binary layout, accessor bounds, weights and bind matrices; the atlas
+//! of a two-image rig, draw-order keys, hidden layers and errors. Runs natively and on wasm32.
+
+use glam::{DAffine2, DVec2};
+use serde_json::Value;
+use sprite_rig::animation::{Clip, Wrap};
+use sprite_rig::document::RigDocument;
+use sprite_rig::export::{gltf, spine, ExportError, ExportOptions};
+use sprite_rig::mesh::MeshOptions;
+use sprite_rig::rig::Rig;
+use sprite_rig::skin::Pose;
+use sprite_rig::{both_targets, Skeleton, WeightOptions};
+
+const T_REX: &[u8] = include_bytes!("fixtures/t-rex.png");
+const T_REX_BONES: &str = include_str!("skeletons/t-rex.json");
+const CAT: &[u8] = include_bytes!("fixtures/cat.png");
+
+const CLIP: &str = r#"{"name": "walk", "duration": 2, "bones": {
+  "tail": {"rotate": [{"time": 0.2, "value": -20, "interpolation": {"bezier": [0.42, 0, 0.58, 1]}},
+                      {"time": 0.9, "value": 170}, {"time": 1.3, "value": -170, "interpolation": "stepped"},
+                      {"time": 1.7, "value": 10}]},
+  "tail_tip": {"rotate": [{"time": 0, "value": 0, "interpolation": {"bezier": [0.1, 0.9, 0.2, 1]}}, {"time": 1.5, "value": 400}],
+               "shortestRotation": false},
+  "head": {"translate": [{"time": 0, "value": [0, 0], "interpolation": {"bezier": [0.3, -0.5, 0.7, 1.5]}},
+                         {"time": 1, "value": [8, -6]}],
+           "scale": [{"time": 0.5, "value": [1, 1]}, {"time": 1.5, "value": [1.3, 0.8], "interpolation": "stepped"}]},
+  "body": {"rotate": [{"time": 0, "value": 0}, {"time": 1, "value": 12}]}
+}}"#;
+
+const TIMES: [f32; 9] = [0.0, 0.1, 0.35, 0.6, 0.95, 1.2, 1.31, 1.6, 1.95];
+
+fn rigged() -> Rig {
+    let mut rig = Rig::from_png(T_REX, &MeshOptions::default()).unwrap();
+    rig.set_skeleton(Skeleton::from_json(T_REX_BONES).unwrap())
+        .unwrap();
+    rig.compute_weights(&WeightOptions::default()).unwrap();
+    rig.set_clip(Clip::from_json(CLIP).unwrap()).unwrap();
+    rig
+}
+
+fn num(v: &Value, field: &str, default: f64) -> f64 {
+    v.get(field).and_then(Value::as_f64).unwrap_or(default)
+}
+
+/// Spine's 9 inner Bezier points by forward differences, stored as f32 as the runtimes do.
+fn bezier_points(
+    t1: f64,
+    v1: f64,
+    cx1: f64,
+    cy1: f64,
+    cx2: f64,
+    cy2: f64,
+    t2: f64,
+    v2: f64,
+) -> Vec<(f64, f64)> {
+    let (tmpx, tmpy) = ((t1 - cx1 * 2.0 + cx2) * 0.03, (v1 - cy1 * 2.0 + cy2) * 0.03);
+    let (dddx, dddy) = (
+        ((cx1 - cx2) * 3.0 - t1 + t2) * 0.006,
+        ((cy1 - cy2) * 3.0 - v1 + v2) * 0.006,
+    );
+    let (mut ddx, mut ddy) = (tmpx * 2.0 + dddx, tmpy * 2.0 + dddy);
+    let (mut dx, mut dy) = (
+        (cx1 - t1) * 0.3 + tmpx + dddx * 0.16666667,
+        (cy1 - v1) * 0.3 + tmpy + dddy * 0.16666667,
+    );
+    let (mut x, mut y) = (t1 + dx, v1 + dy);
+    let mut out = Vec::new();
+    for _ in 0..9 {
+        out.push((f64::from(x as f32), f64::from(y as f32)));
+        dx += ddx;
+        dy += ddy;
+        ddx += dddx;
+        ddy += dddy;
+        x += dx;
+        y += dy;
+    }
+    out
+}
+
+/// A Spine timeline's values at `t`, or `None` before its first key.
+fn timeline(keys: &[Value], fields: &[&str], defaults: &[f64], t: f64) -> Option<Vec<f64>> {
+    if t < num(&keys[0], "time", 0.0) {
+        return None;
+    }
+    let mut i = 0;
+    while i + 1 < keys.len() && num(&keys[i + 1], "time", 0.0) <= t {
+        i += 1;
+    }
+    let key = &keys[i];
+    let values: Vec<f64> = fields
+        .iter()
+        .zip(defaults)
+        .map(|(f, d)| num(key, f, *d))
+        .collect();
+    let Some(next) = keys.get(i + 1) else {
+        return Some(values);
+    };
+    if key.get("curve") == Some(&Value::from("stepped")) {
+        return Some(values);
+    }
+    let (t1, t2) = (num(key, "time", 0.0), num(next, "time", 0.0));
+    Some(
+        fields
+            .iter()
+            .zip(defaults)
+            .enumerate()
+            .map(|(j, (f, d))| {
+                let (v1, v2) = (values[j], num(next, f, *d));
+                let Some(curve) = key.get("curve").and_then(Value::as_array) else {
+                    return v1 + (t - t1) / (t2 - t1) * (v2 - v1);
+                };
+                let c: Vec<f64> = curve[4 * j..4 * j + 4]
+                    .iter()
+                    .map(|v| v.as_f64().unwrap())
+                    .collect();
+                let p = bezier_points(t1, v1, c[0], c[1], c[2], c[3], t2, v2);
+                if p[0].0 > t {
+                    return v1 + (t - t1) / (p[0].0 - t1) * (p[0].1 - v1);
+                }
+                for k in 1..9 {
+                    if p[k].0 >= t {
+                        let (x, y) = p[k - 1];
+                        return y + (t - x) / (p[k].0 - x) * (p[k].1 - y);
+                    }
+                }
+                let (x, y) = p[8];
+                y + (t - x) / (t2 - x) * (v2 - y)
+            })
+            .collect(),
+    )
+}
+
+/// Bone world transforms `[a, b, c, d, x, y]` at `t` of `animation` (Spine's
+/// `Bone.updateWorldTransform` without shear, skeleton at the origin).
+fn spine_world(skeleton: &Value, animation: Option<&Value>, t: f64) -> Vec<[f64; 6]> {
+    let bones = skeleton["bones"].as_array().unwrap();
+    let mut world: Vec<[f64; 6]> = Vec::new();
+    for bone in bones {
+        let name = bone["name"].as_str().unwrap();
+        let (mut x, mut y, mut r) = (
+            num(bone, "x", 0.0),
+            num(bone, "y", 0.0),
+            num(bone, "rotation", 0.0),
+        );
+        let (mut sx, mut sy) = (num(bone, "scaleX", 1.0), num(bone, "scaleY", 1.0));
+        if let Some(tl) = animation
+            .and_then(|a| a.get("bones"))
+            .and_then(|b| b.get(name))
+        {
+            if let Some(v) = tl
+                .get("rotate")
+                .and_then(|k| timeline(k.as_array().unwrap(), &["value"], &[0.0], t))
+            {
+                r += v[0];
+            }
+            if let Some(v) = tl
+                .get("translate")
+                .and_then(|k| timeline(k.as_array().unwrap(), &["x", "y"], &[0.0, 0.0], t))
+            {
+                x += v[0];
+                y += v[1];
+            }
+            if let Some(v) = tl
+                .get("scale")
+                .and_then(|k| timeline(k.as_array().unwrap(), &["x", "y"], &[1.0, 1.0], t))
+            {
+                sx *= v[0];
+                sy *= v[1];
+            }
+        }
+        let (la, lb) = (
+            r.to_radians().cos() * sx,
+            (r + 90.0).to_radians().cos() * sy,
+        );
+        let (lc, ld) = (
+            r.to_radians().sin() * sx,
+            (r + 90.0).to_radians().sin() * sy,
+        );
+        let w = match bone.get("parent").and_then(Value::as_str) {
+            None => [la, lb, lc, ld, x, y],
+            Some(p) => {
+                let pi = bones.iter().position(|b| b["name"] == p).unwrap();
+                assert!(pi < world.len(), "parent {p} comes before {name}");
+                let [pa, pb, pc, pd, px, py] = world[pi];
+                [
+                    pa * la + pb * lc,
+                    pa * lb + pb * ld,
+                    pc * la + pd * lc,
+                    pc * lb + pd * ld,
+                    pa * x + pb * y + px,
+                    pc * x + pd * y + py,
+                ]
+            }
+        };
+        world.push(w);
+    }
+    world
+}
+
+/// The mesh's vertices in image pixels, in the export's vertex order.
+fn spine_vertices(mesh: &Value, world: &[[f64; 6]], height: f64) -> Vec<DVec2> {
+    let v: Vec<f64> = mesh["vertices"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < v.len() {
+        let count = v[i] as usize;
+        i += 1;
+        let (mut x, mut y, mut sum) = (0.0, 0.0, 0.0);
+        for _ in 0..count {
+            let [a, b, c, d, wx, wy] = world[v[i] as usize];
+            let (bx, by, w) = (v[i + 1], v[i + 2], v[i + 3]);
+            x += (bx * a + by * b + wx) * w;
+            y += (bx * c + by * d + wy) * w;
+            sum += w;
+            i += 4;
+        }
+        assert!((sum - 1.0).abs() < 1e-5, "weights sum to {sum}");
+        out.push(DVec2::new(x, height - y));
+    }
+    out
+}
+
+/// Outer-loop vertices first, then the rest: the exports' vertex order.
+fn export_order(rig: &Rig, layer: usize) -> (Vec<usize>, usize) {
+    let mesh = &rig.document().layers[layer].mesh;
+    let mut order: Vec<usize> = Vec::new();
+    for l in mesh.loops.iter().filter(|l| !l.hole) {
+        for &v in &l.vertices {
+            if !order.contains(&(v as usize)) {
+                order.push(v as usize);
+            }
+        }
+    }
+    let hull = order.len();
+    for v in 0..mesh.vertex_count() {
+        if !order.contains(&v) {
+            order.push(v);
+        }
+    }
+    (order, hull)
+}
+
+/// Largest distance between the Spine read-back and `Rig::skin`, at rest and along the clip.
+fn spine_deviation(rig: &Rig, options: &ExportOptions) -> f64 {
+    let exported = spine::to_spine(rig.document(), options).unwrap();
+    let skeleton: Value = serde_json::from_str(&exported.json).unwrap();
+    let height = f64::from(rig.document().height);
+    let mut worst = 0.0f64;
+    let cases = std::iter::once(None).chain(TIMES.iter().map(|&t| Some(t)));
+    for time in cases {
+        let pose = time.map_or_else(Pose::default, |t| {
+            rig.sample_clip("walk", t, Wrap::Loop).unwrap()
+        });
+        let animation = time.map(|_| &skeleton["animations"]["walk"]);
+        let world = spine_world(&skeleton, animation, f64::from(time.unwrap_or(0.0)));
+        for (li, layer) in rig.document().layers.iter().enumerate() {
+            let mesh = &skeleton["skins"][0]["attachments"][&layer.name][&layer.name];
+            let got = spine_vertices(mesh, &world, height);
+            let expected = rig.skin_layer(&pose, li).unwrap();
+            let (order, _) = export_order(rig, li);
+            for (i, &source) in order.iter().enumerate() {
+                let e = DVec2::new(
+                    f64::from(expected[2 * source]),
+                    f64::from(expected[2 * source + 1]),
+                );
+                worst = worst.max(got[i].distance(e));
+            }
+        }
+    }
+    worst
+}
+
+/// The JSON chunk and binary chunk of a `.glb`, checking the container.
+fn glb_parts(glb: &[u8]) -> (Value, Vec<u8>) {
+    let u32_at = |i: usize| u32::from_le_bytes(glb[i..i + 4].try_into().unwrap()) as usize;
+    assert_eq!(&glb[..4], b"glTF");
+    assert_eq!(u32_at(4), 2);
+    assert_eq!(u32_at(8), glb.len());
+    let json_len = u32_at(12);
+    assert_eq!(&glb[16..20], b"JSON");
+    assert_eq!(json_len % 4, 0);
+    let json: Value = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
+    let bin_at = 20 + json_len;
+    let bin_len = u32_at(bin_at);
+    assert_eq!(&glb[bin_at + 4..bin_at + 8], b"BIN\0");
+    assert_eq!(bin_at + 8 + bin_len, glb.len());
+    (json, glb[bin_at + 8..].to_vec())
+}
+
+/// An accessor's elements as f64 (float, unsigned byte, short or int components).
+fn accessor(json: &Value, bin: &[u8], index: usize) -> (Vec<f64>, usize) {
+    let a = &json["accessors"][index];
+    let view = &json["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
+    let start = view["byteOffset"].as_u64().unwrap_or(0) as usize;
+    let components = match a["type"].as_str().unwrap() {
+        "SCALAR" => 1,
+        "VEC2" => 2,
+        "VEC3" => 3,
+        "VEC4" => 4,
+        "MAT4" => 16,
+        other => panic!("type {other}"),
+    };
+    let count = a["count"].as_u64().unwrap() as usize * components;
+    let bytes = &bin[start..start + view["byteLength"].as_u64().unwrap() as usize];
+    let values = match a["componentType"].as_u64().unwrap() {
+        5126 => bytes
+            .chunks_exact(4)
+            .map(|c| f64::from(f32::from_le_bytes(c.try_into().unwrap())))
+            .collect::<Vec<_>>(),
+        5121 => bytes.iter().map(|&b| f64::from(b)).collect(),
+        5123 => bytes
+            .chunks_exact(2)
+            .map(|c| f64::from(u16::from_le_bytes(c.try_into().unwrap())))
+            .collect(),
+        5125 => bytes
+            .chunks_exact(4)
+            .map(|c| f64::from(u32::from_le_bytes(c.try_into().unwrap())))
+            .collect(),
+        other => panic!("component type {other}"),
+    };
+    assert_eq!(values.len(), count, "view holds exactly the accessor");
+    (values, components)
+}
+
+fn node_local(node: &Value) -> DAffine2 {
+    let t = &node["translation"];
+    let q = &node["rotation"];
+    assert_eq!(q[0].as_f64(), Some(0.0));
+    assert_eq!(q[1].as_f64(), Some(0.0));
+    let angle = 2.0 * q[2].as_f64().unwrap().atan2(q[3].as_f64().unwrap());
+    DAffine2::from_angle_translation(
+        angle,
+        DVec2::new(t[0].as_f64().unwrap(), t[1].as_f64().unwrap()),
+    )
+}
+
+both_targets! {
+    fn spine_read_back_matches_skinning_at_rest_and_along_the_clip() {
+        let rig = rigged();
+        let worst = spine_deviation(&rig, &ExportOptions::default());
+        assert!(worst < 0.01, "{worst} px");
+        // The Bezier conversion is what keeps it there: one Spine curve per segment is off.
+        let loose = ExportOptions::default().with_rotation_tolerance_deg(30.0).with_translation_tolerance_px(30.0).with_scale_tolerance(1.0);
+        let loose_worst = spine_deviation(&rig, &loose);
+        assert!(loose_worst > 0.05, "without splitting Bezier segments: {loose_worst} px");
+    }
+
+    fn spine_structure_bones_parent_first_hull_indices_and_timelines() {
+        let rig = rigged();
+        let exported = spine::to_spine(rig.document(), &ExportOptions::default().with_name("t-rex")).unwrap();
+        let s: Value = serde_json::from_str(&exported.json).unwrap();
+        let bones = s["bones"].as_array().unwrap();
+        assert_eq!(bones.len(), rig.skeleton().len() + 1);
+        assert_eq!(bones[0]["name"], "root");
+        assert!(bones[0].get("parent").is_none());
+        for (i, b) in bones.iter().enumerate().skip(1) {
+            let p = b["parent"].as_str().unwrap();
+            assert!(bones[..i].iter().any(|q| q["name"] == p), "{} after its parent", b["name"]);
+            for field in ["x", "y", "rotation", "length", "scaleX", "scaleY"] {
+                assert!(b[field].is_number(), "{field}");
+            }
+        }
+        // The body bone (a root in sprite-rig) sits at its head with y up; it points up-left
+        // on screen, which is 135 degrees counter-clockwise from +x with y up.
+        let body = bones.iter().find(|b| b["name"] == "body").unwrap();
+        assert_eq!(body["parent"], "root");
+        assert_eq!((num(body, "x", -1.0), num(body, "y", -1.0), num(body, "rotation", -1.0)), (150.0, 256.0 - 165.0, 135.0));
+        // The tail's rotation is relative to the body, counter-clockwise, and its position is
+        // in the body's frame (y up).
+        let tail = bones.iter().find(|b| b["name"] == "tail").unwrap();
+        let (a_tail, a_body) = ((-60f64).atan2(38.0), (-55f64).atan2(-55.0));
+        assert!((num(tail, "rotation", 0.0) - -(a_tail - a_body).to_degrees()).abs() < 1e-3);
+        let offset = DVec2::from_angle(-a_body).rotate(DVec2::new(40.0, -5.0));
+        assert!((num(tail, "x", 0.0) - offset.x).abs() < 1e-3 && (num(tail, "y", 0.0) + offset.y).abs() < 1e-3);
+        let mesh = &s["skins"][0]["attachments"]["sprite"]["sprite"];
+        let n = mesh["uvs"].as_array().unwrap().len() / 2;
+        assert_eq!(n, rig.document().layers[0].mesh.vertex_count());
+        let (_, hull) = export_order(&rig, 0);
+        assert_eq!(mesh["hull"].as_u64().unwrap() as usize, hull);
+        assert!(mesh["triangles"].as_array().unwrap().iter().all(|v| (v.as_u64().unwrap() as usize) < n));
+        let edges = mesh["edges"].as_array().unwrap();
+        assert!(edges.len() >= 2 * hull);
+        assert!(edges.iter().all(|e| e.as_u64().unwrap() % 2 == 0 && (e.as_u64().unwrap() as usize) / 2 < n));
+        // Timelines: the stepped key stays stepped; the Bezier segments became several curves.
+        let tail_rotate = s["animations"]["walk"]["bones"]["tail"]["rotate"].as_array().unwrap();
+        assert_eq!(tail_rotate[0]["time"], 0.0, "a hold key at 0 is added");
+        assert!(tail_rotate.iter().any(|k| k["curve"] == "stepped"));
+        let curves = tail_rotate.iter().filter(|k| k["curve"].is_array()).count();
+        assert!(curves > 1, "{curves} Bezier pieces");
+        assert!(tail_rotate.iter().all(|k| k["curve"].as_array().is_none_or(|c| c.len() == 4)));
+        let last = tail_rotate.last().unwrap();
+        assert_eq!(last["time"], 2.0, "held to the clip's duration");
+        // 170 -> -170 goes the short way: the exported numbers differ by 20 (after the sign flip).
+        let at = |t: f64| tail_rotate.iter().find(|k| (num(k, "time", -1.0) - t).abs() < 1e-6).map(|k| num(k, "value", 0.0)).unwrap();
+        assert!(((at(1.3) - at(0.9)) - -20.0).abs() < 1e-3, "{} {}", at(0.9), at(1.3));
+        let translate = s["animations"]["walk"]["bones"]["head"]["translate"].as_array().unwrap();
+        assert!(translate.iter().filter_map(|k| k["curve"].as_array()).all(|c| c.len() == 8));
+        // The atlas names the page and a region of the whole image.
+        assert_eq!(exported.atlas.lines().next(), Some("t-rex.png"));
+        assert!(exported.atlas.contains("size: 256,256"));
+        assert!(exported.atlas.contains("sprite\nbounds: 0,0,256,256"));
+        assert_eq!(exported.png, T_REX, "one image: the page is the image itself");
+    }
+
+    fn gltf_layout_bounds_weights_and_bind_matrices() {
+        let rig = rigged();
+        let glb = gltf::to_glb(rig.document(), &ExportOptions::default()).unwrap();
+        let (json, bin) = glb_parts(&glb);
+        assert_eq!(json["buffers"][0]["byteLength"].as_u64().unwrap() as usize, bin.len());
+        let joints: Vec<usize> = json["skins"][0]["joints"].as_array().unwrap().iter().map(|j| j.as_u64().unwrap() as usize).collect();
+        assert_eq!(joints.len(), rig.skeleton().len() + 1);
+        let prim = &json["meshes"][0]["primitives"][0];
+        let attr = |name: &str| prim["attributes"][name].as_u64().unwrap() as usize;
+        let (positions, _) = accessor(&json, &bin, attr("POSITION"));
+        let n = positions.len() / 3;
+        assert_eq!(n, rig.document().layers[0].mesh.vertex_count());
+        // Bounds are exact and z is 0.
+        let pa = &json["accessors"][attr("POSITION")];
+        for c in 0..3 {
+            let values: Vec<f64> = positions.iter().skip(c).step_by(3).copied().collect();
+            assert_eq!(pa["min"][c].as_f64().unwrap(), values.iter().copied().fold(f64::INFINITY, f64::min));
+            assert_eq!(pa["max"][c].as_f64().unwrap(), values.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        }
+        assert!(positions.iter().skip(2).step_by(3).all(|&z| z == 0.0));
+        let (indices, _) = accessor(&json, &bin, prim["indices"].as_u64().unwrap() as usize);
+        assert!(indices.iter().all(|&i| (i as usize) < n));
+        let (weights, _) = accessor(&json, &bin, attr("WEIGHTS_0"));
+        let (joint_ids, _) = accessor(&json, &bin, attr("JOINTS_0"));
+        for (w, j) in weights.chunks_exact(4).zip(joint_ids.chunks_exact(4)) {
+            assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-5);
+            assert!(j.iter().all(|&j| (j as usize) < joints.len()));
+        }
+        // Each inverse bind matrix undoes its joint's rest world transform.
+        let (ibm, _) = accessor(&json, &bin, json["skins"][0]["inverseBindMatrices"].as_u64().unwrap() as usize);
+        let nodes = json["nodes"].as_array().unwrap();
+        let mut world = vec![DAffine2::IDENTITY; joints.len()];
+        let parent_of = |i: usize| nodes.iter().position(|n| n["children"].as_array().is_some_and(|c| c.iter().any(|c| c.as_u64() == Some(i as u64))));
+        for i in 0..joints.len() {
+            let local = node_local(&nodes[i]);
+            world[i] = match parent_of(i) {
+                Some(p) => {
+                    assert!(p < i, "parents first");
+                    world[p] * local
+                }
+                None => local,
+            };
+            let m = &ibm[16 * i..16 * i + 16];
+            let inverse = DAffine2::from_cols_array(&[m[0], m[1], m[4], m[5], m[12], m[13]]);
+            let product = world[i] * inverse;
+            assert!(product.abs_diff_eq(DAffine2::IDENTITY, 1e-4), "joint {i}: {product:?}");
+        }
+        // Bone heads are where the image says, y up.
+        let body = rig.skeleton().index_of("body").unwrap();
+        let node = nodes.iter().position(|n| n["name"] == "body").unwrap();
+        let head = rig.skeleton().bones()[body].head;
+        assert!(world[node].translation.abs_diff_eq(DVec2::new(f64::from(head.x), 256.0 - f64::from(head.y)), 1e-4));
+        // The clip's Bezier rotation is baked to linear samples; the stepped-only scale is STEP.
+        let animation = &json["animations"][0];
+        assert_eq!(animation["name"], "walk");
+        let samplers = animation["samplers"].as_array().unwrap();
+        let channel = |bone: &str, path: &str| {
+            let node = nodes.iter().position(|n| n["name"] == bone).unwrap() as u64;
+            let c = animation["channels"].as_array().unwrap().iter().find(|c| c["target"]["node"].as_u64() == Some(node) && c["target"]["path"] == path).unwrap();
+            &samplers[c["sampler"].as_u64().unwrap() as usize]
+        };
+        let tip = channel("tail_tip", "rotation");
+        assert_eq!(tip["interpolation"], "LINEAR");
+        let (times, _) = accessor(&json, &bin, tip["input"].as_u64().unwrap() as usize);
+        assert!(times.len() > 10, "{} samples", times.len());
+        assert!(times.windows(2).all(|w| w[0] < w[1]));
+        assert_eq!(*times.last().unwrap(), 2.0);
+        let (quats, _) = accessor(&json, &bin, tip["output"].as_u64().unwrap() as usize);
+        let angles: Vec<f64> = quats.chunks_exact(4).map(|q| 2.0 * q[2].atan2(q[3]).to_degrees()).collect();
+        for w in angles.windows(2) {
+            let step = ((w[1] - w[0] + 540.0).rem_euclid(360.0) - 180.0).abs();
+            assert!(step <= 90.0 + 1e-3, "a 400 degree turn is cut into short steps, got {step}");
+        }
+        assert_eq!(channel("head", "scale")["interpolation"], "LINEAR");
+        // The .gltf holds the same content with the buffer as a data: URI.
+        let text = gltf::to_gltf(rig.document(), &ExportOptions::default()).unwrap();
+        let g: Value = serde_json::from_str(&text).unwrap();
+        assert!(g["buffers"][0]["uri"].as_str().unwrap().starts_with("data:application/octet-stream;base64,"));
+        assert_eq!(g["nodes"], json["nodes"]);
+    }
+
+    fn two_images_pack_one_page_and_draw_order_keys_become_offsets() {
+        let mut rig = rigged();
+        assert_eq!(rig.add_layer_png("cat", CAT).unwrap(), 1);
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        rig.set_layer_display(0, 0, true).unwrap();
+        rig.set_clip(Clip::from_json(r#"{"name": "swap", "duration": 1, "drawOrder": [{"time": 0.5, "order": ["cat", "sprite"]}]}"#).unwrap()).unwrap();
+        let exported = spine::to_spine(rig.document(), &ExportOptions::default()).unwrap();
+        let s: Value = serde_json::from_str(&exported.json).unwrap();
+        assert_eq!(s["slots"][0]["name"], "sprite");
+        assert_eq!(s["slots"][1]["name"], "cat");
+        // Spine's reading of offsets (SkeletonJson): the key puts cat behind the sprite.
+        let key = &s["animations"]["swap"]["drawOrder"][0];
+        assert_eq!(key["time"], 0.5);
+        let mut order = [usize::MAX; 2];
+        for (slot, o) in key["offsets"].as_array().unwrap().iter().enumerate() {
+            order[(slot as i64 + o["offset"].as_i64().unwrap()) as usize] = slot;
+        }
+        assert_eq!(order, [1, 0]);
+        // One page: the two images stacked, each a region.
+        let page = sprite_rig::RgbaImage::from_png(&exported.png).unwrap();
+        assert_eq!((page.width(), page.height()), (256, 256 + 2 + 256));
+        assert!(exported.atlas.contains("sprite\nbounds: 0,0,256,256\n"));
+        assert!(exported.atlas.contains("cat\nbounds: 0,258,256,256\n"));
+        let cat = sprite_rig::RgbaImage::from_png(CAT).unwrap();
+        assert_eq!(&page.as_rgba()[258 * 256 * 4..], cat.as_rgba());
+        assert_eq!(s["skins"][0]["attachments"]["cat"]["cat"].get("path"), None, "region named as the attachment");
+        // Both layers read back correctly.
+        assert!(spine_deviation(&rig, &ExportOptions::default()) < 0.01);
+        // glTF: two materials and two meshes, in draw order.
+        let (json, _) = glb_parts(&gltf::to_glb(rig.document(), &ExportOptions::default()).unwrap());
+        assert_eq!(json["materials"].as_array().unwrap().len(), 2);
+        let names: Vec<&str> = json["meshes"].as_array().unwrap().iter().map(|m| m["name"].as_str().unwrap()).collect();
+        assert_eq!(names, ["sprite", "cat"]);
+        // A hidden layer: a Spine slot without attachment, no glTF mesh.
+        rig.set_layer_display(1, 1, false).unwrap();
+        let s: Value = serde_json::from_str(&spine::to_spine(rig.document(), &ExportOptions::default()).unwrap().json).unwrap();
+        assert!(s["slots"][1].get("attachment").is_none());
+        let (json, _) = glb_parts(&gltf::to_glb(rig.document(), &ExportOptions::default()).unwrap());
+        assert_eq!(json["meshes"].as_array().unwrap().len(), 1);
+    }
+
+    fn layers_without_embedded_pixels_are_refused() {
+        let rig = rigged();
+        let mut doc: RigDocument = rig.document().clone();
+        doc.images[0].png = None;
+        doc.images[0].uri = Some("t-rex.png".into());
+        let err = spine::to_spine(&doc, &ExportOptions::default()).unwrap_err();
+        assert_eq!(err, ExportError::NotEmbedded { image: "sprite".into() });
+        assert_eq!(err.to_string(), "image \"sprite\" is not embedded in the rig (only a uri), so it cannot be exported");
+        doc.layers[0].image = None;
+        assert!(matches!(gltf::to_glb(&doc, &ExportOptions::default()), Err(ExportError::NoImage { .. })));
+        doc.width = 0;
+        assert!(matches!(gltf::to_gltf(&doc, &ExportOptions::default()), Err(ExportError::Document(_))));
+    }
+}
