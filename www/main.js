@@ -5,6 +5,7 @@ import * as spriteRig from "../js/browser.js";
 import { decodeBlob, decodeUrl, watchImageSources } from "./loader.js";
 import { drawOverlay } from "./overlay.js";
 import { loadWork, scheduleSave } from "./autosave.js";
+import { installExportMenu } from "./export.js";
 import { createHistory } from "./history.js";
 import { renderBonePanel, renderMaskPanel, renderMeshPanel, renderStatus } from "./panels.js";
 import { SpriteRenderer } from "./render.js";
@@ -297,6 +298,12 @@ $("save-rig").addEventListener("click", () => {
   const link = Object.assign(document.createElement("a"), { href: URL.createObjectURL(blob), download: `${(state.sprite?.name ?? "sprite").replace(/\.[^.]*$/, "")}.rig.json` });
   link.click();
   URL.revokeObjectURL(link.href);
+});
+
+installExportMenu($("export"), {
+  getRig: () => state.rig,
+  getName: () => (state.sprite?.name ?? "sprite").replace(/\.[^.]*$/, "").replace(/\.rig$/, ""),
+  onError: (error) => update({ error }),
 });
 
 /** Opens a rig document: validated by the core first; on any error nothing changes. */
