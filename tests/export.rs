@@ -45,16 +45,10 @@ fn num(v: &Value, field: &str, default: f64) -> f64 {
 }
 
 /// Spine's 9 inner Bezier points by forward differences, stored as f32 as the runtimes do.
-fn bezier_points(
-    t1: f64,
-    v1: f64,
-    cx1: f64,
-    cy1: f64,
-    cx2: f64,
-    cy2: f64,
-    t2: f64,
-    v2: f64,
-) -> Vec<(f64, f64)> {
+/// `time` is `[time1, cx1, cx2, time2]`, `value` is `[value1, cy1, cy2, value2]`.
+fn bezier_points(time: [f64; 4], value: [f64; 4]) -> Vec<(f64, f64)> {
+    let [t1, cx1, cx2, t2] = time;
+    let [v1, cy1, cy2, v2] = value;
     let (tmpx, tmpy) = ((t1 - cx1 * 2.0 + cx2) * 0.03, (v1 - cy1 * 2.0 + cy2) * 0.03);
     let (dddx, dddy) = (
         ((cx1 - cx2) * 3.0 - t1 + t2) * 0.006,
@@ -115,7 +109,7 @@ fn timeline(keys: &[Value], fields: &[&str], defaults: &[f64], t: f64) -> Option
                     .iter()
                     .map(|v| v.as_f64().unwrap())
                     .collect();
-                let p = bezier_points(t1, v1, c[0], c[1], c[2], c[3], t2, v2);
+                let p = bezier_points([t1, c[0], c[2], t2], [v1, c[1], c[3], v2]);
                 if p[0].0 > t {
                     return v1 + (t - t1) / (p[0].0 - t1) * (p[0].1 - v1);
                 }

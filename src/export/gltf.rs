@@ -72,7 +72,7 @@ pub fn to_glb(
     root["buffers"] = json!([{"byteLength": bin.len()}]);
     let mut json_bytes =
         serde_json::to_vec(&root).map_err(|e| ExportError::TooLarge(e.to_string()))?;
-    while json_bytes.len() % 4 != 0 {
+    while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }
     let total = 12 + 8 + json_bytes.len() + 8 + bin.len();
@@ -108,7 +108,7 @@ fn exact(x: f32) -> Value {
 
 impl Bin {
     fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        while self.data.len() % 4 != 0 {
+        while !self.data.len().is_multiple_of(4) {
             self.data.push(0);
         }
         let mut view =
@@ -415,7 +415,7 @@ fn build(
         views,
         accessors,
     } = bin;
-    while data.len() % 4 != 0 {
+    while !data.len().is_multiple_of(4) {
         data.push(0);
     }
     root["accessors"] = Value::Array(accessors);

@@ -190,8 +190,11 @@ pub fn to_spine(
 
 type Region = (String, [u32; 4]);
 
+/// The atlas page: PNG bytes, size, and one region per image.
+type Page = (Vec<u8>, (u32, u32), Vec<Region>);
+
 /// The page PNG, its size and one region per image.
-fn atlas_page(model: &Model<'_>) -> Result<(Vec<u8>, (u32, u32), Vec<Region>), ExportError> {
+fn atlas_page(model: &Model<'_>) -> Result<Page, ExportError> {
     if let [only] = model.images.as_slice() {
         let (w, h) = (only.pixels.width(), only.pixels.height());
         return Ok((
