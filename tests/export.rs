@@ -525,6 +525,34 @@ both_targets! {
         assert_eq!(json["meshes"].as_array().unwrap().len(), 1);
     }
 
+    fn gltf_keeps_the_four_largest_of_more_influences_renormalized() {
+        let mut rig = Rig::from_png(T_REX, &MeshOptions::default()).unwrap();
+        rig.set_skeleton(Skeleton::from_json(T_REX_BONES).unwrap()).unwrap();
+        rig.compute_weights(&WeightOptions::default().with_max_influences(6).with_smoothness(40.0)).unwrap();
+        let layer = &rig.document().layers[0];
+        let w = layer.weights.as_ref().unwrap();
+        assert_eq!(w.influences, 6);
+        let (json, bin) = glb_parts(&gltf::to_glb(rig.document(), &ExportOptions::default()).unwrap());
+        let prim = &json["meshes"][0]["primitives"][0];
+        let (weights, _) = accessor(&json, &bin, prim["attributes"]["WEIGHTS_0"].as_u64().unwrap() as usize);
+        let (order, _) = export_order(&rig, 0);
+        let mut truncated = 0;
+        for (i, &v) in order.iter().enumerate() {
+            let mut source: Vec<f64> = w.values[6 * v..6 * v + 6].iter().map(|&x| f64::from(x)).filter(|&x| x > 0.0).collect();
+            source.sort_by(|a, b| b.total_cmp(a));
+            let got = &weights[4 * i..4 * i + 4];
+            assert!((got.iter().sum::<f64>() - 1.0).abs() < 1e-5);
+            if source.len() > 4 {
+                truncated += 1;
+                let kept: f64 = source[..4].iter().sum();
+                for (g, s) in got.iter().zip(&source) {
+                    assert!((g - s / kept).abs() < 1e-5, "{g} vs {}", s / kept);
+                }
+            }
+        }
+        assert!(truncated > 0, "some vertex had more than 4 influences");
+    }
+
     fn layers_without_embedded_pixels_are_refused() {
         let rig = rigged();
         let mut doc: RigDocument = rig.document().clone();
