@@ -16,6 +16,7 @@ use sprite_rig::{both_targets, Skeleton, WeightOptions};
 const T_REX: &[u8] = include_bytes!("fixtures/t-rex.png");
 const T_REX_BONES: &str = include_str!("skeletons/t-rex.json");
 const CAT: &[u8] = include_bytes!("fixtures/cat.png");
+const FLAMINGO: &[u8] = include_bytes!("fixtures/flamingo.png");
 
 const CLIP: &str = r#"{"name": "walk", "duration": 2, "bones": {
   "tail": {"rotate": [{"time": 0.2, "value": -20, "interpolation": {"bezier": [0.42, 0, 0.58, 1]}},
@@ -26,7 +27,9 @@ const CLIP: &str = r#"{"name": "walk", "duration": 2, "bones": {
   "head": {"translate": [{"time": 0, "value": [0, 0], "interpolation": {"bezier": [0.3, -0.5, 0.7, 1.5]}},
                          {"time": 1, "value": [8, -6]}],
            "scale": [{"time": 0.5, "value": [1, 1]}, {"time": 1.5, "value": [1.3, 0.8], "interpolation": "stepped"}]},
-  "body": {"rotate": [{"time": 0, "value": 0}, {"time": 1, "value": 12}]}
+  "body": {"rotate": [{"time": 0, "value": 0}, {"time": 1, "value": 12}]},
+  "leg_l": {"translate": [{"time": 0.3, "value": [3, 2], "interpolation": "stepped"},
+                          {"time": 1.2, "value": [-2, -3], "interpolation": "stepped"}]}
 }}"#;
 
 const TIMES: [f32; 9] = [0.0, 0.1, 0.35, 0.6, 0.95, 1.2, 1.31, 1.6, 1.95];
@@ -477,6 +480,10 @@ both_targets! {
             assert!(step <= 90.0 + 1e-3, "a 400 degree turn is cut into short steps, got {step}");
         }
         assert_eq!(channel("head", "scale")["interpolation"], "LINEAR");
+        let leg = channel("leg_l", "translation");
+        assert_eq!(leg["interpolation"], "STEP", "only stepped keys");
+        let (times, _) = accessor(&json, &bin, leg["input"].as_u64().unwrap() as usize);
+        assert_eq!(times, [0.0, f64::from(0.3f32), f64::from(1.2f32), 2.0]);
         // The .gltf holds the same content with the buffer as a data: URI.
         let text = gltf::to_gltf(rig.document(), &ExportOptions::default()).unwrap();
         let g: Value = serde_json::from_str(&text).unwrap();
@@ -551,6 +558,39 @@ both_targets! {
             }
         }
         assert!(truncated > 0, "some vertex had more than 4 influences");
+    }
+
+    fn without_loops_the_hull_is_found_from_the_triangles() {
+        // The flamingo has a hole; its layer has no weights (bound to the root).
+        let rig = Rig::from_png(FLAMINGO, &MeshOptions::default()).unwrap();
+        let (order, hull) = export_order(&rig, 0);
+        let holes = rig.document().layers[0].mesh.loops.iter().filter(|l| l.hole).count();
+        assert_eq!(holes, 1);
+        let mut doc = rig.document().clone();
+        doc.layers[0].mesh.loops.clear();
+        let s: Value = serde_json::from_str(&spine::to_spine(&doc, &ExportOptions::default()).unwrap().json).unwrap();
+        let mesh = &s["skins"][0]["attachments"]["sprite"]["sprite"];
+        assert_eq!(mesh["hull"].as_u64().unwrap() as usize, hull, "{holes} holes stay out of the hull");
+        // The same outer vertices come first (the loop may start elsewhere).
+        let uv = |i: usize| (mesh["uvs"][2 * i].as_f64().unwrap() as f32, mesh["uvs"][2 * i + 1].as_f64().unwrap() as f32);
+        let uvs = &rig.document().layers[0].mesh.uvs;
+        let mut expected: Vec<(u32, u32)> = order[..hull].iter().map(|&v| (uvs[2 * v].to_bits(), uvs[2 * v + 1].to_bits())).collect();
+        let mut got: Vec<(u32, u32)> = (0..hull).map(|i| { let (u, v) = uv(i); (u.to_bits(), v.to_bits()) }).collect();
+        expected.sort_unstable();
+        got.sort_unstable();
+        assert_eq!(got, expected);
+        // Hole edges are still edges; unweighted vertices are bound to the root with weight 1.
+        let edges = mesh["edges"].as_array().unwrap().len() / 2;
+        let loops: usize = rig.document().layers[0].mesh.loops.iter().map(|l| l.vertices.len()).sum();
+        assert_eq!(edges, loops);
+        let v = mesh["vertices"].as_array().unwrap();
+        assert_eq!((v[0].as_u64(), v[1].as_u64(), v[4].as_f64()), (Some(1), Some(0), Some(1.0)));
+        // The root is the identity at the origin: bind positions are the y-up positions.
+        let first = order[0];
+        let p = &rig.document().layers[0].mesh.vertices;
+        let height = f64::from(rig.document().height);
+        assert_eq!(v[2].as_f64().unwrap() as f32, p[2 * first]);
+        assert_eq!(v[3].as_f64().unwrap() as f32, (height - f64::from(p[2 * first + 1])) as f32);
     }
 
     fn layers_without_embedded_pixels_are_refused() {

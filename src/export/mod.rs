@@ -380,9 +380,36 @@ fn load_image(doc: &RigDocument, name: &str) -> Result<ExportImage, ExportError>
     })
 }
 
-/// Boundary loops of a mesh from its triangles (edges used once, chained), outer or not
-/// unknown: used when a document has no `loops`.
-fn boundary_from_triangles(triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
+/// Boundary loops of a mesh from its triangles (edges used once, chained), split into outer
+/// loops and holes by their turning direction: used when a document has no `loops`.
+/// Triangles are counter-clockwise on screen, so an outer loop (walked along its triangles)
+/// has a negative shoelace area in image pixels and a hole a positive one.
+fn boundary_from_triangles(
+    triangles: &[[u32; 3]],
+    vertices: &[f32],
+) -> (Vec<Vec<u32>>, Vec<Vec<u32>>) {
+    let point = |v: u32| {
+        let i = v as usize * 2;
+        (
+            f64::from(vertices.get(i).copied().unwrap_or(0.0)),
+            f64::from(vertices.get(i + 1).copied().unwrap_or(0.0)),
+        )
+    };
+    let area = |ring: &[u32]| -> f64 {
+        ring.iter()
+            .zip(ring.iter().cycle().skip(1))
+            .map(|(&a, &b)| {
+                let ((ax, ay), (bx, by)) = (point(a), point(b));
+                ax * by - bx * ay
+            })
+            .sum()
+    };
+    boundary_rings(triangles)
+        .into_iter()
+        .partition(|ring| area(ring) < 0.0)
+}
+
+fn boundary_rings(triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
     let mut count: HashMap<(u32, u32), u32> = HashMap::new();
     for t in triangles {
         for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
@@ -427,7 +454,7 @@ fn export_layer(layer: &Layer, image: usize, export_index: &[usize]) -> ExportLa
         .collect();
     // Outer loops first (in loop order), holes after, as edges only.
     let (outer, holes): (Vec<Vec<u32>>, Vec<Vec<u32>>) = if mesh.loops.is_empty() {
-        (boundary_from_triangles(&triangles_old), Vec::new())
+        boundary_from_triangles(&triangles_old, &mesh.vertices)
     } else {
         let outer = mesh
             .loops
@@ -556,7 +583,7 @@ fn pad<const N: usize>(mut keys: Vec<ExportKey<N>>, duration: f32) -> Vec<Export
                 0,
                 ExportKey {
                     time: 0.0,
-                    interpolation: Interpolation::Linear,
+                    interpolation: Interpolation::Stepped,
                     ..first
                 },
             );
@@ -564,7 +591,8 @@ fn pad<const N: usize>(mut keys: Vec<ExportKey<N>>, duration: f32) -> Vec<Export
     }
     if let Some(last) = keys.last_mut() {
         if last.time < duration {
-            last.interpolation = Interpolation::Linear;
+            // The same value either way; stepped keeps an all-stepped track all stepped.
+            last.interpolation = Interpolation::Stepped;
             let hold = ExportKey {
                 time: duration,
                 ..*last
@@ -661,6 +689,7 @@ pub(crate) fn keyed_draw_order(layers: &[ExportLayer], names: &[String]) -> Vec<
 }
 
 /// A JSON number holding the shortest decimal that reads back as the same `f32`.
+#[inline(never)]
 pub(crate) fn num(x: f64) -> serde_json::Value {
     let f = x as f32;
     let shortest: f64 = format!("{f}").parse().unwrap_or(0.0);

@@ -46,6 +46,13 @@ function testClip(bones) {
         { time: 1.4, value: [-3, 2] },
       ];
     }
+    if (i % 3 === 0 && i > 0) {
+      // Only stepped keys: a STEP sampler in glTF.
+      track.translate = [
+        { time: 0.3, value: [3 * s, 2], interpolation: "stepped" },
+        { time: 1.2, value: [-2, -3 * s], interpolation: "stepped" },
+      ];
+    }
     if (i % 3 === 2) {
       track.scale = [
         { time: 0.2, value: [1, 1], interpolation: { bezier: [0.1, 0.7, 0.3, 1] } },
@@ -400,5 +407,19 @@ describe("sprite-rig export", () => {
       assert.match(lines[0], pattern);
       assert.equal(existsSync(out), false, "no output directory or file");
     }
+    // --out naming a file is refused and the file is left alone.
+    const file = join(dir, "a-file");
+    writeFileSync(file, "keep");
+    const r = run(["export", rigFile, "--format", "glb", "--out", file]);
+    assert.equal(r.status, 1);
+    assert.match(r.stderr, /a-file: is not a directory/);
+    assert.equal(readFileSync(file, "utf8"), "keep");
+  });
+
+  test("--json lists the files written", () => {
+    const out = join(dir, "json");
+    const r = run(["export", rigFile, "--format", "spine", "--out", out, "--json"]);
+    assert.equal(r.status, 0, r.stderr);
+    assert.deepEqual(JSON.parse(r.stdout).written.map((p) => p.slice(out.length + 1)), ["t-rex.json", "t-rex.atlas", "t-rex.png"]);
   });
 });
