@@ -369,6 +369,27 @@ describe("Spine export", () => {
   });
 });
 
+describe("export errors", () => {
+  test("a rig whose image is only a uri cannot be exported: BAD_DOCUMENT, the rig unchanged", () => {
+    const doc = rigged("cat.png").toJSON();
+    doc.images[0] = { name: doc.images[0].name, uri: "cat.png", width: doc.images[0].width, height: doc.images[0].height };
+    const rig = Rig.fromJSON(doc);
+    const before = rig.save();
+    for (const fn of [() => rig.exportSpine(), () => rig.exportGltf(), () => rig.exportGlb("x")]) {
+      assert.throws(fn, (e) => e instanceof Error && e.code === "BAD_DOCUMENT" && /image "sprite" is not embedded/.test(e.message));
+    }
+    assert.equal(rig.save(), before);
+    rig.free();
+  });
+
+  test("the base name names the atlas page; the default is skeleton", () => {
+    const rig = rigged("cat.png");
+    assert.equal(rig.exportSpine().atlas.split("\n")[0], "skeleton.png");
+    assert.equal(rig.exportSpine("cat").atlas.split("\n")[0], "cat.png");
+    assert.equal(JSON.parse(rig.exportGltf("cat")).scenes[0].name, "cat");
+  });
+});
+
 const bin = join(root, "bin/sprite-rig.js");
 const run = (args) => spawnSync(process.execPath, [bin, ...args], { encoding: "utf8" });
 
