@@ -18,12 +18,12 @@
 //!   0.1 degree). Draw-order keys have no glTF equivalent and are left out.
 
 use super::{
-    num, rotation_keys, scale_keys, translation_keys, Channel, ExportError, ExportKey,
-    ExportOptions, Model,
+    rotation_keys, scale_keys, translation_keys, Channel, ExportError, ExportKey, ExportOptions,
+    Model,
 };
 use crate::animation::Interpolation;
 use base64::Engine as _;
-use serde_json::{json, Value};
+use serde::Serialize;
 
 const FLOAT: u32 = 5126;
 const UNSIGNED_BYTE: u32 = 5121;
@@ -54,7 +54,10 @@ pub fn to_gltf(
         "data:application/octet-stream;base64,{}",
         base64::engine::general_purpose::STANDARD.encode(&bin)
     );
-    root["buffers"] = json!([{"byteLength": bin.len(), "uri": uri}]);
+    root.buffers = vec![Buffer {
+        byte_length: bin.len(),
+        uri: Some(uri),
+    }];
     serde_json::to_string(&root).map_err(|e| ExportError::TooLarge(e.to_string()))
 }
 
@@ -69,7 +72,10 @@ pub fn to_glb(
     options: &ExportOptions,
 ) -> Result<Vec<u8>, ExportError> {
     let (mut root, bin) = build(doc, options)?;
-    root["buffers"] = json!([{"byteLength": bin.len()}]);
+    root.buffers = vec![Buffer {
+        byte_length: bin.len(),
+        uri: None,
+    }];
     let mut json_bytes =
         serde_json::to_vec(&root).map_err(|e| ExportError::TooLarge(e.to_string()))?;
     while !json_bytes.len().is_multiple_of(4) {
@@ -93,17 +99,216 @@ pub fn to_glb(
     Ok(out)
 }
 
+// The glTF JSON, as far as the export uses it (field names as the specification spells them).
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Root {
+    asset: Asset,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    extensions_used: Vec<&'static str>,
+    scene: usize,
+    scenes: Vec<Scene>,
+    nodes: Vec<Node>,
+    skins: Vec<Skin>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    meshes: Vec<Mesh>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    materials: Vec<Material>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    textures: Vec<Texture>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    images: Vec<Image>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    samplers: Vec<Sampler>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    animations: Vec<Animation>,
+    accessors: Vec<Accessor>,
+    buffer_views: Vec<BufferView>,
+    buffers: Vec<Buffer>,
+}
+
+#[derive(Serialize)]
+struct Asset {
+    version: &'static str,
+    generator: &'static str,
+}
+
+#[derive(Serialize)]
+struct Scene {
+    name: String,
+    nodes: Vec<usize>,
+}
+
+#[derive(Serialize, Default)]
+struct Node {
+    name: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    translation: Option<[f32; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rotation: Option<[f32; 4]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    scale: Option<[f32; 3]>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    children: Vec<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mesh: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    skin: Option<usize>,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Skin {
+    name: String,
+    joints: Vec<usize>,
+    inverse_bind_matrices: usize,
+    skeleton: usize,
+}
+
+#[derive(Serialize)]
+struct Mesh {
+    name: String,
+    primitives: Vec<Primitive>,
+}
+
+#[derive(Serialize)]
+struct Primitive {
+    attributes: Attributes,
+    indices: usize,
+    material: usize,
+    mode: u32,
+}
+
+#[derive(Serialize)]
+#[allow(non_snake_case)]
+struct Attributes {
+    POSITION: usize,
+    TEXCOORD_0: usize,
+    JOINTS_0: usize,
+    WEIGHTS_0: usize,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Material {
+    name: String,
+    pbr_metallic_roughness: Pbr,
+    alpha_mode: &'static str,
+    double_sided: bool,
+    extensions: MaterialExtensions,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Pbr {
+    base_color_texture: TextureRef,
+    metallic_factor: f32,
+    roughness_factor: f32,
+}
+
+#[derive(Serialize)]
+struct TextureRef {
+    index: usize,
+}
+
+#[derive(Serialize)]
+struct MaterialExtensions {
+    #[serde(rename = "KHR_materials_unlit")]
+    unlit: Empty,
+}
+
+#[derive(Serialize)]
+struct Empty {}
+
+#[derive(Serialize)]
+struct Texture {
+    sampler: usize,
+    source: usize,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Image {
+    name: String,
+    mime_type: &'static str,
+    buffer_view: usize,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Sampler {
+    mag_filter: u32,
+    min_filter: u32,
+    wrap_s: u32,
+    wrap_t: u32,
+}
+
+#[derive(Serialize)]
+struct Animation {
+    name: String,
+    samplers: Vec<AnimationSampler>,
+    channels: Vec<AnimationChannel>,
+}
+
+#[derive(Serialize)]
+struct AnimationSampler {
+    input: usize,
+    output: usize,
+    interpolation: &'static str,
+}
+
+#[derive(Serialize)]
+struct AnimationChannel {
+    sampler: usize,
+    target: ChannelTarget,
+}
+
+#[derive(Serialize)]
+struct ChannelTarget {
+    node: usize,
+    path: &'static str,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Accessor {
+    buffer_view: usize,
+    component_type: u32,
+    count: usize,
+    #[serde(rename = "type")]
+    kind: &'static str,
+    /// Exact `f32` bounds, written as the `f64` of the `f32` so they match the data.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    min: Option<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max: Option<Vec<f64>>,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct BufferView {
+    buffer: usize,
+    byte_offset: usize,
+    byte_length: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    target: Option<u32>,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Buffer {
+    byte_length: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    uri: Option<String>,
+}
+
 /// The binary buffer being filled, with its buffer views and accessors.
 #[derive(Default)]
 struct Bin {
     data: Vec<u8>,
-    views: Vec<Value>,
-    accessors: Vec<Value>,
-}
-
-/// An exact JSON number for an `f32` (accessor bounds must match the data exactly).
-fn exact(x: f32) -> Value {
-    serde_json::Number::from_f64(f64::from(x)).map_or(Value::Null, Into::into)
+    views: Vec<BufferView>,
+    accessors: Vec<Accessor>,
 }
 
 impl Bin {
@@ -111,13 +316,13 @@ impl Bin {
         while !self.data.len().is_multiple_of(4) {
             self.data.push(0);
         }
-        let mut view =
-            json!({"buffer": 0, "byteOffset": self.data.len(), "byteLength": bytes.len()});
-        if let Some(t) = target {
-            view["target"] = json!(t);
-        }
+        self.views.push(BufferView {
+            buffer: 0,
+            byte_offset: self.data.len(),
+            byte_length: bytes.len(),
+            target,
+        });
         self.data.extend_from_slice(bytes);
-        self.views.push(view);
         self.views.len() - 1
     }
 
@@ -126,28 +331,34 @@ impl Bin {
         &mut self,
         data: &[f32],
         components: usize,
-        kind: &str,
+        kind: &'static str,
         target: Option<u32>,
         bounds: bool,
     ) -> usize {
         let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
         let view = self.view(&bytes, target);
-        let count = data.len() / components.max(1);
-        let mut accessor =
-            json!({"bufferView": view, "componentType": FLOAT, "count": count, "type": kind});
+        let components = components.max(1);
+        let (mut min, mut max) = (None, None);
         if bounds {
-            let mut min = vec![f32::INFINITY; components];
-            let mut max = vec![f32::NEG_INFINITY; components];
-            for chunk in data.chunks_exact(components.max(1)) {
-                for ((lo, hi), &v) in min.iter_mut().zip(max.iter_mut()).zip(chunk) {
-                    *lo = lo.min(v);
-                    *hi = hi.max(v);
+            let mut lo = vec![f32::INFINITY; components];
+            let mut hi = vec![f32::NEG_INFINITY; components];
+            for chunk in data.chunks_exact(components) {
+                for ((l, h), &v) in lo.iter_mut().zip(hi.iter_mut()).zip(chunk) {
+                    *l = l.min(v);
+                    *h = h.max(v);
                 }
             }
-            accessor["min"] = Value::Array(min.into_iter().map(exact).collect());
-            accessor["max"] = Value::Array(max.into_iter().map(exact).collect());
+            min = Some(lo.into_iter().map(f64::from).collect());
+            max = Some(hi.into_iter().map(f64::from).collect());
         }
-        self.accessors.push(accessor);
+        self.accessors.push(Accessor {
+            buffer_view: view,
+            component_type: FLOAT,
+            count: data.len() / components,
+            kind,
+            min,
+            max,
+        });
         self.accessors.len() - 1
     }
 
@@ -156,11 +367,18 @@ impl Bin {
         bytes: &[u8],
         component_type: u32,
         count: usize,
-        kind: &str,
+        kind: &'static str,
         target: u32,
     ) -> usize {
         let view = self.view(bytes, Some(target));
-        self.accessors.push(json!({"bufferView": view, "componentType": component_type, "count": count, "type": kind}));
+        self.accessors.push(Accessor {
+            buffer_view: view,
+            component_type,
+            count,
+            kind,
+            min: None,
+            max: None,
+        });
         self.accessors.len() - 1
     }
 }
@@ -170,38 +388,34 @@ fn quaternion_z(degrees: f64) -> [f64; 4] {
     [0.0, 0.0, s, c]
 }
 
+/// Rounds to the `f32` whose shortest decimal is written.
+fn f32s<const N: usize>(v: [f64; N]) -> [f32; N] {
+    v.map(|x| x as f32)
+}
+
 /// The glTF JSON (without `buffers`) and the binary buffer.
 fn build(
     doc: &crate::document::RigDocument,
     options: &ExportOptions,
-) -> Result<(Value, Vec<u8>), ExportError> {
+) -> Result<(Root, Vec<u8>), ExportError> {
     let model = Model::new(doc)?;
     let mut bin = Bin::default();
     let joint_count = model.bones.len();
     // Bone nodes.
-    let mut nodes: Vec<Value> = model
+    let mut nodes: Vec<Node> = model
         .bones
         .iter()
-        .map(|b| {
-            let q = quaternion_z(b.rotation);
-            json!({
-                "name": b.name,
-                "translation": [num(b.x), num(b.y), 0],
-                "rotation": q.map(num),
-                "scale": [1, 1, 1],
-            })
+        .map(|b| Node {
+            name: b.name.clone(),
+            translation: Some(f32s([b.x, b.y, 0.0])),
+            rotation: Some(f32s(quaternion_z(b.rotation))),
+            scale: Some([1.0; 3]),
+            ..Node::default()
         })
         .collect();
     for (i, b) in model.bones.iter().enumerate() {
-        if let Some(children) = b
-            .parent
-            .and_then(|p| nodes.get_mut(p))
-            .and_then(|n| n.as_object_mut())
-        {
-            let list = children.entry("children").or_insert_with(|| json!([]));
-            if let Some(a) = list.as_array_mut() {
-                a.push(json!(i));
-            }
+        if let Some(parent) = b.parent.and_then(|p| nodes.get_mut(p)) {
+            parent.children.push(i);
         }
     }
     // Inverse bind matrices, column-major 4x4.
@@ -224,19 +438,30 @@ fn build(
     let mut materials = Vec::new();
     for (i, image) in model.images.iter().enumerate() {
         let view = bin.view(&image.png, None);
-        images.push(json!({"name": image.name, "mimeType": "image/png", "bufferView": view}));
-        textures.push(json!({"sampler": 0, "source": i}));
-        materials.push(json!({
-            "name": image.name,
-            "pbrMetallicRoughness": {"baseColorTexture": {"index": i}, "metallicFactor": 0, "roughnessFactor": 1},
-            "alphaMode": "BLEND",
-            "doubleSided": true,
-            "extensions": {"KHR_materials_unlit": {}},
-        }));
+        images.push(Image {
+            name: image.name.clone(),
+            mime_type: "image/png",
+            buffer_view: view,
+        });
+        textures.push(Texture {
+            sampler: 0,
+            source: i,
+        });
+        materials.push(Material {
+            name: image.name.clone(),
+            pbr_metallic_roughness: Pbr {
+                base_color_texture: TextureRef { index: i },
+                metallic_factor: 0.0,
+                roughness_factor: 1.0,
+            },
+            alpha_mode: "BLEND",
+            double_sided: true,
+            extensions: MaterialExtensions { unlit: Empty {} },
+        });
     }
     // Meshes.
     let mut meshes = Vec::new();
-    let mut scene_nodes = vec![json!(0)];
+    let mut scene_nodes = vec![0];
     for layer in model.layers.iter().filter(|l| l.visible) {
         let positions: Vec<f32> = layer
             .positions_px
@@ -299,17 +524,27 @@ fn build(
                 ELEMENT_ARRAY_BUFFER,
             )
         };
-        meshes.push(json!({
-            "name": layer.name,
-            "primitives": [{
-                "attributes": {"POSITION": position, "TEXCOORD_0": texcoord, "JOINTS_0": joints_accessor, "WEIGHTS_0": weights_accessor},
-                "indices": indices,
-                "material": layer.image,
-                "mode": 4,
+        meshes.push(Mesh {
+            name: layer.name.clone(),
+            primitives: vec![Primitive {
+                attributes: Attributes {
+                    POSITION: position,
+                    TEXCOORD_0: texcoord,
+                    JOINTS_0: joints_accessor,
+                    WEIGHTS_0: weights_accessor,
+                },
+                indices,
+                material: layer.image,
+                mode: 4,
             }],
-        }));
-        scene_nodes.push(json!(nodes.len()));
-        nodes.push(json!({"name": layer.name, "mesh": meshes.len() - 1, "skin": 0}));
+        });
+        scene_nodes.push(nodes.len());
+        nodes.push(Node {
+            name: layer.name.clone(),
+            mesh: Some(meshes.len() - 1),
+            skin: Some(0),
+            ..Node::default()
+        });
     }
     // Animations.
     let mut animations = Vec::new();
@@ -328,14 +563,19 @@ fn build(
             let Some(bone) = model.bones.get(node) else {
                 continue;
             };
-            let mut add = |path: &str, times: Vec<f32>, values: Vec<f32>, width: usize, mode| {
+            let mut add = |path, times: Vec<f32>, values: Vec<f32>, width: usize, mode| {
                 let kind = if width == 4 { "VEC4" } else { "VEC3" };
                 let input = bin.floats(&times, 1, "SCALAR", None, true);
                 let output = bin.floats(&values, width, kind, None, false);
-                samplers.push(json!({"input": input, "output": output, "interpolation": mode}));
-                channels.push(
-                    json!({"sampler": samplers.len() - 1, "target": {"node": node, "path": path}}),
-                );
+                samplers.push(AnimationSampler {
+                    input,
+                    output,
+                    interpolation: mode,
+                });
+                channels.push(AnimationChannel {
+                    sampler: samplers.len() - 1,
+                    target: ChannelTarget { node, path },
+                });
             };
             if !track.rotate.is_empty() {
                 let keys = rotation_keys(track, clip.duration);
@@ -378,38 +618,14 @@ fn build(
             }
         }
         if !channels.is_empty() {
-            animations.push(json!({"name": clip.name, "samplers": samplers, "channels": channels}));
+            animations.push(Animation {
+                name: clip.name.clone(),
+                samplers,
+                channels,
+            });
         }
     }
-    let joints: Vec<usize> = (0..joint_count).collect();
-    let mut root = json!({
-        "asset": {"version": "2.0", "generator": concat!("sprite-rig ", env!("CARGO_PKG_VERSION"))},
-        "extensionsUsed": ["KHR_materials_unlit"],
-        "scene": 0,
-        "scenes": [{"name": options.name, "nodes": scene_nodes}],
-        "nodes": nodes,
-        "skins": [{"name": options.name, "joints": joints, "inverseBindMatrices": ibm_accessor, "skeleton": 0}],
-        "meshes": meshes,
-        "materials": materials,
-        "textures": textures,
-        "images": images,
-        "samplers": [{"magFilter": LINEAR_FILTER, "minFilter": LINEAR_FILTER, "wrapS": CLAMP_TO_EDGE, "wrapT": CLAMP_TO_EDGE}],
-        "accessors": [],
-        "bufferViews": [],
-    });
-    if !animations.is_empty() {
-        root["animations"] = Value::Array(animations);
-    }
-    if materials_empty(&root) {
-        for key in ["materials", "textures", "images", "samplers", "meshes"] {
-            if let Some(o) = root.as_object_mut() {
-                o.remove(key);
-            }
-        }
-        if let Some(o) = root.as_object_mut() {
-            o.remove("extensionsUsed");
-        }
-    }
+    let has_meshes = !meshes.is_empty();
     let Bin {
         mut data,
         views,
@@ -418,13 +634,48 @@ fn build(
     while !data.len().is_multiple_of(4) {
         data.push(0);
     }
-    root["accessors"] = Value::Array(accessors);
-    root["bufferViews"] = Value::Array(views);
+    let root = Root {
+        asset: Asset {
+            version: "2.0",
+            generator: concat!("sprite-rig ", env!("CARGO_PKG_VERSION")),
+        },
+        extensions_used: if has_meshes {
+            vec!["KHR_materials_unlit"]
+        } else {
+            Vec::new()
+        },
+        scene: 0,
+        scenes: vec![Scene {
+            name: options.name.clone(),
+            nodes: scene_nodes,
+        }],
+        nodes,
+        skins: vec![Skin {
+            name: options.name.clone(),
+            joints: (0..joint_count).collect(),
+            inverse_bind_matrices: ibm_accessor,
+            skeleton: 0,
+        }],
+        meshes,
+        materials: if has_meshes { materials } else { Vec::new() },
+        textures: if has_meshes { textures } else { Vec::new() },
+        images: if has_meshes { images } else { Vec::new() },
+        samplers: if has_meshes {
+            vec![Sampler {
+                mag_filter: LINEAR_FILTER,
+                min_filter: LINEAR_FILTER,
+                wrap_s: CLAMP_TO_EDGE,
+                wrap_t: CLAMP_TO_EDGE,
+            }]
+        } else {
+            Vec::new()
+        },
+        animations,
+        accessors,
+        buffer_views: views,
+        buffers: Vec::new(),
+    };
     Ok((root, data))
-}
-
-fn materials_empty(root: &Value) -> bool {
-    root["meshes"].as_array().is_none_or(Vec::is_empty)
 }
 
 /// Rounds a time to `f32`.

@@ -687,11 +687,3 @@ pub(crate) fn keyed_draw_order(layers: &[ExportLayer], names: &[String]) -> Vec<
     }
     order
 }
-
-/// A JSON number holding the shortest decimal that reads back as the same `f32`.
-#[inline(never)]
-pub(crate) fn num(x: f64) -> serde_json::Value {
-    let f = x as f32;
-    let shortest: f64 = format!("{f}").parse().unwrap_or(0.0);
-    serde_json::Number::from_f64(shortest).map_or(serde_json::Value::Null, Into::into)
-}

@@ -25,12 +25,13 @@
 //! after it; a mesh's `path` names its region.
 
 use super::{
-    keyed_draw_order, num, rotation_keys, scale_keys, translation_keys, Channel, ExportError,
-    ExportKey, ExportOptions, Model,
+    keyed_draw_order, rotation_keys, scale_keys, translation_keys, Channel, ExportError, ExportKey,
+    ExportOptions, Model,
 };
 use crate::animation::Interpolation;
 use crate::mask::RgbaImage;
-use serde_json::{json, Map, Value};
+use serde::Serialize;
+use std::collections::BTreeMap;
 
 /// The Spine version written in `skeleton.spine`.
 pub const SPINE_VERSION: &str = "4.2.0";
@@ -52,6 +53,131 @@ pub struct SpineExport {
     pub png: Vec<u8>,
 }
 
+// The Spine JSON, as far as the export uses it (field names as Spine spells them).
+
+#[derive(Serialize)]
+struct SpineJson {
+    skeleton: SkeletonInfo,
+    bones: Vec<SpineBone>,
+    slots: Vec<SpineSlot>,
+    skins: Vec<SpineSkin>,
+    animations: BTreeMap<String, SpineAnimation>,
+}
+
+#[derive(Serialize)]
+struct SkeletonInfo {
+    hash: &'static str,
+    spine: &'static str,
+    x: f32,
+    y: f32,
+    width: u32,
+    height: u32,
+    images: &'static str,
+    audio: &'static str,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct SpineBone {
+    name: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    parent: Option<String>,
+    length: f32,
+    x: f32,
+    y: f32,
+    rotation: f32,
+    scale_x: f32,
+    scale_y: f32,
+}
+
+#[derive(Serialize)]
+struct SpineSlot {
+    name: String,
+    bone: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    attachment: Option<String>,
+}
+
+#[derive(Serialize)]
+struct SpineSkin {
+    name: &'static str,
+    attachments: BTreeMap<String, BTreeMap<String, SpineMesh>>,
+}
+
+#[derive(Serialize)]
+struct SpineMesh {
+    #[serde(rename = "type")]
+    kind: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    path: Option<String>,
+    uvs: Vec<f32>,
+    triangles: Vec<u32>,
+    vertices: Vec<Number>,
+    hull: usize,
+    edges: Vec<u64>,
+    width: u32,
+    height: u32,
+}
+
+/// A number of the weighted vertex list: counts and bone indices are integers.
+#[derive(Serialize)]
+#[serde(untagged)]
+enum Number {
+    Int(usize),
+    Float(f32),
+}
+
+#[derive(Serialize, Default)]
+#[serde(rename_all = "camelCase")]
+struct SpineAnimation {
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    bones: BTreeMap<String, Timelines>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    draw_order: Vec<DrawOrderKey>,
+}
+
+#[derive(Serialize, Default)]
+struct Timelines {
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    rotate: Vec<TimelineKey>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    translate: Vec<TimelineKey>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    scale: Vec<TimelineKey>,
+}
+
+#[derive(Serialize)]
+struct TimelineKey {
+    time: f32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    value: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    x: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    y: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    curve: Option<Curve>,
+}
+
+#[derive(Serialize)]
+#[serde(untagged)]
+enum Curve {
+    Stepped(&'static str),
+    Bezier(Vec<f32>),
+}
+
+#[derive(Serialize)]
+struct DrawOrderKey {
+    time: f32,
+    offsets: Vec<Offset>,
+}
+
+#[derive(Serialize)]
+struct Offset {
+    slot: String,
+    offset: i64,
+}
+
 /// Exports `doc` as Spine JSON, atlas and page.
 ///
 /// # Errors
@@ -69,114 +195,97 @@ pub fn to_spine(
         .first()
         .map(|b| b.name.clone())
         .unwrap_or_default();
-    let bones: Vec<Value> = model
+    let bones = model
         .bones
         .iter()
-        .map(|b| {
-            let mut m = Map::new();
-            m.insert("name".into(), json!(b.name));
-            if let Some(p) = b.parent.and_then(|p| model.bones.get(p)) {
-                m.insert("parent".into(), json!(p.name));
-            }
-            m.insert("length".into(), num(b.length));
-            m.insert("x".into(), num(b.x));
-            m.insert("y".into(), num(b.y));
-            m.insert("rotation".into(), num(b.rotation));
-            m.insert("scaleX".into(), json!(1));
-            m.insert("scaleY".into(), json!(1));
-            Value::Object(m)
+        .map(|b| SpineBone {
+            name: b.name.clone(),
+            parent: b
+                .parent
+                .and_then(|p| model.bones.get(p))
+                .map(|p| p.name.clone()),
+            length: b.length as f32,
+            x: b.x as f32,
+            y: b.y as f32,
+            rotation: b.rotation as f32,
+            scale_x: 1.0,
+            scale_y: 1.0,
         })
         .collect();
-    let slots: Vec<Value> = model
+    let slots = model
         .layers
         .iter()
-        .map(|l| {
-            let mut m = Map::new();
-            m.insert("name".into(), json!(l.name));
-            m.insert("bone".into(), json!(root_name));
-            if l.visible {
-                m.insert("attachment".into(), json!(l.name));
-            }
-            Value::Object(m)
+        .map(|l| SpineSlot {
+            name: l.name.clone(),
+            bone: root_name.clone(),
+            attachment: l.visible.then(|| l.name.clone()),
         })
         .collect();
-    let mut attachments = Map::new();
+    let mut attachments = BTreeMap::new();
     for layer in &model.layers {
         let image = model.images.get(layer.image);
         let mut vertices = Vec::new();
         for (p, influences) in layer.positions_px.iter().zip(&layer.influences) {
             let world = model.to_export(*p);
-            vertices.push(json!(influences.len()));
+            vertices.push(Number::Int(influences.len()));
             for &(bone, weight) in influences {
                 let bind = model
                     .bones
                     .get(bone)
                     .map_or(world, |b| b.world.inverse().transform_point2(world));
-                vertices.push(json!(bone));
-                vertices.push(num(bind.x));
-                vertices.push(num(bind.y));
-                vertices.push(num(f64::from(weight)));
+                vertices.push(Number::Int(bone));
+                vertices.push(Number::Float(bind.x as f32));
+                vertices.push(Number::Float(bind.y as f32));
+                vertices.push(Number::Float(weight));
             }
         }
-        let mut mesh = Map::new();
-        mesh.insert("type".into(), json!("mesh"));
-        if let Some(image) = image {
-            if image.name != layer.name {
-                mesh.insert("path".into(), json!(image.name));
-            }
-        }
-        mesh.insert(
-            "uvs".into(),
-            Value::Array(
-                layer
-                    .uvs
-                    .iter()
-                    .flat_map(|uv| [num(f64::from(uv[0])), num(f64::from(uv[1]))])
-                    .collect(),
-            ),
-        );
-        mesh.insert(
-            "triangles".into(),
-            json!(layer.triangles.iter().flatten().collect::<Vec<_>>()),
-        );
-        mesh.insert("vertices".into(), Value::Array(vertices));
-        mesh.insert("hull".into(), json!(layer.hull));
-        mesh.insert(
-            "edges".into(),
-            json!(layer
+        let (width, height) = image.map_or((0, 0), |i| (i.pixels.width(), i.pixels.height()));
+        let mesh = SpineMesh {
+            kind: "mesh",
+            path: image
+                .filter(|i| i.name != layer.name)
+                .map(|i| i.name.clone()),
+            uvs: layer.uvs.iter().flatten().copied().collect(),
+            triangles: layer.triangles.iter().flatten().copied().collect(),
+            vertices,
+            hull: layer.hull,
+            edges: layer
                 .edges
                 .iter()
                 .flatten()
                 .map(|&v| u64::from(v) * 2)
-                .collect::<Vec<_>>()),
-        );
-        let (w, h) = image.map_or((0, 0), |i| (i.pixels.width(), i.pixels.height()));
-        mesh.insert("width".into(), json!(w));
-        mesh.insert("height".into(), json!(h));
-        let mut by_name = Map::new();
-        by_name.insert(layer.name.clone(), Value::Object(mesh));
-        attachments.insert(layer.name.clone(), Value::Object(by_name));
+                .collect(),
+            width,
+            height,
+        };
+        let mut by_name = BTreeMap::new();
+        by_name.insert(layer.name.clone(), mesh);
+        attachments.insert(layer.name.clone(), by_name);
     }
-    let mut animations = Map::new();
-    for clip in &doc.clips {
-        animations.insert(clip.name.clone(), animation(&model, clip, options));
-    }
-    let out = json!({
-        "skeleton": {
-            "hash": "",
-            "spine": SPINE_VERSION,
-            "x": 0,
-            "y": 0,
-            "width": doc.width,
-            "height": doc.height,
-            "images": "./",
-            "audio": "",
+    let animations = doc
+        .clips
+        .iter()
+        .map(|clip| (clip.name.clone(), animation(&model, clip, options)))
+        .collect();
+    let out = SpineJson {
+        skeleton: SkeletonInfo {
+            hash: "",
+            spine: SPINE_VERSION,
+            x: 0.0,
+            y: 0.0,
+            width: doc.width,
+            height: doc.height,
+            images: "./",
+            audio: "",
         },
-        "bones": bones,
-        "slots": slots,
-        "skins": [{"name": "default", "attachments": attachments}],
-        "animations": animations,
-    });
+        bones,
+        slots,
+        skins: vec![SpineSkin {
+            name: "default",
+            attachments,
+        }],
+        animations,
+    };
     let json = serde_json::to_string(&out).map_err(|e| ExportError::Image(e.to_string()))?;
     let mut atlas = format!(
         "{}.png\nsize: {},{}\nformat: RGBA8888\nfilter: Linear,Linear\nrepeat: none\npma: false\n",
@@ -238,60 +347,57 @@ fn atlas_page(model: &Model<'_>) -> Result<Page, ExportError> {
     Ok((png, (width, height), regions))
 }
 
-fn animation(model: &Model<'_>, clip: &crate::animation::Clip, options: &ExportOptions) -> Value {
-    let mut bones = Map::new();
+fn animation(
+    model: &Model<'_>,
+    clip: &crate::animation::Clip,
+    options: &ExportOptions,
+) -> SpineAnimation {
+    let mut out = SpineAnimation::default();
     for (name, track) in &clip.bones {
-        let mut timelines = Map::new();
+        let mut timelines = Timelines::default();
         if !track.rotate.is_empty() {
             let keys = rotation_keys(track, clip.duration);
-            timelines.insert(
-                "rotate".into(),
-                timeline(&keys, &["value"], options.tolerance(Channel::Rotate)),
-            );
+            timelines.rotate = timeline(&keys, options.tolerance(Channel::Rotate));
         }
         if !track.translate.is_empty() {
             let keys = translation_keys(&track.translate, clip.duration);
-            timelines.insert(
-                "translate".into(),
-                timeline(&keys, &["x", "y"], options.tolerance(Channel::Translate)),
-            );
+            timelines.translate = timeline(&keys, options.tolerance(Channel::Translate));
         }
         if !track.scale.is_empty() {
             let keys = scale_keys(&track.scale, clip.duration);
-            timelines.insert(
-                "scale".into(),
-                timeline(&keys, &["x", "y"], options.tolerance(Channel::Scale)),
-            );
+            timelines.scale = timeline(&keys, options.tolerance(Channel::Scale));
         }
-        if !timelines.is_empty() {
-            bones.insert(name.clone(), Value::Object(timelines));
+        if !(timelines.rotate.is_empty()
+            && timelines.translate.is_empty()
+            && timelines.scale.is_empty())
+        {
+            out.bones.insert(name.clone(), timelines);
         }
     }
-    let mut out = Map::new();
-    if !bones.is_empty() {
-        out.insert("bones".into(), Value::Object(bones));
-    }
-    if !clip.draw_order.is_empty() {
-        let keys: Vec<Value> = clip
-            .draw_order
-            .iter()
-            .map(|key| {
-                let order = keyed_draw_order(&model.layers, &key.order);
-                let offsets: Vec<Value> = model
-                    .layers
-                    .iter()
-                    .enumerate()
-                    .map(|(slot, layer)| {
-                        let place = order.iter().position(|&s| s == slot).unwrap_or(slot);
-                        json!({"slot": layer.name, "offset": place as i64 - slot as i64})
-                    })
-                    .collect();
-                json!({"time": num(f64::from(key.time)), "offsets": offsets})
-            })
-            .collect();
-        out.insert("drawOrder".into(), Value::Array(keys));
-    }
-    Value::Object(out)
+    out.draw_order = clip
+        .draw_order
+        .iter()
+        .map(|key| {
+            let order = keyed_draw_order(&model.layers, &key.order);
+            let offsets = model
+                .layers
+                .iter()
+                .enumerate()
+                .map(|(slot, layer)| {
+                    let place = order.iter().position(|&s| s == slot).unwrap_or(slot);
+                    Offset {
+                        slot: layer.name.clone(),
+                        offset: place as i64 - slot as i64,
+                    }
+                })
+                .collect();
+            DrawOrderKey {
+                time: key.time,
+                offsets,
+            }
+        })
+        .collect();
+    out
 }
 
 /// A cubic Bezier piece in absolute coordinates: time and each value's four control points.
@@ -414,28 +520,34 @@ fn refine<const N: usize>(
     refine(right, a, b, tolerance, depth + 1, out);
 }
 
-/// One Spine timeline (`rotate` with `value`, or `translate` / `scale` with `x`, `y`).
-fn timeline<const N: usize>(keys: &[ExportKey<N>], fields: &[&str; N], tolerance: f64) -> Value {
-    let mut out = Vec::new();
-    let key_json = |time: f64, value: &[f64; N], curve: Option<Value>| {
-        let mut m = Map::new();
-        m.insert("time".into(), num(time));
-        for (field, v) in fields.iter().zip(value) {
-            m.insert((*field).into(), num(*v));
-        }
-        if let Some(curve) = curve {
-            m.insert("curve".into(), curve);
-        }
-        Value::Object(m)
+/// A timeline key: one value is `value` (rotate), two are `x`, `y` (translate, scale).
+fn key<const N: usize>(time: f64, value: &[f64; N], curve: Option<Curve>) -> TimelineKey {
+    let v = |i: usize| value.get(i).map(|&x| x as f32);
+    let (value, x, y) = if N == 1 {
+        (v(0), None, None)
+    } else {
+        (None, v(0), v(1))
     };
-    for (i, key) in keys.iter().enumerate() {
+    TimelineKey {
+        time: time as f32,
+        value,
+        x,
+        y,
+        curve,
+    }
+}
+
+/// One Spine timeline's keys.
+fn timeline<const N: usize>(keys: &[ExportKey<N>], tolerance: f64) -> Vec<TimelineKey> {
+    let mut out = Vec::new();
+    for (i, k) in keys.iter().enumerate() {
         let next = keys.get(i + 1);
-        match (key.interpolation, next) {
+        match (k.interpolation, next) {
             (Interpolation::Bezier([x1, y1, x2, y2]), Some(next)) => {
-                let (t0, t1) = (f64::from(key.time), f64::from(next.time));
+                let (t0, t1) = (f64::from(k.time), f64::from(next.time));
                 let dt = t1 - t0;
                 let mut value = [[0.0; 4]; N];
-                for (v, (&a, &b)) in value.iter_mut().zip(key.value.iter().zip(&next.value)) {
+                for (v, (&a, &b)) in value.iter_mut().zip(k.value.iter().zip(&next.value)) {
                     let dv = b - a;
                     *v = [a, a + f64::from(y1) * dv, a + f64::from(y2) * dv, b].map(round_f32);
                 }
@@ -444,28 +556,28 @@ fn timeline<const N: usize>(keys: &[ExportKey<N>], fields: &[&str; N], tolerance
                     value,
                 };
                 let mut pieces = Vec::new();
-                refine(piece, key, next, tolerance, 0, &mut pieces);
+                refine(piece, k, next, tolerance, 0, &mut pieces);
                 for p in &pieces {
                     let start: [f64; N] = p.value.map(|v| v[0]);
-                    let curve: Vec<Value> = p
+                    let curve = p
                         .value
                         .iter()
-                        .flat_map(|v| [num(p.time[1]), num(v[1]), num(p.time[2]), num(v[2])])
+                        .flat_map(|v| [p.time[1], v[1], p.time[2], v[2]].map(|c| c as f32))
                         .collect();
-                    out.push(key_json(p.time[0], &start, Some(Value::Array(curve))));
+                    out.push(key(p.time[0], &start, Some(Curve::Bezier(curve))));
                 }
             }
             (Interpolation::Stepped, Some(_)) => {
-                out.push(key_json(
-                    f64::from(key.time),
-                    &key.value,
-                    Some(json!("stepped")),
+                out.push(key(
+                    f64::from(k.time),
+                    &k.value,
+                    Some(Curve::Stepped("stepped")),
                 ));
             }
-            _ => out.push(key_json(f64::from(key.time), &key.value, None)),
+            _ => out.push(key(f64::from(k.time), &k.value, None)),
         }
     }
-    Value::Array(out)
+    out
 }
 
 #[cfg(test)]
