@@ -1,0 +1,792 @@
+//! glTF 2.0 export: `.glb` (binary) and `.gltf` (JSON with the buffer as a `data:` URI).
+//!
+//! - Nodes `0..=bones`: the added root, then one node per bone parent-first, each with
+//!   `translation`, `rotation` (a quaternion about +z) and `scale` of its rest pose relative
+//!   to its parent. One skin has every bone node as a joint (`joints[i]` is node `i`) and
+//!   their `inverseBindMatrices`.
+//! - Then one node per visible layer, in draw order (back to front), with its own mesh of
+//!   one primitive: `POSITION` (`(x, height - y, 0)`), `TEXCOORD_0` (the document's UVs),
+//!   `JOINTS_0` / `WEIGHTS_0` (float weights, at most 4 influences: a vertex with more keeps
+//!   its 4 largest, renormalized), triangle `indices`, and a material per image: the image
+//!   as base colour texture, alpha blending, double-sided, unlit (`KHR_materials_unlit`).
+//! - One animation per clip with `rotation`, `translation` and `scale` channels. A track whose
+//!   keys are all stepped becomes a `STEP` sampler; otherwise `LINEAR`, with a stepped key
+//!   held until 0.1 ms before the next one, linear rotations split into steps of at most 90
+//!   degrees (glTF interpolates quaternions the short way), and Bezier segments baked to
+//!   linear samples, bisected until the straight line between samples is within the
+//!   [`ExportOptions`] tolerances of sprite-rig's curve (0.001 degree by default, well under
+//!   0.1 degree). Draw-order keys have no glTF equivalent and are left out.
+
+use super::{
+    rotation_keys, scale_keys, translation_keys, Channel, ExportError, ExportKey, ExportOptions,
+    Model,
+};
+use crate::animation::Interpolation;
+use base64::Engine as _;
+use serde::Serialize;
+
+const FLOAT: u32 = 5126;
+const UNSIGNED_BYTE: u32 = 5121;
+const UNSIGNED_SHORT: u32 = 5123;
+const UNSIGNED_INT: u32 = 5125;
+const ARRAY_BUFFER: u32 = 34962;
+const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+const LINEAR_FILTER: u32 = 9729;
+const CLAMP_TO_EDGE: u32 = 33071;
+
+/// Largest rotation between two linear samples, degrees (glTF slerps the short way).
+const MAX_ROTATION_STEP: f64 = 90.0;
+/// How long before the next key a stepped key's value is held in a linear sampler, seconds.
+const STEP_HOLD: f64 = 1e-4;
+/// Most halvings when baking one Bezier segment.
+const MAX_BAKE_DEPTH: u32 = 14;
+
+/// Exports `doc` as a `.gltf` JSON text with every buffer and image inside (`data:` URI).
+///
+/// # Errors
+/// As [`to_glb`].
+pub fn to_gltf(
+    doc: &crate::document::RigDocument,
+    options: &ExportOptions,
+) -> Result<String, ExportError> {
+    let (mut root, bin) = build(doc, options)?;
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&bin)
+    );
+    root.buffers = vec![Buffer {
+        byte_length: bin.len(),
+        uri: Some(uri),
+    }];
+    serde_json::to_string(&root).map_err(|e| ExportError::TooLarge(e.to_string()))
+}
+
+/// Exports `doc` as a binary `.glb`.
+///
+/// # Errors
+/// [`ExportError::Document`] for a document that does not validate,
+/// [`ExportError::NoImage`] / [`ExportError::NotEmbedded`] for a layer without embedded
+/// pixels, [`ExportError::TooLarge`] past glTF's 4 GiB.
+pub fn to_glb(
+    doc: &crate::document::RigDocument,
+    options: &ExportOptions,
+) -> Result<Vec<u8>, ExportError> {
+    let (mut root, bin) = build(doc, options)?;
+    root.buffers = vec![Buffer {
+        byte_length: bin.len(),
+        uri: None,
+    }];
+    let mut json_bytes =
+        serde_json::to_vec(&root).map_err(|e| ExportError::TooLarge(e.to_string()))?;
+    while !json_bytes.len().is_multiple_of(4) {
+        json_bytes.push(b' ');
+    }
+    let total = 12 + 8 + json_bytes.len() + 8 + bin.len();
+    let too_large = || ExportError::TooLarge(format!("{total} bytes is over glTF's 4 GiB"));
+    let total32 = u32::try_from(total).map_err(|_| too_large())?;
+    let json_len = u32::try_from(json_bytes.len()).map_err(|_| too_large())?;
+    let bin_len = u32::try_from(bin.len()).map_err(|_| too_large())?;
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&total32.to_le_bytes());
+    out.extend_from_slice(&json_len.to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json_bytes);
+    out.extend_from_slice(&bin_len.to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    Ok(out)
+}
+
+// The glTF JSON, as far as the export uses it (field names as the specification spells them).
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Root {
+    asset: Asset,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    extensions_used: Vec<&'static str>,
+    scene: usize,
+    scenes: Vec<Scene>,
+    nodes: Vec<Node>,
+    skins: Vec<Skin>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    meshes: Vec<Mesh>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    materials: Vec<Material>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    textures: Vec<Texture>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    images: Vec<Image>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    samplers: Vec<Sampler>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    animations: Vec<Animation>,
+    accessors: Vec<Accessor>,
+    buffer_views: Vec<BufferView>,
+    buffers: Vec<Buffer>,
+}
+
+#[derive(Serialize)]
+struct Asset {
+    version: &'static str,
+    generator: &'static str,
+}
+
+#[derive(Serialize)]
+struct Scene {
+    name: String,
+    nodes: Vec<usize>,
+}
+
+#[derive(Serialize, Default)]
+struct Node {
+    name: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    translation: Option<[f32; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rotation: Option<[f32; 4]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    scale: Option<[f32; 3]>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    children: Vec<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mesh: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    skin: Option<usize>,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Skin {
+    name: String,
+    joints: Vec<usize>,
+    inverse_bind_matrices: usize,
+    skeleton: usize,
+}
+
+#[derive(Serialize)]
+struct Mesh {
+    name: String,
+    primitives: Vec<Primitive>,
+}
+
+#[derive(Serialize)]
+struct Primitive {
+    attributes: Attributes,
+    indices: usize,
+    material: usize,
+    mode: u32,
+}
+
+#[derive(Serialize)]
+#[allow(non_snake_case)]
+struct Attributes {
+    POSITION: usize,
+    TEXCOORD_0: usize,
+    JOINTS_0: usize,
+    WEIGHTS_0: usize,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Material {
+    name: String,
+    pbr_metallic_roughness: Pbr,
+    alpha_mode: &'static str,
+    double_sided: bool,
+    extensions: MaterialExtensions,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Pbr {
+    base_color_texture: TextureRef,
+    metallic_factor: f32,
+    roughness_factor: f32,
+}
+
+#[derive(Serialize)]
+struct TextureRef {
+    index: usize,
+}
+
+#[derive(Serialize)]
+struct MaterialExtensions {
+    #[serde(rename = "KHR_materials_unlit")]
+    unlit: Empty,
+}
+
+#[derive(Serialize)]
+struct Empty {}
+
+#[derive(Serialize)]
+struct Texture {
+    sampler: usize,
+    source: usize,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Image {
+    name: String,
+    mime_type: &'static str,
+    buffer_view: usize,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Sampler {
+    mag_filter: u32,
+    min_filter: u32,
+    wrap_s: u32,
+    wrap_t: u32,
+}
+
+#[derive(Serialize)]
+struct Animation {
+    name: String,
+    samplers: Vec<AnimationSampler>,
+    channels: Vec<AnimationChannel>,
+}
+
+#[derive(Serialize)]
+struct AnimationSampler {
+    input: usize,
+    output: usize,
+    interpolation: &'static str,
+}
+
+#[derive(Serialize)]
+struct AnimationChannel {
+    sampler: usize,
+    target: ChannelTarget,
+}
+
+#[derive(Serialize)]
+struct ChannelTarget {
+    node: usize,
+    path: &'static str,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Accessor {
+    buffer_view: usize,
+    component_type: u32,
+    count: usize,
+    #[serde(rename = "type")]
+    kind: &'static str,
+    /// Exact `f32` bounds, written as the `f64` of the `f32` so they match the data.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    min: Option<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max: Option<Vec<f64>>,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct BufferView {
+    buffer: usize,
+    byte_offset: usize,
+    byte_length: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    target: Option<u32>,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Buffer {
+    byte_length: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    uri: Option<String>,
+}
+
+/// The binary buffer being filled, with its buffer views and accessors.
+#[derive(Default)]
+struct Bin {
+    data: Vec<u8>,
+    views: Vec<BufferView>,
+    accessors: Vec<Accessor>,
+}
+
+impl Bin {
+    fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+        while !self.data.len().is_multiple_of(4) {
+            self.data.push(0);
+        }
+        self.views.push(BufferView {
+            buffer: 0,
+            byte_offset: self.data.len(),
+            byte_length: bytes.len(),
+            target,
+        });
+        self.data.extend_from_slice(bytes);
+        self.views.len() - 1
+    }
+
+    /// A float accessor of `components` per element (`kind` "SCALAR", "VEC2", ...).
+    fn floats(
+        &mut self,
+        data: &[f32],
+        components: usize,
+        kind: &'static str,
+        target: Option<u32>,
+        bounds: bool,
+    ) -> usize {
+        let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let view = self.view(&bytes, target);
+        let components = components.max(1);
+        let (mut min, mut max) = (None, None);
+        if bounds {
+            let mut lo = vec![f32::INFINITY; components];
+            let mut hi = vec![f32::NEG_INFINITY; components];
+            for chunk in data.chunks_exact(components) {
+                for ((l, h), &v) in lo.iter_mut().zip(hi.iter_mut()).zip(chunk) {
+                    *l = l.min(v);
+                    *h = h.max(v);
+                }
+            }
+            min = Some(lo.into_iter().map(f64::from).collect());
+            max = Some(hi.into_iter().map(f64::from).collect());
+        }
+        self.accessors.push(Accessor {
+            buffer_view: view,
+            component_type: FLOAT,
+            count: data.len() / components,
+            kind,
+            min,
+            max,
+        });
+        self.accessors.len() - 1
+    }
+
+    fn integers(
+        &mut self,
+        bytes: &[u8],
+        component_type: u32,
+        count: usize,
+        kind: &'static str,
+        target: u32,
+    ) -> usize {
+        let view = self.view(bytes, Some(target));
+        self.accessors.push(Accessor {
+            buffer_view: view,
+            component_type,
+            count,
+            kind,
+            min: None,
+            max: None,
+        });
+        self.accessors.len() - 1
+    }
+}
+
+fn quaternion_z(degrees: f64) -> [f64; 4] {
+    let (s, c) = (degrees.to_radians() * 0.5).sin_cos();
+    [0.0, 0.0, s, c]
+}
+
+/// Rounds to the `f32` whose shortest decimal is written.
+fn f32s<const N: usize>(v: [f64; N]) -> [f32; N] {
+    v.map(|x| x as f32)
+}
+
+/// The glTF JSON (without `buffers`) and the binary buffer.
+fn build(
+    doc: &crate::document::RigDocument,
+    options: &ExportOptions,
+) -> Result<(Root, Vec<u8>), ExportError> {
+    let model = Model::new(doc)?;
+    let mut bin = Bin::default();
+    let joint_count = model.bones.len();
+    // Bone nodes.
+    let mut nodes: Vec<Node> = model
+        .bones
+        .iter()
+        .map(|b| Node {
+            name: b.name.clone(),
+            translation: Some(f32s([b.x, b.y, 0.0])),
+            rotation: Some(f32s(quaternion_z(b.rotation))),
+            scale: Some([1.0; 3]),
+            ..Node::default()
+        })
+        .collect();
+    for (i, b) in model.bones.iter().enumerate() {
+        if let Some(parent) = b.parent.and_then(|p| nodes.get_mut(p)) {
+            parent.children.push(i);
+        }
+    }
+    // Inverse bind matrices, column-major 4x4.
+    let ibm: Vec<f32> = model
+        .bones
+        .iter()
+        .flat_map(|b| {
+            let m = b.world.inverse();
+            let (x, y, t) = (m.matrix2.x_axis, m.matrix2.y_axis, m.translation);
+            [
+                x.x, x.y, 0.0, 0.0, y.x, y.y, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, t.x, t.y, 0.0, 1.0,
+            ]
+            .map(|v| v as f32)
+        })
+        .collect();
+    let ibm_accessor = bin.floats(&ibm, 16, "MAT4", None, false);
+    // Images, textures, materials: one per image.
+    let mut images = Vec::new();
+    let mut textures = Vec::new();
+    let mut materials = Vec::new();
+    for (i, image) in model.images.iter().enumerate() {
+        let view = bin.view(&image.png, None);
+        images.push(Image {
+            name: image.name.clone(),
+            mime_type: "image/png",
+            buffer_view: view,
+        });
+        textures.push(Texture {
+            sampler: 0,
+            source: i,
+        });
+        materials.push(Material {
+            name: image.name.clone(),
+            pbr_metallic_roughness: Pbr {
+                base_color_texture: TextureRef { index: i },
+                metallic_factor: 0.0,
+                roughness_factor: 1.0,
+            },
+            alpha_mode: "BLEND",
+            double_sided: true,
+            extensions: MaterialExtensions { unlit: Empty {} },
+        });
+    }
+    // Meshes.
+    let mut meshes = Vec::new();
+    let mut scene_nodes = vec![0];
+    for layer in model.layers.iter().filter(|l| l.visible) {
+        let positions: Vec<f32> = layer
+            .positions_px
+            .iter()
+            .flat_map(|p| {
+                let e = model.to_export(*p);
+                [e.x as f32, e.y as f32, 0.0]
+            })
+            .collect();
+        let uvs: Vec<f32> = layer.uvs.iter().flatten().copied().collect();
+        let mut joints: Vec<u16> = Vec::with_capacity(layer.influences.len() * 4);
+        let mut weights: Vec<f32> = Vec::with_capacity(layer.influences.len() * 4);
+        for influences in &layer.influences {
+            let mut list = influences.clone();
+            if list.len() > 4 {
+                list.sort_by(|a, b| b.1.total_cmp(&a.1));
+                list.truncate(4);
+                let sum: f64 = list.iter().map(|(_, w)| f64::from(*w)).sum();
+                for entry in &mut list {
+                    entry.1 = (f64::from(entry.1) / sum) as f32;
+                }
+            }
+            for k in 0..4 {
+                let (j, w) = list.get(k).copied().unwrap_or((0, 0.0));
+                joints.push(u16::try_from(j).unwrap_or(0));
+                weights.push(w);
+            }
+        }
+        let n = layer.positions_px.len();
+        let position = bin.floats(&positions, 3, "VEC3", Some(ARRAY_BUFFER), true);
+        let texcoord = bin.floats(&uvs, 2, "VEC2", Some(ARRAY_BUFFER), false);
+        let joints_accessor = if joint_count <= 256 {
+            let bytes: Vec<u8> = joints.iter().map(|&j| j as u8).collect();
+            bin.integers(&bytes, UNSIGNED_BYTE, n, "VEC4", ARRAY_BUFFER)
+        } else {
+            let bytes: Vec<u8> = joints.iter().flat_map(|j| j.to_le_bytes()).collect();
+            bin.integers(&bytes, UNSIGNED_SHORT, n, "VEC4", ARRAY_BUFFER)
+        };
+        let weights_accessor = bin.floats(&weights, 4, "VEC4", Some(ARRAY_BUFFER), false);
+        let flat: Vec<u32> = layer.triangles.iter().flatten().copied().collect();
+        let indices = if n < usize::from(u16::MAX) {
+            let bytes: Vec<u8> = flat
+                .iter()
+                .flat_map(|&v| (v as u16).to_le_bytes())
+                .collect();
+            bin.integers(
+                &bytes,
+                UNSIGNED_SHORT,
+                flat.len(),
+                "SCALAR",
+                ELEMENT_ARRAY_BUFFER,
+            )
+        } else {
+            let bytes: Vec<u8> = flat.iter().flat_map(|v| v.to_le_bytes()).collect();
+            bin.integers(
+                &bytes,
+                UNSIGNED_INT,
+                flat.len(),
+                "SCALAR",
+                ELEMENT_ARRAY_BUFFER,
+            )
+        };
+        meshes.push(Mesh {
+            name: layer.name.clone(),
+            primitives: vec![Primitive {
+                attributes: Attributes {
+                    POSITION: position,
+                    TEXCOORD_0: texcoord,
+                    JOINTS_0: joints_accessor,
+                    WEIGHTS_0: weights_accessor,
+                },
+                indices,
+                material: layer.image,
+                mode: 4,
+            }],
+        });
+        scene_nodes.push(nodes.len());
+        nodes.push(Node {
+            name: layer.name.clone(),
+            mesh: Some(meshes.len() - 1),
+            skin: Some(0),
+            ..Node::default()
+        });
+    }
+    // Animations.
+    let mut animations = Vec::new();
+    for clip in &doc.clips {
+        let mut samplers = Vec::new();
+        let mut channels = Vec::new();
+        for (name, track) in &clip.bones {
+            let Some(node) = model
+                .doc
+                .skeleton
+                .index_of(name)
+                .and_then(|i| model.export_index.get(i).copied())
+            else {
+                continue;
+            };
+            let Some(bone) = model.bones.get(node) else {
+                continue;
+            };
+            let mut add = |path, times: Vec<f32>, values: Vec<f32>, width: usize, mode| {
+                let kind = if width == 4 { "VEC4" } else { "VEC3" };
+                let input = bin.floats(&times, 1, "SCALAR", None, true);
+                let output = bin.floats(&values, width, kind, None, false);
+                samplers.push(AnimationSampler {
+                    input,
+                    output,
+                    interpolation: mode,
+                });
+                channels.push(AnimationChannel {
+                    sampler: samplers.len() - 1,
+                    target: ChannelTarget { node, path },
+                });
+            };
+            if !track.rotate.is_empty() {
+                let keys = rotation_keys(track, clip.duration);
+                let (times, values, mode) = bake(
+                    &keys,
+                    options.tolerance(Channel::Rotate),
+                    Some(MAX_ROTATION_STEP),
+                );
+                let mut previous = [0.0, 0.0, 0.0, 1.0];
+                let mut out = Vec::with_capacity(values.len() * 4);
+                for [v] in values {
+                    let mut q = quaternion_z(bone.rotation + v);
+                    let dot: f64 = q.iter().zip(&previous).map(|(a, b)| a * b).sum();
+                    if dot < 0.0 {
+                        q = q.map(|c| -c);
+                    }
+                    previous = q;
+                    out.extend(q.map(|c| c as f32));
+                }
+                add("rotation", times, out, 4, mode);
+            }
+            if !track.translate.is_empty() {
+                let keys = translation_keys(&track.translate, clip.duration);
+                let (times, values, mode) =
+                    bake(&keys, options.tolerance(Channel::Translate), None);
+                let out = values
+                    .iter()
+                    .flat_map(|[x, y]| [(bone.x + x) as f32, (bone.y + y) as f32, 0.0])
+                    .collect();
+                add("translation", times, out, 3, mode);
+            }
+            if !track.scale.is_empty() {
+                let keys = scale_keys(&track.scale, clip.duration);
+                let (times, values, mode) = bake(&keys, options.tolerance(Channel::Scale), None);
+                let out = values
+                    .iter()
+                    .flat_map(|[x, y]| [*x as f32, *y as f32, 1.0])
+                    .collect();
+                add("scale", times, out, 3, mode);
+            }
+        }
+        if !channels.is_empty() {
+            animations.push(Animation {
+                name: clip.name.clone(),
+                samplers,
+                channels,
+            });
+        }
+    }
+    let has_meshes = !meshes.is_empty();
+    let Bin {
+        mut data,
+        views,
+        accessors,
+    } = bin;
+    while !data.len().is_multiple_of(4) {
+        data.push(0);
+    }
+    let root = Root {
+        asset: Asset {
+            version: "2.0",
+            generator: concat!("sprite-rig ", env!("CARGO_PKG_VERSION")),
+        },
+        extensions_used: if has_meshes {
+            vec!["KHR_materials_unlit"]
+        } else {
+            Vec::new()
+        },
+        scene: 0,
+        scenes: vec![Scene {
+            name: options.name.clone(),
+            nodes: scene_nodes,
+        }],
+        nodes,
+        skins: vec![Skin {
+            name: options.name.clone(),
+            joints: (0..joint_count).collect(),
+            inverse_bind_matrices: ibm_accessor,
+            skeleton: 0,
+        }],
+        meshes,
+        materials: if has_meshes { materials } else { Vec::new() },
+        textures: if has_meshes { textures } else { Vec::new() },
+        images: if has_meshes { images } else { Vec::new() },
+        samplers: if has_meshes {
+            vec![Sampler {
+                mag_filter: LINEAR_FILTER,
+                min_filter: LINEAR_FILTER,
+                wrap_s: CLAMP_TO_EDGE,
+                wrap_t: CLAMP_TO_EDGE,
+            }]
+        } else {
+            Vec::new()
+        },
+        animations,
+        accessors,
+        buffer_views: views,
+        buffers: Vec::new(),
+    };
+    Ok((root, data))
+}
+
+/// Rounds a time to `f32`.
+fn time32(t: f64) -> f64 {
+    f64::from(t as f32)
+}
+
+/// Samples for one track: times, values and the glTF interpolation.
+fn bake<const N: usize>(
+    keys: &[ExportKey<N>],
+    tolerance: f64,
+    max_step: Option<f64>,
+) -> (Vec<f32>, Vec<[f64; N]>, &'static str) {
+    let all_stepped = keys
+        .iter()
+        .take(keys.len().saturating_sub(1))
+        .all(|k| k.interpolation == Interpolation::Stepped);
+    if all_stepped {
+        return (
+            keys.iter().map(|k| k.time).collect(),
+            keys.iter().map(|k| k.value).collect(),
+            "STEP",
+        );
+    }
+    let mut times: Vec<f64> = Vec::new();
+    let mut values: Vec<[f64; N]> = Vec::new();
+    for pair in keys.windows(2) {
+        let [a, b] = pair else { continue };
+        let (ta, tb) = (f64::from(a.time), f64::from(b.time));
+        times.push(ta);
+        values.push(a.value);
+        match a.interpolation {
+            Interpolation::Stepped => {
+                let hold = time32(tb - STEP_HOLD.min((tb - ta) * 0.5));
+                if hold > ta && hold < tb {
+                    times.push(hold);
+                    values.push(a.value);
+                }
+            }
+            Interpolation::Linear => {
+                if let Some(step) = max_step {
+                    let delta = a
+                        .value
+                        .iter()
+                        .zip(&b.value)
+                        .map(|(x, y)| (y - x).abs())
+                        .fold(0.0, f64::max);
+                    let pieces = (delta / step).ceil().max(1.0) as u32;
+                    for k in 1..pieces {
+                        let t = time32(ta + (tb - ta) * f64::from(k) / f64::from(pieces));
+                        if t > ta && t < tb {
+                            times.push(t);
+                            values.push(a.exact(b, t));
+                        }
+                    }
+                }
+            }
+            Interpolation::Bezier(_) => {
+                bake_bezier(
+                    a,
+                    b,
+                    ta,
+                    tb,
+                    tolerance,
+                    max_step,
+                    0,
+                    &mut times,
+                    &mut values,
+                );
+            }
+        }
+    }
+    if let Some(last) = keys.last() {
+        times.push(f64::from(last.time));
+        values.push(last.value);
+    }
+    (times.iter().map(|&t| t as f32).collect(), values, "LINEAR")
+}
+
+/// Pushes the interior samples of `a`..`b` between times `t0` and `t1` (exclusive) so the
+/// straight lines between samples stay within `tolerance`.
+#[allow(clippy::too_many_arguments)]
+fn bake_bezier<const N: usize>(
+    a: &ExportKey<N>,
+    b: &ExportKey<N>,
+    t0: f64,
+    t1: f64,
+    tolerance: f64,
+    max_step: Option<f64>,
+    depth: u32,
+    times: &mut Vec<f64>,
+    values: &mut Vec<[f64; N]>,
+) {
+    let v0 = a.exact(b, t0);
+    let v1 = a.exact(b, t1);
+    let checks = 8;
+    let within = (1..checks).all(|k| {
+        let u = f64::from(k) / f64::from(checks);
+        let t = t0 + (t1 - t0) * u;
+        let e = a.exact(b, t);
+        e.iter()
+            .zip(v0.iter().zip(&v1))
+            .all(|(e, (x, y))| (x + (y - x) * u - e).abs() <= tolerance)
+    }) && max_step
+        .is_none_or(|step| v0.iter().zip(&v1).all(|(x, y)| (y - x).abs() <= step));
+    let mid = time32(0.5 * (t0 + t1));
+    if within || depth >= MAX_BAKE_DEPTH || mid <= t0 || mid >= t1 {
+        return;
+    }
+    bake_bezier(a, b, t0, mid, tolerance, max_step, depth + 1, times, values);
+    times.push(mid);
+    values.push(a.exact(b, mid));
+    bake_bezier(a, b, mid, t1, tolerance, max_step, depth + 1, times, values);
+}

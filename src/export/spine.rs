@@ -1,0 +1,596 @@
+//! Spine JSON export (the Spine 4.x skeleton data format by Esoteric Software), with its
+//! `.atlas` and one atlas page PNG.
+//!
+//! - `skeleton`: `spine` version [`SPINE_VERSION`], `x`, `y`, `width`, `height` of the image
+//!   (the image spans `(0, 0)` to `(width, height)`, y up).
+//! - `bones`: the added root, then every bone parent-first, each with `x`, `y`, `rotation`
+//!   (degrees, counter-clockwise, y up), `length`, `scaleX`, `scaleY`.
+//! - `slots`: one per layer in draw order (back to front), on the root bone; a hidden layer's
+//!   slot has no attachment.
+//! - `skins`: a `default` skin with one weighted `mesh` per layer: `uvs`, `triangles`,
+//!   `hull` (the outer-boundary vertices come first, in loop order), `edges` (boundary
+//!   edges, indices times 2 as Spine writes them), `width`, `height` and `vertices` in the
+//!   weighted encoding (per vertex: bone count, then `bone, bind x, bind y, weight`, bind
+//!   positions in the bone's own rest frame).
+//! - `animations`: per clip, bone `rotate`, `translate` and `scale` timelines (`time`,
+//!   values, `curve`: `"stepped"` or the Bezier control points in absolute time and value,
+//!   four numbers per value) and `drawOrder` keys (`offsets` of every slot).
+//!
+//! Spine evaluates a Bezier curve as 10 straight pieces; each sprite-rig Bezier segment is
+//! split (exactly, by de Casteljau) until that approximation is within the
+//! [`ExportOptions`] tolerances of sprite-rig's exact curve.
+//!
+//! The atlas has one page, `NAME.png`: the image itself when every layer uses one image,
+//! otherwise the images stacked top to bottom, 2 px apart. One region per image, named
+//! after it; a mesh's `path` names its region.
+
+use super::{
+    keyed_draw_order, rotation_keys, scale_keys, translation_keys, Channel, ExportError, ExportKey,
+    ExportOptions, Model,
+};
+use crate::animation::Interpolation;
+use crate::mask::RgbaImage;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// The Spine version written in `skeleton.spine`.
+pub const SPINE_VERSION: &str = "4.2.0";
+
+/// Pixels between images stacked on the atlas page.
+const PAGE_PADDING: u32 = 2;
+
+/// Most halvings of one Bezier segment (up to 2^12 pieces).
+const MAX_SPLIT_DEPTH: u32 = 12;
+
+/// A Spine export: the three files that open together.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SpineExport {
+    /// The skeleton JSON (`NAME.json`).
+    pub json: String,
+    /// The atlas text (`NAME.atlas`), naming the page `NAME.png`.
+    pub atlas: String,
+    /// The atlas page (`NAME.png`).
+    pub png: Vec<u8>,
+}
+
+// The Spine JSON, as far as the export uses it (field names as Spine spells them).
+
+#[derive(Serialize)]
+struct SpineJson {
+    skeleton: SkeletonInfo,
+    bones: Vec<SpineBone>,
+    slots: Vec<SpineSlot>,
+    skins: Vec<SpineSkin>,
+    animations: BTreeMap<String, SpineAnimation>,
+}
+
+#[derive(Serialize)]
+struct SkeletonInfo {
+    hash: &'static str,
+    spine: &'static str,
+    x: f32,
+    y: f32,
+    width: u32,
+    height: u32,
+    images: &'static str,
+    audio: &'static str,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct SpineBone {
+    name: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    parent: Option<String>,
+    length: f32,
+    x: f32,
+    y: f32,
+    rotation: f32,
+    scale_x: f32,
+    scale_y: f32,
+}
+
+#[derive(Serialize)]
+struct SpineSlot {
+    name: String,
+    bone: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    attachment: Option<String>,
+}
+
+#[derive(Serialize)]
+struct SpineSkin {
+    name: &'static str,
+    attachments: BTreeMap<String, BTreeMap<String, SpineMesh>>,
+}
+
+#[derive(Serialize)]
+struct SpineMesh {
+    #[serde(rename = "type")]
+    kind: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    path: Option<String>,
+    uvs: Vec<f32>,
+    triangles: Vec<u32>,
+    vertices: Vec<Number>,
+    hull: usize,
+    edges: Vec<u64>,
+    width: u32,
+    height: u32,
+}
+
+/// A number of the weighted vertex list: counts and bone indices are integers.
+#[derive(Serialize)]
+#[serde(untagged)]
+enum Number {
+    Int(usize),
+    Float(f32),
+}
+
+#[derive(Serialize, Default)]
+#[serde(rename_all = "camelCase")]
+struct SpineAnimation {
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    bones: BTreeMap<String, Timelines>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    draw_order: Vec<DrawOrderKey>,
+}
+
+#[derive(Serialize, Default)]
+struct Timelines {
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    rotate: Vec<TimelineKey>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    translate: Vec<TimelineKey>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    scale: Vec<TimelineKey>,
+}
+
+#[derive(Serialize)]
+struct TimelineKey {
+    time: f32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    value: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    x: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    y: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    curve: Option<Curve>,
+}
+
+#[derive(Serialize)]
+#[serde(untagged)]
+enum Curve {
+    Stepped(&'static str),
+    Bezier(Vec<f32>),
+}
+
+#[derive(Serialize)]
+struct DrawOrderKey {
+    time: f32,
+    offsets: Vec<Offset>,
+}
+
+#[derive(Serialize)]
+struct Offset {
+    slot: String,
+    offset: i64,
+}
+
+/// Exports `doc` as Spine JSON, atlas and page.
+///
+/// # Errors
+/// [`ExportError::Document`] for a document that does not validate,
+/// [`ExportError::NoImage`] / [`ExportError::NotEmbedded`] for a layer without embedded
+/// pixels, [`ExportError::Image`] when the page cannot be built.
+pub fn to_spine(
+    doc: &crate::document::RigDocument,
+    options: &ExportOptions,
+) -> Result<SpineExport, ExportError> {
+    let model = Model::new(doc)?;
+    let (png, page_size, regions) = atlas_page(&model)?;
+    let root_name = model
+        .bones
+        .first()
+        .map(|b| b.name.clone())
+        .unwrap_or_default();
+    let bones = model
+        .bones
+        .iter()
+        .map(|b| SpineBone {
+            name: b.name.clone(),
+            parent: b
+                .parent
+                .and_then(|p| model.bones.get(p))
+                .map(|p| p.name.clone()),
+            length: b.length as f32,
+            x: b.x as f32,
+            y: b.y as f32,
+            rotation: b.rotation as f32,
+            scale_x: 1.0,
+            scale_y: 1.0,
+        })
+        .collect();
+    let slots = model
+        .layers
+        .iter()
+        .map(|l| SpineSlot {
+            name: l.name.clone(),
+            bone: root_name.clone(),
+            attachment: l.visible.then(|| l.name.clone()),
+        })
+        .collect();
+    let mut attachments = BTreeMap::new();
+    for layer in &model.layers {
+        let image = model.images.get(layer.image);
+        let mut vertices = Vec::new();
+        for (p, influences) in layer.positions_px.iter().zip(&layer.influences) {
+            let world = model.to_export(*p);
+            vertices.push(Number::Int(influences.len()));
+            for &(bone, weight) in influences {
+                let bind = model
+                    .bones
+                    .get(bone)
+                    .map_or(world, |b| b.world.inverse().transform_point2(world));
+                vertices.push(Number::Int(bone));
+                vertices.push(Number::Float(bind.x as f32));
+                vertices.push(Number::Float(bind.y as f32));
+                vertices.push(Number::Float(weight));
+            }
+        }
+        let (width, height) = image.map_or((0, 0), |i| (i.pixels.width(), i.pixels.height()));
+        let mesh = SpineMesh {
+            kind: "mesh",
+            path: image
+                .filter(|i| i.name != layer.name)
+                .map(|i| i.name.clone()),
+            uvs: layer.uvs.iter().flatten().copied().collect(),
+            triangles: layer.triangles.iter().flatten().copied().collect(),
+            vertices,
+            hull: layer.hull,
+            edges: layer
+                .edges
+                .iter()
+                .flatten()
+                .map(|&v| u64::from(v) * 2)
+                .collect(),
+            width,
+            height,
+        };
+        let mut by_name = BTreeMap::new();
+        by_name.insert(layer.name.clone(), mesh);
+        attachments.insert(layer.name.clone(), by_name);
+    }
+    let animations = doc
+        .clips
+        .iter()
+        .map(|clip| (clip.name.clone(), animation(&model, clip, options)))
+        .collect();
+    let out = SpineJson {
+        skeleton: SkeletonInfo {
+            hash: "",
+            spine: SPINE_VERSION,
+            x: 0.0,
+            y: 0.0,
+            width: doc.width,
+            height: doc.height,
+            images: "./",
+            audio: "",
+        },
+        bones,
+        slots,
+        skins: vec![SpineSkin {
+            name: "default",
+            attachments,
+        }],
+        animations,
+    };
+    let json = serde_json::to_string(&out).map_err(|e| ExportError::Image(e.to_string()))?;
+    let mut atlas = format!(
+        "{}.png\nsize: {},{}\nformat: RGBA8888\nfilter: Linear,Linear\nrepeat: none\npma: false\n",
+        options.name, page_size.0, page_size.1
+    );
+    for (name, [x, y, w, h]) in &regions {
+        atlas.push_str(&format!("{name}\nbounds: {x},{y},{w},{h}\n"));
+    }
+    Ok(SpineExport { json, atlas, png })
+}
+
+type Region = (String, [u32; 4]);
+
+/// The atlas page: PNG bytes, size, and one region per image.
+type Page = (Vec<u8>, (u32, u32), Vec<Region>);
+
+/// The page PNG, its size and one region per image.
+fn atlas_page(model: &Model<'_>) -> Result<Page, ExportError> {
+    if let [only] = model.images.as_slice() {
+        let (w, h) = (only.pixels.width(), only.pixels.height());
+        return Ok((
+            only.png.clone(),
+            (w, h),
+            vec![(only.name.clone(), [0, 0, w, h])],
+        ));
+    }
+    let width = model
+        .images
+        .iter()
+        .map(|i| i.pixels.width())
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    let mut regions = Vec::new();
+    let mut y = 0u32;
+    for image in &model.images {
+        let h = image.pixels.height();
+        regions.push((image.name.clone(), [0, y, image.pixels.width(), h]));
+        y = y
+            .checked_add(h + PAGE_PADDING)
+            .ok_or_else(|| ExportError::TooLarge("atlas page".into()))?;
+    }
+    let height = y.saturating_sub(PAGE_PADDING).max(1);
+    crate::limits::check_image_size(width, height)
+        .map_err(|e| ExportError::TooLarge(e.to_string()))?;
+    let mut rgba = vec![0u8; width as usize * height as usize * 4];
+    for (image, (_, [_, top, w, _])) in model.images.iter().zip(&regions) {
+        let row_bytes = *w as usize * 4;
+        for (r, row) in image.pixels.as_rgba().chunks_exact(row_bytes).enumerate() {
+            let start = ((*top as usize + r) * width as usize) * 4;
+            if let Some(dst) = rgba.get_mut(start..start + row_bytes) {
+                dst.copy_from_slice(row);
+            }
+        }
+    }
+    let page =
+        RgbaImage::from_rgba(width, height, rgba).map_err(|e| ExportError::Image(e.to_string()))?;
+    let png = crate::render::encode_png(&page).map_err(|e| ExportError::Image(e.to_string()))?;
+    Ok((png, (width, height), regions))
+}
+
+fn animation(
+    model: &Model<'_>,
+    clip: &crate::animation::Clip,
+    options: &ExportOptions,
+) -> SpineAnimation {
+    let mut out = SpineAnimation::default();
+    for (name, track) in &clip.bones {
+        let mut timelines = Timelines::default();
+        if !track.rotate.is_empty() {
+            let keys = rotation_keys(track, clip.duration);
+            timelines.rotate = timeline(&keys, options.tolerance(Channel::Rotate));
+        }
+        if !track.translate.is_empty() {
+            let keys = translation_keys(&track.translate, clip.duration);
+            timelines.translate = timeline(&keys, options.tolerance(Channel::Translate));
+        }
+        if !track.scale.is_empty() {
+            let keys = scale_keys(&track.scale, clip.duration);
+            timelines.scale = timeline(&keys, options.tolerance(Channel::Scale));
+        }
+        if !(timelines.rotate.is_empty()
+            && timelines.translate.is_empty()
+            && timelines.scale.is_empty())
+        {
+            out.bones.insert(name.clone(), timelines);
+        }
+    }
+    out.draw_order = clip
+        .draw_order
+        .iter()
+        .map(|key| {
+            let order = keyed_draw_order(&model.layers, &key.order);
+            let offsets = model
+                .layers
+                .iter()
+                .enumerate()
+                .map(|(slot, layer)| {
+                    let place = order.iter().position(|&s| s == slot).unwrap_or(slot);
+                    Offset {
+                        slot: layer.name.clone(),
+                        offset: place as i64 - slot as i64,
+                    }
+                })
+                .collect();
+            DrawOrderKey {
+                time: key.time,
+                offsets,
+            }
+        })
+        .collect();
+    out
+}
+
+/// A cubic Bezier piece in absolute coordinates: time and each value's four control points.
+#[derive(Debug, Clone, Copy)]
+struct Piece<const N: usize> {
+    time: [f64; 4],
+    value: [[f64; 4]; N],
+}
+
+fn round_f32(x: f64) -> f64 {
+    f64::from(x as f32)
+}
+
+fn split4(p: [f64; 4]) -> ([f64; 4], [f64; 4]) {
+    let m = |a: f64, b: f64| 0.5 * (a + b);
+    let (p01, p12, p23) = (m(p[0], p[1]), m(p[1], p[2]), m(p[2], p[3]));
+    let (p012, p123) = (m(p01, p12), m(p12, p23));
+    let mid = m(p012, p123);
+    let r = |v: [f64; 4]| v.map(round_f32);
+    (r([p[0], p01, p012, mid]), r([mid, p123, p23, p[3]]))
+}
+
+impl<const N: usize> Piece<N> {
+    fn split(&self) -> (Self, Self) {
+        let (lt, rt) = split4(self.time);
+        let mut left = Self {
+            time: lt,
+            value: self.value,
+        };
+        let mut right = Self {
+            time: rt,
+            value: self.value,
+        };
+        for ((l, r), v) in left
+            .value
+            .iter_mut()
+            .zip(right.value.iter_mut())
+            .zip(&self.value)
+        {
+            (*l, *r) = split4(*v);
+        }
+        (left, right)
+    }
+
+    /// The value Spine computes at `t`: 9 inner points by forward differences, then straight
+    /// lines between them (as `CurveTimeline.setBezier` and `getBezierValue`).
+    fn spine_value(&self, t: f64) -> [f64; N] {
+        let mut out = [0.0; N];
+        for (o, v) in out.iter_mut().zip(&self.value) {
+            *o = spine_bezier(self.time, *v, t);
+        }
+        out
+    }
+}
+
+/// Spine's piecewise-linear Bezier evaluation of one value.
+pub(crate) fn spine_bezier(time: [f64; 4], value: [f64; 4], t: f64) -> f64 {
+    let [time1, cx1, cx2, time2] = time;
+    let [value1, cy1, cy2, value2] = value;
+    let tmpx = (time1 - cx1 * 2.0 + cx2) * 0.03;
+    let tmpy = (value1 - cy1 * 2.0 + cy2) * 0.03;
+    let dddx = ((cx1 - cx2) * 3.0 - time1 + time2) * 0.006;
+    let dddy = ((cy1 - cy2) * 3.0 - value1 + value2) * 0.006;
+    let (mut ddx, mut ddy) = (tmpx * 2.0 + dddx, tmpy * 2.0 + dddy);
+    let mut dx = (cx1 - time1) * 0.3 + tmpx + dddx * 0.166_666_67;
+    let mut dy = (cy1 - value1) * 0.3 + tmpy + dddy * 0.166_666_67;
+    let (mut x, mut y) = (time1 + dx, value1 + dy);
+    let (mut px, mut py) = (time1, value1);
+    for _ in 0..9 {
+        let (cx, cy) = (round_f32(x), round_f32(y));
+        if cx >= t {
+            return if cx > px {
+                py + (t - px) / (cx - px) * (cy - py)
+            } else {
+                cy
+            };
+        }
+        (px, py) = (cx, cy);
+        dx += ddx;
+        dy += ddy;
+        ddx += dddx;
+        ddy += dddy;
+        x += dx;
+        y += dy;
+    }
+    if time2 > px {
+        py + (t - px) / (time2 - px) * (value2 - py)
+    } else {
+        value2
+    }
+}
+
+/// Splits `piece` until Spine's evaluation is within `tolerance` of sprite-rig's exact
+/// curve between keys `a` and `b`; appends the pieces in time order.
+fn refine<const N: usize>(
+    piece: Piece<N>,
+    a: &ExportKey<N>,
+    b: &ExportKey<N>,
+    tolerance: f64,
+    depth: u32,
+    out: &mut Vec<Piece<N>>,
+) {
+    let [t0, _, _, t1] = piece.time;
+    let samples = 24;
+    let within = (1..samples).all(|k| {
+        let t = t0 + (t1 - t0) * f64::from(k) / f64::from(samples);
+        let exact = a.exact(b, t);
+        let spine = piece.spine_value(t);
+        exact
+            .iter()
+            .zip(&spine)
+            .all(|(e, s)| (e - s).abs() <= tolerance)
+    });
+    if within || depth >= MAX_SPLIT_DEPTH || (t1 - t0) < 1e-5 {
+        out.push(piece);
+        return;
+    }
+    let (left, right) = piece.split();
+    refine(left, a, b, tolerance, depth + 1, out);
+    refine(right, a, b, tolerance, depth + 1, out);
+}
+
+/// A timeline key: one value is `value` (rotate), two are `x`, `y` (translate, scale).
+fn key<const N: usize>(time: f64, value: &[f64; N], curve: Option<Curve>) -> TimelineKey {
+    let v = |i: usize| value.get(i).map(|&x| x as f32);
+    let (value, x, y) = if N == 1 {
+        (v(0), None, None)
+    } else {
+        (None, v(0), v(1))
+    };
+    TimelineKey {
+        time: time as f32,
+        value,
+        x,
+        y,
+        curve,
+    }
+}
+
+/// One Spine timeline's keys.
+fn timeline<const N: usize>(keys: &[ExportKey<N>], tolerance: f64) -> Vec<TimelineKey> {
+    let mut out = Vec::new();
+    for (i, k) in keys.iter().enumerate() {
+        let next = keys.get(i + 1);
+        match (k.interpolation, next) {
+            (Interpolation::Bezier([x1, y1, x2, y2]), Some(next)) => {
+                let (t0, t1) = (f64::from(k.time), f64::from(next.time));
+                let dt = t1 - t0;
+                let mut value = [[0.0; 4]; N];
+                for (v, (&a, &b)) in value.iter_mut().zip(k.value.iter().zip(&next.value)) {
+                    let dv = b - a;
+                    *v = [a, a + f64::from(y1) * dv, a + f64::from(y2) * dv, b].map(round_f32);
+                }
+                let piece = Piece {
+                    time: [t0, t0 + f64::from(x1) * dt, t0 + f64::from(x2) * dt, t1].map(round_f32),
+                    value,
+                };
+                let mut pieces = Vec::new();
+                refine(piece, k, next, tolerance, 0, &mut pieces);
+                for p in &pieces {
+                    let start: [f64; N] = p.value.map(|v| v[0]);
+                    let curve = p
+                        .value
+                        .iter()
+                        .flat_map(|v| [p.time[1], v[1], p.time[2], v[2]].map(|c| c as f32))
+                        .collect();
+                    out.push(key(p.time[0], &start, Some(Curve::Bezier(curve))));
+                }
+            }
+            (Interpolation::Stepped, Some(_)) => {
+                out.push(key(
+                    f64::from(k.time),
+                    &k.value,
+                    Some(Curve::Stepped("stepped")),
+                ));
+            }
+            _ => out.push(key(f64::from(k.time), &k.value, None)),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spine_bezier_of_a_straight_curve_is_the_line() {
+        let v = spine_bezier(
+            [0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0],
+            [0.0, 10.0, 20.0, 30.0],
+            0.55,
+        );
+        assert!((v - 16.5).abs() < 1e-4, "{v}");
+    }
+}
