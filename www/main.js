@@ -10,7 +10,7 @@ import { createHistory } from "./history.js";
 import { renderBoneDetails, renderBonePanel, renderMaskPanel, renderMeshPanel, renderStatus } from "./panels.js";
 import { SpriteRenderer, boneColor } from "./render.js";
 import { state, subscribe, update } from "./state.js";
-import { clipOf, deleteKeysAt, keyPose, renderKeys } from "./timeline.js";
+import { clipOf, deleteKeysAt, keyPose, moveKeys, renderKeys } from "./timeline.js";
 import { installTools } from "./tools.js";
 
 const { Rig, maskFromRgba } = spriteRig;
@@ -251,7 +251,15 @@ function renderTimeline(s) {
   const t = ((s.time % d) + d) % d;
   if (document.activeElement !== $("scrub")) $("scrub").value = String(t / d);
   $("time").value = `${t.toFixed(2)} s`;
-  if (s.rig && s.clip) renderKeys($("keys"), clipOf(s.rig, s.clip), { onScrub: scrub, onDelete: (time) => replaceClip(deleteKeysAt(clipOf(state.rig, state.clip), time)) });
+  if (s.rig && s.clip) renderKeys($("keys"), clipOf(s.rig, s.clip), {
+      onScrub: scrub,
+      onDelete: (time) => replaceClip(deleteKeysAt(clipOf(state.rig, state.clip), time)),
+      onMove: (time) => {
+        const d = duration();
+        const to = Number((((state.time % d) + d) % d).toFixed(3));
+        replaceClip(moveKeys(clipOf(state.rig, state.clip), time, to));
+      },
+    });
   else $("keys").replaceChildren();
 }
 

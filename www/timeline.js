@@ -52,8 +52,26 @@ export function deleteKeysAt(clip, time) {
   return out;
 }
 
-/** Fills the key list; clicking a time scrubs there, its × deletes it. */
-export function renderKeys(list, clip, { onScrub, onDelete }) {
+/** The clip with every key at `from` moved to `to` (replacing keys already there). */
+export function moveKeys(clip, from, to) {
+  const out = structuredClone(clip);
+  const target = Math.min(clip.duration, Math.max(0, to));
+  for (const track of Object.values(out.bones ?? {})) {
+    for (const field of ["rotate", "translate", "scale"]) {
+      const keys = track[field];
+      if (!keys) continue;
+      const moving = keys.filter((k) => Math.abs(k.time - from) <= SAME_TIME);
+      if (!moving.length) continue;
+      const kept = keys.filter((k) => Math.abs(k.time - from) > SAME_TIME && Math.abs(k.time - target) > SAME_TIME);
+      track[field] = [...kept, ...moving.map((k) => ({ ...k, time: target }))].sort((a, b) => a.time - b.time);
+    }
+  }
+  return out;
+}
+
+/** Fills the key list; clicking a time scrubs there, its ⇥ moves its keys to the playhead,
+ * its × deletes it. */
+export function renderKeys(list, clip, { onScrub, onDelete, onMove }) {
   list.replaceChildren(
     ...keyTimes(clip).map((time) => {
       const li = document.createElement("li");
@@ -62,7 +80,10 @@ export function renderKeys(list, clip, { onScrub, onDelete }) {
       go.addEventListener("click", () => onScrub(time));
       const del = Object.assign(document.createElement("button"), { type: "button", textContent: "×", title: "delete these keys" });
       del.addEventListener("click", () => onDelete(time));
-      li.append(go, del);
+      const move = Object.assign(document.createElement("button"), { type: "button", textContent: "⇥", title: "move these keys to the playhead" });
+      move.dataset.move = String(time);
+      move.addEventListener("click", () => onMove?.(time));
+      li.append(go, move, del);
       return li;
     }),
   );

@@ -381,6 +381,25 @@ describe("editor page in Chromium", () => {
     await page.waitForTimeout(200);
     assert.ok(await page.evaluate((t) => globalThis.editor.state.time > t, time), "playing did not advance time");
     await page.click("#play");
+    // Move the keys at 0.5 s to the playhead (0.3 s) with the key list's ⇥ button, and back.
+    const keysAt = (t) =>
+      page.evaluate((t) => {
+        const clip = globalThis.editor.state.rig.toJSON().clips.find((c) => c.name === "idle");
+        return (clip.bones.leg_l?.rotate ?? []).filter((k) => Math.abs(k.time - t) < 1e-3).map((k) => k.value);
+      }, t);
+    await page.$eval("#scrub", (input) => {
+      input.value = "0.15";
+      input.dispatchEvent(new Event("input"));
+    });
+    await page.click("#keys button[data-move='0.5']");
+    assert.deepEqual(await keysAt(0.5), []);
+    assert.equal((await keysAt(0.3))[0], 25);
+    await page.$eval("#scrub", (input) => {
+      input.value = "0.25";
+      input.dispatchEvent(new Event("input"));
+    });
+    await page.click("#keys button[data-move='0.3']");
+    assert.equal((await keysAt(0.5))[0], 25);
     // Delete the keys at 0.5 s with the key list's × button.
     await page.click("#keys li:has(button[data-time='0.5']) button:last-child");
     const left = await page.evaluate(() => {
