@@ -7,7 +7,7 @@ import { drawOverlay } from "./overlay.js";
 import { loadWork, scheduleSave } from "./autosave.js";
 import { installExportMenu } from "./export.js";
 import { createHistory } from "./history.js";
-import { renderBoneDetails, renderBonePanel, renderMaskPanel, renderMeshPanel, renderStatus } from "./panels.js";
+import { renderBoneDetails, renderBonePanel, renderLayersPanel, renderMaskPanel, renderMeshPanel, renderStatus } from "./panels.js";
 import { SpriteRenderer, boneColor } from "./render.js";
 import { state, subscribe, update } from "./state.js";
 import { clipOf, deleteKeysAt, keyPose, moveKeys, renderKeys } from "./timeline.js";
@@ -23,6 +23,8 @@ const overlayCtx = overlay.getContext("2d");
 const renderer = new SpriteRenderer(glCanvas);
 
 let positions = null; // posed vertices of layer 0, reused every frame
+let layerPositions = []; // posed vertices per layer (layer 0's is `positions`)
+const bitmaps = new Map(); // image name -> decoded bitmap, for layers' textures
 let bones = null; // posed bones [hx, hy, tx, ty] per bone
 let draft = null; // the bone being drawn
 
@@ -63,6 +65,8 @@ function restore(json) {
   const previous = state.rig;
   update({ rig, playing: false });
   refreshRig(rig);
+  // A bone renamed or deleted by the step undone is no longer there to stay selected.
+  if (state.selected && !state.skeleton.bones.some((b) => b.name === state.selected)) update({ selected: null });
   previous?.free();
 }
 
@@ -80,8 +84,39 @@ function refreshRig(rig) {
   const mesh = rig.mesh();
   positions = new Float32Array(mesh.positions);
   renderer.setMesh(mesh);
+  // Every other layer: its mesh, and its image as a texture (decoded once per image).
+  const doc = rig.toJSON();
+  renderer.setLayerCount(doc.layers.length);
+  layerPositions = doc.layers.map((layer, i) => {
+    if (i === 0) return positions;
+    const m = rig.mesh(i);
+    renderer.setMesh(m, i);
+    textureFor(doc, layer.image, i);
+    return new Float32Array(m.positions);
+  });
+  if (doc.layers[0]?.image && state.sprite?.bitmap) bitmaps.set(doc.layers[0].image, state.sprite.bitmap);
+  // The document leaves out defaults (visible, draw order 0).
+  update({ layers: doc.layers.map(({ name, visible, drawOrder, bones }) => ({ name, visible: visible !== false, drawOrder: drawOrder ?? 0, bones: bones ?? null })) });
   update({ rig, mesh, quality: rig.quality(), weights: rig.weights(), skeleton: rig.skeleton(), clip: rig.clipNames[0] ?? null, error: null });
   refreshHeat();
+}
+
+/** Puts the bitmap of image `name` on layer `i` (decoding the document's PNG once). */
+function textureFor(doc, name, i) {
+  const known = bitmaps.get(name);
+  if (known) {
+    renderer.setImage(known, i);
+    return;
+  }
+  const png = doc.images?.find((img) => img.name === name)?.png;
+  if (!png) return;
+  const bytes = Uint8Array.from(atob(png), (c) => c.charCodeAt(0));
+  createImageBitmap(new Blob([bytes], { type: "image/png" }), { premultiplyAlpha: "none", colorSpaceConversion: "none" })
+    .then((bitmap) => {
+      bitmaps.set(name, bitmap);
+      if (renderer.layers.length > i) renderer.setImage(bitmap, i);
+    })
+    .catch((error) => update({ error }));
 }
 
 /** Recomputes weights when there are bones (automatic after every bone change). */
@@ -90,16 +125,31 @@ function reweight(rig) {
 }
 
 function refreshHeat() {
-  const { mode, selected, weights, mesh } = state;
-  if (mode !== "weights" || !weights || !mesh) {
-    renderer.setHeat(null, mesh ? mesh.positions.length / 2 : 0);
+  for (let i = 0; i < renderer.layers.length; i++) {
+    const n = (layerPositions[i]?.length ?? 0) / 2;
+    let weights = null;
+    if (state.mode === "weights" && state.rig) {
+      try {
+        weights = i === 0 ? state.weights : state.rig.weights(i);
+      } catch {
+        weights = null; // a layer without weights yet shows no colours
+      }
+    }
+    layerHeat(i, weights, n);
+  }
+}
+
+/** Colours of layer `i` in weights mode: the selected bone's heat, or every bone's colour. */
+function layerHeat(i, weights, n) {
+  if (!weights || !n) {
+    renderer.setHeat(null, n, i);
     return;
   }
-  const n = mesh.positions.length / 2;
+  const { selected } = state;
   const k = weights.influences;
   if (state.heatView === "all") {
     // Every bone's colour, mixed by its weight.
-    const palette = state.skeleton.bones.map((_, i) => boneColor(i));
+    const palette = state.skeleton.bones.map((_, b) => boneColor(b));
     const colors = new Float32Array(n * 3);
     for (let v = 0; v < n; v++) {
       for (let j = 0; j < k; j++) {
@@ -111,7 +161,7 @@ function refreshHeat() {
         colors[3 * v + 2] += w * c[2];
       }
     }
-    renderer.setColors(colors, n);
+    renderer.setColors(colors, n, i);
     return;
   }
   const index = state.skeleton.bones.findIndex((b) => b.name === selected);
@@ -119,7 +169,7 @@ function refreshHeat() {
   for (let v = 0; v < n; v++) {
     for (let j = 0; j < k; j++) if (weights.bones[v * k + j] === index) heat[v] += weights.values[v * k + j];
   }
-  renderer.setHeat(heat, n);
+  renderer.setHeat(heat, n, i);
 }
 
 /** A brush stroke: the document before it (one undo step for the whole stroke). */
@@ -155,6 +205,7 @@ async function loadSprite(name, decoded, { sample = false } = {}) {
   reweight(rig);
   history.clear();
   const previous = state.rig;
+  bitmaps.clear();
   renderer.setImage(sprite.bitmap);
   update({ rig, sprite, mask: maskFromRgba(sprite.rgba, sprite.width, sprite.height, state.meshOptions.threshold), pose: { bones: {} }, selected: null, time: 0, playing: sample });
   refreshRig(rig);
@@ -201,13 +252,19 @@ function frame(now) {
     }
     const pose = currentPose();
     try {
-      state.rig.skin(pose, 0, positions);
+      const visible = [];
+      for (const i of state.rig.drawOrder()) {
+        if (state.layers?.[i]?.visible === false || !layerPositions[i]) continue;
+        state.rig.skin(pose, i, layerPositions[i]);
+        visible.push({ index: i, positions: layerPositions[i] });
+      }
+      frame.visible = visible;
       bones = state.rig.poseBones(pose);
     } catch (error) {
       update({ error, playing: false });
     }
     const v = view();
-    renderer.draw(positions, v);
+    renderer.drawLayers(frame.visible ?? [], v);
     drawOverlay(overlayCtx, {
       view: v,
       positions,
@@ -263,11 +320,44 @@ function renderTimeline(s) {
   else $("keys").replaceChildren();
 }
 
+/** A bone and every bone below it, by name. */
+function boneAndBelow(name) {
+  const out = [name];
+  for (let i = 0; i < out.length; i++) for (const b of state.skeleton.bones) if (b.parent === out[i]) out.push(b.name);
+  return out;
+}
+
+const layerHandlers = {
+  onVisible: (i, visible) =>
+    attempt(() => {
+      state.rig.setLayerDisplay(i, state.layers[i].drawOrder, visible);
+      refreshRig(state.rig);
+    }),
+  onMove: (i, direction) =>
+    attempt(() => {
+      // Draw order back to front; swap the layer with its neighbour, then number them.
+      const order = Array.from(state.rig.drawOrder());
+      const p = order.indexOf(i);
+      const q = p + direction;
+      if (q < 0 || q >= order.length) return;
+      [order[p], order[q]] = [order[q], order[p]];
+      order.forEach((layer, rank) => state.rig.setLayerDisplay(layer, rank, state.layers[layer].visible));
+      refreshRig(state.rig);
+    }),
+  onBones: (i, bone) =>
+    attempt(() => {
+      state.rig.setLayerBones(i, bone ? boneAndBelow(bone) : null);
+      reweight(state.rig);
+      refreshRig(state.rig);
+    }),
+};
+
 subscribe((s) => {
   renderTimeline(s);
   renderMaskPanel($("mask-info"), s);
   renderMeshPanel($("mesh-info"), $("warnings"), s);
   renderBonePanel($("bones"), s, (name) => select(name));
+  renderLayersPanel($("layers"), s, layerHandlers);
   renderBoneDetails({ box: $("bone-details"), name: $("bone-name"), parent: $("bone-parent"), smoothness: $("bone-smoothness"), smoothnessValue: $("bone-smoothness-value"), lock: $("brush-lock") }, s);
   renderStatus($("status"), s);
   $("play").textContent = s.playing ? "Pause" : "Play";
@@ -347,6 +437,33 @@ for (const [id, key, parse] of [
     if (state.rig) remesh({ [key]: parse(event.target.value) });
   });
 }
+
+$("add-layer").addEventListener("change", async (e) => {
+  const file = e.target.files?.[0];
+  e.target.value = "";
+  if (!file || !state.rig) return;
+  try {
+    // PNG bytes as they are; anything else the browser decodes is re-encoded as PNG.
+    let bytes = new Uint8Array(await file.arrayBuffer());
+    const isPng = bytes[0] === 0x89 && bytes[1] === 0x50 && bytes[2] === 0x4e && bytes[3] === 0x47;
+    if (!isPng) {
+      const { bitmap } = await decodeBlob(file);
+      const canvas = Object.assign(document.createElement("canvas"), { width: bitmap.width, height: bitmap.height });
+      canvas.getContext("2d").drawImage(bitmap, 0, 0);
+      bytes = new Uint8Array(await (await new Promise((done) => canvas.toBlob(done, "image/png"))).arrayBuffer());
+    }
+    const taken = new Set(state.layers.map((l) => l.name));
+    let name = file.name;
+    for (let n = 2; taken.has(name); n++) name = `${file.name} (${n})`;
+    attempt(() => {
+      state.rig.addLayerPng(name, bytes);
+      reweight(state.rig);
+      refreshRig(state.rig);
+    });
+  } catch (error) {
+    update({ error: error.code ? error : Object.assign(new Error(`could not open ${file.name}: ${error.message}`), { code: "BAD_IMAGE" }) });
+  }
+});
 
 $("wireframe").addEventListener("change", (e) => update({ showWireframe: e.target.checked }));
 for (const radio of document.querySelectorAll("input[name=mode]")) {
@@ -515,6 +632,7 @@ async function openRigText(name, text) {
   const bytes = Uint8Array.from(atob(image.png), (c) => c.charCodeAt(0));
   const decoded = await decodeBlob(new Blob([bytes], { type: "image/png" }));
   const previous = state.rig;
+  bitmaps.clear();
   renderer.setImage(decoded.bitmap);
   update({ rig, sprite: { name: file.name, ...decoded }, mask: maskFromRgba(decoded.rgba, decoded.width, decoded.height, state.meshOptions.threshold), pose: { bones: {} }, selected: null, time: 0, playing: rig.clipNames.length > 0 });
   refreshRig(rig);
@@ -590,5 +708,5 @@ if (!saved || !(await openRigText(saved.name, saved.json))) {
 requestAnimationFrame(frame);
 // For tests and the console: the loaded core and the editor state.
 globalThis.spriteRig = spriteRig;
-globalThis.editor = { state, view, getBones: () => bones, getPositions: () => positions };
+globalThis.editor = { state, view, getBones: () => bones, getPositions: () => positions, getLayerPositions: () => layerPositions };
 document.body.dataset.ready = "true";

@@ -111,6 +111,38 @@ export function renderBoneDetails({ box, name, parent, smoothness, smoothnessVal
   }
 }
 
+/** The layers, front first: visibility, name (as text), draw order up/down, and which
+ * bones may move the layer (all, or one bone and its descendants). */
+export function renderLayersPanel(list, state, { onVisible, onMove, onBones }) {
+  const layers = state.layers ?? [];
+  // Between a new rig and its refresh, the layer list may lag behind: show what both know.
+  const order = state.rig ? Array.from(state.rig.drawOrder()).reverse().filter((i) => layers[i]) : [];
+  list.replaceChildren(
+    ...order.map((i, rank) => {
+      const layer = layers[i];
+      const li = document.createElement("li");
+      li.dataset.layer = String(i);
+      const visible = Object.assign(document.createElement("input"), { type: "checkbox", checked: layer.visible, title: "visible" });
+      visible.addEventListener("change", () => onVisible(i, visible.checked));
+      const name = Object.assign(document.createElement("span"), { className: "name", textContent: layer.name, title: layer.name });
+      const up = Object.assign(document.createElement("button"), { type: "button", textContent: "↑", title: "draw in front of the next layer", disabled: rank === 0 });
+      up.dataset.up = String(i);
+      up.addEventListener("click", () => onMove(i, 1));
+      const down = Object.assign(document.createElement("button"), { type: "button", textContent: "↓", title: "draw behind the next layer", disabled: rank === order.length - 1 });
+      down.dataset.down = String(i);
+      down.addEventListener("click", () => onMove(i, -1));
+      const bones = document.createElement("select");
+      bones.title = "bones that move this layer";
+      bones.append(Object.assign(document.createElement("option"), { value: "", textContent: "all bones" }));
+      for (const b of state.skeleton.bones) bones.append(Object.assign(document.createElement("option"), { value: b.name, textContent: `${b.name} and below` }));
+      bones.value = layer.bones?.[0] ?? "";
+      bones.addEventListener("change", () => onBones(i, bones.value || null));
+      li.append(visible, name, up, down, bones);
+      return li;
+    }),
+  );
+}
+
 /** The last error, progress, or what the current mode does. */
 export function renderStatus(p, state) {
   p.classList.toggle("error", Boolean(state.error));

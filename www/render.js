@@ -62,16 +62,38 @@ export class SpriteRenderer {
       offset: gl.getUniformLocation(program, "u_offset"),
       heatMix: gl.getUniformLocation(program, "u_heatMix"),
     };
-    this.vao = gl.createVertexArray();
-    this.buffers = { position: gl.createBuffer(), uv: gl.createBuffer(), tint: gl.createBuffer(), index: gl.createBuffer() };
-    this.texture = gl.createTexture();
-    this.count = 0;
+    this.layers = [];
   }
 
-  /** Uploads the sprite image (an ImageBitmap or canvas), premultiplying its alpha. */
-  setImage(source) {
+  /** GPU resources of layer `i` (created on first use). */
+  layer(i = 0) {
     const gl = this.gl;
-    gl.bindTexture(gl.TEXTURE_2D, this.texture);
+    while (this.layers.length <= i) {
+      this.layers.push({
+        vao: gl.createVertexArray(),
+        buffers: { position: gl.createBuffer(), uv: gl.createBuffer(), tint: gl.createBuffer(), index: gl.createBuffer() },
+        texture: gl.createTexture(),
+        count: 0,
+        heatOn: false,
+      });
+    }
+    return this.layers[i];
+  }
+
+  /** Keeps the first `n` layers and frees the rest. */
+  setLayerCount(n) {
+    const gl = this.gl;
+    for (const l of this.layers.splice(n)) {
+      gl.deleteVertexArray(l.vao);
+      for (const b of Object.values(l.buffers)) gl.deleteBuffer(b);
+      gl.deleteTexture(l.texture);
+    }
+  }
+
+  /** Uploads a layer's image (an ImageBitmap or canvas), premultiplying its alpha. */
+  setImage(source, i = 0) {
+    const gl = this.gl;
+    gl.bindTexture(gl.TEXTURE_2D, this.layer(i).texture);
     gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, true);
     gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA, gl.RGBA, gl.UNSIGNED_BYTE, source);
     gl.generateMipmap(gl.TEXTURE_2D);
@@ -81,61 +103,71 @@ export class SpriteRenderer {
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
   }
 
-  /** Sets the mesh topology: UVs and triangle indices (positions come per frame). */
-  setMesh({ uvs, indices }) {
+  /** Sets a layer's mesh topology: UVs and triangle indices (positions come per frame). */
+  setMesh({ uvs, indices }, i = 0) {
     const gl = this.gl;
-    gl.bindVertexArray(this.vao);
-    gl.bindBuffer(gl.ARRAY_BUFFER, this.buffers.uv);
+    const l = this.layer(i);
+    gl.bindVertexArray(l.vao);
+    gl.bindBuffer(gl.ARRAY_BUFFER, l.buffers.uv);
     gl.bufferData(gl.ARRAY_BUFFER, uvs, gl.STATIC_DRAW);
     gl.enableVertexAttribArray(this.loc.uv);
     gl.vertexAttribPointer(this.loc.uv, 2, gl.FLOAT, false, 0, 0);
-    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, this.buffers.index);
+    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, l.buffers.index);
     gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, indices, gl.STATIC_DRAW);
-    this.count = indices.length;
-    this.setHeat(null, uvs.length / 2);
+    l.count = indices.length;
+    this.setHeat(null, uvs.length / 2, i);
   }
 
   /** Per-vertex heat values in 0..1 (dark blue, red, yellow), or null for none. */
-  setHeat(heat, vertexCount) {
-    if (!heat) return this.setColors(null, vertexCount);
+  setHeat(heat, vertexCount, i = 0) {
+    if (!heat) return this.setColors(null, vertexCount, i);
     const colors = new Float32Array(heat.length * 3);
-    heat.forEach((t, i) => colors.set(ramp(t), 3 * i));
-    this.setColors(colors, heat.length);
+    heat.forEach((t, v) => colors.set(ramp(t), 3 * v));
+    this.setColors(colors, heat.length, i);
   }
 
-  /** Per-vertex RGB colours (3 floats in 0..1 per vertex) over the sprite, or null. */
-  setColors(colors, vertexCount) {
+  /** Per-vertex RGB colours (3 floats in 0..1 per vertex) over a layer, or null. */
+  setColors(colors, vertexCount, i = 0) {
     const gl = this.gl;
-    gl.bindVertexArray(this.vao);
-    gl.bindBuffer(gl.ARRAY_BUFFER, this.buffers.tint);
+    const l = this.layer(i);
+    gl.bindVertexArray(l.vao);
+    gl.bindBuffer(gl.ARRAY_BUFFER, l.buffers.tint);
     gl.bufferData(gl.ARRAY_BUFFER, colors ?? new Float32Array(vertexCount * 3), gl.DYNAMIC_DRAW);
     gl.enableVertexAttribArray(this.loc.tint);
     gl.vertexAttribPointer(this.loc.tint, 3, gl.FLOAT, false, 0, 0);
-    this.heatOn = Boolean(colors);
+    l.heatOn = Boolean(colors);
   }
 
-  /** Draws the mesh at `positions` (image pixels) through `view`. */
+  /** Draws layer 0 at `positions` (image pixels) through `view`. */
   draw(positions, view) {
+    this.drawLayers([{ index: 0, positions }], view);
+  }
+
+  /** Draws `[{ index, positions }]` back to front through `view`. */
+  drawLayers(list, view) {
     const gl = this.gl;
     gl.viewport(0, 0, this.canvas.width, this.canvas.height);
     gl.clearColor(0, 0, 0, 0);
     gl.clear(gl.COLOR_BUFFER_BIT);
-    if (!this.count) return;
     gl.useProgram(this.program);
-    gl.bindVertexArray(this.vao);
-    gl.bindBuffer(gl.ARRAY_BUFFER, this.buffers.position);
-    gl.bufferData(gl.ARRAY_BUFFER, positions, gl.DYNAMIC_DRAW);
-    gl.enableVertexAttribArray(this.loc.position);
-    gl.vertexAttribPointer(this.loc.position, 2, gl.FLOAT, false, 0, 0);
     gl.uniform2f(this.loc.canvas, this.canvas.width, this.canvas.height);
     gl.uniform1f(this.loc.scale, view.scale);
     gl.uniform2f(this.loc.offset, view.offsetX, view.offsetY);
-    gl.uniform1f(this.loc.heatMix, this.heatOn ? 0.85 : 0);
-    gl.activeTexture(gl.TEXTURE0);
-    gl.bindTexture(gl.TEXTURE_2D, this.texture);
     gl.enable(gl.BLEND);
     gl.blendFunc(gl.ONE, gl.ONE_MINUS_SRC_ALPHA);
-    gl.drawElements(gl.TRIANGLES, this.count, gl.UNSIGNED_INT, 0);
+    gl.activeTexture(gl.TEXTURE0);
+    for (const { index, positions } of list) {
+      const l = this.layers[index];
+      if (!l?.count || !positions) continue;
+      gl.bindVertexArray(l.vao);
+      gl.bindBuffer(gl.ARRAY_BUFFER, l.buffers.position);
+      gl.bufferData(gl.ARRAY_BUFFER, positions, gl.DYNAMIC_DRAW);
+      gl.enableVertexAttribArray(this.loc.position);
+      gl.vertexAttribPointer(this.loc.position, 2, gl.FLOAT, false, 0, 0);
+      gl.uniform1f(this.loc.heatMix, l.heatOn ? 0.85 : 0);
+      gl.bindTexture(gl.TEXTURE_2D, l.texture);
+      gl.drawElements(gl.TRIANGLES, l.count, gl.UNSIGNED_INT, 0);
+    }
   }
 }
 

@@ -16,6 +16,8 @@ export const state = {
   weights: null,
   /** Skeleton JSON of the rig. */
   skeleton: { bones: [] },
+  /** Every layer's `{ name, visible, drawOrder, bones }` (bones: allowed names or null). */
+  layers: [],
   meshOptions: { threshold: 128, tolerance: 1, minAngle: 25 },
   weightOptions: { mode: "geodesic" },
   /** "pose" (drag bones to rotate), "bones" (drag to draw), "weights" (heat map). */

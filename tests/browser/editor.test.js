@@ -3,7 +3,7 @@
 // throw coded errors for bad input without breaking the page.
 import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
-import { mkdirSync, readFileSync } from "node:fs";
+import { mkdirSync, readFileSync, writeFileSync } from "node:fs";
 import { after, before, describe, test } from "node:test";
 import { chromium } from "playwright-core";
 import { startEditorServer } from "../../scripts/server.js";
@@ -296,6 +296,50 @@ describe("editor page in Chromium", () => {
     assert.match(await page.textContent("#status"), /already exists/);
     await page.click("#undo");
     await page.click("#undo");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.rig.save()), before);
+  });
+
+  test("layers: add an image as a layer, hide it, reorder it, and let one bone move it", async () => {
+    await page.click("#reset-pose"); // paused at rest, so screenshots only differ by layers
+    const before = await page.evaluate(() => globalThis.editor.state.rig.save());
+    const stage = async () => {
+      await page.waitForTimeout(50);
+      return page.locator("#gl").screenshot();
+    };
+    const alone = await stage();
+    await page.setInputFiles("#add-layer", `${root}tests/fixtures/cat.png`);
+    await page.waitForFunction(() => globalThis.editor.state.layers.length === 2, null, { timeout: 30_000 });
+    await page.waitForTimeout(300); // the layer's texture decodes asynchronously
+    const layers = await page.evaluate(() => globalThis.editor.state.layers.map((l) => l.name));
+    assert.deepEqual(layers, ["sprite", "cat.png"].slice(0, 1).concat(layers.slice(1)));
+    assert.equal(layers[1], "cat.png");
+    const withCat = await stage();
+    assert.notDeepEqual(withCat, alone, "the added layer does not show");
+    // The new layer is drawn in front; moving it down puts it behind.
+    assert.deepEqual(await page.evaluate(() => Array.from(globalThis.editor.state.rig.drawOrder())), [0, 1]);
+    await page.click("#layers button[data-down='1']");
+    assert.deepEqual(await page.evaluate(() => Array.from(globalThis.editor.state.rig.drawOrder())), [1, 0]);
+    // Hidden, it is not drawn.
+    await page.click("#layers button[data-up='1']");
+    await page.uncheck("#layers li[data-layer='1'] input[type=checkbox]");
+    await page.waitForTimeout(100);
+    assert.equal(await page.evaluate(() => globalThis.editor.state.layers[1].visible), false);
+    const hidden = await stage();
+    writeFileSync(`${root}test-results/layers-alone.png`, alone);
+    writeFileSync(`${root}test-results/layers-hidden.png`, hidden);
+    assert.deepEqual(hidden, alone, "a hidden layer still shows");
+    await page.check("#layers li[data-layer='1'] input[type=checkbox]");
+    // Only the arm moves the cat layer: its weights name no other bone.
+    await page.selectOption("#layers li[data-layer='1'] select", "arm");
+    const used = await page.evaluate(() => {
+      const { state } = globalThis.editor;
+      const w = state.rig.weights(1);
+      return [...new Set(Array.from(w.bones).filter((_, j) => w.values[j] > 0))].map((b) => state.skeleton.bones[b].name);
+    });
+    assert.deepEqual(used, ["arm"]);
+    await page.screenshot({ path: `${root}test-results/editor-layers.png` });
+    // Undo takes every step back, to the one-layer rig.
+    for (let i = 0; i < 8 && (await page.evaluate(() => globalThis.editor.state.layers.length)) > 1; i++) await page.click("#undo");
     assert.equal(await page.evaluate(() => globalThis.editor.state.rig.save()), before);
   });
 
