@@ -12,6 +12,7 @@ import { SpriteRenderer, boneColor } from "./render.js";
 import { state, subscribe, update } from "./state.js";
 import { clipOf, deleteKeysAt, keyPose, moveKeys, renderKeys } from "./timeline.js";
 import { installTools } from "./tools.js";
+import { cancelJob, runJob } from "./jobs.js";
 
 const { Rig, maskFromRgba } = spriteRig;
 const asset = (name) => new URL(`./assets/${name}`, import.meta.url);
@@ -38,6 +39,20 @@ function view() {
 
 const history = createHistory();
 
+/** Sprites with more pixels than this are meshed and weighted in a worker. */
+const config = { workerPixels: 1 << 20 };
+const big = (sprite) => Boolean(sprite) && sprite.width * sprite.height > config.workerPixels;
+
+/** Runs `job` in the worker with progress on the status line; rejects `CANCELLED` when cancelled. */
+async function inWorker(job) {
+  update({ progress: 0, progressStage: "starting", error: null });
+  try {
+    return await runJob(job, (progress, progressStage) => update({ progress, progressStage }));
+  } finally {
+    update({ progress: null, progressStage: null });
+  }
+}
+
 /** Runs the rig edit `fn` as one undoable step; on error shows it and keeps the state. */
 function attempt(fn) {
   const before = state.rig?.save();
@@ -57,6 +72,25 @@ function attempt(fn) {
 
 function autosave() {
   scheduleSave(() => (state.rig ? { name: state.sprite?.name ?? "sprite", json: state.rig.save() } : null));
+}
+
+/** Remeshes (and re-weights) a large sprite's rig in the worker; a newer slider move
+ * cancels an older job, and a result for a rig edited meanwhile is dropped. */
+async function remeshInWorker(meshOptions) {
+  const before = state.rig.save();
+  let json;
+  try {
+    json = await inWorker({ kind: "remesh", json: before, meshOptions, weightOptions: state.weightOptions });
+  } catch (error) {
+    if (error.code !== "CANCELLED") update({ error });
+    return;
+  }
+  if (state.rig.save() !== before) return;
+  history.push(before);
+  const s = state.sprite;
+  update({ meshOptions, mask: maskFromRgba(s.rgba, s.width, s.height, meshOptions.threshold) });
+  restore(json);
+  autosave();
 }
 
 /** Replaces the rig by the document `json` (an undo or redo snapshot). */
@@ -197,7 +231,10 @@ function paintAt([x, y]) {
 
 async function loadSprite(name, decoded, { sample = false } = {}) {
   const sprite = { name, ...decoded };
-  const rig = Rig.fromRgba(sprite.rgba, sprite.width, sprite.height, state.meshOptions);
+  // A large sprite is meshed in the worker; the page keeps drawing meanwhile.
+  const rig = big(sprite)
+    ? Rig.fromJSON(await inWorker({ kind: "load", rgba: sprite.rgba, width: sprite.width, height: sprite.height, meshOptions: state.meshOptions }))
+    : Rig.fromRgba(sprite.rgba, sprite.width, sprite.height, state.meshOptions);
   if (sample) {
     rig.setSkeleton(await (await fetch(asset("t-rex.skeleton.json"))).json());
     for (const clip of await (await fetch(asset("t-rex.clips.json"))).json()) rig.setClip(clip);
@@ -216,6 +253,10 @@ async function loadSprite(name, decoded, { sample = false } = {}) {
 
 function remesh(changes) {
   const meshOptions = { ...state.meshOptions, ...changes };
+  if (big(state.sprite)) {
+    remeshInWorker(meshOptions);
+    return;
+  }
   attempt(() => {
     state.rig.remesh(meshOptions);
     reweight(state.rig);
@@ -361,6 +402,7 @@ subscribe((s) => {
   renderBoneDetails({ box: $("bone-details"), name: $("bone-name"), parent: $("bone-parent"), smoothness: $("bone-smoothness"), smoothnessValue: $("bone-smoothness-value"), lock: $("brush-lock") }, s);
   renderStatus($("status"), s);
   $("play").textContent = s.playing ? "Pause" : "Play";
+  $("cancel").hidden = s.progress === null;
   $("play").disabled = !s.clip;
 });
 
@@ -422,6 +464,7 @@ watchImageSources({
     try {
       await loadSprite(file.name, await decodeBlob(file));
     } catch (error) {
+      if (error.code === "CANCELLED") return; // the previous rig stays
       update({ error: error.code ? error : Object.assign(new Error(`could not open ${file.name}: ${error.message}`), { code: "BAD_IMAGE" }) });
     }
   },
@@ -506,6 +549,7 @@ window.addEventListener("keydown", (event) => {
   }
 });
 $("help-button").addEventListener("click", () => $("help").showModal());
+$("cancel").addEventListener("click", () => cancelJob());
 
 // Weights view and brush.
 $("heat-view").addEventListener("change", (e) => {
@@ -708,5 +752,5 @@ if (!saved || !(await openRigText(saved.name, saved.json))) {
 requestAnimationFrame(frame);
 // For tests and the console: the loaded core and the editor state.
 globalThis.spriteRig = spriteRig;
-globalThis.editor = { state, view, getBones: () => bones, getPositions: () => positions, getLayerPositions: () => layerPositions };
+globalThis.editor = { state, config, view, getBones: () => bones, getPositions: () => positions, getLayerPositions: () => layerPositions };
 document.body.dataset.ready = "true";

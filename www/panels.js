@@ -149,7 +149,7 @@ export function renderStatus(p, state) {
   if (state.error) {
     p.textContent = `${state.error.code ?? "ERROR"}: ${state.error.message}`;
   } else if (state.progress !== null) {
-    p.textContent = `Working… ${Math.round(state.progress * 100)}%`;
+    p.textContent = `Working… ${state.progressStage ? `${state.progressStage} ` : ""}${Math.round(state.progress * 100)}%`;
   } else if (!state.rig) {
     p.textContent = "Loading…";
   } else {

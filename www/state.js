@@ -38,6 +38,8 @@ export const state = {
   locked: [],
   /** Progress of long work, 0..1, or null when idle. */
   progress: null,
+  /** What the long work is doing ("meshing", "weighting", ...). */
+  progressStage: null,
   /** The last error shown to the user, or null. */
   error: null,
 };

@@ -6,6 +6,7 @@ import { execFileSync } from "node:child_process";
 import { mkdirSync, readFileSync, writeFileSync } from "node:fs";
 import { after, before, describe, test } from "node:test";
 import { chromium } from "playwright-core";
+import { PNG } from "pngjs";
 import { startEditorServer } from "../../scripts/server.js";
 import { Rig } from "../../js/node.js";
 import { decodeWithPngjs, nativeMaskStats, pngBytes, root } from "../js/helpers/fixtures.js";
@@ -594,6 +595,71 @@ describe("editor page in Chromium", () => {
     assert.equal(after.length, before.length);
     assert.ok(after === before, "the restored document is byte-identical");
     assert.equal(JSON.parse(after).skeleton.bones.length, bonesBefore + 1);
+  });
+
+  test("a large sprite is meshed in a worker with progress while the page keeps drawing; cancel keeps the rig", async () => {
+    // The t-rex scaled to 1536 x 1536 (2.4 megapixels, over the worker threshold).
+    const source = decodeWithPngjs("t-rex.png");
+    const side = 1536;
+    const png = new PNG({ width: side, height: side });
+    for (let y = 0; y < side; y++) {
+      for (let x = 0; x < side; x++) {
+        const from = (Math.floor((y * source.height) / side) * source.width + Math.floor((x * source.width) / side)) * 4;
+        png.data.set(source.rgba.subarray(from, from + 4), (y * side + x) * 4);
+      }
+    }
+    const bytes = PNG.sync.write(png);
+    writeFileSync(`${root}test-results/big.png`, bytes);
+    await page.evaluate(() => {
+      globalThis.__busyFrames = 0;
+      globalThis.__stages = new Set();
+      const tick = () => {
+        const { progress, progressStage } = globalThis.editor.state;
+        if (progress !== null) {
+          globalThis.__busyFrames++;
+          globalThis.__stages.add(progressStage);
+        }
+        requestAnimationFrame(tick);
+      };
+      tick();
+    });
+    await page.setInputFiles("#file", `${root}test-results/big.png`);
+    await page.waitForFunction(() => globalThis.editor.state.sprite?.name === "big.png" && globalThis.editor.state.progress === null, null, { timeout: 120_000 });
+    const { frames, stages, triangles } = await page.evaluate(() => ({
+      frames: globalThis.__busyFrames,
+      stages: [...globalThis.__stages],
+      triangles: globalThis.editor.state.mesh.indices.length / 3,
+    }));
+    assert.ok(frames >= 5, `only ${frames} frames were drawn while the worker meshed`);
+    assert.ok(stages.includes("meshing"), JSON.stringify(stages));
+    const options = await page.evaluate(() => globalThis.editor.state.meshOptions);
+    const core = Rig.fromPng(bytes, options);
+    assert.equal(triangles, core.quality().triangleCount, "the worker's mesh differs from the core's");
+    core.free();
+    // A second large load, cancelled while it runs: the rig on screen stays.
+    const before = await page.evaluate(() => globalThis.editor.state.rig.save());
+    writeFileSync(`${root}test-results/big2.png`, bytes);
+    await page.setInputFiles("#file", `${root}test-results/big2.png`);
+    // Click Cancel as soon as the work shows (the job itself takes a fraction of a second).
+    const shown = await page.evaluate(
+      () =>
+        new Promise((resolve) => {
+          const poll = () => {
+            if (globalThis.editor.state.progress === null) return setTimeout(poll, 0);
+            const button = document.getElementById("cancel");
+            const visible = !button.hidden;
+            button.click();
+            resolve(visible);
+          };
+          poll();
+        }),
+    );
+    assert.equal(shown, true, "no Cancel button while working");
+    await page.waitForFunction(() => globalThis.editor.state.progress === null);
+    await page.waitForTimeout(200);
+    assert.equal(await page.evaluate(() => globalThis.editor.state.sprite.name), "big.png");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.rig.save()), before);
+    assert.equal(await page.isVisible("#cancel"), false);
   });
 
   test("no console errors, page errors or failed requests", () => {
