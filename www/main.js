@@ -86,6 +86,8 @@ async function remeshInWorker(meshOptions) {
     return;
   }
   if (state.rig.save() !== before) return;
+  rememberMeshOptions(before, state.meshOptions);
+  rememberMeshOptions(json, meshOptions);
   history.push(before);
   const s = state.sprite;
   update({ meshOptions, mask: maskFromRgba(s.rgba, s.width, s.height, meshOptions.threshold) });
@@ -94,9 +96,33 @@ async function remeshInWorker(meshOptions) {
 }
 
 /** Replaces the rig by the document `json` (an undo or redo snapshot). */
+/** The mesh options each recent document was meshed with (documents do not record them),
+ * so undo and redo put the sliders back too. */
+const meshOptionsOf = new Map();
+function rememberMeshOptions(json, meshOptions) {
+  meshOptionsOf.delete(json);
+  meshOptionsOf.set(json, meshOptions);
+  while (meshOptionsOf.size > 120) meshOptionsOf.delete(meshOptionsOf.keys().next().value);
+}
+
+/** Moves the mesh sliders to `meshOptions`. */
+function showMeshOptions(meshOptions) {
+  for (const [id, key, fallback] of [["threshold", "threshold", 128], ["tolerance", "tolerance", 1], ["min-angle", "minAngle", 25], ["spacing", "spacing", 0]]) {
+    const value = meshOptions[key] ?? fallback;
+    $(id).value = String(value);
+    $(`${id}-value`).value = id === "spacing" ? (value > 0 ? `${value} px` : "auto") : String(value);
+  }
+}
+
 function restore(json) {
   const rig = Rig.fromJSON(json);
   const previous = state.rig;
+  const meshOptions = meshOptionsOf.get(json);
+  if (meshOptions && state.sprite) {
+    const s = state.sprite;
+    update({ meshOptions, mask: maskFromRgba(s.rgba, s.width, s.height, meshOptions.threshold) });
+    showMeshOptions(meshOptions);
+  }
   update({ rig, playing: false });
   refreshRig(rig);
   // A bone renamed or deleted by the step undone is no longer there to stay selected.
@@ -206,6 +232,11 @@ function layerHeat(i, weights, n) {
   renderer.setHeat(heat, n, i);
 }
 
+/** A bone end being dragged in bones mode: the document and skeleton before the drag. */
+let moving = null;
+/** How long the last live re-weighting took, ms. */
+let reweightMs = 0;
+
 /** A brush stroke: the document before it (one undo step for the whole stroke). */
 let stroke = null;
 
@@ -257,13 +288,15 @@ function remesh(changes) {
     remeshInWorker(meshOptions);
     return;
   }
-  attempt(() => {
+  rememberMeshOptions(state.rig.save(), state.meshOptions);
+  const done = attempt(() => {
     state.rig.remesh(meshOptions);
     reweight(state.rig);
     const s = state.sprite;
     update({ meshOptions, mask: maskFromRgba(s.rgba, s.width, s.height, meshOptions.threshold) });
     refreshRig(state.rig);
   });
+  if (done) rememberMeshOptions(state.rig.save(), meshOptions);
 }
 
 function setSkeleton(skeleton) {
@@ -276,6 +309,8 @@ function setSkeleton(skeleton) {
 
 /** The pose on screen: the clip at the playhead, or the edited pose. */
 function currentPose() {
+  // Bones mode edits the skeleton itself: shown at rest (Spine's setup mode).
+  if (state.mode === "bones") return { bones: {} };
   if (state.playing && state.clip) return state.rig.sampleClip(state.clip, state.time);
   return state.pose;
 }
@@ -435,6 +470,36 @@ installTools(overlay, {
     }
     stroke = null;
   },
+  onMoveEnd: (name, which, point, done) => {
+    // Moving a bone's head or tail (bones mode): the weights follow live while that is
+    // fast (the last weighting under 30 ms), else once on release; one undo step.
+    if (!state.rig) return;
+    if (moving === null) moving = { before: state.rig.save(), skeleton: structuredClone(state.skeleton) };
+    const skeleton = { bones: moving.skeleton.bones.map((b) => (b.name === name ? { ...b, [which]: point.map((v) => Math.round(v * 100) / 100) } : b)) };
+    if (done || reweightMs < 30) {
+      try {
+        const t0 = performance.now();
+        state.rig.setSkeleton(skeleton);
+        reweight(state.rig);
+        reweightMs = performance.now() - t0;
+        refreshRig(state.rig);
+        draft = null;
+      } catch (error) {
+        update({ error });
+      }
+    } else {
+      const bone = skeleton.bones.find((b) => b.name === name);
+      draft = { head: bone.head, tail: bone.tail };
+    }
+    if (done) {
+      if (state.rig.save() !== moving.before) {
+        history.push(moving.before);
+        autosave();
+      }
+      moving = null;
+      draft = null;
+    }
+  },
   onIk: (name, target) => {
     // Alt-drag: the bone and its parent (when there is one) reach for the pointer.
     const bone = state.skeleton.bones.find((b) => b.name === name);
@@ -506,6 +571,13 @@ $("add-layer").addEventListener("change", async (e) => {
   } catch (error) {
     update({ error: error.code ? error : Object.assign(new Error(`could not open ${file.name}: ${error.message}`), { code: "BAD_IMAGE" }) });
   }
+});
+
+$("spacing").addEventListener("input", (event) => {
+  const value = Number(event.target.value);
+  $("spacing-value").value = value > 0 ? `${value} px` : "auto";
+  // 0 means automatic interior spacing (the core's default).
+  if (state.rig) remesh({ spacing: value > 0 ? value : undefined });
 });
 
 $("wireframe").addEventListener("change", (e) => update({ showWireframe: e.target.checked }));

@@ -1,9 +1,9 @@
 // Pointer tools on the stage: select and rotate bones (pose mode, Shift drags a root bone,
 // Alt drags a chain's end by IK), draw new bones (bones mode, chained from the selected
 // bone), pick a bone for the heat map and paint its weights (weights mode).
-import { hitBone, toImage } from "./overlay.js";
+import { hitBone, toCanvas, toImage } from "./overlay.js";
 
-export function installTools(canvas, { getState, getView, getBones, onSelect, onPose, onDraft, onBone, onPaintStart, onPaint, onPaintEnd, onIk }) {
+export function installTools(canvas, { getState, getView, getBones, onSelect, onPose, onDraft, onBone, onPaintStart, onPaint, onPaintEnd, onIk, onMoveEnd }) {
   let drag = null;
   const point = (event) => {
     const rect = canvas.getBoundingClientRect();
@@ -18,6 +18,15 @@ export function installTools(canvas, { getState, getView, getBones, onSelect, on
     const bones = getBones();
     const hit = bones ? hitBone(view, bones, x, y) : -1;
     canvas.setPointerCapture(event.pointerId);
+    // Bones mode: a press on a bone's head or tail moves that end.
+    const end = state.mode === "bones" && bones ? hitEnd(view, bones, x, y) : null;
+    if (end) {
+      const name = state.skeleton.bones[end.bone].name;
+      onSelect(name);
+      drag = { kind: "end", name, which: end.which };
+      onMoveEnd?.(name, end.which, toImage(view, x, y), false);
+      return;
+    }
     if (state.mode === "bones" && hit < 0) {
       const head = toImage(view, x, y);
       drag = { kind: "draw", head, tail: head };
@@ -65,6 +74,9 @@ export function installTools(canvas, { getState, getView, getBones, onSelect, on
       // Image axes are y-down, so atan2 grows clockwise on screen, as bone rotation does.
       const angle = Math.atan2(y - drag.head[1], x - drag.head[0]);
       onPose(drag.name, { rotate: drag.rotate + ((angle - drag.startAngle) * 180) / Math.PI });
+    } else if (drag.kind === "end") {
+      onMoveEnd?.(drag.name, drag.which, [x, y], false);
+      drag.last = [x, y];
     } else if (drag.kind === "paint") {
       onPaint([x, y]);
     } else if (drag.kind === "ik") {
@@ -81,8 +93,26 @@ export function installTools(canvas, { getState, getView, getBones, onSelect, on
       if (length >= 3) onBone(drag.head, drag.tail);
     }
     if (drag?.kind === "paint") onPaintEnd();
+    if (drag?.kind === "end" && drag.last) onMoveEnd?.(drag.name, drag.which, drag.last, true);
     drag = null;
   };
   canvas.addEventListener("pointerup", end);
   canvas.addEventListener("pointercancel", end);
+}
+
+/** The bone end (head or tail) within `radius` canvas pixels of `(x, y)`, or null. */
+function hitEnd(view, bones, x, y, radius = 7) {
+  let best = null;
+  let bestDistance = radius;
+  for (let i = 0; i < bones.length / 4; i++) {
+    for (const [which, at] of [["head", 0], ["tail", 2]]) {
+      const [cx, cy] = toCanvas(view, bones[4 * i + at], bones[4 * i + at + 1]);
+      const d = Math.hypot(x - cx, y - cy);
+      if (d <= bestDistance) {
+        best = { bone: i, which };
+        bestDistance = d;
+      }
+    }
+  }
+  return best;
 }

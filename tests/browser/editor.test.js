@@ -381,6 +381,49 @@ describe("editor page in Chromium", () => {
     await page.check("input[name=mode][value=pose]");
   });
 
+  test("bones mode: dragging a bone's tail moves it, re-weights, and undoes as one step", async () => {
+    await page.check("input[name=mode][value=bones]");
+    const before = await page.evaluate(() => ({ json: globalThis.editor.state.rig.save(), weights: Array.from(globalThis.editor.state.weights.values), count: globalThis.editor.state.skeleton.bones.length }));
+    const css = (x, y) =>
+      page.evaluate(([x, y]) => {
+        const v = globalThis.editor.view();
+        const rect = document.getElementById("overlay").getBoundingClientRect();
+        return [rect.left + (x * v.scale + v.offsetX) * (rect.width / 640), rect.top + (y * v.scale + v.offsetY) * (rect.height / 640)];
+      }, [x, y]);
+    const [a, b] = [await css(42, 142), await css(38, 156)];
+    await page.mouse.move(a[0], a[1]);
+    await page.mouse.down();
+    await page.mouse.move((a[0] + b[0]) / 2, (a[1] + b[1]) / 2);
+    await page.mouse.move(b[0], b[1]);
+    await page.mouse.up();
+    const after = await page.evaluate(() => ({ arm: globalThis.editor.state.skeleton.bones.find((x) => x.name === "arm"), weights: Array.from(globalThis.editor.state.weights.values), count: globalThis.editor.state.skeleton.bones.length }));
+    assert.equal(after.count, before.count, "a bone was drawn instead of moved");
+    assert.ok(Math.abs(after.arm.tail[0] - 38) < 1 && Math.abs(after.arm.tail[1] - 156) < 1, JSON.stringify(after.arm));
+    assert.notDeepEqual(after.weights, before.weights, "the weights did not follow the bone");
+    await page.click("#undo");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.rig.save()), before.json);
+    await page.check("input[name=mode][value=pose]");
+  });
+
+  test("the density slider remeshes with a chosen interior spacing", async () => {
+    const before = await page.evaluate(() => globalThis.editor.state.mesh.positions.length / 2);
+    await page.$eval("#spacing", (input) => {
+      input.value = "6";
+      input.dispatchEvent(new Event("input"));
+    });
+    const dense = await page.evaluate(() => globalThis.editor.state.mesh.positions.length / 2);
+    assert.ok(dense > before * 1.3, `${before} -> ${dense} vertices at 6 px spacing`);
+    await page.click("#undo");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.mesh.positions.length / 2), before);
+    // Undo puts the mesh options and the slider back too; redo brings them again.
+    assert.equal(await page.evaluate(() => globalThis.editor.state.meshOptions.spacing), undefined);
+    assert.equal(await page.$eval("#spacing", (input) => input.value), "0");
+    await page.click("#redo");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.meshOptions.spacing), 6);
+    assert.equal(await page.$eval("#spacing", (input) => input.value), "6");
+    await page.click("#undo");
+  });
+
   test("the timeline keys the edited pose at the playhead and deletes keys", async () => {
     await page.click("#reset-pose");
     await page.selectOption("#clip", "idle");
