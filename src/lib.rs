@@ -20,6 +20,7 @@
 //! | outline: islands, holes, tracing, simplification | [`outline`] | done |
 //! | triangle mesh and quality report | [`mesh`] | done |
 //! | pictures: posed sprites, wireframes, heat maps, PNG | [`render`] | done |
+//! | suggested skeletons from the shape (thinning, pruning, chains) | [`autobones`] | done |
 //!
 //! See `ARCHITECTURE.md` for the stages still to come and which file owns each.
 //!
@@ -46,6 +47,7 @@
 #![warn(missing_docs)]
 
 pub mod animation;
+pub mod autobones;
 pub mod distance;
 pub mod document;
 pub mod limits;

@@ -26,6 +26,7 @@
 //! ```
 
 use crate::animation::{Clip, Wrap};
+use crate::autobones::{suggest_skeleton, SuggestError, SuggestOptions};
 use crate::distance::{bone_distance_field, DistanceField, Metric};
 use crate::document::{
     DocumentError, ImageEntry, Layer, MeshData, MeshLoop, QualityReport, RigDocument, WeightData,
@@ -70,6 +71,8 @@ pub enum RigError {
     /// The request conflicts with the rig: a name already used, or a skeleton that drops
     /// a bone a clip or layer still needs.
     Invalid(String),
+    /// No skeleton could be suggested (bad options, nothing opaque enough).
+    Suggest(SuggestError),
 }
 
 impl fmt::Display for RigError {
@@ -85,6 +88,7 @@ impl fmt::Display for RigError {
             RigError::Render(e) => write!(f, "{e}"),
             RigError::Ik(e) => write!(f, "{e}"),
             RigError::NotFound(what) | RigError::Invalid(what) => write!(f, "{what}"),
+            RigError::Suggest(e) => write!(f, "{e}"),
         }
     }
 }
@@ -101,7 +105,8 @@ macro_rules! from_error {
     };
 }
 from_error!(MaskError => Image, MeshError => Mesh, SkeletonError => Skeleton, WeightError => Weights,
-    PoseError => Pose, SkinError => Skin, DocumentError => Document, RenderError => Render, IkError => Ik);
+    PoseError => Pose, SkinError => Skin, DocumentError => Document, RenderError => Render, IkError => Ik,
+    SuggestError => Suggest);
 
 /// A rig being built or played: the document plus derived state.
 #[derive(Debug, Clone)]
@@ -480,6 +485,18 @@ impl Rig {
             .ok_or_else(|| RigError::NotFound(format!("no bone is named \"{bone}\"")))?;
         let mask = self.mask_at(layer)?;
         bone_distance_field(&mask, b, metric).map_err(|e| RigError::NotFound(e.to_string()))
+    }
+
+    /// A skeleton suggested from the shape of the first layer's mask, at the rig's alpha
+    /// threshold (see [`crate::autobones`]). The rig is not changed; pass the result to
+    /// [`Rig::set_skeleton`].
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] when the rig has no layer with pixels, [`RigError::Suggest`]
+    /// for bad options or a mask with no island large enough.
+    pub fn suggest_skeleton(&self, options: &SuggestOptions) -> Result<Skeleton, RigError> {
+        let mask = self.mask_at(0)?;
+        Ok(suggest_skeleton(&mask, options)?)
     }
 
     /// The alpha threshold of the rig's meshing (and so of its masks).

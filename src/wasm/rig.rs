@@ -5,6 +5,7 @@
 
 use super::{bytes, dimension, js_error, mask_error};
 use crate::animation::{Clip, Wrap};
+use crate::autobones::{SuggestError, SuggestOptions};
 use crate::distance::Metric;
 use crate::limits::LimitError;
 use crate::mesh::MeshOptions;
@@ -65,6 +66,15 @@ export interface IkRequest {
   /** Two-bone chains: stretch to reach farther targets (false). */ stretch?: boolean;
   /** Longer chains: most CCD passes (32). */ iterations?: number;
 }
+/** Options of `suggestSkeleton`; every field optional (defaults in parentheses). */
+export interface SuggestOptions {
+  /** Approximate number of bones wanted, roots included, 1..1024 (none: bend angle and maxBoneLength decide). */ boneCount?: number;
+  /** Leaf branches shorter than this many pixels are pruned (4). */ minBranchLength?: number;
+  /** Leaf branches reaching less than this many junction radii past the junction are pruned (1). */ spurFactor?: number;
+  /** A joint where a branch bends more than this many degrees, 0..180 (30). */ bendAngle?: number;
+  /** Longest bone in pixels, >= 1 (a fifth of the island's bounding-box diagonal). */ maxBoneLength?: number;
+  /** Islands with fewer opaque pixels get no bones, whole number (16). */ minIslandArea?: number;
+}
 /** A distance field in image pixels; Infinity where the bone cannot reach. */
 export interface DistanceFieldData { width: number; height: number; values: Float32Array }
 "#;
@@ -84,6 +94,9 @@ fn rig_error(e: &RigError) -> JsValue {
         RigError::Ik(_) => "BAD_ARGUMENT",
         RigError::NotFound(_) => "NOT_FOUND",
         RigError::Invalid(_) => "BAD_ARGUMENT",
+        RigError::Suggest(SuggestError::NoIsland { .. }) => "BAD_IMAGE",
+        RigError::Suggest(SuggestError::Skeleton(SkeletonError::Limit(_))) => "LIMIT",
+        RigError::Suggest(_) => "BAD_ARGUMENT",
     };
     js_error(code, &e.to_string())
 }
@@ -243,6 +256,54 @@ impl JsWeightOptions {
     }
 }
 
+/// Reads `suggestSkeleton`'s options object field by field, so `NaN`, negative numbers,
+/// wrong types and unknown names are refused (`BAD_ARGUMENT`) instead of being lost in JSON.
+fn suggest_options(value: &JsValue) -> Result<SuggestOptions, JsValue> {
+    let mut o = SuggestOptions::default();
+    if value.is_undefined() || value.is_null() {
+        return Ok(o);
+    }
+    let bad = |message: String| js_error("BAD_ARGUMENT", &message);
+    if !value.is_object() || js_sys::Array::is_array(value) {
+        return Err(bad("suggestSkeleton options must be an object".into()));
+    }
+    for key in js_sys::Object::keys(value.unchecked_ref()).iter() {
+        let name = key.as_string().unwrap_or_default();
+        let field = js_sys::Reflect::get(value, &key)?;
+        if field.is_undefined() {
+            continue;
+        }
+        let n = field
+            .as_f64()
+            .ok_or_else(|| bad(format!("option {name} must be a number")))?;
+        if !n.is_finite() || n < 0.0 {
+            return Err(bad(format!(
+                "option {name} must be a finite number >= 0, got {n}"
+            )));
+        }
+        o = match name.as_str() {
+            "boneCount" => {
+                let n = super::whole_number("option boneCount", n, crate::limits::MAX_BONES as f64)?;
+                o.with_bone_count(n as usize)
+            }
+            "minBranchLength" => o.with_min_branch_length(n as f32),
+            "spurFactor" => o.with_spur_factor(n as f32),
+            "bendAngle" => o.with_bend_angle_deg(n as f32),
+            "maxBoneLength" => o.with_max_bone_length(n as f32),
+            "minIslandArea" => {
+                let n = super::whole_number("option minIslandArea", n, 9.0e15)?;
+                o.with_min_island_area(n as u64)
+            }
+            _ => {
+                return Err(bad(format!(
+                    "unknown option {name} (options: boneCount, minBranchLength, spurFactor, bendAngle, maxBoneLength, minIslandArea)"
+                )))
+            }
+        };
+    }
+    Ok(o)
+}
+
 /// A sprite rig: mesh, skeleton, weights, clips; posed and skinned per frame.
 #[wasm_bindgen]
 pub struct Rig {
@@ -362,6 +423,25 @@ impl Rig {
     #[wasm_bindgen(unchecked_return_type = "SkeletonJson")]
     pub fn skeleton(&self) -> Result<JsValue, JsValue> {
         js_sys::JSON::parse(&self.core.skeleton().to_json())
+    }
+
+    /// A skeleton suggested from the first layer's shape, as skeleton JSON (the rig is
+    /// not changed; pass it to `setSkeleton`). Bones are named `root`, `branchK.J`, and
+    /// `islandN.`-prefixed for further islands.
+    ///
+    /// Throws `BAD_ARGUMENT` (bad options: wrong type, NaN, negative, out of range, unknown
+    /// name), `BAD_IMAGE` (no island large enough), `LIMIT` or `NOT_FOUND`.
+    #[wasm_bindgen(js_name = suggestSkeleton, unchecked_return_type = "SkeletonJson")]
+    pub fn suggest_skeleton(
+        &self,
+        #[wasm_bindgen(unchecked_param_type = "SuggestOptions")] options: &JsValue,
+    ) -> Result<JsValue, JsValue> {
+        let opts = suggest_options(options)?;
+        let skeleton = self
+            .core
+            .suggest_skeleton(&opts)
+            .map_err(|e| rig_error(&e))?;
+        js_sys::JSON::parse(&skeleton.to_json())
     }
 
     /// Computes every layer's weights by geodesic distance.

@@ -1,0 +1,1659 @@
+//! Suggests a skeleton from the sprite's shape (issue 10).
+//!
+//! [`suggest_skeleton`] thins the opaque area of a [`Mask`] to a one-pixel skeleton and turns
+//! that into bones:
+//!
+//! 1. **Distance transform**: the exact Euclidean distance from every opaque pixel centre
+//!    to the nearest transparent one (Felzenszwalb–Huttenlocher; outside the image counts
+//!    as transparent). It is the local radius `r` of the shape.
+//! 2. **Thinning**: Zhang–Suen thinning of each island to an 8-connected pixel skeleton,
+//!    read as a graph with m-adjacency (a diagonal step only where no orthogonal one joins
+//!    the same pixels), collapsed to junctions, end points and the pixel paths between them.
+//! 3. **Cycles** (around holes) are cut at their thinnest pixel, keeping a spanning tree of
+//!    the thickest paths, so the bones form a tree.
+//! 4. **Pruning**: a leaf branch is dropped, shortest first, while it reaches less than
+//!    `spur_factor × r` beyond the inscribed circle of its junction (`length + r_tip - r`) or
+//!    is shorter than `min_branch_length`.
+//! 5. **Root**: a point bone at the thickest central junction: among junctions whose radius
+//!    is within 70% of the largest, the one closest (along the skeleton) to its farthest
+//!    end point. A skeleton without junction gets its root on the thickest part near the
+//!    middle of its path; a blob whose skeleton is shorter than its diameter gets only a root.
+//! 6. **Chains**: a depth-first walk from the root; at each junction the branch that goes
+//!    on straightest continues the chain, the others start chains of their own. A chain's
+//!    path becomes bones with a joint where it bends more than `bend_angle_deg`
+//!    (Douglas–Peucker, then merging the joints that turn least), with no bone longer than
+//!    the maximum bone length, and with extra joints wherever a straight bone would leave
+//!    the opaque area (segments are sampled every quarter pixel). The last bone of a branch
+//!    is extended along its direction to about a pixel from the outline.
+//!
+//! Every island with at least `min_island_area` pixels gets its own root. Names say where a
+//! bone is: `root`, then `branchK.J` for bone `J` (from 1, root side first) of chain `K`
+//! (numbered from 1 in walk order, biggest branches first); islands after the largest are
+//! numbered by decreasing area and prefixed, `island2.root`, `island2.branch1.1`, ...
+//!
+//! ```
+//! use sprite_rig::autobones::{suggest_skeleton, SuggestOptions};
+//! use sprite_rig::Mask;
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! // A plus sign: four arms 8 px wide around the centre of a 64x64 image.
+//! let alpha = (0..64 * 64)
+//!     .map(|i| {
+//!         let (x, y) = ((i % 64) as i32, (i / 64) as i32);
+//!         let arm = |a: i32, b: i32| (a - 32).abs() < 4 && (b - 32).abs() < 28;
+//!         if arm(x, y) || arm(y, x) { 255 } else { 0 }
+//!     })
+//!     .collect();
+//! let mask = Mask::from_alpha(64, 64, alpha, 128)?;
+//! let skeleton = suggest_skeleton(&mask, &SuggestOptions::default())?;
+//! let chains = skeleton.bones().iter().filter(|b| b.name.ends_with(".1")).count();
+//! assert_eq!(chains, 4);
+//! assert!(skeleton.index_of("root").is_some());
+//! # Ok(())
+//! # }
+//! ```
+
+use crate::limits::MAX_BONES;
+use crate::mask::Mask;
+use crate::outline::island_labels;
+use crate::skeleton::{Bone, Skeleton, SkeletonError};
+use glam::Vec2;
+use std::fmt;
+
+/// Options of [`suggest_skeleton`].
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct SuggestOptions {
+    /// Approximate number of bones wanted, roots included; `None` (default) lets the bend
+    /// angle and the maximum bone length decide. Each chain has at least one bone, so the
+    /// result may have more.
+    pub bone_count: Option<usize>,
+    /// Leaf branches shorter than this many pixels are pruned (default 4).
+    pub min_branch_length: f32,
+    /// Leaf branches reaching less than this many junction radii beyond the junction's
+    /// inscribed circle are pruned as spurs (default 1).
+    pub spur_factor: f32,
+    /// A joint goes where a branch bends more than this many degrees (default 30).
+    pub bend_angle_deg: f32,
+    /// Longest bone in pixels; `None` (default) is a fifth of the island's bounding box
+    /// diagonal (at least 8 px).
+    pub max_bone_length: Option<f32>,
+    /// Islands with fewer opaque pixels get no bones (default 16, as the mesh's
+    /// `min_island_area`).
+    pub min_island_area: u64,
+}
+
+impl Default for SuggestOptions {
+    fn default() -> Self {
+        Self {
+            bone_count: None,
+            min_branch_length: 4.0,
+            spur_factor: 1.0,
+            bend_angle_deg: 30.0,
+            max_bone_length: None,
+            min_island_area: 16,
+        }
+    }
+}
+
+impl SuggestOptions {
+    /// Sets the approximate number of bones wanted (default: none).
+    #[must_use]
+    pub fn with_bone_count(mut self, bones: usize) -> Self {
+        self.bone_count = Some(bones);
+        self
+    }
+
+    /// Sets the shortest leaf branch kept, in pixels (default 4).
+    #[must_use]
+    pub fn with_min_branch_length(mut self, pixels: f32) -> Self {
+        self.min_branch_length = pixels;
+        self
+    }
+
+    /// Sets the spur factor, in junction radii (default 1).
+    #[must_use]
+    pub fn with_spur_factor(mut self, factor: f32) -> Self {
+        self.spur_factor = factor;
+        self
+    }
+
+    /// Sets the bend angle that makes a joint, in degrees (default 30).
+    #[must_use]
+    pub fn with_bend_angle_deg(mut self, degrees: f32) -> Self {
+        self.bend_angle_deg = degrees;
+        self
+    }
+
+    /// Sets the longest bone, in pixels (default: a fifth of the island's diagonal).
+    #[must_use]
+    pub fn with_max_bone_length(mut self, pixels: f32) -> Self {
+        self.max_bone_length = Some(pixels);
+        self
+    }
+
+    /// Sets the smallest island that gets bones, in pixels (default 16).
+    #[must_use]
+    pub fn with_min_island_area(mut self, pixels: u64) -> Self {
+        self.min_island_area = pixels;
+        self
+    }
+
+    fn validate(&self) -> Result<(), SuggestError> {
+        let bad = |option: &'static str, value: f64, expected: &'static str| {
+            Err(SuggestError::BadOption {
+                option,
+                value,
+                expected,
+            })
+        };
+        if let Some(n) = self.bone_count {
+            if n == 0 || n > MAX_BONES {
+                return bad("bone_count", n as f64, "a whole number from 1 to 1024");
+            }
+        }
+        if !self.min_branch_length.is_finite() || self.min_branch_length < 0.0 {
+            return bad(
+                "min_branch_length",
+                f64::from(self.min_branch_length),
+                "a finite number >= 0",
+            );
+        }
+        if !self.spur_factor.is_finite() || self.spur_factor < 0.0 {
+            return bad(
+                "spur_factor",
+                f64::from(self.spur_factor),
+                "a finite number >= 0",
+            );
+        }
+        if !self.bend_angle_deg.is_finite() || !(0.0..=180.0).contains(&self.bend_angle_deg) {
+            return bad(
+                "bend_angle_deg",
+                f64::from(self.bend_angle_deg),
+                "a number from 0 to 180",
+            );
+        }
+        if let Some(l) = self.max_bone_length {
+            if !l.is_finite() || l < 1.0 {
+                return bad("max_bone_length", f64::from(l), "a finite number >= 1");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why no skeleton could be suggested.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SuggestError {
+    /// An option is out of range.
+    BadOption {
+        /// The option's name.
+        option: &'static str,
+        /// The value given.
+        value: f64,
+        /// What is allowed.
+        expected: &'static str,
+    },
+    /// No island has `min_island_area` opaque pixels.
+    NoIsland {
+        /// The smallest island area that gets bones.
+        min_island_area: u64,
+    },
+    /// The bones found do not make a valid skeleton (too many bones for the limit).
+    Skeleton(SkeletonError),
+}
+
+impl fmt::Display for SuggestError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SuggestError::BadOption {
+                option,
+                value,
+                expected,
+            } => write!(f, "{option} must be {expected}, got {value}"),
+            SuggestError::NoIsland { min_island_area } => write!(
+                f,
+                "no opaque island has {min_island_area} pixels or more to put bones in"
+            ),
+            SuggestError::Skeleton(e) => write!(f, "suggested skeleton is invalid: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for SuggestError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            SuggestError::Skeleton(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+/// Suggests a skeleton for the opaque area of `mask` (see the module docs).
+///
+/// # Errors
+/// [`SuggestError::BadOption`] for an option out of range, [`SuggestError::NoIsland`] when
+/// no island is large enough, [`SuggestError::Skeleton`] when more than
+/// [`MAX_BONES`] bones would be needed.
+pub fn suggest_skeleton(mask: &Mask, options: &SuggestOptions) -> Result<Skeleton, SuggestError> {
+    options.validate()?;
+    let grid = PixelGrid::new(mask);
+    let (labels, count) = island_labels(mask, mask.threshold());
+    // Per island: area and bounding box.
+    let mut islands: Vec<IslandInfo> = (0..count)
+        .map(|label| IslandInfo {
+            label,
+            area: 0,
+            lo: (usize::MAX, usize::MAX),
+            hi: (0, 0),
+        })
+        .collect();
+    for (i, &label) in labels.iter().enumerate() {
+        if let Some(info) = islands.get_mut(label as usize) {
+            let (x, y) = (i % grid.w, i / grid.w);
+            info.area += 1;
+            info.lo = (info.lo.0.min(x), info.lo.1.min(y));
+            info.hi = (info.hi.0.max(x), info.hi.1.max(y));
+        }
+    }
+    islands.retain(|i| i.area >= options.min_island_area.max(1));
+    if islands.is_empty() {
+        return Err(SuggestError::NoIsland {
+            min_island_area: options.min_island_area,
+        });
+    }
+    // Largest first; equal areas in raster order.
+    islands.sort_by(|a, b| b.area.cmp(&a.area).then(a.label.cmp(&b.label)));
+
+    let radius = distance_transform(&grid);
+    let skeleton_pixels = zhang_suen(&grid);
+    let graph = Graph::build(&grid, &skeleton_pixels, &radius);
+    let padded_labels = grid.pad_labels(&labels);
+
+    let mut plans = Vec::with_capacity(islands.len());
+    for island in &islands {
+        plans.push(plan_island(
+            &grid,
+            &graph,
+            &radius,
+            &padded_labels,
+            island,
+            options,
+        ));
+    }
+    let max_lengths: Vec<f32> = islands
+        .iter()
+        .map(|i| {
+            let (w, h) = ((i.hi.0 - i.lo.0 + 1) as f32, (i.hi.1 - i.lo.1 + 1) as f32);
+            options
+                .max_bone_length
+                .unwrap_or_else(|| ((w * w + h * h).sqrt() / 5.0).max(8.0))
+        })
+        .collect();
+    let scale = match options.bone_count {
+        Some(target) => fit_scale(&plans, &max_lengths, target, options.max_bone_length),
+        None => 1.0,
+    };
+
+    let mut bones = Vec::new();
+    for (n, (plan, max_length)) in plans.iter().zip(&max_lengths).enumerate() {
+        let prefix = if n == 0 {
+            String::new()
+        } else {
+            format!("island{}.", n + 1)
+        };
+        let mut max_length = max_length * scale;
+        if let Some(cap) = options.max_bone_length {
+            max_length = max_length.min(cap);
+        }
+        emit_island(
+            &grid,
+            &radius,
+            plan,
+            max_length.max(1.0),
+            &prefix,
+            &mut bones,
+        );
+    }
+    Skeleton::new(bones).map_err(SuggestError::Skeleton)
+}
+
+struct IslandInfo {
+    label: u32,
+    area: u64,
+    lo: (usize, usize),
+    hi: (usize, usize),
+}
+
+/// Padding around the image in [`PixelGrid`]: one transparent pixel on every side.
+const PAD: usize = 1;
+
+/// The opaque flags with a one-pixel transparent border (so neighbours need no bounds
+/// checks beyond `get`).
+struct PixelGrid {
+    /// Unpadded size.
+    w: usize,
+    /// Padded row length and height.
+    pw: usize,
+    ph: usize,
+    opaque: Vec<bool>,
+}
+
+impl PixelGrid {
+    fn new(mask: &Mask) -> Self {
+        let (w, h) = (mask.width() as usize, mask.height() as usize);
+        let (pw, ph) = (w + 2 * PAD, h + 2 * PAD);
+        let mut opaque = vec![false; pw * ph];
+        let t = mask.threshold();
+        for (i, &a) in mask.alpha().iter().enumerate() {
+            let (x, y) = (i % w.max(1), i / w.max(1));
+            if let Some(slot) = opaque.get_mut((y + PAD) * pw + x + PAD) {
+                *slot = a >= t;
+            }
+        }
+        Self { w, pw, ph, opaque }
+    }
+
+    fn is_opaque(&self, i: usize) -> bool {
+        self.opaque.get(i).copied().unwrap_or(false)
+    }
+
+    /// Whether the image point `p` (pixels) lies on an opaque pixel.
+    fn opaque_at(&self, p: Vec2) -> bool {
+        if !(p.x >= 0.0 && p.y >= 0.0) {
+            return false;
+        }
+        let (x, y) = (p.x.floor() as usize, p.y.floor() as usize);
+        if x >= self.pw - 2 * PAD || y >= self.ph - 2 * PAD {
+            return false;
+        }
+        self.is_opaque((y + PAD) * self.pw + x + PAD)
+    }
+
+    /// Whether the segment `a`-`b` stays on opaque pixels (sampled every quarter pixel).
+    fn segment_inside(&self, a: Vec2, b: Vec2) -> bool {
+        let steps = (a.distance(b) * 4.0).ceil().max(1.0) as usize;
+        (0..=steps).all(|k| self.opaque_at(a.lerp(b, k as f32 / steps as f32)))
+    }
+
+    /// Centre of padded pixel `i` in image pixels.
+    fn centre(&self, i: usize) -> Vec2 {
+        let (x, y) = (i % self.pw, i / self.pw);
+        Vec2::new(x as f32 - PAD as f32 + 0.5, y as f32 - PAD as f32 + 0.5)
+    }
+
+    /// Island labels (as [`island_labels`] gives them) in padded indices.
+    fn pad_labels(&self, labels: &[u32]) -> Vec<u32> {
+        let mut out = vec![u32::MAX; self.pw * self.ph];
+        for (i, &l) in labels.iter().enumerate() {
+            let (x, y) = (i % self.w.max(1), i / self.w.max(1));
+            if let Some(slot) = out.get_mut((y + PAD) * self.pw + x + PAD) {
+                *slot = l;
+            }
+        }
+        out
+    }
+
+    /// The 8 neighbours of padded index `i` in the order N, NE, E, SE, S, SW, W, NW
+    /// (`i` must not be on the padded border, which is transparent).
+    fn ring(&self, i: usize) -> [usize; 8] {
+        let pw = self.pw;
+        [
+            i.wrapping_sub(pw),
+            i.wrapping_sub(pw).wrapping_add(1),
+            i.wrapping_add(1),
+            i.wrapping_add(pw + 1),
+            i.wrapping_add(pw),
+            i.wrapping_add(pw).wrapping_sub(1),
+            i.wrapping_sub(1),
+            i.wrapping_sub(pw + 1),
+        ]
+    }
+}
+
+/// Euclidean distance from each padded pixel centre to the nearest transparent one
+/// (0 on transparent pixels), by Felzenszwalb and Huttenlocher's exact transform.
+fn distance_transform(grid: &PixelGrid) -> Vec<f32> {
+    const FAR: f32 = 1e20;
+    let (pw, ph) = (grid.pw, grid.ph);
+    let mut d: Vec<f32> = grid
+        .opaque
+        .iter()
+        .map(|&o| if o { FAR } else { 0.0 })
+        .collect();
+    let n = pw.max(ph);
+    let mut f = vec![0.0f32; n];
+    let mut out = vec![0.0f32; n];
+    let mut v = vec![0usize; n];
+    let mut z = vec![0.0f32; n + 1];
+    // Columns, then rows.
+    for x in 0..pw {
+        for y in 0..ph {
+            if let (Some(slot), Some(&value)) = (f.get_mut(y), d.get(y * pw + x)) {
+                *slot = value;
+            }
+        }
+        edt_1d(f.get(..ph).unwrap_or_default(), &mut out, &mut v, &mut z);
+        for y in 0..ph {
+            if let (Some(slot), Some(&value)) = (d.get_mut(y * pw + x), out.get(y)) {
+                *slot = value;
+            }
+        }
+    }
+    for y in 0..ph {
+        if let Some(row) = d.get(y * pw..(y + 1) * pw) {
+            f.get_mut(..pw).unwrap_or_default().copy_from_slice(row);
+        }
+        edt_1d(f.get(..pw).unwrap_or_default(), &mut out, &mut v, &mut z);
+        if let (Some(row), Some(src)) = (d.get_mut(y * pw..(y + 1) * pw), out.get(..pw)) {
+            row.copy_from_slice(src);
+        }
+    }
+    d.iter().map(|&s| s.sqrt()).collect()
+}
+
+/// One dimension of the squared distance transform: `out[q] = min_p (q - p)² + f[p]`.
+fn edt_1d(f: &[f32], out: &mut [f32], v: &mut [usize], z: &mut [f32]) {
+    let n = f.len();
+    if n == 0 {
+        return;
+    }
+    let fv = |p: usize| f.get(p).copied().unwrap_or(f32::INFINITY);
+    let mut k = 0usize;
+    if let Some(v0) = v.get_mut(0) {
+        *v0 = 0;
+    }
+    if let Some(z0) = z.get_mut(0) {
+        *z0 = f32::NEG_INFINITY;
+    }
+    if let Some(z1) = z.get_mut(1) {
+        *z1 = f32::INFINITY;
+    }
+    for q in 1..n {
+        let qf = q as f32;
+        loop {
+            let vk = v.get(k).copied().unwrap_or(0);
+            let vkf = vk as f32;
+            let s = ((fv(q) + qf * qf) - (fv(vk) + vkf * vkf)) / (2.0 * (qf - vkf));
+            let zk = z.get(k).copied().unwrap_or(f32::NEG_INFINITY);
+            if s <= zk && k > 0 {
+                k -= 1;
+                continue;
+            }
+            k += 1;
+            if let Some(slot) = v.get_mut(k) {
+                *slot = q;
+            }
+            if let Some(slot) = z.get_mut(k) {
+                *slot = s;
+            }
+            if let Some(slot) = z.get_mut(k + 1) {
+                *slot = f32::INFINITY;
+            }
+            break;
+        }
+    }
+    let mut k = 0usize;
+    for q in 0..n {
+        let qf = q as f32;
+        while z.get(k + 1).copied().unwrap_or(f32::INFINITY) < qf {
+            k += 1;
+        }
+        let vk = v.get(k).copied().unwrap_or(0);
+        let dq = qf - vk as f32;
+        if let Some(slot) = out.get_mut(q) {
+            *slot = dq * dq + fv(vk);
+        }
+    }
+}
+
+/// Zhang–Suen thinning of the opaque pixels: one-pixel-wide, 8-connected skeleton flags
+/// (padded indices).
+fn zhang_suen(grid: &PixelGrid) -> Vec<bool> {
+    let mut on = grid.opaque.clone();
+    let mut alive: Vec<usize> = (0..on.len()).filter(|&i| grid.is_opaque(i)).collect();
+    let mut doomed = Vec::new();
+    loop {
+        let mut changed = false;
+        for pass in 0..2 {
+            doomed.clear();
+            for &i in &alive {
+                if on.get(i).copied().unwrap_or(false) && deletable(grid, &on, i, pass) {
+                    doomed.push(i);
+                }
+            }
+            for &i in &doomed {
+                if let Some(slot) = on.get_mut(i) {
+                    *slot = false;
+                }
+            }
+            changed |= !doomed.is_empty();
+        }
+        alive.retain(|&i| on.get(i).copied().unwrap_or(false));
+        if !changed {
+            break;
+        }
+    }
+    on
+}
+
+fn deletable(grid: &PixelGrid, on: &[bool], i: usize, pass: usize) -> bool {
+    let ring = grid.ring(i);
+    let p = ring.map(|j| on.get(j).copied().unwrap_or(false));
+    let [p2, _, p4, _, p6, _, p8, _] = p;
+    let b = p.iter().filter(|&&x| x).count();
+    if !(2..=6).contains(&b) {
+        return false;
+    }
+    let transitions = (0..8)
+        .filter(|&k| {
+            !p.get(k).copied().unwrap_or(false) && p.get((k + 1) % 8).copied().unwrap_or(false)
+        })
+        .count();
+    if transitions != 1 {
+        return false;
+    }
+    if pass == 0 {
+        !(p2 && p4 && p6) && !(p4 && p6 && p8)
+    } else {
+        !(p2 && p4 && p8) && !(p2 && p6 && p8)
+    }
+}
+
+/// Skeleton neighbours of `i` under m-adjacency: the 4 orthogonal neighbours, and a
+/// diagonal neighbour only when neither orthogonal pixel between them is on.
+fn m_neighbours(grid: &PixelGrid, on: &[bool], i: usize) -> Vec<usize> {
+    let ring = grid.ring(i);
+    let is_on = |k: usize| {
+        ring.get(k)
+            .and_then(|&j| on.get(j))
+            .copied()
+            .unwrap_or(false)
+    };
+    let mut out = Vec::with_capacity(4);
+    for k in 0..8 {
+        if !is_on(k) {
+            continue;
+        }
+        if k % 2 == 1 && (is_on(k - 1) || is_on((k + 1) % 8)) {
+            continue;
+        }
+        if let Some(&j) = ring.get(k) {
+            out.push(j);
+        }
+    }
+    out
+}
+
+/// A junction or end point of the pixel skeleton.
+#[derive(Debug, Clone)]
+struct Node {
+    /// Padded pixel index.
+    pixel: usize,
+    alive: bool,
+}
+
+/// A path of skeleton pixels between two nodes, both ends included.
+#[derive(Debug, Clone)]
+struct Edge {
+    a: usize,
+    b: usize,
+    path: Vec<usize>,
+    alive: bool,
+}
+
+/// The skeleton as nodes and pixel paths.
+#[derive(Debug, Clone)]
+struct Graph {
+    nodes: Vec<Node>,
+    edges: Vec<Edge>,
+}
+
+impl Graph {
+    fn build(grid: &PixelGrid, on: &[bool], radius: &[f32]) -> Self {
+        let n = on.len();
+        let neighbours: Vec<Vec<usize>> = (0..n)
+            .map(|i| {
+                if on.get(i).copied().unwrap_or(false) {
+                    m_neighbours(grid, on, i)
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
+        let degree = |i: usize| neighbours.get(i).map_or(0, Vec::len);
+        let r = |i: usize| radius.get(i).copied().unwrap_or(0.0);
+        // Node pixels: degree other than 2. Adjacent junction pixels form one node.
+        let mut node_of = vec![usize::MAX; n];
+        let mut nodes = Vec::new();
+        for i in 0..n {
+            if !on.get(i).copied().unwrap_or(false)
+                || degree(i) == 2
+                || node_of.get(i) != Some(&usize::MAX)
+            {
+                continue;
+            }
+            let id = nodes.len();
+            let mut cluster = vec![i];
+            if let Some(slot) = node_of.get_mut(i) {
+                *slot = id;
+            }
+            let mut k = 0;
+            while let Some(&p) = cluster.get(k) {
+                k += 1;
+                if degree(p) < 3 {
+                    continue;
+                }
+                for &q in neighbours.get(p).into_iter().flatten() {
+                    if degree(q) >= 3 && node_of.get(q) == Some(&usize::MAX) {
+                        if let Some(slot) = node_of.get_mut(q) {
+                            *slot = id;
+                        }
+                        cluster.push(q);
+                    }
+                }
+            }
+            let pixel = cluster
+                .iter()
+                .copied()
+                .fold(i, |best, p| if r(p) > r(best) { p } else { best });
+            nodes.push(Node { pixel, alive: true });
+        }
+        let mut visited = vec![false; n];
+        let mut edges = Vec::new();
+        let trace = |start_node: usize,
+                     from: usize,
+                     first: usize,
+                     nodes: &mut Vec<Node>,
+                     node_of: &mut Vec<usize>,
+                     visited: &mut Vec<bool>|
+         -> Option<Edge> {
+            let start_pixel = nodes.get(start_node).map(|n| n.pixel)?;
+            let mut path = vec![start_pixel];
+            if from != start_pixel {
+                path.push(from);
+            }
+            let (mut prev, mut cur) = (from, first);
+            loop {
+                let id = node_of.get(cur).copied().unwrap_or(usize::MAX);
+                if id != usize::MAX {
+                    let end_pixel = nodes.get(id).map_or(cur, |n| n.pixel);
+                    path.push(cur);
+                    if end_pixel != cur {
+                        path.push(end_pixel);
+                    }
+                    return Some(Edge {
+                        a: start_node,
+                        b: id,
+                        path,
+                        alive: true,
+                    });
+                }
+                if visited.get(cur).copied().unwrap_or(true) {
+                    // A pure cycle traced from one of its own pixels: closes on the start.
+                    return None;
+                }
+                if let Some(v) = visited.get_mut(cur) {
+                    *v = true;
+                }
+                path.push(cur);
+                let next = neighbours
+                    .get(cur)
+                    .into_iter()
+                    .flatten()
+                    .copied()
+                    .find(|&q| q != prev);
+                match next {
+                    Some(q) => {
+                        prev = cur;
+                        cur = q;
+                    }
+                    None => return None,
+                }
+            }
+        };
+        // Paths from every node pixel.
+        for p in 0..n {
+            let id = node_of.get(p).copied().unwrap_or(usize::MAX);
+            if id == usize::MAX {
+                continue;
+            }
+            for &q in neighbours.get(p).into_iter().flatten() {
+                let other = node_of.get(q).copied().unwrap_or(usize::MAX);
+                if other == id {
+                    continue;
+                }
+                if other != usize::MAX {
+                    // Two node pixels side by side (an end point next to a junction).
+                    if id < other {
+                        let (a_pixel, b_pixel) = (
+                            nodes.get(id).map_or(p, |n| n.pixel),
+                            nodes.get(other).map_or(q, |n| n.pixel),
+                        );
+                        let mut path = vec![a_pixel];
+                        for x in [p, q, b_pixel] {
+                            if path.last() != Some(&x) {
+                                path.push(x);
+                            }
+                        }
+                        edges.push(Edge {
+                            a: id,
+                            b: other,
+                            path,
+                            alive: true,
+                        });
+                    }
+                    continue;
+                }
+                if visited.get(q).copied().unwrap_or(true) {
+                    continue;
+                }
+                if let Some(e) = trace(id, p, q, &mut nodes, &mut node_of, &mut visited) {
+                    edges.push(e);
+                }
+            }
+        }
+        // Pure cycles: a node on one of their pixels, and a loop path around.
+        for p in 0..n {
+            if !on.get(p).copied().unwrap_or(false)
+                || visited.get(p).copied().unwrap_or(true)
+                || node_of.get(p) != Some(&usize::MAX)
+            {
+                continue;
+            }
+            let id = nodes.len();
+            nodes.push(Node {
+                pixel: p,
+                alive: true,
+            });
+            if let Some(slot) = node_of.get_mut(p) {
+                *slot = id;
+            }
+            if let Some(v) = visited.get_mut(p) {
+                *v = true;
+            }
+            let first = neighbours.get(p).and_then(|v| v.first()).copied();
+            if let Some(q) = first {
+                if let Some(e) = trace(id, p, q, &mut nodes, &mut node_of, &mut visited) {
+                    edges.push(e);
+                }
+            }
+        }
+        Self { nodes, edges }
+    }
+
+    fn degree(&self, node: usize) -> usize {
+        self.edges
+            .iter()
+            .filter(|e| e.alive)
+            .map(|e| usize::from(e.a == node) + usize::from(e.b == node))
+            .sum()
+    }
+
+    fn add_node(&mut self, pixel: usize) -> usize {
+        self.nodes.push(Node { pixel, alive: true });
+        self.nodes.len() - 1
+    }
+
+    /// Merges the two edges of a degree-2 node into one.
+    fn merge_through(&mut self, node: usize) {
+        let ids: Vec<usize> = self
+            .edges
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.alive && (e.a == node || e.b == node))
+            .map(|(i, _)| i)
+            .collect();
+        let (Some(&i), Some(&j), None) = (ids.first(), ids.get(1), ids.get(2)) else {
+            return;
+        };
+        let (Some(ei), Some(ej)) = (self.edges.get(i).cloned(), self.edges.get(j).cloned()) else {
+            return;
+        };
+        if ei.a == ei.b || ej.a == ej.b {
+            return;
+        }
+        // Orient ei to end at node and ej to start at it.
+        let (start, mut path) = if ei.b == node {
+            (ei.a, ei.path)
+        } else {
+            (ei.b, ei.path.into_iter().rev().collect())
+        };
+        let (end, tail): (usize, Vec<usize>) = if ej.a == node {
+            (ej.b, ej.path)
+        } else {
+            (ej.a, ej.path.into_iter().rev().collect())
+        };
+        path.extend(tail.into_iter().skip(1));
+        if let Some(e) = self.edges.get_mut(i) {
+            *e = Edge {
+                a: start,
+                b: end,
+                path,
+                alive: true,
+            };
+        }
+        if let Some(e) = self.edges.get_mut(j) {
+            e.alive = false;
+        }
+        if let Some(n) = self.nodes.get_mut(node) {
+            n.alive = false;
+        }
+    }
+}
+
+/// Length in pixels of a pixel path.
+fn path_length(grid: &PixelGrid, path: &[usize]) -> f32 {
+    path.windows(2)
+        .map(|w| match w {
+            [a, b] => grid.centre(*a).distance(grid.centre(*b)),
+            _ => 0.0,
+        })
+        .sum()
+}
+
+/// One island's bone plan: the tree of pixel paths hanging from its root.
+struct IslandPlan {
+    /// Root pixel (padded index).
+    root: usize,
+    /// Chains, parents before children.
+    chains: Vec<ChainPlan>,
+}
+
+/// One chain: a pixel path from its start (the root or a junction) to its end.
+struct ChainPlan {
+    /// Chain number within the island, from 1.
+    number: usize,
+    /// Where the chain hangs: `None` from the root, else (chain index, pixel index in
+    /// that chain's path) of the junction.
+    parent: Option<(usize, usize)>,
+    /// Pixel path (padded indices), continued straight through junctions.
+    path: Vec<usize>,
+    /// Indices into `path` of the joints where it bends (both ends included).
+    joints: Vec<usize>,
+    /// Path length between consecutive bend joints, pixels.
+    pieces: Vec<f32>,
+    /// Whether the chain ends at a leaf (its last bone is extended to the outline).
+    leaf: bool,
+}
+
+fn plan_island(
+    grid: &PixelGrid,
+    graph: &Graph,
+    radius: &[f32],
+    labels: &[u32],
+    island: &IslandInfo,
+    options: &SuggestOptions,
+) -> IslandPlan {
+    let r = |i: usize| radius.get(i).copied().unwrap_or(0.0);
+    let in_island = |p: usize| labels.get(p) == Some(&island.label);
+    // The island's subgraph, with local node ids.
+    let mut g = Graph {
+        nodes: graph.nodes.clone(),
+        edges: graph
+            .edges
+            .iter()
+            .filter(|e| e.path.first().is_some_and(|&p| in_island(p)))
+            .cloned()
+            .collect(),
+    };
+    for n in &mut g.nodes {
+        n.alive = in_island(n.pixel);
+    }
+    cut_cycles(&mut g, radius);
+    prune(&mut g, grid, radius, options);
+    // The component with the most skeleton length.
+    let components = components(&g);
+    let best = components
+        .iter()
+        .max_by(|a, b| {
+            let la: f32 =
+                a.1.iter()
+                    .filter_map(|&e| g.edges.get(e))
+                    .map(|e| path_length(grid, &e.path))
+                    .sum();
+            let lb: f32 =
+                b.1.iter()
+                    .filter_map(|&e| g.edges.get(e))
+                    .map(|e| path_length(grid, &e.path))
+                    .sum();
+            la.total_cmp(&lb)
+        })
+        .cloned();
+    let fallback = || {
+        // No skeleton left (a speck): the root at the island's thickest pixel.
+        let root = (0..labels.len())
+            .filter(|&p| in_island(p))
+            .fold(None, |best: Option<usize>, p| match best {
+                Some(b) if r(b) >= r(p) => Some(b),
+                _ => Some(p),
+            })
+            .unwrap_or(0);
+        IslandPlan {
+            root,
+            chains: Vec::new(),
+        }
+    };
+    let Some((node_ids, edge_ids)) = best else {
+        return fallback();
+    };
+    if edge_ids.is_empty() {
+        return match node_ids.first().and_then(|&n| g.nodes.get(n)) {
+            Some(n) => IslandPlan {
+                root: n.pixel,
+                chains: Vec::new(),
+            },
+            None => fallback(),
+        };
+    }
+    // Root: the thickest central junction.
+    let junctions: Vec<usize> = node_ids
+        .iter()
+        .copied()
+        .filter(|&n| g.degree(n) >= 3)
+        .collect();
+    let root_node =
+        if junctions.is_empty() {
+            // One path: split it at its thickest part near the middle.
+            let Some(edge) = edge_ids.first().and_then(|&e| g.edges.get(e)).cloned() else {
+                return fallback();
+            };
+            let length = path_length(grid, &edge.path);
+            let r_max = edge.path.iter().map(|&p| r(p)).fold(0.0f32, f32::max);
+            if length < 2.0 * r_max {
+                // A blob: the root alone, at its thickest pixel.
+                let root = edge.path.iter().copied().fold(
+                    edge.path.first().copied().unwrap_or(0),
+                    |b, p| if r(p) > r(b) { p } else { b },
+                );
+                return IslandPlan {
+                    root,
+                    chains: Vec::new(),
+                };
+            }
+            let mut along = 0.0f32;
+            let mut best: Option<(usize, f32)> = None;
+            for (k, w) in edge.path.iter().enumerate() {
+                if k > 0 {
+                    if let (Some(&a), Some(&b)) = (edge.path.get(k - 1), edge.path.get(k)) {
+                        along += grid.centre(a).distance(grid.centre(b));
+                    }
+                }
+                if r(*w) >= 0.7 * r_max {
+                    let off = (along - length / 2.0).abs();
+                    if best.is_none_or(|(_, o)| off < o) {
+                        best = Some((k, off));
+                    }
+                }
+            }
+            let k = best.map_or(0, |b| b.0);
+            split_edge(&mut g, edge_ids.first().copied().unwrap_or(0), k)
+        } else {
+            let r_max = junctions
+                .iter()
+                .filter_map(|&n| g.nodes.get(n))
+                .map(|n| r(n.pixel))
+                .fold(0.0f32, f32::max);
+            let mut best: Option<(usize, f32)> = None;
+            for &n in &junctions {
+                let Some(node) = g.nodes.get(n) else { continue };
+                if r(node.pixel) < 0.7 * r_max {
+                    continue;
+                }
+                let far = eccentricity(&g, grid, n);
+                if best.is_none_or(|(_, f)| far < f) {
+                    best = Some((n, far));
+                }
+            }
+            best.map_or(0, |b| b.0)
+        };
+    let root = g.nodes.get(root_node).map_or(0, |n| n.pixel);
+    let mut chains = walk_chains(&g, grid, radius, root_node);
+    for chain in &mut chains {
+        chain.joints = bend_joints(grid, &chain.path, options.bend_angle_deg);
+        chain.pieces = chain
+            .joints
+            .windows(2)
+            .map(|w| match w {
+                [a, b] => path_length(grid, chain.path.get(*a..=*b).unwrap_or_default()),
+                _ => 0.0,
+            })
+            .collect();
+    }
+    IslandPlan { root, chains }
+}
+
+/// Splits edge `e` at path index `k` with a new node there; returns that node (or an end
+/// node when `k` is at an end).
+fn split_edge(g: &mut Graph, e: usize, k: usize) -> usize {
+    let Some(edge) = g.edges.get(e).cloned() else {
+        return 0;
+    };
+    if k == 0 {
+        return edge.a;
+    }
+    if k + 1 >= edge.path.len() {
+        return edge.b;
+    }
+    let pixel = edge.path.get(k).copied().unwrap_or(0);
+    let node = g.add_node(pixel);
+    let first: Vec<usize> = edge.path.get(..=k).unwrap_or_default().to_vec();
+    let second: Vec<usize> = edge.path.get(k..).unwrap_or_default().to_vec();
+    if let Some(slot) = g.edges.get_mut(e) {
+        *slot = Edge {
+            a: edge.a,
+            b: node,
+            path: first,
+            alive: true,
+        };
+    }
+    g.edges.push(Edge {
+        a: node,
+        b: edge.b,
+        path: second,
+        alive: true,
+    });
+    node
+}
+
+/// Cuts every cycle at its thinnest pixel: a maximum spanning forest over the edges'
+/// thinnest radius keeps the thick paths; each other edge is split in two dangling halves.
+fn cut_cycles(g: &mut Graph, radius: &[f32]) {
+    let r = |i: usize| radius.get(i).copied().unwrap_or(0.0);
+    let thinnest = |e: &Edge| -> (usize, f32) {
+        let inner = e
+            .path
+            .get(1..e.path.len().saturating_sub(1))
+            .unwrap_or_default();
+        inner
+            .iter()
+            .enumerate()
+            .fold((0, f32::INFINITY), |(bk, br), (k, &p)| {
+                if r(p) < br {
+                    (k + 1, r(p))
+                } else {
+                    (bk, br)
+                }
+            })
+    };
+    let mut order: Vec<(usize, f32)> = g
+        .edges
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.alive)
+        .map(|(i, e)| (i, thinnest(e).1))
+        .collect();
+    order.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let mut parent: Vec<usize> = (0..g.nodes.len()).collect();
+    fn find(parent: &mut [usize], mut x: usize) -> usize {
+        while let Some(&p) = parent.get(x) {
+            if p == x {
+                break;
+            }
+            let gp = parent.get(p).copied().unwrap_or(p);
+            if let Some(slot) = parent.get_mut(x) {
+                *slot = gp;
+            }
+            x = gp;
+        }
+        x
+    }
+    let mut cut = Vec::new();
+    for (i, _) in order {
+        let Some(e) = g.edges.get(i) else { continue };
+        let (ra, rb) = (find(&mut parent, e.a), find(&mut parent, e.b));
+        if ra == rb {
+            cut.push(i);
+        } else if let Some(slot) = parent.get_mut(ra) {
+            *slot = rb;
+        }
+    }
+    for i in cut {
+        let Some(e) = g.edges.get(i).cloned() else {
+            continue;
+        };
+        let (k, _) = thinnest(&e);
+        if let Some(slot) = g.edges.get_mut(i) {
+            slot.alive = false;
+        }
+        if k == 0 {
+            continue; // no pixel between the two nodes: dropping the edge breaks the cycle
+        }
+        let first: Vec<usize> = e.path.get(..k).unwrap_or_default().to_vec();
+        let second: Vec<usize> = e
+            .path
+            .get(k + 1..)
+            .unwrap_or_default()
+            .iter()
+            .rev()
+            .copied()
+            .collect();
+        for (from, half) in [(e.a, first), (e.b, second)] {
+            if half.len() < 2 {
+                continue;
+            }
+            let Some(&end) = half.last() else { continue };
+            let leaf = g.add_node(end);
+            g.edges.push(Edge {
+                a: from,
+                b: leaf,
+                path: half,
+                alive: true,
+            });
+        }
+    }
+}
+
+/// Drops spurs, shortest first (see the module docs), merging junctions left with two paths.
+fn prune(g: &mut Graph, grid: &PixelGrid, radius: &[f32], options: &SuggestOptions) {
+    let r = |i: usize| radius.get(i).copied().unwrap_or(0.0);
+    loop {
+        let degrees: Vec<usize> = (0..g.nodes.len()).map(|n| g.degree(n)).collect();
+        let deg = |n: usize| degrees.get(n).copied().unwrap_or(0);
+        let mut best: Option<(usize, f32)> = None;
+        for (i, e) in g.edges.iter().enumerate() {
+            if !e.alive || e.a == e.b {
+                continue;
+            }
+            let (junction, tip) = if deg(e.a) == 1 && deg(e.b) >= 3 {
+                (e.b, e.a)
+            } else if deg(e.b) == 1 && deg(e.a) >= 3 {
+                (e.a, e.b)
+            } else {
+                continue;
+            };
+            let (Some(j), Some(t)) = (g.nodes.get(junction), g.nodes.get(tip)) else {
+                continue;
+            };
+            let length = path_length(grid, &e.path);
+            let reach = length + r(t.pixel) - r(j.pixel);
+            if length < options.min_branch_length || reach < options.spur_factor * r(j.pixel) {
+                if best.is_none_or(|(_, l)| length < l) {
+                    best = Some((i, length));
+                }
+            }
+        }
+        let Some((i, _)) = best else { break };
+        let Some(e) = g.edges.get(i).cloned() else {
+            break;
+        };
+        if let Some(slot) = g.edges.get_mut(i) {
+            slot.alive = false;
+        }
+        let (junction, tip) = if deg(e.a) == 1 {
+            (e.b, e.a)
+        } else {
+            (e.a, e.b)
+        };
+        if let Some(n) = g.nodes.get_mut(tip) {
+            n.alive = false;
+        }
+        if g.degree(junction) == 2 {
+            g.merge_through(junction);
+        }
+    }
+}
+
+/// Connected components of the alive graph: (node ids, edge ids).
+fn components(g: &Graph) -> Vec<(Vec<usize>, Vec<usize>)> {
+    let mut seen = vec![false; g.nodes.len()];
+    let mut out = Vec::new();
+    for start in 0..g.nodes.len() {
+        let alive = g.nodes.get(start).is_some_and(|n| n.alive);
+        if !alive || seen.get(start).copied().unwrap_or(true) {
+            continue;
+        }
+        let mut nodes = vec![start];
+        if let Some(s) = seen.get_mut(start) {
+            *s = true;
+        }
+        let mut edges = Vec::new();
+        let mut k = 0;
+        while let Some(&n) = nodes.get(k) {
+            k += 1;
+            for (i, e) in g.edges.iter().enumerate() {
+                if !e.alive || (e.a != n && e.b != n) {
+                    continue;
+                }
+                if e.a == n {
+                    edges.push(i);
+                }
+                for other in [e.a, e.b] {
+                    if !seen.get(other).copied().unwrap_or(true) {
+                        if let Some(s) = seen.get_mut(other) {
+                            *s = true;
+                        }
+                        nodes.push(other);
+                    }
+                }
+            }
+        }
+        edges.sort_unstable();
+        edges.dedup();
+        out.push((nodes, edges));
+    }
+    out
+}
+
+/// Largest path length from `start` to any node of its tree.
+fn eccentricity(g: &Graph, grid: &PixelGrid, start: usize) -> f32 {
+    let mut dist = vec![f32::INFINITY; g.nodes.len()];
+    if let Some(d) = dist.get_mut(start) {
+        *d = 0.0;
+    }
+    let mut stack = vec![start];
+    let mut far = 0.0f32;
+    while let Some(n) = stack.pop() {
+        let dn = dist.get(n).copied().unwrap_or(0.0);
+        far = far.max(dn);
+        for e in g.edges.iter().filter(|e| e.alive) {
+            let other = if e.a == n {
+                e.b
+            } else if e.b == n {
+                e.a
+            } else {
+                continue;
+            };
+            if dist.get(other).is_some_and(|d| d.is_finite()) {
+                continue;
+            }
+            if let Some(d) = dist.get_mut(other) {
+                *d = dn + path_length(grid, &e.path);
+            }
+            stack.push(other);
+        }
+    }
+    far
+}
+
+/// The path of edge `e` oriented to start at node `from`.
+fn oriented(e: &Edge, from: usize) -> Vec<usize> {
+    if e.a == from {
+        e.path.clone()
+    } else {
+        e.path.iter().rev().copied().collect()
+    }
+}
+
+/// Direction of a path at its start (`at_end` false) or end, over about `reach` pixels.
+fn path_direction(grid: &PixelGrid, path: &[usize], at_end: bool, reach: f32) -> Vec2 {
+    let n = path.len();
+    if n < 2 {
+        return Vec2::ZERO;
+    }
+    let (anchor, far) = if at_end {
+        let a = path.get(n - 1).copied().unwrap_or(0);
+        let mut k = n - 1;
+        while k > 0
+            && grid
+                .centre(path.get(k).copied().unwrap_or(0))
+                .distance(grid.centre(a))
+                < reach
+        {
+            k -= 1;
+        }
+        (path.get(k).copied().unwrap_or(0), a)
+    } else {
+        let a = path.first().copied().unwrap_or(0);
+        let mut k = 0;
+        while k + 1 < n
+            && grid
+                .centre(path.get(k).copied().unwrap_or(0))
+                .distance(grid.centre(a))
+                < reach
+        {
+            k += 1;
+        }
+        (a, path.get(k).copied().unwrap_or(0))
+    };
+    (grid.centre(far) - grid.centre(anchor)).normalize_or_zero()
+}
+
+/// Depth-first walk from the root: chains in walk order, biggest subtrees first.
+fn walk_chains(g: &Graph, grid: &PixelGrid, radius: &[f32], root: usize) -> Vec<ChainPlan> {
+    let r = |i: usize| radius.get(i).copied().unwrap_or(0.0);
+    // Subtree length of each edge seen from a node.
+    fn subtree(g: &Graph, grid: &PixelGrid, edge: usize, from: usize) -> f32 {
+        let Some(e) = g.edges.get(edge) else {
+            return 0.0;
+        };
+        let to = if e.a == from { e.b } else { e.a };
+        let own = path_length(grid, &e.path);
+        own + g
+            .edges
+            .iter()
+            .enumerate()
+            .filter(|(i, x)| x.alive && *i != edge && (x.a == to || x.b == to) && x.a != x.b)
+            .map(|(i, _)| subtree(g, grid, i, to))
+            .sum::<f32>()
+    }
+    let children_of = |node: usize, via: Option<usize>| -> Vec<usize> {
+        let mut c: Vec<(usize, f32)> = g
+            .edges
+            .iter()
+            .enumerate()
+            .filter(|(i, e)| {
+                e.alive && Some(*i) != via && (e.a == node || e.b == node) && e.a != e.b
+            })
+            .map(|(i, _)| (i, subtree(g, grid, i, node)))
+            .collect();
+        c.sort_by(|a, b| b.1.total_cmp(&a.1));
+        c.into_iter().map(|(i, _)| i).collect()
+    };
+    let mut chains: Vec<ChainPlan> = Vec::new();
+    // Work stack: (edge, from node, parent (chain, pixel index), chain to continue).
+    type Work = (usize, usize, Option<(usize, usize)>, Option<usize>);
+    let mut stack: Vec<Work> = children_of(root, None)
+        .into_iter()
+        .rev()
+        .map(|e| (e, root, None, None))
+        .collect();
+    while let Some((edge, from, parent, cont)) = stack.pop() {
+        let Some(e) = g.edges.get(edge) else { continue };
+        let path = oriented(e, from);
+        let to = if e.a == from { e.b } else { e.a };
+        let chain = match cont.filter(|&c| c < chains.len()) {
+            Some(c) => {
+                if let Some(ch) = chains.get_mut(c) {
+                    ch.path.extend(path.iter().skip(1).copied());
+                }
+                c
+            }
+            None => {
+                chains.push(ChainPlan {
+                    number: chains.len() + 1,
+                    parent,
+                    path: path.clone(),
+                    joints: Vec::new(),
+                    pieces: Vec::new(),
+                    leaf: false,
+                });
+                chains.len() - 1
+            }
+        };
+        let kids = children_of(to, Some(edge));
+        if kids.is_empty() {
+            if let Some(ch) = chains.get_mut(chain) {
+                ch.leaf = true;
+            }
+            continue;
+        }
+        // The straightest continuation keeps the chain going (within 45 degrees).
+        let end_pixel = path.last().copied().unwrap_or(0);
+        let reach = (2.0 * r(end_pixel)).max(4.0);
+        let incoming = path_direction(grid, &path, true, reach);
+        let mut best: Option<(usize, f32)> = None;
+        for &k in &kids {
+            let Some(ke) = g.edges.get(k) else { continue };
+            let out = path_direction(grid, &oriented(ke, to), false, reach);
+            let cos = incoming.dot(out);
+            if cos > std::f32::consts::FRAC_1_SQRT_2 && best.is_none_or(|(_, c)| cos > c) {
+                best = Some((k, cos));
+            }
+        }
+        let at = chains
+            .get(chain)
+            .map_or(0, |c| c.path.len().saturating_sub(1));
+        // Continuation first (popped last would renumber it); then the others, biggest
+        // subtree walked first.
+        for &k in kids.iter().rev() {
+            if Some(k) == best.map(|b| b.0) {
+                continue;
+            }
+            stack.push((k, to, Some((chain, at)), None));
+        }
+        if let Some((k, _)) = best {
+            stack.push((k, to, None, Some(chain)));
+        }
+    }
+    chains
+}
+
+/// Joint indices (into `path`) for a chain's path: bends, then inside-the-mask splits.
+fn bend_joints(grid: &PixelGrid, path: &[usize], bend_deg: f32) -> Vec<usize> {
+    let pts: Vec<Vec2> = path.iter().map(|&p| grid.centre(p)).collect();
+    let n = pts.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    // Douglas–Peucker at 1.5 px.
+    let mut keep = vec![false; n];
+    if let Some(k) = keep.first_mut() {
+        *k = true;
+    }
+    if let Some(k) = keep.last_mut() {
+        *k = true;
+    }
+    let mut stack = vec![(0usize, n - 1)];
+    while let Some((a, b)) = stack.pop() {
+        if b <= a + 1 {
+            continue;
+        }
+        let (pa, pb) = (
+            pts.get(a).copied().unwrap_or_default(),
+            pts.get(b).copied().unwrap_or_default(),
+        );
+        let (mut far, mut far_d) = (a, 0.0f32);
+        for k in a + 1..b {
+            let d =
+                crate::skeleton::segment_distance(pa, pb, pts.get(k).copied().unwrap_or_default());
+            if d > far_d {
+                far = k;
+                far_d = d;
+            }
+        }
+        if far_d > 1.5 {
+            if let Some(slot) = keep.get_mut(far) {
+                *slot = true;
+            }
+            stack.push((a, far));
+            stack.push((far, b));
+        }
+    }
+    let mut joints: Vec<usize> = (0..n)
+        .filter(|&k| keep.get(k).copied().unwrap_or(false))
+        .collect();
+    // Merge the joints that turn least, while they turn less than the bend angle.
+    let cos_bend = bend_deg.to_radians().cos();
+    let mut fixed = vec![false; n];
+    loop {
+        let mut best: Option<(usize, f32)> = None;
+        for w in 1..joints.len().saturating_sub(1) {
+            let (Some(&a), Some(&j), Some(&b)) =
+                (joints.get(w - 1), joints.get(w), joints.get(w + 1))
+            else {
+                continue;
+            };
+            if fixed.get(j).copied().unwrap_or(true) {
+                continue;
+            }
+            let (pa, pj, pb) = (
+                pts.get(a).copied().unwrap_or_default(),
+                pts.get(j).copied().unwrap_or_default(),
+                pts.get(b).copied().unwrap_or_default(),
+            );
+            let cos = (pj - pa)
+                .normalize_or_zero()
+                .dot((pb - pj).normalize_or_zero());
+            if cos >= cos_bend && best.is_none_or(|(_, c)| cos > c) {
+                best = Some((w, cos));
+            }
+        }
+        let Some((w, _)) = best else { break };
+        let (Some(&a), Some(&j), Some(&b)) = (joints.get(w - 1), joints.get(w), joints.get(w + 1))
+        else {
+            break;
+        };
+        let (pa, pb) = (
+            pts.get(a).copied().unwrap_or_default(),
+            pts.get(b).copied().unwrap_or_default(),
+        );
+        if grid.segment_inside(pa, pb) {
+            joints.remove(w);
+        } else if let Some(f) = fixed.get_mut(j) {
+            *f = true;
+        }
+    }
+    joints
+}
+
+/// Splits joints so no piece is longer (along the path) than `max_length`, and no straight
+/// bone leaves the opaque area.
+fn split_joints(grid: &PixelGrid, path: &[usize], joints: &[usize], max_length: f32) -> Vec<usize> {
+    let pts: Vec<Vec2> = path.iter().map(|&p| grid.centre(p)).collect();
+    let mut along = Vec::with_capacity(pts.len());
+    let mut acc = 0.0f32;
+    for (k, p) in pts.iter().enumerate() {
+        if k > 0 {
+            acc += pts.get(k - 1).map_or(0.0, |q| q.distance(*p));
+        }
+        along.push(acc);
+    }
+    let at = |k: usize| along.get(k).copied().unwrap_or(0.0);
+    let mut out = Vec::new();
+    for w in joints.windows(2) {
+        let [a, b] = [
+            w.first().copied().unwrap_or(0),
+            w.get(1).copied().unwrap_or(0),
+        ];
+        out.push(a);
+        let pieces = ((at(b) - at(a)) / max_length).ceil().max(1.0) as usize;
+        let mut k = a;
+        for piece in 1..pieces {
+            let target = at(a) + (at(b) - at(a)) * piece as f32 / pieces as f32;
+            while k < b && at(k) < target {
+                k += 1;
+            }
+            if k > a && k < b && out.last() != Some(&k) {
+                out.push(k);
+            }
+        }
+    }
+    if let Some(&last) = joints.last() {
+        out.push(last);
+    }
+    out.dedup();
+    // Inside the mask: split at the middle until every chord stays on opaque pixels.
+    let mut i = 0;
+    while i + 1 < out.len() {
+        let (Some(&a), Some(&b)) = (out.get(i), out.get(i + 1)) else {
+            break;
+        };
+        let inside = grid.segment_inside(
+            pts.get(a).copied().unwrap_or_default(),
+            pts.get(b).copied().unwrap_or_default(),
+        );
+        if inside || b <= a + 1 {
+            i += 1;
+        } else {
+            out.insert(i + 1, (a + b) / 2);
+        }
+    }
+    out
+}
+
+/// Scale of the default maximum bone lengths that brings the bone count nearest `target`.
+fn fit_scale(plans: &[IslandPlan], max_lengths: &[f32], target: usize, cap: Option<f32>) -> f32 {
+    let count = |scale: f32| -> usize {
+        plans
+            .iter()
+            .zip(max_lengths)
+            .map(|(plan, &m)| {
+                let mut m = m * scale;
+                if let Some(c) = cap {
+                    m = m.min(c);
+                }
+                let m = m.max(1.0);
+                1 + plan
+                    .chains
+                    .iter()
+                    .map(|c| {
+                        c.pieces
+                            .iter()
+                            .map(|&l| ((l / m).ceil() as usize).max(1))
+                            .sum::<usize>()
+                    })
+                    .sum::<usize>()
+            })
+            .sum()
+    };
+    let (mut lo, mut hi) = (1e-3f32, 1e3f32);
+    // Count falls as the scale grows; find the scale whose count is nearest the target.
+    for _ in 0..40 {
+        let mid = (lo * hi).sqrt();
+        if count(mid) > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let (cl, ch) = (count(lo), count(hi));
+    if cl.abs_diff(target) < ch.abs_diff(target) {
+        lo
+    } else {
+        hi
+    }
+}
+
+fn emit_island(
+    grid: &PixelGrid,
+    radius: &[f32],
+    plan: &IslandPlan,
+    max_length: f32,
+    prefix: &str,
+    bones: &mut Vec<Bone>,
+) {
+    let root_name = format!("{prefix}root");
+    let root_at = grid.centre(plan.root);
+    bones.push(Bone::new(root_name.clone(), root_at, root_at));
+    // Per chain: the bone names ending at each pixel index of its path.
+    let mut ends: Vec<Vec<(usize, String)>> = Vec::with_capacity(plan.chains.len());
+    for chain in &plan.chains {
+        let path = &chain.path;
+        let joints = split_joints(grid, path, &chain.joints, max_length);
+        let parent_name = match chain.parent {
+            None => root_name.clone(),
+            Some((c, k)) => ends
+                .get(c)
+                .and_then(|list| list.iter().find(|(end, _)| *end >= k).or(list.last()))
+                .map_or_else(|| root_name.clone(), |(_, n)| n.clone()),
+        };
+        let mut parent = parent_name;
+        let mut chain_ends = Vec::new();
+        let count = joints.len().saturating_sub(1);
+        for (j, w) in joints.windows(2).enumerate() {
+            let (Some(&a), Some(&b)) = (w.first(), w.get(1)) else {
+                continue;
+            };
+            let head = path.get(a).map_or(root_at, |&p| grid.centre(p));
+            let mut tail = path.get(b).map_or(root_at, |&p| grid.centre(p));
+            if chain.leaf && j + 1 == count {
+                tail = extend_tip(grid, radius, head, tail, path.get(b).copied().unwrap_or(0));
+            }
+            let name = format!("{prefix}branch{}.{}", chain.number, j + 1);
+            bones.push(Bone::new(name.clone(), head, tail).with_parent(parent.clone()));
+            chain_ends.push((b, name.clone()));
+            parent = name;
+        }
+        ends.push(chain_ends);
+    }
+}
+
+/// Moves a leaf bone's tail along its direction to about a pixel from the outline.
+fn extend_tip(grid: &PixelGrid, radius: &[f32], head: Vec2, tail: Vec2, tail_pixel: usize) -> Vec2 {
+    let dir = (tail - head).normalize_or_zero();
+    if dir == Vec2::ZERO {
+        return tail;
+    }
+    let limit = 2.0 * radius.get(tail_pixel).copied().unwrap_or(0.0) + 2.0;
+    let mut reach = 0.0f32;
+    while reach + 0.5 <= limit && grid.opaque_at(tail + dir * (reach + 1.5)) {
+        reach += 0.5;
+    }
+    let extended = tail + dir * reach;
+    if grid.segment_inside(head, extended) {
+        extended
+    } else {
+        tail
+    }
+}

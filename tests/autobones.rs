@@ -1,0 +1,286 @@
+//! Suggested skeletons (issue 10): synthetic shapes get one chain per arm, ending near the
+//! arm's tip; on the eight fixture sprites every bone lies inside the mask and the default
+//! weights reach every vertex. Runs natively and on wasm32.
+
+use glam::Vec2;
+use sprite_rig::autobones::{suggest_skeleton, SuggestError, SuggestOptions};
+use sprite_rig::mesh::MeshOptions;
+use sprite_rig::outline::island_labels;
+use sprite_rig::rig::{Rig, RigError};
+use sprite_rig::skeleton::segment_distance;
+use sprite_rig::{both_targets, Mask, Skeleton, WeightOptions, DEFAULT_THRESHOLD};
+use std::collections::BTreeSet;
+
+const SPRITES: [(&str, &[u8]); 8] = [
+    ("cat", include_bytes!("fixtures/cat.png")),
+    ("crab", include_bytes!("fixtures/crab.png")),
+    ("dancer", include_bytes!("fixtures/dancer.png")),
+    ("fencer", include_bytes!("fixtures/fencer.png")),
+    ("flamingo", include_bytes!("fixtures/flamingo.png")),
+    ("horse", include_bytes!("fixtures/horse.png")),
+    ("lizard", include_bytes!("fixtures/lizard.png")),
+    ("t-rex", include_bytes!("fixtures/t-rex.png")),
+];
+
+/// A mask whose pixel is opaque when `inside` holds at its centre.
+fn shape(w: u32, h: u32, inside: impl Fn(Vec2) -> bool) -> Mask {
+    let alpha = (0..w * h)
+        .map(|i| {
+            let p = Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
+            if inside(p) {
+                255
+            } else {
+                0
+            }
+        })
+        .collect();
+    Mask::from_alpha(w, h, alpha, 128).unwrap()
+}
+
+/// Capsules (segment, radius) and discs (centre, radius).
+fn capsules(w: u32, h: u32, parts: &[(Vec2, Vec2, f32)]) -> Mask {
+    let parts = parts.to_vec();
+    shape(w, h, move |p| {
+        parts
+            .iter()
+            .any(|&(a, b, r)| segment_distance(a, b, p) <= r)
+    })
+}
+
+/// The prefix of a bone name's island (`""` or `"island2."`) and its chain number.
+fn chain_of(name: &str) -> Option<(String, u32)> {
+    let (prefix, rest) = match name.find("branch") {
+        Some(i) => (name[..i].to_string(), &name[i + "branch".len()..]),
+        None => return None,
+    };
+    let chain = rest.split('.').next()?.parse().ok()?;
+    Some((prefix, chain))
+}
+
+fn chains(skeleton: &Skeleton) -> BTreeSet<(String, u32)> {
+    skeleton
+        .bones()
+        .iter()
+        .filter_map(|b| chain_of(&b.name))
+        .collect()
+}
+
+fn roots(skeleton: &Skeleton) -> Vec<Vec2> {
+    skeleton
+        .bones()
+        .iter()
+        .filter(|b| b.parent.is_none())
+        .map(|b| b.head)
+        .collect()
+}
+
+/// Tails of the bones with no children: where the chains end.
+fn chain_ends(skeleton: &Skeleton) -> Vec<Vec2> {
+    (0..skeleton.len())
+        .filter(|&i| skeleton.children_of(i).is_empty())
+        .filter_map(|i| skeleton.bone(i))
+        .filter(|b| b.parent.is_some())
+        .map(|b| b.tail)
+        .collect()
+}
+
+/// Every bone, sampled every 0.1 px, lies on opaque pixels.
+fn assert_bones_inside(skeleton: &Skeleton, mask: &Mask, what: &str) {
+    for b in skeleton.bones() {
+        let steps = (b.head.distance(b.tail) * 10.0).ceil().max(1.0) as usize;
+        for k in 0..=steps {
+            let p = b.head.lerp(b.tail, k as f32 / steps as f32);
+            assert!(
+                mask.is_opaque(p.x.floor() as i64, p.y.floor() as i64),
+                "{what}: bone {} leaves the mask at {p}",
+                b.name
+            );
+        }
+    }
+}
+
+/// Each tip has a chain end within `tolerance` px, and the chain count is `expected`.
+fn assert_arms(skeleton: &Skeleton, tips: &[Vec2], tolerance: f32, expected_chains: usize) {
+    let names: Vec<&str> = skeleton.bones().iter().map(|b| b.name.as_str()).collect();
+    assert_eq!(
+        chains(skeleton).len(),
+        expected_chains,
+        "chains of {names:?}"
+    );
+    let ends = chain_ends(skeleton);
+    for tip in tips {
+        let nearest = ends
+            .iter()
+            .map(|e| e.distance(*tip))
+            .fold(f32::INFINITY, f32::min);
+        assert!(
+            nearest <= tolerance,
+            "tip {tip}: nearest chain end {nearest} px away; ends {ends:?}"
+        );
+    }
+    // Each chain end serves a different tip.
+    for (i, a) in tips.iter().enumerate() {
+        for b in tips.iter().skip(i + 1) {
+            let near_a = ends.iter().position(|e| e.distance(*a) <= tolerance);
+            let near_b = ends.iter().position(|e| e.distance(*b) <= tolerance);
+            assert_ne!(near_a, near_b, "tips {a} and {b} share a chain end");
+        }
+    }
+}
+
+fn arm_shape(centre: Vec2, count: usize, length: f32, radius: f32, hub: f32) -> (Mask, Vec<Vec2>) {
+    let mut parts = vec![(centre, centre, hub)];
+    let mut tips = Vec::new();
+    for k in 0..count {
+        let angle = (k as f32 / count as f32) * std::f32::consts::TAU - std::f32::consts::FRAC_PI_2;
+        let dir = Vec2::new(angle.cos(), angle.sin());
+        parts.push((centre, centre + dir * length, radius));
+        tips.push(centre + dir * (length + radius));
+    }
+    (capsules(128, 128, &parts), tips)
+}
+
+both_targets! {
+    fn a_plus_sign_gets_four_chains_from_a_root_at_its_centre() {
+        let (mask, tips) = arm_shape(Vec2::new(64.0, 64.0), 4, 48.0, 6.0, 6.0);
+        let skeleton = suggest_skeleton(&mask, &SuggestOptions::default()).unwrap();
+        assert_arms(&skeleton, &tips, 6.0 + 3.0, 4);
+        let roots = roots(&skeleton);
+        assert_eq!(roots.len(), 1);
+        assert!(roots[0].distance(Vec2::new(64.0, 64.0)) <= 4.0, "root at {}", roots[0]);
+        assert_eq!(skeleton.bone(skeleton.index_of("root").unwrap()).unwrap().parent, None);
+        assert_bones_inside(&skeleton, &mask, "plus");
+    }
+
+    fn a_five_armed_star_gets_five_chains() {
+        let (mask, tips) = arm_shape(Vec2::new(64.0, 64.0), 5, 50.0, 5.0, 12.0);
+        let skeleton = suggest_skeleton(&mask, &SuggestOptions::default()).unwrap();
+        assert_arms(&skeleton, &tips, 5.0 + 3.0, 5);
+        assert_bones_inside(&skeleton, &mask, "star");
+    }
+
+    fn a_letter_y_gets_three_chains() {
+        let fork = Vec2::new(64.0, 60.0);
+        let (bottom, left, right) = (Vec2::new(64.0, 118.0), Vec2::new(22.0, 12.0), Vec2::new(106.0, 12.0));
+        let r = 6.0;
+        let mask = capsules(128, 128, &[(fork, bottom, r), (fork, left, r), (fork, right, r)]);
+        let out = |to: Vec2| to + (to - fork).normalize() * r;
+        let skeleton = suggest_skeleton(&mask, &SuggestOptions::default()).unwrap();
+        assert_arms(&skeleton, &[out(bottom), out(left), out(right)], r + 3.0, 3);
+        assert!(roots(&skeleton)[0].distance(fork) <= 5.0, "root at the fork: {}", roots(&skeleton)[0]);
+        assert_bones_inside(&skeleton, &mask, "Y");
+    }
+
+    fn two_disjoint_blobs_get_a_root_each() {
+        let mask = shape(160, 100, |p| {
+            p.distance(Vec2::new(40.0, 50.0)) <= 25.0
+                || ((p.x - 115.0) / 35.0).powi(2) + ((p.y - 50.0) / 12.0).powi(2) <= 1.0
+        });
+        let skeleton = suggest_skeleton(&mask, &SuggestOptions::default()).unwrap();
+        let roots = roots(&skeleton);
+        assert_eq!(roots.len(), 2, "{:?}", skeleton.bones());
+        // The larger blob (the disc) is unprefixed, the other island is island2.
+        let disc = skeleton.bone(skeleton.index_of("root").unwrap()).unwrap();
+        assert!(disc.head.distance(Vec2::new(40.0, 50.0)) <= 4.0, "disc root {}", disc.head);
+        let other = skeleton.bone(skeleton.index_of("island2.root").unwrap()).unwrap();
+        assert!(other.head.distance(Vec2::new(115.0, 50.0)) <= 8.0, "ellipse root {}", other.head);
+        // Every bone stays on its own island.
+        let (labels, _) = island_labels(&mask, 128);
+        let label = |p: Vec2| labels[p.y.floor() as usize * 160 + p.x.floor() as usize];
+        for b in skeleton.bones() {
+            let root = if b.name.starts_with("island2.") { other } else { disc };
+            assert_eq!(label(b.head), label(root.head), "{}", b.name);
+            assert_eq!(label(b.tail), label(root.head), "{}", b.name);
+        }
+        // The elongated blob gets bones along its length; the disc is a root alone.
+        assert!(skeleton.bones().iter().any(|b| b.name.starts_with("island2.branch")));
+        assert!(!skeleton.bones().iter().any(|b| b.name.starts_with("branch")));
+        assert_bones_inside(&skeleton, &mask, "blobs");
+    }
+
+    fn small_islands_get_no_root_and_an_empty_mask_is_an_error() {
+        let mask = shape(64, 32, |p| p.distance(Vec2::new(16.0, 16.0)) <= 10.0 || p.distance(Vec2::new(50.0, 16.0)) <= 2.0);
+        let skeleton = suggest_skeleton(&mask, &SuggestOptions::default()).unwrap();
+        assert_eq!(roots(&skeleton).len(), 1, "the 12-pixel speck gets no root");
+        let both = suggest_skeleton(&mask, &SuggestOptions::default().with_min_island_area(1)).unwrap();
+        assert_eq!(roots(&both).len(), 2);
+        let empty = shape(8, 8, |_| false);
+        assert!(matches!(suggest_skeleton(&empty, &SuggestOptions::default()), Err(SuggestError::NoIsland { .. })));
+    }
+
+    fn bad_options_are_refused() {
+        let (mask, _) = arm_shape(Vec2::new(64.0, 64.0), 4, 40.0, 6.0, 6.0);
+        let cases = [
+            SuggestOptions::default().with_bend_angle_deg(f32::NAN),
+            SuggestOptions::default().with_bend_angle_deg(200.0),
+            SuggestOptions::default().with_min_branch_length(-1.0),
+            SuggestOptions::default().with_spur_factor(f32::INFINITY),
+            SuggestOptions::default().with_max_bone_length(0.0),
+            SuggestOptions::default().with_bone_count(0),
+        ];
+        for options in cases {
+            let err = suggest_skeleton(&mask, &options).unwrap_err();
+            assert!(matches!(err, SuggestError::BadOption { .. }), "{options:?}: {err}");
+        }
+    }
+
+    fn the_bend_angle_and_bone_length_set_the_joints() {
+        // A quarter ring: one arm bending 90 degrees, and a straight bar.
+        let centre = Vec2::new(10.0, 110.0);
+        let mask = shape(128, 128, |p| {
+            let d = p.distance(centre);
+            (d - 90.0).abs() <= 5.0 && p.x >= centre.x && p.y <= centre.y
+        });
+        let count = |o: SuggestOptions| suggest_skeleton(&mask, &o.with_max_bone_length(1000.0)).unwrap().len();
+        let stiff = count(SuggestOptions::default().with_bend_angle_deg(80.0));
+        let supple = count(SuggestOptions::default().with_bend_angle_deg(10.0));
+        assert!(supple > stiff, "a smaller bend angle gives more joints: {supple} vs {stiff}");
+        let skeleton = suggest_skeleton(&mask, &SuggestOptions::default().with_max_bone_length(12.0)).unwrap();
+        for b in skeleton.bones() {
+            assert!(b.head.distance(b.tail) <= 12.0 * 1.5 + 4.0, "{} is {} px", b.name, b.head.distance(b.tail));
+        }
+        assert_bones_inside(&skeleton, &mask, "arc");
+    }
+
+    fn a_bone_count_target_is_approached() {
+        let mask = Mask::from_png(SPRITES[5].1, DEFAULT_THRESHOLD).unwrap();
+        let few = suggest_skeleton(&mask, &SuggestOptions::default().with_bone_count(12)).unwrap().len();
+        let many = suggest_skeleton(&mask, &SuggestOptions::default().with_bone_count(40)).unwrap().len();
+        assert!(many > few, "{many} vs {few}");
+        assert!(many.abs_diff(40) <= 8, "target 40, got {many}");
+    }
+
+    fn the_fixture_sprites_get_bones_inside_the_mask_that_reach_every_vertex() {
+        for (name, png) in SPRITES {
+            let mask = Mask::from_png(png, DEFAULT_THRESHOLD).unwrap();
+            let skeleton = suggest_skeleton(&mask, &SuggestOptions::default()).unwrap();
+            assert_bones_inside(&skeleton, &mask, name);
+            assert!(skeleton.len() >= 3, "{name}: {} bones", skeleton.len());
+            // The JSON form reads back as the same skeleton.
+            assert_eq!(Skeleton::from_json(&skeleton.to_json()).unwrap(), skeleton);
+            // One root per island large enough, named after where it is.
+            let (labels, count) = island_labels(&mask, DEFAULT_THRESHOLD);
+            let big = (0..count)
+                .filter(|&l| labels.iter().filter(|&&x| x == l).count() >= 16)
+                .count();
+            assert_eq!(roots(&skeleton).len(), big, "{name}");
+            for b in skeleton.bones() {
+                let ok = b.name.ends_with("root") || chain_of(&b.name).is_some();
+                assert!(ok, "{name}: bone name {}", b.name);
+            }
+
+            let mut rig = Rig::from_png(png, &MeshOptions::default()).unwrap();
+            let suggested = rig.suggest_skeleton(&SuggestOptions::default()).unwrap();
+            assert_eq!(suggested, skeleton, "{name}: the rig suggests from the same mask");
+            rig.set_skeleton(suggested).unwrap();
+            rig.compute_weights(&WeightOptions::default()).unwrap();
+            assert_eq!(rig.unreachable_vertices(0), &[] as &[u32], "{name}");
+        }
+    }
+
+    fn the_rig_reports_bad_options_as_a_suggest_error() {
+        let rig = Rig::from_png(SPRITES[0].1, &MeshOptions::default()).unwrap();
+        let err = rig.suggest_skeleton(&SuggestOptions::default().with_bend_angle_deg(-5.0)).unwrap_err();
+        assert!(matches!(err, RigError::Suggest(SuggestError::BadOption { option: "bend_angle_deg", .. })), "{err}");
+    }
+}
