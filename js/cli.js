@@ -5,12 +5,16 @@ import { parseArgs } from "node:util";
 import * as core from "./node.js";
 
 const USAGE = `usage:
-  sprite-rig rig IMAGE.png [more.png...] [--bones skeleton.json] [--out DIR|FILE] [--preview]
+  sprite-rig rig IMAGE.png [more.png...] [--bones skeleton.json | --auto-bones [--bone-count N] [--bend-angle DEG]]
+                 [--out DIR|FILE] [--preview]
                  [--threshold N] [--tolerance PX] [--min-angle DEG] [--max-area PX2] [--spacing PX]
                  [--vertex-budget N] [--min-island-area PX] [--min-hole-area PX] [--no-holes]
                  [--smoothness PX] [--influences K] [--weights geodesic|smoothed] [--quiet] [--json]
   sprite-rig pose RIG.json (--pose pose.json | --clip NAME --time T) [--out skinned.json] [--png out.png] [--json]
   sprite-rig info RIG.json [--json]`;
+
+/** Flags that cannot be used together: exit code 2, one line. */
+class UsageError extends Error {}
 
 /** A problem with the user's input: exit code 1, one line. */
 class InputError extends Error {
@@ -24,6 +28,9 @@ const COMMON = { quiet: { type: "boolean", default: false }, json: { type: "bool
 const RIG_OPTIONS = {
   ...COMMON,
   bones: { type: "string" },
+  "auto-bones": { type: "boolean", default: false },
+  "bone-count": { type: "string" },
+  "bend-angle": { type: "string" },
   out: { type: "string", short: "o" },
   preview: { type: "boolean", default: false },
   threshold: { type: "string" },
@@ -71,6 +78,15 @@ function weightOptions(values) {
     throw new InputError(null, `--weights must be "geodesic" or "smoothed", got "${mode}"`);
   }
   const o = { smoothness: numberFlag(values, "smoothness"), influences: numberFlag(values, "influences"), mode };
+  return Object.fromEntries(Object.entries(o).filter(([, v]) => v !== undefined));
+}
+
+/** Options of the suggested skeleton (`--auto-bones`). */
+function suggestOptions(values) {
+  if (!values["auto-bones"] && (values["bone-count"] !== undefined || values["bend-angle"] !== undefined)) {
+    throw new UsageError("--bone-count and --bend-angle need --auto-bones");
+  }
+  const o = { boneCount: numberFlag(values, "bone-count"), bendAngle: numberFlag(values, "bend-angle") };
   return Object.fromEntries(Object.entries(o).filter(([, v]) => v !== undefined));
 }
 
@@ -141,8 +157,23 @@ function outputPath(image, out, count) {
 
 function rigCommand(positionals, values, io) {
   if (positionals.length === 0) throw new InputError(null, "rig needs at least one image");
+  if (values.bones && values["auto-bones"]) throw new UsageError("give --bones or --auto-bones, not both");
   const mesh = meshOptions(values);
   const weights = weightOptions(values);
+  const suggest = suggestOptions(values);
+  if (values["auto-bones"]) {
+    // Checked once up front so bad suggestion options fail before any image is read.
+    const probe = core.Rig.fromRgba(new Uint8Array([0, 0, 0, 255]), 1, 1);
+    try {
+      probe.suggestSkeleton(suggest);
+    } catch (error) {
+      // The probe's one pixel is too small to get bones; only option errors matter here.
+      if (error?.code === "BAD_ARGUMENT") throw new InputError(null, error.message);
+      if (error?.code !== "BAD_IMAGE") throw error;
+    } finally {
+      probe.free();
+    }
+  }
   const skeleton = values.bones ? readJson(values.bones) : null;
   if (skeleton) {
     // Checked once up front so a bad skeleton names its own file.
@@ -166,6 +197,10 @@ function rigCommand(positionals, values, io) {
           stage(1, "weighting");
           wrap(image, () => rig.setSkeleton(skeleton));
           wrap(image, () => rig.computeWeights(weights));
+        } else if (values["auto-bones"]) {
+          stage(1, "suggesting bones and weighting");
+          wrap(image, () => rig.setSkeleton(rig.suggestSkeleton(suggest)));
+          wrap(image, () => rig.computeWeights(weights));
         }
         stage(2, "writing");
         const out = resolve(outputPath(image, values.out, positionals.length));
@@ -176,7 +211,7 @@ function rigCommand(positionals, values, io) {
         }
         writeAll(files);
         const q = rig.quality();
-        results.push({ image, ok: true, out: files.map(([p]) => p), vertices: q.vertexCount, triangles: q.triangleCount, minAngle: q.minAngle });
+        results.push({ image, ok: true, out: files.map(([p]) => p), vertices: q.vertexCount, triangles: q.triangleCount, minAngle: q.minAngle, bones: rig.skeleton().bones.length });
       } finally {
         rig.free();
       }
@@ -191,7 +226,7 @@ function rigCommand(positionals, values, io) {
     io.stdout.write(`${JSON.stringify({ results }, null, 2)}\n`);
   } else {
     for (const r of results) {
-      if (r.ok && !values.quiet) io.stdout.write(`${r.out.join(", ")}: ${r.vertices} vertices, ${r.triangles} triangles, min angle ${r.minAngle.toFixed(1)}°\n`);
+      if (r.ok && !values.quiet) io.stdout.write(`${r.out.join(", ")}: ${r.vertices} vertices, ${r.triangles} triangles, min angle ${r.minAngle.toFixed(1)}°${values["auto-bones"] ? `, ${r.bones} suggested bones` : ""}\n`);
     }
     for (const r of failed) io.stderr.write(`sprite-rig: ${r.error}\n`);
     if (positionals.length > 1 && failed.length) {
@@ -323,6 +358,10 @@ export async function main(argv, io) {
     }
     return run(positionals, values, io);
   } catch (error) {
+    if (error instanceof UsageError) {
+      io.stderr.write(`sprite-rig: ${error.message} (see sprite-rig --help)\n`);
+      return 2;
+    }
     if (error instanceof InputError || error?.code?.startsWith?.("ERR_PARSE_ARGS")) {
       io.stderr.write(`sprite-rig: ${error.message}\n`);
       return 1;

@@ -554,9 +554,9 @@ fn deletable(grid: &PixelGrid, on: &[bool], i: usize, pass: usize) -> bool {
         return false;
     }
     if pass == 0 {
-        !(p2 && p4 && p6) && !(p4 && p6 && p8)
+        !(p4 && p6 && (p2 || p8))
     } else {
-        !(p2 && p4 && p8) && !(p2 && p6 && p8)
+        !(p2 && p8 && (p4 || p6))
     }
 }
 
@@ -1167,10 +1167,10 @@ fn prune(g: &mut Graph, grid: &PixelGrid, radius: &[f32], options: &SuggestOptio
             };
             let length = path_length(grid, &e.path);
             let reach = length + r(t.pixel) - r(j.pixel);
-            if length < options.min_branch_length || reach < options.spur_factor * r(j.pixel) {
-                if best.is_none_or(|(_, l)| length < l) {
-                    best = Some((i, length));
-                }
+            let spur =
+                length < options.min_branch_length || reach < options.spur_factor * r(j.pixel);
+            if spur && best.is_none_or(|(_, l)| length < l) {
+                best = Some((i, length));
             }
         }
         let Some((i, _)) = best else { break };

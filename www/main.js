@@ -390,6 +390,25 @@ $("delete-bone").addEventListener("click", () => {
   select(null);
 });
 
+$("suggest-bones").addEventListener("click", () => {
+  if (!state.rig) return;
+  // One undoable edit: the suggested skeleton replaces the bones; clip keys of bones it
+  // does not have are dropped (as deleting those bones would), and the pose is reset.
+  attempt(() => {
+    const skeleton = state.rig.suggestSkeleton();
+    const names = new Set(skeleton.bones.map((b) => b.name));
+    for (const clip of state.rig.toJSON().clips ?? []) {
+      const bones = Object.fromEntries(Object.entries(clip.bones ?? {}).filter(([name]) => names.has(name)));
+      state.rig.setClip({ ...clip, bones });
+    }
+    state.rig.setSkeleton(skeleton);
+    reweight(state.rig);
+    update({ pose: { bones: {} }, playing: false });
+    refreshRig(state.rig);
+  });
+  select(null);
+});
+
 // A reload restores the autosaved work; the first visit opens the sample rig.
 const saved = await loadWork().catch(() => undefined);
 if (!saved || !(await openRigText(saved.name, saved.json))) {

@@ -267,7 +267,8 @@ fn suggest_options(value: &JsValue) -> Result<SuggestOptions, JsValue> {
     if !value.is_object() || js_sys::Array::is_array(value) {
         return Err(bad("suggestSkeleton options must be an object".into()));
     }
-    for key in js_sys::Object::keys(value.unchecked_ref()).iter() {
+    let object: &js_sys::Object = value.unchecked_ref();
+    for key in js_sys::Object::keys(object).iter() {
         let name = key.as_string().unwrap_or_default();
         let field = js_sys::Reflect::get(value, &key)?;
         if field.is_undefined() {
