@@ -612,16 +612,15 @@ struct Graph {
 impl Graph {
     fn build(grid: &PixelGrid, on: &[bool], radius: &[f32]) -> Self {
         let n = on.len();
-        let neighbours: Vec<Vec<usize>> = (0..n)
-            .map(|i| {
-                if on.get(i).copied().unwrap_or(false) {
-                    m_neighbours(grid, on, i)
-                } else {
-                    Vec::new()
-                }
-            })
-            .collect();
-        let degree = |i: usize| neighbours.get(i).map_or(0, Vec::len);
+        // Neighbours are found on demand (at most 4 under m-adjacency), not stored per pixel.
+        let neighbours = |i: usize| -> Vec<usize> {
+            if on.get(i).copied().unwrap_or(false) {
+                m_neighbours(grid, on, i)
+            } else {
+                Vec::new()
+            }
+        };
+        let degree = |i: usize| neighbours(i).len();
         let r = |i: usize| radius.get(i).copied().unwrap_or(0.0);
         // Node pixels: degree other than 2. Adjacent junction pixels form one node.
         let mut node_of = vec![usize::MAX; n];
@@ -644,7 +643,7 @@ impl Graph {
                 if degree(p) < 3 {
                     continue;
                 }
-                for &q in neighbours.get(p).into_iter().flatten() {
+                for &q in &neighbours(p) {
                     if degree(q) >= 3 && node_of.get(q) == Some(&usize::MAX) {
                         if let Some(slot) = node_of.get_mut(q) {
                             *slot = id;
@@ -697,12 +696,7 @@ impl Graph {
                     *v = true;
                 }
                 path.push(cur);
-                let next = neighbours
-                    .get(cur)
-                    .into_iter()
-                    .flatten()
-                    .copied()
-                    .find(|&q| q != prev);
+                let next = neighbours(cur).into_iter().find(|&q| q != prev);
                 match next {
                     Some(q) => {
                         prev = cur;
@@ -718,7 +712,7 @@ impl Graph {
             if id == usize::MAX {
                 continue;
             }
-            for &q in neighbours.get(p).into_iter().flatten() {
+            for &q in &neighbours(p) {
                 let other = node_of.get(q).copied().unwrap_or(usize::MAX);
                 if other == id {
                     continue;
@@ -772,7 +766,7 @@ impl Graph {
             if let Some(v) = visited.get_mut(p) {
                 *v = true;
             }
-            let first = neighbours.get(p).and_then(|v| v.first()).copied();
+            let first = neighbours(p).first().copied();
             if let Some(q) = first {
                 if let Some(e) = trace(id, p, q, &mut nodes, &mut node_of, &mut visited) {
                     edges.push(e);
@@ -1010,7 +1004,7 @@ fn plan_island(
     let root = g.nodes.get(root_node).map_or(0, |n| n.pixel);
     let mut chains = walk_chains(&g, grid, radius, root_node);
     for chain in &mut chains {
-        chain.joints = bend_joints(grid, &chain.path, options.bend_angle_deg);
+        chain.joints = bend_joints(grid, radius, &chain.path, options.bend_angle_deg);
         chain.pieces = chain
             .joints
             .windows(2)
@@ -1410,7 +1404,7 @@ fn walk_chains(g: &Graph, grid: &PixelGrid, radius: &[f32], root: usize) -> Vec<
 }
 
 /// Joint indices (into `path`) for a chain's path: bends, then inside-the-mask splits.
-fn bend_joints(grid: &PixelGrid, path: &[usize], bend_deg: f32) -> Vec<usize> {
+fn bend_joints(grid: &PixelGrid, radius: &[f32], path: &[usize], bend_deg: f32) -> Vec<usize> {
     let pts: Vec<Vec2> = path.iter().map(|&p| grid.centre(p)).collect();
     let n = pts.len();
     if n < 2 {
@@ -1494,7 +1488,55 @@ fn bend_joints(grid: &PixelGrid, path: &[usize], bend_deg: f32) -> Vec<usize> {
             *f = true;
         }
     }
+    merge_short(grid, radius, path, &pts, &mut joints);
     joints
+}
+
+/// Merges bones shorter than the local radius (at least 3 px) into a neighbour, shortest
+/// first, where the merged bone stays inside the opaque area: a joint closer than the
+/// shape is thick does not bend it usefully.
+fn merge_short(
+    grid: &PixelGrid,
+    radius: &[f32],
+    path: &[usize],
+    pts: &[Vec2],
+    joints: &mut Vec<usize>,
+) {
+    let r = |k: usize| {
+        path.get(k)
+            .and_then(|&p| radius.get(p))
+            .copied()
+            .unwrap_or(0.0)
+    };
+    let pt = |k: usize| pts.get(k).copied().unwrap_or_default();
+    loop {
+        let mut best: Option<(usize, f32)> = None;
+        for w in 0..joints.len().saturating_sub(1) {
+            let (Some(&a), Some(&b)) = (joints.get(w), joints.get(w + 1)) else {
+                continue;
+            };
+            let length = pt(a).distance(pt(b));
+            if length >= r(a).max(r(b)).max(3.0) || best.is_some_and(|(_, l)| l <= length) {
+                continue;
+            }
+            // Drop an interior end of the short bone, the one whose merged bone stays inside.
+            for cand in [w + 1, w] {
+                if cand == 0 || cand + 1 >= joints.len() {
+                    continue;
+                }
+                let (Some(&before), Some(&after)) = (joints.get(cand - 1), joints.get(cand + 1))
+                else {
+                    continue;
+                };
+                if grid.segment_inside(pt(before), pt(after)) {
+                    best = Some((cand, length));
+                    break;
+                }
+            }
+        }
+        let Some((cand, _)) = best else { break };
+        joints.remove(cand);
+    }
 }
 
 /// Splits joints so no piece is longer (along the path) than `max_length`, and no straight

@@ -152,6 +152,45 @@ both_targets! {
         assert_bones_inside(&skeleton, &mask, "plus");
     }
 
+    fn the_weights_of_each_arm_come_from_its_own_chain() {
+        let (mask, tips) = arm_shape(Vec2::new(64.0, 64.0), 4, 48.0, 6.0, 6.0);
+        let rgba: Vec<u8> = mask.alpha().iter().flat_map(|&a| [90, 160, 60, a]).collect();
+        let mut rig = Rig::from_rgba(128, 128, rgba, &MeshOptions::default()).unwrap();
+        let skeleton = rig.suggest_skeleton(&SuggestOptions::default()).unwrap();
+        rig.set_skeleton(skeleton.clone()).unwrap();
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        let layer = &rig.document().layers[0];
+        let weights = layer.weights.as_ref().unwrap();
+        let k = weights.influences as usize;
+        let mut checked = 0;
+        for tip in &tips {
+            // The chain whose end is at this tip.
+            let end = (0..skeleton.len())
+                .filter(|&i| skeleton.children_of(i).is_empty())
+                .min_by(|&a, &b| skeleton.bones()[a].tail.distance(*tip).total_cmp(&skeleton.bones()[b].tail.distance(*tip)))
+                .unwrap();
+            let own = chain_of(&skeleton.bones()[end].name).unwrap();
+            for v in 0..layer.mesh.vertices.len() / 2 {
+                let p = Vec2::new(layer.mesh.vertices[2 * v], layer.mesh.vertices[2 * v + 1]);
+                if p.distance(*tip) > 20.0 {
+                    continue;
+                }
+                checked += 1;
+                let foreign: f32 = (0..k)
+                    .filter(|&j| {
+                        let bone = &skeleton.bones()[weights.bones[v * k + j] as usize];
+                        chain_of(&bone.name).is_some_and(|c| c != own)
+                    })
+                    .map(|j| weights.values[v * k + j])
+                    .sum();
+                // Other arms' first bones start at the centre, 40 px away: with the default
+                // falloff (16 px) they keep a small share, but the arm's own chain dominates.
+                assert!(foreign < 0.15, "vertex {v} at {p} near tip {tip}: {foreign} from other chains");
+            }
+        }
+        assert!(checked >= 8, "{checked} vertices near the tips");
+    }
+
     fn a_five_armed_star_gets_five_chains() {
         let (mask, tips) = arm_shape(Vec2::new(64.0, 64.0), 5, 50.0, 5.0, 12.0);
         let skeleton = suggest_skeleton(&mask, &SuggestOptions::default()).unwrap();
