@@ -8,6 +8,29 @@ use std::time::Instant;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
     let verbose = std::env::args().any(|a| a == "--bones");
+    if std::env::args().any(|a| a == "--large") {
+        // A 2048x2048 image holding a disc of radius 1000 px: the thinning's worst kind.
+        let side = 2048u32;
+        let alpha = (0..side * side)
+            .map(|i| {
+                let (x, y) = ((i % side) as f32 - 1024.0, (i / side) as f32 - 1024.0);
+                if x * x + y * y <= 1000.0 * 1000.0 {
+                    255
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let mask = Mask::from_alpha(side, side, alpha, DEFAULT_THRESHOLD)?;
+        let t = Instant::now();
+        let skeleton = suggest_skeleton(&mask, &SuggestOptions::default())?;
+        println!(
+            "disc 2048^2: {} bones, {:.0} ms",
+            skeleton.len(),
+            t.elapsed().as_secs_f64() * 1e3
+        );
+        return Ok(());
+    }
     for name in [
         "cat", "crab", "dancer", "fencer", "flamingo", "horse", "lizard", "t-rex",
     ] {

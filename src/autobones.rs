@@ -511,14 +511,28 @@ fn edt_1d(f: &[f32], out: &mut [f32], v: &mut [usize], z: &mut [f32]) {
 /// (padded indices).
 fn zhang_suen(grid: &PixelGrid) -> Vec<bool> {
     let mut on = grid.opaque.clone();
-    let mut alive: Vec<usize> = (0..on.len()).filter(|&i| grid.is_opaque(i)).collect();
+    let is_on = |on: &[bool], j: usize| on.get(j).copied().unwrap_or(false);
+    // Only pixels with a transparent neighbour can be deleted (an interior pixel has 8 opaque
+    // neighbours, above the limit of 6), and a pixel becomes one only when a neighbour is
+    // deleted: the candidates are the boundary, updated as it moves in, so the work follows
+    // the area once rather than the area per iteration.
+    let mut queued = vec![false; on.len()];
+    let mut candidates: Vec<usize> = Vec::new();
+    for i in 0..on.len() {
+        if is_on(&on, i) && grid.ring(i).iter().any(|&j| !is_on(&on, j)) {
+            candidates.push(i);
+            if let Some(q) = queued.get_mut(i) {
+                *q = true;
+            }
+        }
+    }
     let mut doomed = Vec::new();
     loop {
         let mut changed = false;
         for pass in 0..2 {
             doomed.clear();
-            for &i in &alive {
-                if on.get(i).copied().unwrap_or(false) && deletable(grid, &on, i, pass) {
+            for &i in &candidates {
+                if is_on(&on, i) && deletable(grid, &on, i, pass) {
                     doomed.push(i);
                 }
             }
@@ -527,9 +541,19 @@ fn zhang_suen(grid: &PixelGrid) -> Vec<bool> {
                     *slot = false;
                 }
             }
+            for &i in &doomed {
+                for j in grid.ring(i) {
+                    if is_on(&on, j) && !queued.get(j).copied().unwrap_or(true) {
+                        if let Some(q) = queued.get_mut(j) {
+                            *q = true;
+                        }
+                        candidates.push(j);
+                    }
+                }
+            }
             changed |= !doomed.is_empty();
         }
-        alive.retain(|&i| on.get(i).copied().unwrap_or(false));
+        candidates.retain(|&i| is_on(&on, i));
         if !changed {
             break;
         }
