@@ -265,7 +265,10 @@ pub fn suggest_skeleton(mask: &Mask, options: &SuggestOptions) -> Result<Skeleto
     // Largest first; equal areas in raster order.
     islands.sort_by(|a, b| b.area.cmp(&a.area).then(a.label.cmp(&b.label)));
 
-    let radius = distance_transform(&grid);
+    // The local radius ignores pinholes (holes under SMALL_HOLE pixels, which the mesh fills
+    // too), so noise does not make the shape look thin and keep its spurs; the thinning and
+    // every inside check use the real opaque pixels.
+    let radius = distance_transform(&grid.with_small_holes_filled(SMALL_HOLE));
     let skeleton_pixels = zhang_suen(&grid);
     let graph = Graph::build(&grid, &skeleton_pixels, &radius);
     let padded_labels = grid.pad_labels(&labels);
@@ -325,6 +328,10 @@ struct IslandInfo {
     hi: (usize, usize),
 }
 
+/// Holes with fewer pixels do not count for the local radius (the mesh's default
+/// `min_hole_area`).
+const SMALL_HOLE: usize = 16;
+
 /// Padding around the image in [`PixelGrid`]: one transparent pixel on every side.
 const PAD: usize = 1;
 
@@ -358,6 +365,55 @@ impl PixelGrid {
         self.opaque.get(i).copied().unwrap_or(false)
     }
 
+    /// The same grid with every hole (transparent, 4-connected, not reaching the image
+    /// edge) of fewer than `max_area` pixels made opaque.
+    fn with_small_holes_filled(&self, max_area: usize) -> Self {
+        let mut opaque = self.opaque.clone();
+        let mut seen = self.opaque.clone();
+        let mut component = Vec::new();
+        for start in 0..opaque.len() {
+            if seen.get(start).copied().unwrap_or(true) {
+                continue;
+            }
+            component.clear();
+            component.push(start);
+            if let Some(s) = seen.get_mut(start) {
+                *s = true;
+            }
+            let mut k = 0;
+            let mut reaches_edge = false;
+            while let Some(&p) = component.get(k) {
+                k += 1;
+                let (x, y) = (p % self.pw, p / self.pw);
+                if x == 0 || y == 0 || x + 1 == self.pw || y + 1 == self.ph {
+                    reaches_edge = true;
+                    continue;
+                }
+                for q in [p - 1, p + 1, p - self.pw, p + self.pw] {
+                    if !seen.get(q).copied().unwrap_or(true) {
+                        if let Some(s) = seen.get_mut(q) {
+                            *s = true;
+                        }
+                        component.push(q);
+                    }
+                }
+            }
+            if !reaches_edge && component.len() < max_area {
+                for &p in &component {
+                    if let Some(o) = opaque.get_mut(p) {
+                        *o = true;
+                    }
+                }
+            }
+        }
+        Self {
+            w: self.w,
+            pw: self.pw,
+            ph: self.ph,
+            opaque,
+        }
+    }
+
     /// Whether the image point `p` (pixels) lies on an opaque pixel.
     fn opaque_at(&self, p: Vec2) -> bool {
         if !(p.x >= 0.0 && p.y >= 0.0) {
@@ -370,10 +426,34 @@ impl PixelGrid {
         self.is_opaque((y + PAD) * self.pw + x + PAD)
     }
 
-    /// Whether the segment `a`-`b` stays on opaque pixels (sampled every quarter pixel).
+    /// Whether the segment `a`-`b` stays on opaque pixels: every pixel it passes through
+    /// is checked (the piece between each pair of successive grid-line crossings, and each
+    /// crossing point itself, so a segment through a pixel corner checks that pixel too).
     fn segment_inside(&self, a: Vec2, b: Vec2) -> bool {
-        let steps = (a.distance(b) * 4.0).ceil().max(1.0) as usize;
-        (0..=steps).all(|k| self.opaque_at(a.lerp(b, k as f32 / steps as f32)))
+        if !a.is_finite() || !b.is_finite() {
+            return false;
+        }
+        let mut ts = vec![0.0f32, 1.0];
+        for (from, to) in [(a.x, b.x), (a.y, b.y)] {
+            let d = to - from;
+            if d == 0.0 {
+                continue;
+            }
+            let (lo, hi) = (from.min(to).ceil() as i64, from.max(to).floor() as i64);
+            for k in lo..=hi {
+                let t = (k as f32 - from) / d;
+                if (0.0..=1.0).contains(&t) {
+                    ts.push(t);
+                }
+            }
+        }
+        ts.sort_by(f32::total_cmp);
+        ts.dedup();
+        let at = |t: f32| a.lerp(b, t);
+        ts.iter().all(|&t| self.opaque_at(at(t)))
+            && ts
+                .windows(2)
+                .all(|w| matches!(w, [t0, t1] if self.opaque_at(at((t0 + t1) / 2.0))))
     }
 
     /// Centre of padded pixel `i` in image pixels.
@@ -609,6 +689,47 @@ fn m_neighbours(grid: &PixelGrid, on: &[bool], i: usize) -> Vec<usize> {
     out
 }
 
+/// Pixels from `from` to `to` (both included) through the pixels of node `id`, each step
+/// to an m-neighbour, so consecutive path pixels are always adjacent (a breadth-first
+/// search; `[from, to]` if they are not connected, which the cluster growth rules out).
+fn cluster_link(
+    grid: &PixelGrid,
+    on: &[bool],
+    node_of: &[usize],
+    id: usize,
+    from: usize,
+    to: usize,
+) -> Vec<usize> {
+    if from == to {
+        return vec![from];
+    }
+    let mut came_from: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
+    came_from.insert(from, from);
+    let mut queue = std::collections::VecDeque::from([from]);
+    while let Some(p) = queue.pop_front() {
+        if p == to {
+            let mut out = vec![to];
+            let mut cur = to;
+            while cur != from {
+                let Some(&prev) = came_from.get(&cur) else {
+                    break;
+                };
+                out.push(prev);
+                cur = prev;
+            }
+            out.reverse();
+            return out;
+        }
+        for q in m_neighbours(grid, on, p) {
+            if node_of.get(q) == Some(&id) && !came_from.contains_key(&q) {
+                came_from.insert(q, p);
+                queue.push_back(q);
+            }
+        }
+    }
+    vec![from, to]
+}
+
 /// A junction or end point of the pixel skeleton.
 #[derive(Debug, Clone)]
 struct Node {
@@ -692,19 +813,13 @@ impl Graph {
                      visited: &mut Vec<bool>|
          -> Option<Edge> {
             let start_pixel = nodes.get(start_node).map(|n| n.pixel)?;
-            let mut path = vec![start_pixel];
-            if from != start_pixel {
-                path.push(from);
-            }
+            let mut path = cluster_link(grid, on, node_of, start_node, start_pixel, from);
             let (mut prev, mut cur) = (from, first);
             loop {
                 let id = node_of.get(cur).copied().unwrap_or(usize::MAX);
                 if id != usize::MAX {
                     let end_pixel = nodes.get(id).map_or(cur, |n| n.pixel);
-                    path.push(cur);
-                    if end_pixel != cur {
-                        path.push(end_pixel);
-                    }
+                    path.extend(cluster_link(grid, on, node_of, id, cur, end_pixel));
                     return Some(Edge {
                         a: start_node,
                         b: id,
@@ -748,12 +863,8 @@ impl Graph {
                             nodes.get(id).map_or(p, |n| n.pixel),
                             nodes.get(other).map_or(q, |n| n.pixel),
                         );
-                        let mut path = vec![a_pixel];
-                        for x in [p, q, b_pixel] {
-                            if path.last() != Some(&x) {
-                                path.push(x);
-                            }
-                        }
+                        let mut path = cluster_link(grid, on, &node_of, id, a_pixel, p);
+                        path.extend(cluster_link(grid, on, &node_of, other, q, b_pixel));
                         edges.push(Edge {
                             a: id,
                             b: other,
@@ -1165,8 +1276,16 @@ fn cut_cycles(g: &mut Graph, radius: &[f32]) {
 /// Drops spurs, shortest first (see the module docs), merging junctions left with two paths.
 fn prune(g: &mut Graph, grid: &PixelGrid, radius: &[f32], options: &SuggestOptions) {
     let r = |i: usize| radius.get(i).copied().unwrap_or(0.0);
+    // Degrees kept up to date as spurs go (a merge leaves its end nodes' degrees as they were).
+    let mut degrees = vec![0usize; g.nodes.len()];
+    for e in g.edges.iter().filter(|e| e.alive) {
+        for n in [e.a, e.b] {
+            if let Some(d) = degrees.get_mut(n) {
+                *d += 1;
+            }
+        }
+    }
     loop {
-        let degrees: Vec<usize> = (0..g.nodes.len()).map(|n| g.degree(n)).collect();
         let deg = |n: usize| degrees.get(n).copied().unwrap_or(0);
         let mut best: Option<(usize, f32)> = None;
         for (i, e) in g.edges.iter().enumerate() {
@@ -1206,8 +1325,14 @@ fn prune(g: &mut Graph, grid: &PixelGrid, radius: &[f32], options: &SuggestOptio
         if let Some(n) = g.nodes.get_mut(tip) {
             n.alive = false;
         }
-        if g.degree(junction) == 2 {
-            g.merge_through(junction);
+        if let Some(d) = degrees.get_mut(tip) {
+            *d = 0;
+        }
+        if let Some(d) = degrees.get_mut(junction) {
+            *d = d.saturating_sub(1);
+            if *d == 2 {
+                g.merge_through(junction);
+            }
         }
     }
 }
