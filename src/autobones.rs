@@ -9,6 +9,8 @@
 //! 2. **Thinning**: Zhang–Suen thinning of each island to an 8-connected pixel skeleton,
 //!    read as a graph with m-adjacency (a diagonal step only where no orthogonal one joins
 //!    the same pixels), collapsed to junctions, end points and the pixel paths between them.
+//!    Pinholes (holes under 16 pixels, which the mesh fills too) are filled for the distance
+//!    transform and the thinning, then the paths are routed around them on opaque pixels.
 //! 3. **Cycles** (around holes) are cut at their thinnest pixel, keeping a spanning tree of
 //!    the thickest paths, so the bones form a tree.
 //! 4. **Pruning**: a leaf branch is dropped, shortest first, while it reaches less than
@@ -265,12 +267,15 @@ pub fn suggest_skeleton(mask: &Mask, options: &SuggestOptions) -> Result<Skeleto
     // Largest first; equal areas in raster order.
     islands.sort_by(|a, b| b.area.cmp(&a.area).then(a.label.cmp(&b.label)));
 
-    // The local radius ignores pinholes (holes under SMALL_HOLE pixels, which the mesh fills
-    // too), so noise does not make the shape look thin and keep its spurs; the thinning and
-    // every inside check use the real opaque pixels.
-    let radius = distance_transform(&grid.with_small_holes_filled(SMALL_HOLE));
-    let skeleton_pixels = zhang_suen(&grid);
-    let graph = Graph::build(&grid, &skeleton_pixels, &radius);
+    // Pinholes (holes under SMALL_HOLE pixels, which the mesh fills too) are filled for the
+    // local radius and the thinning, so noise neither makes the shape look thin nor rings
+    // the skeleton with cycles; the skeleton's paths are then routed around them on real
+    // opaque pixels, and every inside check uses the real pixels.
+    let filled = grid.with_small_holes_filled(SMALL_HOLE);
+    let radius = distance_transform(&filled);
+    let skeleton_pixels = zhang_suen(&filled);
+    let mut graph = Graph::build(&grid, &skeleton_pixels, &radius);
+    route_around_pinholes(&mut graph, &grid);
     let padded_labels = grid.pad_labels(&labels);
 
     let mut plans = Vec::with_capacity(islands.len());
@@ -969,6 +974,120 @@ impl Graph {
             n.alive = false;
         }
     }
+}
+
+/// Moves nodes off pinhole pixels to the nearest opaque pixel and replaces the pinhole
+/// pixels of every path by detours over opaque pixels (4-connected steps).
+fn route_around_pinholes(g: &mut Graph, grid: &PixelGrid) {
+    for n in &mut g.nodes {
+        if !grid.is_opaque(n.pixel) {
+            if let Some(p) = nearest_opaque(grid, n.pixel) {
+                n.pixel = p;
+            }
+        }
+    }
+    let pixels: Vec<usize> = g.nodes.iter().map(|n| n.pixel).collect();
+    for e in &mut g.edges {
+        if e.path.iter().all(|&p| grid.is_opaque(p))
+            && e.path.first() == pixels.get(e.a)
+            && e.path.last() == pixels.get(e.b)
+        {
+            continue;
+        }
+        let (Some(&pa), Some(&pb)) = (pixels.get(e.a), pixels.get(e.b)) else {
+            continue;
+        };
+        let mut kept: Vec<usize> = vec![pa];
+        kept.extend(e.path.iter().copied().filter(|&p| grid.is_opaque(p)));
+        kept.push(pb);
+        kept.dedup();
+        let mut path = Vec::with_capacity(kept.len());
+        for w in kept.windows(2) {
+            let [from, to] = [
+                w.first().copied().unwrap_or(0),
+                w.get(1).copied().unwrap_or(0),
+            ];
+            path.push(from);
+            let (dx, dy) = (
+                (from % grid.pw).abs_diff(to % grid.pw),
+                (from / grid.pw).abs_diff(to / grid.pw),
+            );
+            if dx > 1 || dy > 1 {
+                let detour = detour(grid, from, to);
+                path.extend(detour.iter().skip(1).take(detour.len().saturating_sub(2)));
+            }
+        }
+        path.push(pb);
+        path.dedup();
+        e.path = path;
+    }
+}
+
+/// The opaque pixel nearest padded pixel `i`, within 4 px.
+fn nearest_opaque(grid: &PixelGrid, i: usize) -> Option<usize> {
+    let (x, y) = ((i % grid.pw) as i64, (i / grid.pw) as i64);
+    let mut best: Option<(usize, i64)> = None;
+    for dy in -4i64..=4 {
+        for dx in -4i64..=4 {
+            let (qx, qy) = (x + dx, y + dy);
+            if qx < 0 || qy < 0 || qx >= grid.pw as i64 || qy >= grid.ph as i64 {
+                continue;
+            }
+            let q = qy as usize * grid.pw + qx as usize;
+            let d = dx * dx + dy * dy;
+            if grid.is_opaque(q) && best.is_none_or(|(_, bd)| d < bd) {
+                best = Some((q, d));
+            }
+        }
+    }
+    best.map(|b| b.0)
+}
+
+/// A 4-connected path of opaque pixels from `from` to `to` (both included) within their
+/// bounding box grown by 4 px, or just `[from, to]` when there is none.
+fn detour(grid: &PixelGrid, from: usize, to: usize) -> Vec<usize> {
+    let (fx, fy) = (from % grid.pw, from / grid.pw);
+    let (tx, ty) = (to % grid.pw, to / grid.pw);
+    let (x0, x1) = (
+        fx.min(tx).saturating_sub(4),
+        (fx.max(tx) + 4).min(grid.pw - 1),
+    );
+    let (y0, y1) = (
+        fy.min(ty).saturating_sub(4),
+        (fy.max(ty) + 4).min(grid.ph - 1),
+    );
+    let mut came_from: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
+    came_from.insert(from, from);
+    let mut queue = std::collections::VecDeque::from([from]);
+    while let Some(p) = queue.pop_front() {
+        if p == to {
+            let mut out = vec![to];
+            let mut cur = to;
+            while cur != from {
+                let Some(&prev) = came_from.get(&cur) else {
+                    break;
+                };
+                out.push(prev);
+                cur = prev;
+            }
+            out.reverse();
+            return out;
+        }
+        let (px, py) = (p % grid.pw, p / grid.pw);
+        let steps = [
+            (px > x0).then(|| p - 1),
+            (px < x1).then(|| p + 1),
+            (py > y0).then(|| p - grid.pw),
+            (py < y1).then(|| p + grid.pw),
+        ];
+        for q in steps.into_iter().flatten() {
+            if grid.is_opaque(q) && !came_from.contains_key(&q) {
+                came_from.insert(q, p);
+                queue.push_back(q);
+            }
+        }
+    }
+    vec![from, to]
 }
 
 /// Length in pixels of a pixel path.

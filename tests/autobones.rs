@@ -191,37 +191,37 @@ both_targets! {
         assert!(checked >= 8, "{checked} vertices near the tips");
     }
 
-    fn a_noisy_shape_full_of_pinholes_still_gets_a_tree_inside_the_mask() {
-        // A disc and a bar, one pixel in 61 punched out (dozens of tiny cycles in the
-        // thinned skeleton), with specks around.
+    fn a_noisy_shape_full_of_pinholes_gets_the_chains_of_the_clean_shape() {
+        // A disc and a bar; the noisy copy has one pixel in seven punched out (hundreds of
+        // pinholes, each a cycle in a plain thinning) and specks around.
         let hash = |x: u32, y: u32| (x.wrapping_mul(73_856_093) ^ y.wrapping_mul(19_349_663)).wrapping_mul(2_654_435_761) >> 16;
-        let alpha: Vec<u8> = (0..128u32 * 128)
-            .map(|i| {
-                let (x, y) = (i % 128, i / 128);
-                let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-                let body = p.distance(Vec2::new(50.0, 64.0)) <= 35.0 || segment_distance(Vec2::new(50.0, 64.0), Vec2::new(120.0, 30.0), p) <= 6.0;
-                let speck = hash(x, y) % 97 == 0;
-                if (body && hash(x, y) % 61 != 0) || speck { 255 } else { 0 }
-            })
-            .collect();
-        let rgba: Vec<u8> = alpha.iter().flat_map(|&a| [200, 80, 80, a]).collect();
-        let mask = Mask::from_alpha(128, 128, alpha, 128).unwrap();
-        let skeleton = suggest_skeleton(&mask, &SuggestOptions::default()).unwrap();
-        assert_bones_inside(&skeleton, &mask, "noisy");
+        let make = |noisy: bool| {
+            let alpha: Vec<u8> = (0..128u32 * 128)
+                .map(|i| {
+                    let (x, y) = (i % 128, i / 128);
+                    let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                    let body = p.distance(Vec2::new(50.0, 64.0)) <= 35.0 || segment_distance(Vec2::new(50.0, 64.0), Vec2::new(120.0, 30.0), p) <= 6.0;
+                    let hole = noisy && hash(x, y) % 7 == 0;
+                    let speck = noisy && hash(x, y) % 97 == 0;
+                    if (body && !hole) || speck { 255 } else { 0 }
+                })
+                .collect();
+            Mask::from_alpha(128, 128, alpha, 128).unwrap()
+        };
+        let (clean, noisy) = (make(false), make(true));
+        let expected = suggest_skeleton(&clean, &SuggestOptions::default()).unwrap();
+        let skeleton = suggest_skeleton(&noisy, &SuggestOptions::default()).unwrap();
+        assert_bones_inside(&skeleton, &noisy, "noisy");
         assert_eq!(roots(&skeleton).len(), 1, "specks are below the island area");
-        assert!(skeleton.len() >= 2, "the bar gets a chain: {:?}", skeleton.bones());
-        // Every chain still hangs from the one root (a tree: each bone's parent chain leads
-        // to it), though pinholes add chains: the thinning routes around each of them.
-        for i in 0..skeleton.len() {
-            let mut at = i;
-            let mut steps = 0;
-            while let Some(p) = skeleton.parent_of(at) {
-                at = p;
-                steps += 1;
-                assert!(steps <= skeleton.len());
-            }
-            assert_eq!(skeleton.bones()[at].name, "root");
+        assert!(!chains(&expected).is_empty());
+        assert_eq!(chains(&skeleton).len(), chains(&expected).len(), "{:?}", skeleton.bones());
+        // The bar's chain ends near the bar's end in both.
+        let tip = Vec2::new(120.0, 30.0) + (Vec2::new(120.0, 30.0) - Vec2::new(50.0, 64.0)).normalize() * 6.0;
+        for s in [&expected, &skeleton] {
+            let nearest = chain_ends(s).iter().map(|e| e.distance(tip)).fold(f32::INFINITY, f32::min);
+            assert!(nearest <= 9.0, "bar tip {nearest} px from a chain end");
         }
+        let rgba: Vec<u8> = noisy.alpha().iter().flat_map(|&a| [200, 80, 80, a]).collect();
         let mut rig = Rig::from_rgba(128, 128, rgba, &MeshOptions::default()).unwrap();
         rig.set_skeleton(skeleton).unwrap();
         rig.compute_weights(&WeightOptions::default()).unwrap();
