@@ -21,6 +21,7 @@
 //! | triangle mesh and quality report | [`mesh`] | done |
 //! | pictures: posed sprites, wireframes, heat maps, PNG | [`render`] | done |
 //! | Spine JSON and glTF 2.0 export | [`export`] | done |
+//! | suggested skeletons from the shape (thinning, pruning, chains) | [`autobones`] | done |
 //!
 //! See `ARCHITECTURE.md` for the stages still to come and which file owns each.
 //!
@@ -47,6 +48,7 @@
 #![warn(missing_docs)]
 
 pub mod animation;
+pub mod autobones;
 pub mod distance;
 pub mod document;
 pub mod export;

@@ -72,8 +72,14 @@ export function installTools(canvas, { getState, getView, getBones, onSelect, on
       onDraft({ head: drag.head, tail: drag.tail });
     } else if (drag.kind === "rotate") {
       // Image axes are y-down, so atan2 grows clockwise on screen, as bone rotation does.
+      // Unwrapped: each move adds its change in (-180, 180], so crossing the -x axis
+      // does not jump by 360 degrees.
       const angle = Math.atan2(y - drag.head[1], x - drag.head[0]);
-      onPose(drag.name, { rotate: drag.rotate + ((angle - drag.startAngle) * 180) / Math.PI });
+      let step = angle - (drag.lastAngle ?? drag.startAngle);
+      step -= 2 * Math.PI * Math.round(step / (2 * Math.PI));
+      drag.lastAngle = angle;
+      drag.turned = (drag.turned ?? 0) + step;
+      onPose(drag.name, { rotate: drag.rotate + (drag.turned * 180) / Math.PI });
     } else if (drag.kind === "end") {
       onMoveEnd?.(drag.name, drag.which, [x, y], false);
       drag.last = [x, y];
