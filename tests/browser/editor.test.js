@@ -174,6 +174,30 @@ describe("editor page in Chromium", () => {
     await page.screenshot({ path: `${root}test-results/editor-posed.png` });
   });
 
+  test("a rotation drag across the -x axis turns by the angle dragged, not 360 degrees off", async () => {
+    await page.click("#reset-pose");
+    // The arm points left, just below the -x axis; drag its end 40 degrees clockwise (up),
+    // across that axis.
+    const { from, to } = await page.evaluate(() => {
+      const { state, view, getBones } = globalThis.editor;
+      const i = state.skeleton.bones.findIndex((b) => b.name === "arm");
+      const [hx, hy, tx, ty] = getBones().slice(4 * i, 4 * i + 4);
+      const v = view();
+      const rect = document.getElementById("overlay").getBoundingClientRect();
+      const css = (x, y) => [rect.left + (x * v.scale + v.offsetX) * (rect.width / 640), rect.top + (y * v.scale + v.offsetY) * (rect.height / 640)];
+      const [mx, my] = [hx + (tx - hx) * 0.8, hy + (ty - hy) * 0.8];
+      const a = (40 * Math.PI) / 180;
+      return { from: css(mx, my), to: css(hx + (mx - hx) * Math.cos(a) - (my - hy) * Math.sin(a), hy + (mx - hx) * Math.sin(a) + (my - hy) * Math.cos(a)) };
+    });
+    await page.mouse.move(from[0], from[1]);
+    await page.mouse.down();
+    for (let t = 1; t <= 4; t++) await page.mouse.move(from[0] + ((to[0] - from[0]) * t) / 4, from[1] + ((to[1] - from[1]) * t) / 4);
+    await page.mouse.up();
+    const rotate = await page.evaluate(() => globalThis.editor.state.pose.bones.arm?.rotate);
+    assert.ok(Math.abs(rotate - 40) < 4, `the arm turned ${rotate} degrees`);
+    await page.click("#reset-pose");
+  });
+
   test("weights mode shows the selected bone's heat map", async () => {
     await page.check("input[name=mode][value=weights]");
     await page.click("button[data-bone=leg_l]");
