@@ -17,10 +17,11 @@ const run = (script) => {
 
 const skin = run("skin.js");
 const weights = run("weights.js");
+const editor = run("editor-fps.js");
 const wasmPath = new URL("../pkg/sprite_rig_bg.wasm", here);
 const wasm = { rawBytes: statSync(wasmPath).size, gzipBytes: gzipSync(readFileSync(wasmPath), { level: 9 }).length };
 const machine = { cpu: cpus()[0]?.model ?? "unknown", cores: cpus().length, memoryGiB: Math.round(totalmem() / 2 ** 30), node: process.version, date: new Date().toISOString() };
-const results = { machine, wasm, ...skin, ...weights };
+const results = { machine, wasm, ...skin, ...weights, ...editor };
 writeFileSync(new URL("results.json", here), `${JSON.stringify(results, null, 2)}\n`);
 
 const f = (x, d = 2) => x.toFixed(d);
@@ -48,6 +49,10 @@ const md = [
   "| image | bones | vertices | one distance pass ms | one-bone weights ms | all bones ms | / one pass | / one-bone weights |",
   "| --- | --- | --- | --- | --- | --- | --- | --- |",
   ...weights.weights.map((r) => `| ${r.size}² | ${r.bones} | ${r.vertices} | ${f(r.onePassMs, 1)} | ${f(r.oneBoneWeightsMs, 1)} | ${f(r.allBonesMs, 1)} | ${f(r.ratioToPass, 1)}x | ${f(r.ratioToOneBone, 1)}x |`),
+  "",
+  "## Editor frame rate (headless Chromium, WebGL2 through SwiftShader: software rendering, no GPU)",
+  "",
+  `${editor.editor.vertices} vertices (t-rex at 512 px, its skeleton and looping clip): median frame ${f(editor.editor.medianFrameMs, 1)} ms (${f(editor.editor.fps, 0)} fps), 95th percentile ${f(editor.editor.p95FrameMs, 1)} ms; with the wireframe ${f(editor.editor.wireframeMedianFrameMs, 1)} ms. The page's own work per frame (sample the clip, skin in wasm, posed bones) is ${f(editor.editor.skinWorkMedianMs, 2)} ms; the rest is SwiftShader rasterizing on the CPU. Baseline in the same page: ${editor.editor.baselineVertices} vertices, ${f(editor.editor.baselineMedianFrameMs, 1)} ms.`,
   "",
   "Native criterion benches (`cargo bench --bench mesh`, `cargo bench --bench weights`) print their own figures; meshing is summarised in `bench/MESH.md`.",
   "",

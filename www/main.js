@@ -340,12 +340,11 @@ function frame(now) {
       update({ error, playing: false });
     }
     const v = view();
+    renderer.wireframe = state.showWireframe;
     renderer.drawLayers(frame.visible ?? [], v);
     drawOverlay(overlayCtx, {
       view: v,
       positions,
-      indices: state.mesh.indices,
-      showWireframe: state.showWireframe,
       bones,
       skeleton: state.skeleton,
       selected: state.selected,
@@ -843,5 +842,5 @@ if (!saved || !(await openRigText(saved.name, saved.json))) {
 requestAnimationFrame(frame);
 // For tests and the console: the loaded core and the editor state.
 globalThis.spriteRig = spriteRig;
-globalThis.editor = { state, config, view, getBones: () => bones, getPositions: () => positions, getLayerPositions: () => layerPositions };
+globalThis.editor = { state, config, renderer, view, getBones: () => bones, getPositions: () => positions, getLayerPositions: () => layerPositions };
 document.body.dataset.ready = "true";

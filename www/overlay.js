@@ -1,5 +1,5 @@
-// The 2D overlay above the WebGL view: wireframe, bones, the bone being drawn, and warning
-// marks on vertices no bone reaches. Same view mapping as render.js.
+// The 2D overlay above the WebGL view: bones, the bone being drawn, and warning marks on
+// vertices no bone reaches (the wireframe is drawn by render.js with WebGL lines). Same view mapping as render.js.
 
 const BONE = "rgba(255, 255, 255, 0.9)";
 const SELECTED = "#ffca28";
@@ -10,23 +10,8 @@ export const toCanvas = (view, x, y) => [x * view.scale + view.offsetX, y * view
 /** Image pixels of a canvas-pixel point. */
 export const toImage = (view, x, y) => [(x - view.offsetX) / view.scale, (y - view.offsetY) / view.scale];
 
-export function drawOverlay(ctx, { view, positions, indices, showWireframe, bones, skeleton, selected, draft, unreachable }) {
+export function drawOverlay(ctx, { view, positions, bones, skeleton, selected, draft, unreachable }) {
   ctx.clearRect(0, 0, ctx.canvas.width, ctx.canvas.height);
-  if (showWireframe && positions && indices) {
-    ctx.beginPath();
-    for (let t = 0; t < indices.length; t += 3) {
-      const [ax, ay] = toCanvas(view, positions[2 * indices[t]], positions[2 * indices[t] + 1]);
-      const [bx, by] = toCanvas(view, positions[2 * indices[t + 1]], positions[2 * indices[t + 1] + 1]);
-      const [cx, cy] = toCanvas(view, positions[2 * indices[t + 2]], positions[2 * indices[t + 2] + 1]);
-      ctx.moveTo(ax, ay);
-      ctx.lineTo(bx, by);
-      ctx.lineTo(cx, cy);
-      ctx.closePath();
-    }
-    ctx.strokeStyle = "rgba(79, 195, 247, 0.55)";
-    ctx.lineWidth = 1;
-    ctx.stroke();
-  }
   if (unreachable?.length && positions) {
     ctx.fillStyle = "#ff5252";
     for (const v of unreachable) {

@@ -1,4 +1,5 @@
-// WebGL2 rendering of the skinned sprite: the image as a texture on the posed mesh, or a
+// WebGL2 rendering of the skinned sprite: the image as a texture on the posed mesh (and its
+// triangle edges as a wireframe), or a
 // colour per vertex over it (a bone's weight as a heat map, or every bone's colour mixed by
 // weight). Positions are image pixels;
 // `view` maps them to the canvas: canvasPx = imagePx * scale + offset.
@@ -32,6 +33,49 @@ void main() {
   color = vec4(mix(texel.rgb, v_tint * texel.a, u_heatMix), texel.a);
 }`;
 
+const LINE_VERTEX = `#version 300 es
+in vec2 a_position;
+uniform vec2 u_canvas;
+uniform float u_scale;
+uniform vec2 u_offset;
+void main() {
+  vec2 px = a_position * u_scale + u_offset;
+  gl_Position = vec4(px / u_canvas * 2.0 - 1.0, 0.0, 1.0);
+  gl_Position.y = -gl_Position.y;
+}`;
+
+const LINE_FRAGMENT = `#version 300 es
+precision mediump float;
+uniform vec4 u_color;
+out vec4 color;
+void main() {
+  color = u_color;
+}`;
+
+function link(gl, vertex, fragment) {
+  const program = gl.createProgram();
+  gl.attachShader(program, compile(gl, gl.VERTEX_SHADER, vertex));
+  gl.attachShader(program, compile(gl, gl.FRAGMENT_SHADER, fragment));
+  gl.linkProgram(program);
+  if (!gl.getProgramParameter(program, gl.LINK_STATUS)) throw new Error(`program: ${gl.getProgramInfoLog(program)}`);
+  return program;
+}
+
+/** Each triangle edge once, as pairs of vertex indices (for gl.LINES). */
+export function uniqueEdges(indices) {
+  const seen = new Set();
+  const out = [];
+  for (let t = 0; t + 2 < indices.length; t += 3) {
+    for (const [a, b] of [[indices[t], indices[t + 1]], [indices[t + 1], indices[t + 2]], [indices[t + 2], indices[t]]]) {
+      const key = a < b ? a * 4294967296 + b : b * 4294967296 + a;
+      if (seen.has(key)) continue;
+      seen.add(key);
+      out.push(a, b);
+    }
+  }
+  return new Uint32Array(out);
+}
+
 function compile(gl, type, source) {
   const shader = gl.createShader(type);
   gl.shaderSource(shader, source);
@@ -47,12 +91,18 @@ export class SpriteRenderer {
     if (!gl) throw Object.assign(new Error("this browser has no WebGL2"), { code: "NO_WEBGL2" });
     this.gl = gl;
     this.canvas = canvas;
-    const program = gl.createProgram();
-    gl.attachShader(program, compile(gl, gl.VERTEX_SHADER, VERTEX));
-    gl.attachShader(program, compile(gl, gl.FRAGMENT_SHADER, FRAGMENT));
-    gl.linkProgram(program);
-    if (!gl.getProgramParameter(program, gl.LINK_STATUS)) throw new Error(`program: ${gl.getProgramInfoLog(program)}`);
+    const program = link(gl, VERTEX, FRAGMENT);
     this.program = program;
+    this.lineProgram = link(gl, LINE_VERTEX, LINE_FRAGMENT);
+    this.lineLoc = {
+      position: gl.getAttribLocation(this.lineProgram, "a_position"),
+      canvas: gl.getUniformLocation(this.lineProgram, "u_canvas"),
+      scale: gl.getUniformLocation(this.lineProgram, "u_scale"),
+      offset: gl.getUniformLocation(this.lineProgram, "u_offset"),
+      color: gl.getUniformLocation(this.lineProgram, "u_color"),
+    };
+    /** Whether drawLayers also draws each layer's triangle edges. */
+    this.wireframe = false;
     this.loc = {
       position: gl.getAttribLocation(program, "a_position"),
       uv: gl.getAttribLocation(program, "a_uv"),
@@ -71,9 +121,11 @@ export class SpriteRenderer {
     while (this.layers.length <= i) {
       this.layers.push({
         vao: gl.createVertexArray(),
-        buffers: { position: gl.createBuffer(), uv: gl.createBuffer(), tint: gl.createBuffer(), index: gl.createBuffer() },
+        buffers: { position: gl.createBuffer(), uv: gl.createBuffer(), tint: gl.createBuffer(), index: gl.createBuffer(), edges: gl.createBuffer() },
+        lineVao: gl.createVertexArray(),
         texture: gl.createTexture(),
         count: 0,
+        edgeCount: 0,
         heatOn: false,
       });
     }
@@ -85,6 +137,7 @@ export class SpriteRenderer {
     const gl = this.gl;
     for (const l of this.layers.splice(n)) {
       gl.deleteVertexArray(l.vao);
+      gl.deleteVertexArray(l.lineVao);
       for (const b of Object.values(l.buffers)) gl.deleteBuffer(b);
       gl.deleteTexture(l.texture);
     }
@@ -115,6 +168,16 @@ export class SpriteRenderer {
     gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, l.buffers.index);
     gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, indices, gl.STATIC_DRAW);
     l.count = indices.length;
+    // The wireframe: each edge once, drawn from the same position buffer.
+    const edges = uniqueEdges(indices);
+    gl.bindVertexArray(l.lineVao);
+    gl.bindBuffer(gl.ARRAY_BUFFER, l.buffers.position);
+    gl.enableVertexAttribArray(this.lineLoc.position);
+    gl.vertexAttribPointer(this.lineLoc.position, 2, gl.FLOAT, false, 0, 0);
+    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, l.buffers.edges);
+    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, edges, gl.STATIC_DRAW);
+    l.edgeCount = edges.length;
+    gl.bindVertexArray(null);
     this.setHeat(null, uvs.length / 2, i);
   }
 
@@ -167,6 +230,19 @@ export class SpriteRenderer {
       gl.uniform1f(this.loc.heatMix, l.heatOn ? 0.85 : 0);
       gl.bindTexture(gl.TEXTURE_2D, l.texture);
       gl.drawElements(gl.TRIANGLES, l.count, gl.UNSIGNED_INT, 0);
+    }
+    if (!this.wireframe) return;
+    gl.useProgram(this.lineProgram);
+    gl.uniform2f(this.lineLoc.canvas, this.canvas.width, this.canvas.height);
+    gl.uniform1f(this.lineLoc.scale, view.scale);
+    gl.uniform2f(this.lineLoc.offset, view.offsetX, view.offsetY);
+    // Premultiplied light blue at 55% (the blend is ONE, ONE_MINUS_SRC_ALPHA).
+    gl.uniform4f(this.lineLoc.color, 0.31 * 0.55, 0.765 * 0.55, 0.97 * 0.55, 0.55);
+    for (const { index, positions } of list) {
+      const l = this.layers[index];
+      if (!l?.edgeCount || !positions) continue;
+      gl.bindVertexArray(l.lineVao);
+      gl.drawElements(gl.LINES, l.edgeCount, gl.UNSIGNED_INT, 0);
     }
   }
 }

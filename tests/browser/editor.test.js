@@ -595,6 +595,9 @@ describe("editor page in Chromium", () => {
           return Array.from(ctx.getImageData(cx, cy, w, h).data);
         });
       }, boxes);
+    // The sprite's own pixels: wireframe lines would flicker with sub-pixel moves.
+    await page.uncheck("#wireframe");
+    await page.waitForTimeout(100);
     const claw = [55, 45, 100, 100];
     const far = [200, 150, 250, 190]; // the right legs
     const [clawBefore, farBefore] = await pixels([claw, far]);
@@ -616,6 +619,8 @@ describe("editor page in Chromium", () => {
     const farChanged = changed(farBefore, farAfter);
     assert.ok(clawChanged > 0.1, `only ${(clawChanged * 100).toFixed(1)}% of the claw's pixels changed`);
     assert.ok(farChanged < 0.005, `${(farChanged * 100).toFixed(2)}% of the far legs' pixels changed`);
+    await page.check("#wireframe");
+    await page.waitForTimeout(100);
     await page.screenshot({ path: `${root}test-results/editor-two-bones.png` });
     await page.click("#reset-pose");
   });
