@@ -22,10 +22,11 @@ function upscale(size) {
   return rgba;
 }
 
-/** The 8 hand-placed bones scaled to `size`, plus point bones on opaque pixels up to `count`. */
+/** The 8 hand-placed bones scaled to `size`, plus point bones on opaque pixels up to `count`;
+ * one smoothness for all (16 px at 256), the condition for re-weighting one moved bone fast. */
 function skeleton(size, count, rgba) {
   const k = size / 256;
-  const bones = bones8.slice(0, count).map((b) => ({ ...b, head: b.head.map((v) => v * k), tail: b.tail.map((v) => v * k), smoothness: (b.smoothness ?? 16) * k }));
+  const bones = bones8.slice(0, count).map((b) => ({ ...b, head: b.head.map((v) => v * k), tail: b.tail.map((v) => v * k), smoothness: 16 * k }));
   let seed = 7;
   while (bones.length < count) {
     seed = (seed * 1103515245 + 12345) % 2147483648;
@@ -62,13 +63,23 @@ for (const [size, count, runs] of [[256, 12, 7], [1024, 32, 3], [2048, 64, 1]]) 
   const one = time(() => rig.computeWeights({ smoothness: 16 * (size / 256) }), runs);
   rig.setSkeleton(skeleton(size, count, rgba));
   const all = time(() => rig.computeWeights({ smoothness: 16 * (size / 256) }), runs);
-  rows.push({ size, bones: count, vertices, onePassMs: pass, oneBoneWeightsMs: one, allBonesMs: all, ratioToPass: all / pass, ratioToOneBone: all / one });
+  // Live re-weighting: move one bone (a leg) back and forth by a few pixels after a full
+  // weighting; only what it changes is recomputed.
+  rig.computeWeights({ smoothness: 16 * (size / 256) });
+  const leg = rig.skeleton().bones.find((b) => b.name === "leg_l") ?? rig.skeleton().bones[1];
+  let flip = 1;
+  const move = time(() => {
+    flip = -flip;
+    const d = flip * 3 * (size / 256);
+    rig.moveBone(leg.name, [leg.head[0] + d, leg.head[1]], [leg.tail[0] + d, leg.tail[1]]);
+  }, Math.max(runs, 5));
+  rows.push({ size, bones: count, vertices, onePassMs: pass, oneBoneWeightsMs: one, allBonesMs: all, moveOneBoneMs: move, ratioToPass: all / pass, ratioToOneBone: all / one, moveVsFull: move / all });
   rig.free();
 }
-console.log("| image | bones | vertices | one pass ms | one-bone weights ms | all bones ms | / one pass | / one-bone weights |");
-console.log("| --- | --- | --- | --- | --- | --- | --- | --- |");
+console.log("| image | bones | vertices | one pass ms | one-bone weights ms | all bones ms | / one pass | / one-bone weights | move one bone ms | move / all |");
+console.log("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
 for (const r of rows) {
-  console.log(`| ${r.size}² | ${r.bones} | ${r.vertices} | ${r.onePassMs.toFixed(1)} | ${r.oneBoneWeightsMs.toFixed(1)} | ${r.allBonesMs.toFixed(1)} | ${r.ratioToPass.toFixed(1)}x | ${r.ratioToOneBone.toFixed(1)}x |`);
+  console.log(`| ${r.size}² | ${r.bones} | ${r.vertices} | ${r.onePassMs.toFixed(1)} | ${r.oneBoneWeightsMs.toFixed(1)} | ${r.allBonesMs.toFixed(1)} | ${r.ratioToPass.toFixed(1)}x | ${r.ratioToOneBone.toFixed(1)}x | ${r.moveOneBoneMs.toFixed(1)} | ${r.moveVsFull.toFixed(3)} |`);
 }
 const jsonAt = process.argv.indexOf("--json");
 if (jsonAt > 0) writeFileSync(process.argv[jsonAt + 1], `${JSON.stringify({ weights: rows }, null, 2)}\n`);

@@ -40,7 +40,9 @@ use crate::skin::{chain_ik, two_bone_ik, BoneTransform, IkError, IkOptions};
 use crate::skin::{
     skin, Influences, Pose, PoseError, RestSkeleton, SkinError, SkinMatrices, SkinMode,
 };
-use crate::weights::{compute_weights, Brush, BrushOp, WeightError, WeightOptions, Weights};
+use crate::weights::{
+    compute_weights_cached, Brush, BrushOp, WeightCache, WeightError, WeightOptions, Weights,
+};
 use glam::Vec2;
 use std::fmt;
 
@@ -118,6 +120,34 @@ pub struct Rig {
     unreachable: Vec<Vec<u32>>,
     rest: RestSkeleton,
     mesh_options: MeshOptions,
+    /// The propagation behind the last weighting, for moving one bone fast.
+    caches: Caches,
+}
+
+/// Per layer, the [`WeightCache`] of the last [`Rig::compute_weights`], with the skeleton,
+/// options and weights it produced: valid only while the document still has exactly those
+/// (any other edit makes [`Rig::move_bone`] fall back to a full weighting). Derived state:
+/// a clone of the rig starts without it.
+#[derive(Default)]
+struct Caches {
+    layers: Vec<Option<WeightCache>>,
+    skeleton: Option<Skeleton>,
+    options: Option<WeightOptions>,
+    weights: Vec<Option<WeightData>>,
+}
+
+impl Clone for Caches {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl fmt::Debug for Caches {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Caches")
+            .field("layers", &self.layers.len())
+            .finish_non_exhaustive()
+    }
 }
 
 /// What part of an image a layer uses.
@@ -274,6 +304,7 @@ impl Rig {
             unreachable: vec![Vec::new()],
             rest,
             mesh_options: options.clone(),
+            caches: Caches::default(),
         })
     }
 
@@ -308,6 +339,7 @@ impl Rig {
             unreachable: vec![Vec::new(); n],
             rest,
             mesh_options: MeshOptions::default(),
+            caches: Caches::default(),
         })
     }
 
@@ -445,23 +477,96 @@ impl Rig {
                     .collect();
                 layer_options = layer_options.with_allowed_bones(Some(allowed));
             }
-            let weights = compute_weights(
+            let (weights, cache) = compute_weights_cached(
                 &mask,
                 &self.doc.skeleton,
                 &positions(&layer.mesh),
                 &triangles(&layer.mesh),
                 &layer_options,
             )?;
-            results.push(weights);
+            results.push((weights, cache));
         }
-        for (i, w) in results.iter().enumerate() {
+        let mut caches = Caches {
+            skeleton: Some(self.doc.skeleton.clone()),
+            options: Some(options.clone()),
+            ..Caches::default()
+        };
+        for (i, (w, cache)) in results.into_iter().enumerate() {
+            let data = weight_data(&w);
+            caches.weights.push(Some(data.clone()));
+            caches.layers.push(cache);
             if let Some(layer) = self.doc.layers.get_mut(i) {
-                layer.weights = Some(weight_data(w));
+                layer.weights = Some(data);
             }
             if let Some(u) = self.unreachable.get_mut(i) {
                 *u = w.unreachable_vertices().to_vec();
             }
         }
+        self.caches = caches;
+        Ok(())
+    }
+
+    /// Moves bone `name` to `head`-`tail` (image pixels) and re-weights. Right after
+    /// [`Rig::compute_weights`] (geodesic mode, one smoothness for all bones) only what the
+    /// bone changes is recomputed: its own distance field and the pixels and vertices where
+    /// it was or becomes one of the `K` nearest; otherwise every layer is weighted again
+    /// with the last options. Either way the result equals a full weighting. Without
+    /// weights yet, only the skeleton changes.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] for an unknown bone, [`RigError::Skeleton`] for non-finite
+    /// points; weighting errors as [`Rig::compute_weights`]. The rig is then unchanged.
+    pub fn move_bone(&mut self, name: &str, head: Vec2, tail: Vec2) -> Result<(), RigError> {
+        let index = self
+            .doc
+            .skeleton
+            .index_of(name)
+            .ok_or_else(|| RigError::NotFound(format!("no bone named \"{name}\"")))?;
+        let mut bones = self.doc.skeleton.bones().to_vec();
+        if let Some(bone) = bones.get_mut(index) {
+            bone.head = head;
+            bone.tail = tail;
+        }
+        let skeleton = Skeleton::new(bones)?;
+        let weighted = self.doc.layers.iter().any(|l| l.weights.is_some());
+        let fresh = self.caches.skeleton.as_ref() == Some(&self.doc.skeleton)
+            && self.caches.layers.len() == self.doc.layers.len()
+            && self.caches.layers.iter().all(Option::is_some)
+            && self
+                .caches
+                .weights
+                .iter()
+                .zip(&self.doc.layers)
+                .all(|(w, l)| w == &l.weights);
+        let bone = u16::try_from(index).map_err(|_| RigError::NotFound(name.to_owned()))?;
+        if fresh {
+            let mut results = Vec::with_capacity(self.caches.layers.len());
+            for cache in self.caches.layers.iter_mut().flatten() {
+                results.push(cache.move_bone(bone, head, tail)?);
+            }
+            self.rest = RestSkeleton::from_skeleton(&skeleton)?;
+            self.doc.skeleton = skeleton.clone();
+            self.caches.skeleton = Some(skeleton);
+            self.caches.weights.clear();
+            for (i, w) in results.iter().enumerate() {
+                let data = weight_data(w);
+                self.caches.weights.push(Some(data.clone()));
+                if let Some(layer) = self.doc.layers.get_mut(i) {
+                    layer.weights = Some(data);
+                }
+                if let Some(u) = self.unreachable.get_mut(i) {
+                    *u = w.unreachable_vertices().to_vec();
+                }
+            }
+            return Ok(());
+        }
+        let options = self.caches.options.clone().unwrap_or_default();
+        let mut next = self.clone();
+        next.set_skeleton(skeleton)?;
+        if weighted {
+            next.compute_weights(&options)?;
+        }
+        *self = next;
         Ok(())
     }
 

@@ -481,7 +481,115 @@ pub fn compute_weights(
         }
         None => (0..skeleton.len().min(MAX_BONES) as u16).collect(),
     };
-    compute_for_bones(mask, skeleton, vertices, triangles, options, &allowed)
+    compute_for_bones(mask, skeleton, vertices, triangles, options, &allowed, None)
+}
+
+/// [`compute_weights`], also returning what it propagated, so that moving one bone later
+/// ([`WeightCache::move_bone`]) recomputes only what that bone changes. The cache is
+/// `None` where the incremental path does not apply: straight-line metric, the smoothed
+/// mode (its mesh solve couples every vertex), or bones of different smoothness.
+///
+/// # Errors
+/// As [`compute_weights`].
+pub fn compute_weights_cached(
+    mask: &Mask,
+    skeleton: &Skeleton,
+    vertices: &[Vec2],
+    triangles: &[[u32; 3]],
+    options: &WeightOptions,
+) -> Result<(Weights, Option<WeightCache>), WeightError> {
+    let allowed: Vec<u16> = match &options.allowed_bones {
+        Some(a) => {
+            let mut a = a.clone();
+            a.sort_unstable();
+            a.dedup();
+            a
+        }
+        None => (0..skeleton.len().min(MAX_BONES) as u16).collect(),
+    };
+    let mut kept = None;
+    let weights = compute_for_bones(
+        mask,
+        skeleton,
+        vertices,
+        triangles,
+        options,
+        &allowed,
+        Some(&mut kept),
+    )?;
+    let cache = kept
+        .filter(|p: &Propagation| options.mode == WeightMode::Geodesic && p.is_uniform())
+        .map(|prop| WeightCache {
+            prop,
+            options: options.clone(),
+            vertices: vertices.to_vec(),
+            triangles: triangles.to_vec(),
+            incident: incident_triangles(vertices.len(), triangles),
+            skeleton_len: skeleton.len(),
+        });
+    Ok((weights, cache))
+}
+
+/// The propagation behind a set of weights (from [`compute_weights_cached`]), to move one
+/// bone and re-weight only the pixels and vertices it changes: the bone's labels are
+/// removed, the pixels it held are refilled from their neighbours' labels (other bones'
+/// distances never depend on it, only which are kept), and it spreads again from its new
+/// place. The result equals a full [`compute_weights`] with the moved skeleton.
+pub struct WeightCache {
+    prop: Propagation,
+    options: WeightOptions,
+    vertices: Vec<Vec2>,
+    triangles: Vec<[u32; 3]>,
+    incident: Vec<Vec<u32>>,
+    skeleton_len: usize,
+}
+
+impl fmt::Debug for WeightCache {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("WeightCache")
+            .field("bones", &self.prop.bones.len())
+            .field("vertices", &self.vertices.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl WeightCache {
+    /// Moves skeleton bone `bone` to `head`-`tail` (image pixels) and returns the new
+    /// weights. A bone the weights do not use (not allowed) changes nothing.
+    ///
+    /// # Errors
+    /// [`WeightError::UnknownBone`] for a bone index out of range,
+    /// [`WeightError::BadOption`] for a non-finite head or tail; the cache is then unchanged.
+    pub fn move_bone(&mut self, bone: u16, head: Vec2, tail: Vec2) -> Result<Weights, WeightError> {
+        if usize::from(bone) >= self.skeleton_len {
+            return Err(WeightError::UnknownBone { bone });
+        }
+        if !(head.is_finite() && tail.is_finite()) {
+            return Err(WeightError::BadOption {
+                option: "bone",
+                message: format!("head and tail must be finite, got {head} and {tail}"),
+            });
+        }
+        if let Some(bi) = self.prop.bones.iter().position(|b| b.index == bone) {
+            self.prop.move_bone(bi, head, tail);
+        }
+        let mut reached = vec![true; self.vertices.len()];
+        let keys = self.prop.vertex_keys(
+            &self.vertices,
+            &self.triangles,
+            &self.incident,
+            &mut reached,
+        );
+        Ok(finish(
+            keys,
+            &reached,
+            &self.prop.bones,
+            &self.options,
+            &self.vertices,
+            &self.triangles,
+            self.skeleton_len,
+        ))
+    }
 }
 
 /// Recomputes weights keeping the weights of `locked` bones exactly as in `previous`.
@@ -532,7 +640,7 @@ pub fn recompute_with_locks(
         None
     } else {
         Some(compute_for_bones(
-            mask, skeleton, vertices, triangles, options, &unlocked,
+            mask, skeleton, vertices, triangles, options, &unlocked, None,
         )?)
     };
     let k = options.max_influences;
@@ -599,6 +707,7 @@ fn compute_for_bones(
     triangles: &[[u32; 3]],
     options: &WeightOptions,
     allowed: &[u16],
+    keep: Option<&mut Option<Propagation>>,
 ) -> Result<Weights, WeightError> {
     if skeleton.len() > MAX_BONES {
         return Err(WeightError::Limit(LimitError {
@@ -644,28 +753,46 @@ fn compute_for_bones(
     let per_vertex: Vec<Vec<(u16, f32)>> = match options.metric {
         Metric::StraightLine => vertices.iter().map(|&v| straight_keys(&bones, v)).collect(),
         Metric::Manhattan | Metric::Chamfer => {
-            let grid = Grid::new(mask);
-            let stencil = Stencil::new(&grid, options.metric);
-            let labels = propagate_labels(&grid, &stencil, &bones, k, log_cut);
-            vertices
-                .iter()
-                .enumerate()
-                .map(|(vi, &v)| {
-                    let tris = incident.get(vi).map(Vec::as_slice).unwrap_or_default();
-                    match lookup_vertex(&grid, &labels, &bones, vertices, triangles, tris, v) {
-                        Some(keys) => keys,
-                        None => {
-                            if let Some(r) = reached.get_mut(vi) {
-                                *r = false;
-                            }
-                            straight_keys(&bones, v)
-                        }
-                    }
-                })
-                .collect()
+            let prop = Propagation::run(mask, options.metric, bones, k, log_cut);
+            let keys = prop.vertex_keys(vertices, triangles, &incident, &mut reached);
+            let weights = finish(
+                keys,
+                &reached,
+                &prop.bones,
+                options,
+                vertices,
+                triangles,
+                skeleton.len(),
+            );
+            if let Some(slot) = keep {
+                *slot = Some(prop);
+            }
+            return Ok(weights);
         }
     };
+    Ok(finish(
+        per_vertex,
+        &reached,
+        &bones,
+        options,
+        vertices,
+        triangles,
+        skeleton.len(),
+    ))
+}
 
+/// Weights from each vertex's scaled distances `(local bone, d/s)`: the exponential rule,
+/// the smoothed mode if asked, top-K, and the unreachable vertices and islands.
+fn finish(
+    per_vertex: Vec<Vec<(u16, f32)>>,
+    reached: &[bool],
+    bones: &[LocalBone],
+    options: &WeightOptions,
+    vertices: &[Vec2],
+    triangles: &[[u32; 3]],
+    skeleton_len: usize,
+) -> Weights {
+    let k = options.max_influences;
     // Exponential rule in log space: w = exp(-(key - min key)).
     let full: Vec<Vec<(u16, f32)>> = per_vertex
         .iter()
@@ -751,14 +878,8 @@ fn compute_for_bones(
         .filter(|(_, &r)| !r)
         .map(|(i, _)| i as u32)
         .collect();
-    let islands = islands_of(&unreachable, &reached, triangles);
-    Ok(Weights::from_lists(
-        k,
-        skeleton.len(),
-        &lists,
-        unreachable,
-        islands,
-    ))
+    let islands = islands_of(&unreachable, reached, triangles);
+    Weights::from_lists(k, skeleton_len, &lists, unreachable, islands)
 }
 
 /// Sort, keep the `k` largest, drop those below `epsilon` (after normalizing), renormalize.
@@ -1259,32 +1380,79 @@ fn step_masks(grid: &Grid, stencil: &Stencil) -> Vec<u32> {
         .collect()
 }
 
-/// One Dijkstra for all bones, keeping per pixel only the bones that can matter.
-fn propagate_labels(
-    grid: &Grid,
-    stencil: &Stencil,
-    bones: &[LocalBone],
+/// The state of the all-bones propagation, kept so one bone can be moved later without
+/// redoing the others (see [`WeightCache`]).
+struct Propagation {
+    grid: Grid,
+    labels: Labels,
+    masks: Vec<u32>,
+    steps: Vec<(isize, f32)>,
+    /// Longest stencil step, pixels.
+    longest: f32,
+    bones: Vec<LocalBone>,
     k: usize,
     log_cut: f32,
-) -> Labels {
-    let mut labels = Labels::new(grid, k + 1, bones.len());
-    let s_max = bones.iter().map(|b| b.smoothness).fold(0.0, f32::max);
-    let s_min = bones
-        .iter()
-        .map(|b| b.smoothness)
-        .fold(f32::INFINITY, f32::min);
-    let rule = Pruning {
-        bones,
-        k,
-        log_cut,
-        uniform: s_max == s_min,
-    };
-    let mut initial = Vec::new();
-    for (bi, bone) in bones.iter().enumerate() {
-        for (i, d) in grid.seeds(bone.head, bone.tail) {
-            let key = d / bone.smoothness;
-            if labels.offer(i, bi as u16, key, &rule) {
-                initial.push(Entry {
+}
+
+impl Propagation {
+    /// One Dijkstra for all bones, keeping per pixel only the bones that can matter.
+    fn run(mask: &Mask, metric: Metric, bones: Vec<LocalBone>, k: usize, log_cut: f32) -> Self {
+        let grid = Grid::new(mask);
+        let stencil = Stencil::new(&grid, metric);
+        let labels = Labels::new(&grid, k + 1, bones.len());
+        let masks = step_masks(&grid, &stencil);
+        let steps: Vec<(isize, f32)> = stencil.steps.iter().map(|s| (s.offset, s.len)).collect();
+        let longest = stencil.steps.iter().map(|s| s.len).fold(1.0, f32::max);
+        let mut prop = Self {
+            grid,
+            labels,
+            masks,
+            steps,
+            longest,
+            bones,
+            k,
+            log_cut,
+        };
+        let mut initial = Vec::new();
+        for bi in 0..prop.bones.len() {
+            prop.seed(bi, &mut initial);
+        }
+        prop.spread(initial);
+        prop
+    }
+
+    fn rule(&self) -> Pruning<'_> {
+        let s_max = self.bones.iter().map(|b| b.smoothness).fold(0.0, f32::max);
+        let s_min = self
+            .bones
+            .iter()
+            .map(|b| b.smoothness)
+            .fold(f32::INFINITY, f32::min);
+        Pruning {
+            bones: &self.bones,
+            k: self.k,
+            log_cut: self.log_cut,
+            uniform: s_max == s_min,
+        }
+    }
+
+    /// Offers local bone `bi`'s seed pixels, pushing what is taken onto `queue`.
+    fn seed(&mut self, bi: usize, queue: &mut Vec<Entry>) {
+        let Some(bone) = self.bones.get(bi) else {
+            return;
+        };
+        let (head, tail, s) = (bone.head, bone.tail, bone.smoothness);
+        let seeds = self.grid.seeds(head, tail);
+        for (i, d) in seeds {
+            let key = d / s;
+            let rule = Pruning {
+                bones: &self.bones,
+                k: self.k,
+                log_cut: self.log_cut,
+                uniform: self.is_uniform(),
+            };
+            if self.labels.offer(i, bi as u16, key, &rule) {
+                queue.push(Entry {
                     key,
                     node: i as u32,
                     tag: bi as u32,
@@ -1292,42 +1460,195 @@ fn propagate_labels(
             }
         }
     }
-    // Smallest step in key units is 1 / largest smoothness; largest is sqrt(13) / smallest.
-    let longest = stencil.steps.iter().map(|s| s.len).fold(1.0, f32::max);
-    let mut queue = BucketQueue::new(1.0 / s_max, longest / s_min, initial);
-    let masks = step_masks(grid, stencil);
-    let steps: Vec<(isize, f32)> = stencil.steps.iter().map(|s| (s.offset, s.len)).collect();
-    while let Some(Entry { key, node, tag }) = queue.pop() {
-        let i = node as usize;
-        let b = tag as u16;
-        let Some(bone) = bones.get(tag as usize) else {
-            continue;
+
+    fn is_uniform(&self) -> bool {
+        self.rule().uniform
+    }
+
+    /// Runs the Dijkstra from `initial` until nothing more can matter.
+    fn spread(&mut self, initial: Vec<Entry>) {
+        let bones = std::mem::take(&mut self.bones);
+        let s_max = bones.iter().map(|b| b.smoothness).fold(0.0, f32::max);
+        let s_min = bones
+            .iter()
+            .map(|b| b.smoothness)
+            .fold(f32::INFINITY, f32::min);
+        let rule = Pruning {
+            bones: &bones,
+            k: self.k,
+            log_cut: self.log_cut,
+            uniform: s_max == s_min,
         };
-        if !labels.settle(i, b, key, &rule) {
-            continue;
-        }
-        let inv_s = 1.0 / bone.smoothness;
-        let mut mask = masks.get(i).copied().unwrap_or(0);
-        while mask != 0 {
-            let n = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            let Some(&(offset, len)) = steps.get(n) else {
+        // Smallest step in key units is 1 / largest smoothness; largest is sqrt(13) / smallest.
+        let mut queue = BucketQueue::new(1.0 / s_max, self.longest / s_min, initial);
+        let labels = &mut self.labels;
+        while let Some(Entry { key, node, tag }) = queue.pop() {
+            let i = node as usize;
+            let b = tag as u16;
+            let Some(bone) = bones.get(tag as usize) else {
                 continue;
             };
-            let Some(j) = i.checked_add_signed(offset) else {
+            if !labels.settle(i, b, key, &rule) {
                 continue;
-            };
-            let nkey = key + len * inv_s;
-            if labels.offer(j, b, nkey, &rule) {
-                queue.push(Entry {
-                    key: nkey,
-                    node: j as u32,
-                    tag,
-                });
+            }
+            let inv_s = 1.0 / bone.smoothness;
+            let mut mask = self.masks.get(i).copied().unwrap_or(0);
+            while mask != 0 {
+                let n = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let Some(&(offset, len)) = self.steps.get(n) else {
+                    continue;
+                };
+                let Some(j) = i.checked_add_signed(offset) else {
+                    continue;
+                };
+                let nkey = key + len * inv_s;
+                if labels.offer(j, b, nkey, &rule) {
+                    queue.push(Entry {
+                        key: nkey,
+                        node: j as u32,
+                        tag,
+                    });
+                }
             }
         }
+        self.bones = bones;
     }
-    labels
+
+    /// Every vertex's scaled distances; vertices no bone reaches get straight-line ones
+    /// and are marked in `reached`.
+    fn vertex_keys(
+        &self,
+        vertices: &[Vec2],
+        triangles: &[[u32; 3]],
+        incident: &[Vec<u32>],
+        reached: &mut [bool],
+    ) -> Vec<Vec<(u16, f32)>> {
+        vertices
+            .iter()
+            .enumerate()
+            .map(|(vi, &v)| {
+                let tris = incident.get(vi).map(Vec::as_slice).unwrap_or_default();
+                match lookup_vertex(
+                    &self.grid,
+                    &self.labels,
+                    &self.bones,
+                    vertices,
+                    triangles,
+                    tris,
+                    v,
+                ) {
+                    Some(keys) => {
+                        if let Some(r) = reached.get_mut(vi) {
+                            *r = true;
+                        }
+                        keys
+                    }
+                    None => {
+                        if let Some(r) = reached.get_mut(vi) {
+                            *r = false;
+                        }
+                        straight_keys(&self.bones, v)
+                    }
+                }
+            })
+            .collect()
+    }
+
+    /// Moves local bone `bi` to `head`-`tail`: its labels are removed, the pixels that had
+    /// it are refilled from their neighbours' labels (other bones' distances do not depend
+    /// on it, only which of them are kept), and it spreads again from its new place.
+    /// Uniform smoothness only (the caller checks). Returns how many pixels lost it.
+    fn move_bone(&mut self, bi: usize, head: Vec2, tail: Vec2) -> usize {
+        let b = bi as u16;
+        let rule_k = self.k;
+        let log_cut = self.log_cut;
+        // 1. Drop b everywhere; the pixels that held it (settled or pushed) need refilling.
+        let mut lost = Vec::new();
+        let cap = self.labels.cap;
+        for (i, px) in self.labels.pixels.iter_mut().enumerate() {
+            if px.cell == u32::MAX {
+                continue;
+            }
+            let c = px.cell as usize;
+            let mut had = false;
+            if let Some(slots) = self.labels.slots.get_mut(c * cap..(c + 1) * cap) {
+                for slot in slots.iter_mut() {
+                    if slot.bone == b {
+                        had |= slot.state == SETTLED;
+                        *slot = EMPTY_SLOT;
+                    }
+                }
+            }
+            if px.pushed_bone == b {
+                px.pushed_bone = NONE;
+                px.pushed_key = f32::INFINITY;
+            }
+            if had {
+                px.settled &= !(1 << (b & 31));
+                // Bones refused here because `b` was nearer must be offered again: what
+                // the pushed-label cache remembers was consumed long ago.
+                px.pushed_bone = NONE;
+                px.pushed_key = f32::INFINITY;
+                lost.push((i, c));
+            }
+        }
+        // 2. Their bounds from what is left.
+        let rule = Pruning {
+            bones: &self.bones,
+            k: rule_k,
+            log_cut,
+            uniform: true,
+        };
+        for &(i, c) in &lost {
+            if let Some(px) = self.labels.pixels.get_mut(i) {
+                px.limit = f32::INFINITY;
+            }
+            self.labels.update_block(i, c, &rule);
+        }
+        // 3. Refill from the neighbours' settled labels (steps are symmetric).
+        let mut initial = Vec::new();
+        for &(i, _) in &lost {
+            let mut mask = self.masks.get(i).copied().unwrap_or(0);
+            while mask != 0 {
+                let n = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let Some(&(offset, len)) = self.steps.get(n) else {
+                    continue;
+                };
+                let Some(j) = i.checked_add_signed(offset) else {
+                    continue;
+                };
+                let mut offers = Vec::new();
+                self.labels.for_each_settled(j, |cb, kc| {
+                    if cb != b {
+                        offers.push((cb, kc));
+                    }
+                });
+                for (cb, kc) in offers {
+                    let Some(s) = self.bones.get(usize::from(cb)).map(|lb| lb.smoothness) else {
+                        continue;
+                    };
+                    let key = kc + len / s;
+                    if self.labels.offer(i, cb, key, &rule) {
+                        initial.push(Entry {
+                            key,
+                            node: i as u32,
+                            tag: u32::from(cb),
+                        });
+                    }
+                }
+            }
+        }
+        // 4. The bone from its new place.
+        if let Some(bone) = self.bones.get_mut(bi) {
+            bone.head = head;
+            bone.tail = tail;
+        }
+        self.seed(bi, &mut initial);
+        self.spread(initial);
+        lost.len()
+    }
 }
 
 /// The scaled distances a vertex reads, from a pixel on its own triangles' side.

@@ -222,3 +222,34 @@ both_targets! {
         assert_eq!(rig.document(), &painted);
     }
 }
+
+both_targets! {
+    fn moving_a_bone_re_weights_like_a_full_weighting_fast_path_or_not() {
+        // One smoothness for every bone, so the fast path applies.
+        let mut rig = Rig::from_png(T_REX, &MeshOptions::default()).unwrap();
+        let skel = Skeleton::from_json(T_REX_BONES).unwrap();
+        let uniform = Skeleton::new(skel.bones().iter().map(|b| { let mut b = b.clone(); b.smoothness = None; b }).collect()).unwrap();
+        rig.set_skeleton(uniform.clone()).unwrap();
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        let tail = uniform.index_of("tail").unwrap();
+        let (head, end) = (uniform.bones()[tail].head + Vec2::new(4.0, -6.0), uniform.bones()[tail].tail + Vec2::new(4.0, -6.0));
+        rig.move_bone("tail", head, end).unwrap();
+        let mut full = rig.clone();
+        let moved = rig.skeleton().clone();
+        assert_eq!(moved.bones()[tail].head, head);
+        full.set_skeleton(moved).unwrap();
+        full.compute_weights(&WeightOptions::default()).unwrap();
+        let (a, b) = (rig.document().layers[0].weights.as_ref().unwrap(), full.document().layers[0].weights.as_ref().unwrap());
+        let worst = a.values.iter().zip(&b.values).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+        assert!(worst < 1e-5 && a.bones == b.bones, "fast path differs by {worst}");
+        // After another edit the slow path runs, with the same result as a full weighting.
+        rig.paint_weights(0, "tail", sprite_rig::weights::BrushOp::Add, &sprite_rig::weights::Brush { centre: head, radius: 5.0, strength: 0.5, falloff: Default::default() }, &[]).unwrap();
+        rig.move_bone("tail", head, end).unwrap();
+        assert_eq!(rig.document().layers[0].weights, full.document().layers[0].weights);
+        // Bad moves change nothing.
+        let before = rig.document().clone();
+        assert!(matches!(rig.move_bone("nope", head, end), Err(RigError::NotFound(_))));
+        assert!(matches!(rig.move_bone("tail", Vec2::NAN, end), Err(RigError::Skeleton(_))));
+        assert_eq!(rig.document(), &before);
+    }
+}

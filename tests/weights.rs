@@ -571,3 +571,64 @@ both_targets! {
         }
     }
 }
+
+both_targets! {
+    fn moving_one_bone_through_the_cache_equals_a_full_recompute() {
+        use sprite_rig::weights::compute_weights_cached;
+        for (name, png, json) in [
+            ("t-rex", &include_bytes!("fixtures/t-rex.png")[..], include_str!("skeletons/t-rex.json")),
+            ("crab", &include_bytes!("fixtures/crab.png")[..], include_str!("skeletons/crab.json")),
+        ] {
+            let mask = Mask::from_png(png, DEFAULT_THRESHOLD).unwrap();
+            // One smoothness for every bone (the incremental path's condition).
+            let uniform = |skel: &Skeleton| {
+                Skeleton::new(skel.bones().iter().map(|b| { let mut b = b.clone(); b.smoothness = None; b }).collect()).unwrap()
+            };
+            let mut skel = uniform(&Skeleton::from_json(json).unwrap());
+            let (vertices, triangles) = grid_mesh(&mask, 4);
+            let options = WeightOptions::default();
+            let (first, cache) = compute_weights_cached(&mask, &skel, &vertices, &triangles, &options).unwrap();
+            assert_eq!(first, compute_weights(&mask, &skel, &vertices, &triangles, &options).unwrap());
+            let mut cache = cache.expect("uniform geodesic weights keep a cache");
+            // Move bone 1, then bone 2, then bone 1 back: each time equal to a full run.
+            let original = skel.bones()[1].clone();
+            let moves = [(1usize, Vec2::new(12.0, -9.0)), (2, Vec2::new(-7.0, 11.0)), (1, Vec2::ZERO)];
+            for (step, &(b, shift)) in moves.iter().enumerate() {
+                let bone = if shift == Vec2::ZERO { original.clone() } else { skel.bones()[b].clone() };
+                let (head, tail) = if shift == Vec2::ZERO { (bone.head, bone.tail) } else { (bone.head + shift, bone.tail + shift) };
+                let mut bones = skel.bones().to_vec();
+                bones[b].head = head;
+                bones[b].tail = tail;
+                skel = Skeleton::new(bones).unwrap();
+                let fast = cache.move_bone(b as u16, head, tail).unwrap();
+                assert_normalized(&fast);
+                let full = compute_weights(&mask, &skel, &vertices, &triangles, &options).unwrap();
+                let mut worst = 0.0f32;
+                for v in 0..vertices.len() {
+                    for bone in 0..skel.len() as u16 {
+                        worst = worst.max((fast.weight(v, bone) - full.weight(v, bone)).abs());
+                    }
+                }
+                assert!(worst < 1e-5, "{name} move {step}: incremental differs from full by {worst}");
+            }
+        }
+    }
+
+    fn the_weight_cache_refuses_bad_moves_and_is_absent_where_it_cannot_apply() {
+        use sprite_rig::weights::compute_weights_cached;
+        let mask = two_legs();
+        let skel = skeleton(&[("a", [5.0, 5.0], [5.0, 20.0]), ("b", [15.0, 5.0], [15.0, 20.0])]);
+        let (vertices, triangles) = grid_mesh(&mask, 2);
+        let (w, cache) = compute_weights_cached(&mask, &skel, &vertices, &triangles, &WeightOptions::default()).unwrap();
+        let mut cache = cache.unwrap();
+        assert!(matches!(cache.move_bone(2, Vec2::ZERO, Vec2::ONE), Err(WeightError::UnknownBone { bone: 2 })));
+        assert!(matches!(cache.move_bone(0, Vec2::NAN, Vec2::ONE), Err(WeightError::BadOption { .. })));
+        // Still the weights it had: moving a bone to where it is changes nothing.
+        let again = cache.move_bone(0, Vec2::new(5.0, 5.0), Vec2::new(5.0, 20.0)).unwrap();
+        assert_eq!(again, w);
+        let smoothed = WeightOptions::default().with_mode(WeightMode::Smoothed);
+        assert!(compute_weights_cached(&mask, &skel, &vertices, &triangles, &smoothed).unwrap().1.is_none());
+        let straight = WeightOptions::default().with_metric(Metric::StraightLine);
+        assert!(compute_weights_cached(&mask, &skel, &vertices, &triangles, &straight).unwrap().1.is_none());
+    }
+}

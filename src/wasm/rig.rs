@@ -565,6 +565,30 @@ impl Rig {
             .map_err(|e| rig_error(&e))
     }
 
+    /// Moves bone `name` to `head`-`tail` (`[x, y]` image pixels) and re-weights: right
+    /// after `computeWeights` (geodesic, one smoothness) only what the bone changes is
+    /// recomputed, so this can follow a drag; otherwise a full weighting. Same result.
+    ///
+    /// Throws `NOT_FOUND` (bone), `BAD_SKELETON` (non-finite points), `BAD_ARGUMENT`
+    /// (not two numbers each); the rig is then unchanged.
+    #[wasm_bindgen(js_name = moveBone)]
+    pub fn move_bone(
+        &mut self,
+        name: &str,
+        #[wasm_bindgen(unchecked_param_type = "[number, number]")] head: &JsValue,
+        #[wasm_bindgen(unchecked_param_type = "[number, number]")] tail: &JsValue,
+    ) -> Result<(), JsValue> {
+        let point = |what: &str, v: &JsValue| -> Result<glam::Vec2, JsValue> {
+            let p: [f32; 2] = serde_wasm_bindgen::from_value(v.clone())
+                .map_err(|e| js_error("BAD_ARGUMENT", &format!("{what} must be [x, y]: {e}")))?;
+            Ok(glam::Vec2::from(p))
+        };
+        let (head, tail) = (point("head", head)?, point("tail", tail)?);
+        self.core
+            .move_bone(name, head, tail)
+            .map_err(|e| rig_error(&e))
+    }
+
     /// A layer's mesh (default layer 0) as typed arrays (copies).
     #[wasm_bindgen(unchecked_return_type = "RigMesh")]
     pub fn mesh(&self, layer: Option<f64>) -> Result<JsValue, JsValue> {
