@@ -26,8 +26,8 @@ use crate::skin::{BoneTransform, Pose};
 use std::collections::BTreeMap;
 use std::fmt;
 
-/// Most keys one clip may hold, across all its tracks.
-pub const MAX_CLIP_KEYS: usize = 100_000;
+/// Most keys one clip may hold, across all its tracks (defined in [`crate::limits`]).
+pub use crate::limits::MAX_CLIP_KEYS;
 
 /// How a key's value moves to the next key's.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -205,8 +205,8 @@ pub enum AnimationError {
         /// Where, e.g. `bones.arm.rotate[2]`.
         path: String,
     },
-    /// More keys than [`MAX_CLIP_KEYS`].
-    TooManyKeys(usize),
+    /// More keys than [`MAX_CLIP_KEYS`] ([`crate::limits::Limit::ClipKeys`]).
+    Limit(crate::limits::LimitError),
 }
 
 impl fmt::Display for AnimationError {
@@ -231,9 +231,7 @@ impl fmt::Display for AnimationError {
                 f,
                 "{path}: value or curve is not finite (or a Bezier x is outside 0..1)"
             ),
-            AnimationError::TooManyKeys(n) => {
-                write!(f, "clip has {n} keys, over the limit of {MAX_CLIP_KEYS}")
-            }
+            AnimationError::Limit(e) => write!(f, "clip too large: {e}"),
         }
     }
 }
@@ -386,9 +384,8 @@ impl Clip {
         }
         let keys: usize =
             self.bones.values().map(BoneTrack::key_count).sum::<usize>() + self.draw_order.len();
-        if keys > MAX_CLIP_KEYS {
-            return Err(AnimationError::TooManyKeys(keys));
-        }
+        crate::limits::check_count(crate::limits::Limit::ClipKeys, keys, MAX_CLIP_KEYS)
+            .map_err(AnimationError::Limit)?;
         for (bone, track) in &self.bones {
             check_keys(
                 &format!("bones.{bone}.rotate"),

@@ -470,8 +470,10 @@ impl RigDocument {
         }
         let mut clip_names = HashSet::new();
         for (i, clip) in self.clips.iter().enumerate() {
-            clip.validate()
-                .map_err(|e| invalid(format!("clips[{i}]"), e.to_string()))?;
+            clip.validate().map_err(|e| match e {
+                crate::animation::AnimationError::Limit(l) => DocumentError::Limit(l),
+                other => invalid(format!("clips[{i}]"), other.to_string()),
+            })?;
             if !clip_names.insert(clip.name.as_str()) {
                 return Err(invalid(
                     format!("clips[{i}].name"),
@@ -611,6 +613,12 @@ impl RigDocument {
                 format!("{} indices is not 3 per triangle", mesh.triangles.len()),
             ));
         }
+        crate::limits::check_count(
+            Limit::Triangles,
+            mesh.triangles.len() / 3,
+            crate::limits::MAX_TRIANGLES,
+        )
+        .map_err(DocumentError::Limit)?;
         if let Some(k) = mesh.triangles.iter().position(|&t| t as usize >= n) {
             return Err(invalid(
                 format!("layers[{i}].mesh.triangles[{k}]"),

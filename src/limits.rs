@@ -19,6 +19,13 @@ pub const MAX_BONES: usize = 1024;
 /// Largest number of vertices in one layer's mesh.
 pub const MAX_VERTICES: usize = 1_000_000;
 
+/// Largest number of triangles in one layer's mesh (a planar mesh has fewer than twice
+/// its vertices, so this never binds before [`MAX_VERTICES`] for a mesh sprite-rig made).
+pub const MAX_TRIANGLES: usize = 2_000_000;
+
+/// Most keys one animation clip may hold, across all its tracks (draw-order keys included).
+pub const MAX_CLIP_KEYS: usize = 100_000;
+
 /// Largest rig document accepted, in bytes of JSON text (256 MiB).
 pub const MAX_DOCUMENT_BYTES: u64 = 256 << 20;
 
@@ -36,6 +43,13 @@ pub enum Limit {
     Vertices,
     /// [`MAX_DOCUMENT_BYTES`]: the size of a rig document.
     DocumentBytes,
+    /// [`MAX_TRIANGLES`]: the number of triangles in a mesh.
+    Triangles,
+    /// [`MAX_CLIP_KEYS`]: the number of keys in one animation clip.
+    ClipKeys,
+    /// [`MAX_VERTICES`] as a meshing step budget: the vertex budget asked of refinement
+    /// (`MeshOptions::vertex_budget`).
+    VertexBudget,
 }
 
 impl Limit {
@@ -48,8 +62,36 @@ impl Limit {
             Limit::Bones => "bones",
             Limit::Vertices => "vertices",
             Limit::DocumentBytes => "document bytes",
+            Limit::Triangles => "triangles",
+            Limit::ClipKeys => "clip keys",
+            Limit::VertexBudget => "vertex budget",
         }
     }
+}
+
+/// Checks a count against a maximum.
+///
+/// ```
+/// use sprite_rig::limits::{check_count, Limit, MAX_TRIANGLES};
+/// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+/// check_count(Limit::Triangles, 10, MAX_TRIANGLES)?;
+/// let err = check_count(Limit::Triangles, MAX_TRIANGLES + 1, MAX_TRIANGLES).unwrap_err();
+/// assert_eq!(err.to_string(), "triangles limit exceeded: 2000001 is over the maximum of 2000000");
+/// # Ok(())
+/// # }
+/// ```
+///
+/// # Errors
+/// A [`LimitError`] naming `limit` when `value > max`.
+pub fn check_count(limit: Limit, value: usize, max: usize) -> Result<(), LimitError> {
+    if value > max {
+        return Err(LimitError {
+            limit,
+            value: value as u64,
+            max: max as u64,
+        });
+    }
+    Ok(())
 }
 
 /// A documented limit was exceeded; nothing was computed.

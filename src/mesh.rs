@@ -77,6 +77,7 @@
 //! # }
 //! ```
 
+use crate::limits::{self, Limit, LimitError};
 use crate::mask::{Mask, PixelRect};
 use crate::outline::{self, RegionKind, RingKind, SimplifyOptions};
 use glam::DVec2;
@@ -104,7 +105,8 @@ pub struct MeshOptions {
     /// Largest triangle area in square pixels. Default `None` (no limit: triangle size
     /// follows the outline's features).
     pub max_triangle_area: Option<f64>,
-    /// Most vertices the mesh may have, outline included. Default 20 000; must be >= 1.
+    /// Most vertices the mesh may have, outline included: the step budget of refinement.
+    /// Default 20 000; must be 1 to [`crate::limits::MAX_VERTICES`] (1 000 000).
     /// Refinement stops there (see [`MeshWarning::AngleLowered`] and
     /// [`MeshWarning::RefinementIncomplete`]); an outline that alone has more vertices is
     /// still meshed, unrefined, with [`MeshWarning::OutlineOverBudget`].
@@ -234,6 +236,12 @@ impl MeshOptions {
         if self.vertex_budget == 0 {
             return Err(MeshError::ZeroVertexBudget);
         }
+        limits::check_count(
+            Limit::VertexBudget,
+            self.vertex_budget,
+            limits::MAX_VERTICES,
+        )
+        .map_err(MeshError::Limit)?;
         if !self.min_vertex_spacing.is_finite() || self.min_vertex_spacing < 0.0 {
             return Err(MeshError::InvalidVertexSpacing(self.min_vertex_spacing));
         }
@@ -257,6 +265,9 @@ pub enum MeshError {
     ZeroVertexBudget,
     /// [`MeshOptions::min_vertex_spacing`] is negative or not finite.
     InvalidVertexSpacing(f64),
+    /// A documented limit was exceeded: the vertex budget asked for
+    /// ([`Limit::VertexBudget`]) or the simplified outline's vertices ([`Limit::Vertices`]).
+    Limit(LimitError),
     /// spade refused the outline (a bug: the simplified rings are checked not to cross).
     Triangulation {
         /// What went wrong.
@@ -292,6 +303,7 @@ impl fmt::Display for MeshError {
             MeshError::Triangulation { message } => {
                 write!(f, "triangulation failed: {message}")
             }
+            MeshError::Limit(e) => write!(f, "mesh too large: {e}"),
         }
     }
 }
@@ -529,7 +541,8 @@ impl Mesh {
 /// Meshes the opaque part of `mask`.
 ///
 /// # Errors
-/// A [`MeshError`] for options out of range ([`MeshOptions::validate`]), or
+/// A [`MeshError`] for options out of range ([`MeshOptions::validate`]),
+/// [`MeshError::Limit`] for an outline of more than [`limits::MAX_VERTICES`] vertices, or
 /// [`MeshError::Triangulation`] if spade refuses the outline (not expected to happen).
 pub fn build_mesh(mask: &Mask, options: &MeshOptions) -> Result<Mesh, MeshError> {
     options.validate()?;
@@ -603,6 +616,9 @@ pub fn build_mesh(mask: &Mask, options: &MeshOptions) -> Result<Mesh, MeshError>
         }
     }
     let outline_vertex_count = vertices.len();
+    // An outline this large would only be triangulated to be refused later.
+    limits::check_count(Limit::Vertices, outline_vertex_count, limits::MAX_VERTICES)
+        .map_err(MeshError::Limit)?;
 
     let mut warnings = Vec::new();
     let (positions, triangles, refinement_complete) = if vertices.is_empty() {

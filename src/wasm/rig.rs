@@ -72,6 +72,8 @@ export interface DistanceFieldData { width: number; height: number; values: Floa
 fn rig_error(e: &RigError) -> JsValue {
     let code = match e {
         RigError::Image(m) => return mask_error(m),
+        RigError::Mesh(crate::mesh::MeshError::Limit(_)) => "LIMIT",
+        RigError::Weights(crate::weights::WeightError::Limit(_)) => "LIMIT",
         RigError::Mesh(_) | RigError::Weights(_) => "BAD_OPTION",
         RigError::Skeleton(SkeletonError::Limit(_)) => "LIMIT",
         RigError::Skeleton(_) => "BAD_SKELETON",
@@ -336,7 +338,7 @@ impl Rig {
 
     /// Re-meshes every layer; weights are dropped and must be computed again.
     ///
-    /// Throws `BAD_OPTION`; the rig is then unchanged.
+    /// Throws `BAD_OPTION` or `LIMIT`; the rig is then unchanged.
     pub fn remesh(
         &mut self,
         #[wasm_bindgen(unchecked_param_type = "MeshOptions")] mesh_options: &JsValue,
@@ -556,14 +558,21 @@ impl Rig {
 
     /// Adds a clip (clip JSON as an object or text), replacing one of the same name.
     ///
-    /// Throws `BAD_DOCUMENT` (invalid clip or unknown bone or layer); the rig is then unchanged.
+    /// Throws `BAD_DOCUMENT` (invalid clip or unknown bone or layer) or `LIMIT` (too many
+    /// keys); the rig is then unchanged.
     #[wasm_bindgen(js_name = setClip)]
     pub fn set_clip(
         &mut self,
         #[wasm_bindgen(unchecked_param_type = "object | string")] clip: &JsValue,
     ) -> Result<(), JsValue> {
         let text = json_text("clip", clip)?;
-        let clip = Clip::from_json(&text).map_err(|e| js_error("BAD_DOCUMENT", &e.to_string()))?;
+        let clip = Clip::from_json(&text).map_err(|e| {
+            let code = match e {
+                crate::animation::AnimationError::Limit(_) => "LIMIT",
+                _ => "BAD_DOCUMENT",
+            };
+            js_error(code, &e.to_string())
+        })?;
         self.core.set_clip(clip).map_err(|e| rig_error(&e))
     }
 
