@@ -330,16 +330,31 @@ impl RestSkeleton {
     }
 
     /// Skinning transform of every bone (world pose times inverse world rest), image pixels
-    /// to image pixels.
+    /// to image pixels. A bone that is at rest together with all its ancestors gets the
+    /// exact identity, so the rest pose gives back the rest positions without the f32
+    /// rounding of `world * inverse(world)` (0.008 px for a bone 100 000 px from the origin).
     ///
     /// # Errors
     /// As [`RestSkeleton::world_pose`].
     pub fn skin_transforms(&self, pose: &[BoneTransform]) -> Result<Vec<Affine2>, PoseError> {
         let world = self.world_pose(pose)?;
+        let mut at_rest = vec![false; self.bones.len()];
+        for &i in &self.order {
+            let parent_at_rest = self
+                .bones
+                .get(i)
+                .and_then(|b| b.parent)
+                .is_none_or(|p| at_rest.get(p).copied().unwrap_or(false));
+            let own = pose.get(i).is_some_and(|t| *t == BoneTransform::IDENTITY);
+            if let Some(r) = at_rest.get_mut(i) {
+                *r = parent_at_rest && own;
+            }
+        }
         Ok(world
             .iter()
             .zip(&self.inverse_world_rest)
-            .map(|(w, inv)| *w * *inv)
+            .zip(&at_rest)
+            .map(|((w, inv), &rest)| if rest { Affine2::IDENTITY } else { *w * *inv })
             .collect())
     }
 }

@@ -1,0 +1,191 @@
+//! Issue 11: every documented limit is refused with a typed error naming the limit and the
+//! value, before the work starts, and the rig is unchanged after; plus regression tests for
+//! what the fuzz targets (`fuzz/`) found. Runs natively and on wasm32.
+
+use sprite_rig::animation::{AnimationError, BoneTrack, Clip, Key};
+use sprite_rig::both_targets;
+use sprite_rig::document::{DocumentError, RigDocument};
+use sprite_rig::limits::{
+    Limit, LimitError, MAX_CLIP_KEYS, MAX_TRIANGLES, MAX_VERTICES,
+};
+use sprite_rig::rig::{Rig, RigError};
+use sprite_rig::{build_mesh, Mask, MeshError, MeshOptions, RgbaImage};
+
+/// A small opaque square rig (12x12, square 2..10).
+fn square_rig() -> Rig {
+    let (w, h) = (12u32, 12u32);
+    let mut rgba = vec![0u8; (w * h * 4) as usize];
+    for y in 2..10 {
+        for x in 2..10 {
+            rgba[((y * w + x) * 4 + 3) as usize] = 255;
+        }
+    }
+    Rig::from_rgba(w, h, rgba, &MeshOptions::default()).unwrap()
+}
+
+/// A clip with `n` rotate keys on bone `root`, 1 ms apart.
+fn clip_with_keys(n: usize) -> Clip {
+    let mut clip = Clip::new("many", n as f32);
+    let track = BoneTrack {
+        rotate: (0..n)
+            .map(|i| Key {
+                time: i as f32 * 0.001,
+                value: 0.0,
+                interpolation: Default::default(),
+            })
+            .collect(),
+        ..BoneTrack::default()
+    };
+    clip.bones.insert("root".into(), track);
+    clip
+}
+
+both_targets! {
+    fn a_vertex_budget_over_the_vertex_limit_is_refused_before_meshing() {
+        let mask = Mask::from_alpha(4, 4, vec![255; 16], 128).unwrap();
+        let options = MeshOptions::default().with_vertex_budget(MAX_VERTICES + 1);
+        let err = build_mesh(&mask, &options).unwrap_err();
+        assert_eq!(
+            err,
+            MeshError::Limit(LimitError {
+                limit: Limit::VertexBudget,
+                value: MAX_VERTICES as u64 + 1,
+                max: MAX_VERTICES as u64,
+            })
+        );
+        assert_eq!(
+            err.to_string(),
+            "mesh too large: vertex budget limit exceeded: 1000001 is over the maximum of 1000000"
+        );
+        // The largest budget allowed is accepted.
+        let ok = MeshOptions::default().with_vertex_budget(MAX_VERTICES);
+        assert!(build_mesh(&mask, &ok).is_ok());
+        // Through the rig, the rig is unchanged.
+        let mut rig = square_rig();
+        let before = rig.to_json().unwrap();
+        let err = rig.remesh(&options).unwrap_err();
+        assert!(matches!(err, RigError::Mesh(MeshError::Limit(l)) if l.limit == Limit::VertexBudget));
+        assert_eq!(rig.to_json().unwrap(), before);
+    }
+
+    fn too_many_triangles_in_a_document_is_a_limit_error() {
+        let rig = square_rig();
+        let mut doc: RigDocument = rig.document().clone();
+        doc.layers[0].mesh.triangles = vec![0; 3 * (MAX_TRIANGLES + 1)];
+        let err = doc.validate().unwrap_err();
+        assert_eq!(
+            err,
+            DocumentError::Limit(LimitError {
+                limit: Limit::Triangles,
+                value: MAX_TRIANGLES as u64 + 1,
+                max: MAX_TRIANGLES as u64,
+            })
+        );
+        assert_eq!(
+            err.to_string(),
+            "rig document too large: triangles limit exceeded: 2000001 is over the maximum of 2000000"
+        );
+        // Exactly at the limit only the usual checks apply (these triangles are valid indices).
+        doc.layers[0].mesh.triangles = vec![0; 3 * MAX_TRIANGLES];
+        assert!(doc.validate().is_ok());
+    }
+
+    fn too_many_clip_keys_is_a_limit_error_for_clips_and_documents() {
+        let err = clip_with_keys(MAX_CLIP_KEYS + 1).validate().unwrap_err();
+        assert_eq!(
+            err,
+            AnimationError::Limit(LimitError {
+                limit: Limit::ClipKeys,
+                value: MAX_CLIP_KEYS as u64 + 1,
+                max: MAX_CLIP_KEYS as u64,
+            })
+        );
+        assert_eq!(
+            err.to_string(),
+            "clip too large: clip keys limit exceeded: 100001 is over the maximum of 100000"
+        );
+        assert!(clip_with_keys(MAX_CLIP_KEYS).validate().is_ok());
+        // In a document the limit stays a limit, not a generic invalid clip.
+        let mut doc = square_rig().document().clone();
+        doc.skeleton = sprite_rig::Skeleton::from_json(
+            r#"{"bones": [{"name": "root", "head": [2, 2], "tail": [10, 10]}]}"#,
+        )
+        .unwrap();
+        doc.clips.push(clip_with_keys(MAX_CLIP_KEYS + 1));
+        let err = doc.validate().unwrap_err();
+        assert!(matches!(err, DocumentError::Limit(l) if l.limit == Limit::ClipKeys), "{err}");
+        // Rig::set_clip leaves the rig as it was.
+        let mut rig = Rig::from_document(square_rig().document().clone()).unwrap();
+        rig.set_skeleton(doc.skeleton.clone()).unwrap();
+        let before = rig.to_json().unwrap();
+        assert!(rig.set_clip(clip_with_keys(MAX_CLIP_KEYS + 1)).is_err());
+        assert_eq!(rig.to_json().unwrap(), before);
+    }
+
+    fn an_outline_over_the_vertex_limit_is_refused_before_triangulation() {
+        // A 1000x1000 checkerboard: one island (opaque pixels touch at corners) with
+        // 500 000 one-pixel holes of 4 outline vertices each, over a million in all.
+        let (w, h) = (1000u32, 1000u32);
+        let alpha: Vec<u8> = (0..w * h)
+            .map(|i| if (i % w + i / w) % 2 == 0 { 255 } else { 0 })
+            .collect();
+        let mask = Mask::from_alpha(w, h, alpha, 128).unwrap();
+        let options = MeshOptions::default().with_min_hole_area(0).with_min_island_area(0);
+        let err = build_mesh(&mask, &options).unwrap_err();
+        match err {
+            MeshError::Limit(l) => {
+                assert_eq!(l.limit, Limit::Vertices);
+                assert!(l.value > MAX_VERTICES as u64, "{l}");
+            }
+            other => panic!("expected a vertices limit, got {other}"),
+        }
+    }
+
+    fn a_huge_png_header_is_refused_at_once_through_the_rig() {
+        // Signature, IHDR of 100000x100000 RGBA8, then nothing: refused from the header.
+        let mut png = vec![0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n', 0, 0, 0, 13];
+        png.extend_from_slice(b"IHDR");
+        png.extend_from_slice(&100_000u32.to_be_bytes());
+        png.extend_from_slice(&100_000u32.to_be_bytes());
+        png.extend_from_slice(&[8, 6, 0, 0, 0, 0, 0, 0, 0]);
+        let err = Rig::from_png(&png, &MeshOptions::default()).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "image too large: image side limit exceeded: 100000 is over the maximum of 16384"
+        );
+        assert!(RgbaImage::from_png(&png).is_err());
+    }
+}
+
+both_targets! {
+    /// Found by `robust_props::the_rest_pose_returns_the_rest_positions`: with a bone far
+    /// from the origin, `world * inverse(world)` in f32 is not the identity, so the rest
+    /// pose moved a vertex at the origin by 0.007 px. Bones at rest (with their ancestors)
+    /// now get the exact identity.
+    fn the_rest_pose_gives_back_the_rest_positions_exactly_far_from_the_origin() {
+        let mut doc = square_rig().document().clone();
+        doc.skeleton = sprite_rig::Skeleton::from_json(
+            r#"{"bones": [{"name": "far", "head": [98765.4, -45678.9], "tail": [12345.6, 7.5]},
+                {"name": "child", "parent": "far", "head": [3.3, 99999.1], "tail": [0, 0]}]}"#,
+        )
+        .unwrap();
+        let n = doc.layers[0].mesh.vertex_count();
+        doc.layers[0].weights = Some(sprite_rig::document::WeightData {
+            influences: 2,
+            bones: (0..n).flat_map(|_| [0u16, 1]).collect(),
+            values: (0..n).flat_map(|_| [0.5f32, 0.5]).collect(),
+        });
+        let mut rig = Rig::from_document(doc).unwrap();
+        for mode in [sprite_rig::skin::SkinMode::Linear, sprite_rig::skin::SkinMode::DualComplex] {
+            rig.set_skinning(mode);
+            let rest = rig.document().layers[0].mesh.vertices.clone();
+            let posed = rig.skin_layer(&sprite_rig::skin::Pose::default(), 0).unwrap();
+            assert_eq!(posed, rest, "{mode:?}");
+            // A posed child under a resting parent still moves.
+            let moved = rig
+                .skin_layer(&sprite_rig::skin::Pose::from_json(r#"{"bones": {"child": {"rotate": 90}}}"#).unwrap(), 0)
+                .unwrap();
+            assert_ne!(moved, rest);
+        }
+    }
+}
