@@ -1,0 +1,144 @@
+//! Shared pieces of the fuzz targets: a fixed small sprite rig and the invariants every
+//! target checks on what the library returns.
+
+use sprite_rig::animation::{Clip, Wrap};
+use sprite_rig::rig::Rig;
+use sprite_rig::skin::Pose;
+use sprite_rig::{MeshOptions, RgbaImage, Skeleton, WeightOptions};
+use std::sync::OnceLock;
+
+/// The cat fixture, 256x256.
+pub const CAT_PNG: &[u8] = include_bytes!("../../tests/fixtures/cat.png");
+/// The cat's hand-placed skeleton, in the fixture's pixels.
+pub const CAT_SKELETON: &str = include_str!("../../tests/skeletons/cat.json");
+
+/// Downscale factor of the fixed sprite (256 / 4 = 64 px: weights stay quick per run).
+pub const SCALE: u32 = 4;
+
+/// The cat at 64x64 (every 4th pixel), meshed, without a skeleton.
+pub fn small_cat() -> &'static Rig {
+    static RIG: OnceLock<Rig> = OnceLock::new();
+    RIG.get_or_init(|| {
+        let image = RgbaImage::from_png(CAT_PNG).expect("the fixture decodes");
+        let (w, h) = (image.width() / SCALE, image.height() / SCALE);
+        let src = image.as_rgba();
+        let mut rgba = Vec::with_capacity((w * h * 4) as usize);
+        for y in 0..h {
+            for x in 0..w {
+                let i = (((y * SCALE) * image.width() + x * SCALE) * 4) as usize;
+                rgba.extend_from_slice(&src[i..i + 4]);
+            }
+        }
+        Rig::from_rgba(w, h, rgba, &MeshOptions::default()).expect("the small cat meshes")
+    })
+}
+
+/// The cat's skeleton scaled to the small cat.
+pub fn small_cat_skeleton() -> Skeleton {
+    let full = Skeleton::from_json(CAT_SKELETON).expect("the fixture skeleton parses");
+    let k = 1.0 / SCALE as f32;
+    let bones = full
+        .bones()
+        .iter()
+        .map(|b| {
+            let mut b = b.clone();
+            b.head *= k;
+            b.tail *= k;
+            b.smoothness = b.smoothness.map(|s| s * k);
+            b
+        })
+        .collect();
+    Skeleton::new(bones).expect("the scaled skeleton is valid")
+}
+
+/// The small cat with its skeleton, weights and a clip `"wag"`.
+pub fn small_cat_rigged() -> &'static Rig {
+    static RIG: OnceLock<Rig> = OnceLock::new();
+    RIG.get_or_init(|| {
+        let mut rig = small_cat().clone();
+        rig.set_skeleton(small_cat_skeleton()).expect("skeleton fits");
+        rig.compute_weights(&WeightOptions::default()).expect("weights");
+        let clip = Clip::from_json(
+            r#"{"name": "wag", "duration": 1, "bones": {"tail": {"rotate": [{"time": 0, "value": -20}, {"time": 0.5, "value": 20, "interpolation": {"bezier": [0.25, 0.1, 0.25, 1]}}]}}}"#,
+        )
+        .expect("clip");
+        rig.set_clip(clip).expect("clip fits");
+        rig
+    })
+}
+
+/// Every layer's weights: finite, in 0..=1, summing to 1 (or all 0 for an unreachable
+/// vertex), bone indices in range.
+pub fn check_weights(rig: &Rig) {
+    let bones = rig.skeleton().len();
+    for layer in &rig.document().layers {
+        let Some(w) = &layer.weights else { continue };
+        let k = w.influences as usize;
+        assert!(k >= 1, "influences {k}");
+        assert_eq!(w.bones.len(), w.values.len());
+        assert_eq!(w.values.len(), k * layer.mesh.vertex_count());
+        for (v, chunk) in w.values.chunks(k).enumerate() {
+            let sum: f32 = chunk.iter().sum();
+            for &x in chunk {
+                assert!(x.is_finite() && (0.0..=1.0 + 1e-6).contains(&x), "vertex {v} weight {x}");
+            }
+            assert!(sum == 0.0 || (sum - 1.0).abs() < 1e-4, "vertex {v} sums to {sum}");
+        }
+        for &b in &w.bones {
+            assert!((b as usize) < bones.max(1), "bone index {b} of {bones}");
+        }
+    }
+}
+
+/// Saves the rig, loads the text back and checks save, load, save is byte-identical.
+pub fn check_round_trip(rig: &Rig) {
+    let saved = rig.to_json().expect("a valid rig saves");
+    let loaded = Rig::from_json(&saved).expect("a saved rig loads");
+    assert_eq!(loaded.to_json().expect("saves again"), saved, "save, load, save differs");
+}
+
+/// Skins every layer at rest and checks the rest positions come back (within 1e-3 px
+/// relative), and under `pose` checks the output is finite when the pose's numbers and
+/// the rest positions are moderate.
+pub fn check_skinning(rig: &Rig, pose: &Pose) {
+    let rest = Pose::default();
+    if let Ok(layers) = rig.skin(&rest) {
+        for (layer, posed) in rig.document().layers.iter().zip(&layers) {
+            for (a, b) in layer.mesh.vertices.iter().zip(posed) {
+                assert!(
+                    (a - b).abs() <= 1e-3 * a.abs().max(1.0),
+                    "rest pose moved {a} to {b}"
+                );
+            }
+        }
+    }
+    let moderate_pose = pose.bones.values().all(|t| {
+        t.translate.iter().all(|v| v.abs() <= 1e4) && t.scale.iter().all(|v| v.abs() <= 100.0)
+    }) && rig.skeleton().len() <= 16;
+    let moderate_rest = rig.document().layers.iter().all(|l| {
+        l.mesh.vertices.iter().all(|v| v.abs() <= 1e5)
+    }) && rig
+        .skeleton()
+        .bones()
+        .iter()
+        .all(|b| b.head.abs().max_element() <= 1e5 && b.tail.abs().max_element() <= 1e5);
+    if let Ok(layers) = rig.skin(pose) {
+        if moderate_pose && moderate_rest {
+            for posed in &layers {
+                assert!(posed.iter().all(|v| v.is_finite()), "a moderate pose gave a non-finite vertex");
+            }
+        }
+    }
+}
+
+/// Samples clip `name` at a few times (and the given one) and checks every pose is finite.
+pub fn check_clip(rig: &Rig, name: &str, time: f32) {
+    for t in [0.0, 0.25, 0.5, 1.0, -1.0, 1e6, time] {
+        for wrap in [Wrap::Loop, Wrap::Clamp] {
+            if let Ok(pose) = rig.sample_clip(name, t, wrap) {
+                assert!(pose.validate().is_ok(), "clip {name} at {t} gave a non-finite pose");
+            }
+        }
+    }
+}
+
