@@ -62,11 +62,16 @@ fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), Box<dyn Error>> {
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "fuzz/corpus".into()));
+    let out = PathBuf::from(
+        std::env::args()
+            .nth(1)
+            .unwrap_or_else(|| "fuzz/corpus".into()),
+    );
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests");
     for name in NAMES {
         let png = fs::read(root.join("fixtures").join(format!("{name}.png")))?;
-        let skeleton_text = fs::read_to_string(root.join("skeletons").join(format!("{name}.json")))?;
+        let skeleton_text =
+            fs::read_to_string(root.join("skeletons").join(format!("{name}.json")))?;
         let image = RgbaImage::from_png(&png)?;
         let skeleton = Skeleton::from_json(&skeleton_text)?;
 
@@ -75,7 +80,11 @@ fn main() -> Result<(), Box<dyn Error>> {
         for factor in [4, 8] {
             let (w, h, small) = downscale(&image, factor);
             let small_png = sprite_rig::render::encode_png(&RgbaImage::from_rgba(w, h, small)?)?;
-            write(&out.join("png_mesh"), &format!("{name}-{w}.png"), &small_png)?;
+            write(
+                &out.join("png_mesh"),
+                &format!("{name}-{w}.png"),
+                &small_png,
+            )?;
         }
         let (w, h, small) = downscale(&image, 8);
 
@@ -87,7 +96,11 @@ fn main() -> Result<(), Box<dyn Error>> {
 
         // Skeleton JSON, in the 64x64 sprite's pixels (the fuzz target's fixed sprite).
         let skeleton64 = scaled(&skeleton, 4.0)?;
-        write(&out.join("skeleton_weights"), &format!("{name}.json"), skeleton64.to_json().as_bytes())?;
+        write(
+            &out.join("skeleton_weights"),
+            &format!("{name}.json"),
+            skeleton64.to_json().as_bytes(),
+        )?;
 
         // Rig documents: a 32x32 rig with skeleton, weights and a clip.
         let mut rig = Rig::from_rgba(w, h, small, &MeshOptions::default())?;
@@ -98,7 +111,11 @@ fn main() -> Result<(), Box<dyn Error>> {
             // A clip naming a bone this skeleton lacks is skipped.
             let _ = rig.set_clip(clip);
         }
-        write(&out.join("document"), &format!("{name}-32.json"), rig.to_json()?.as_bytes())?;
+        write(
+            &out.join("document"),
+            &format!("{name}-32.json"),
+            rig.to_json()?.as_bytes(),
+        )?;
     }
     // Pose and clip JSON, separated by a NUL byte.
     for (p, pose) in POSES.iter().enumerate() {
@@ -106,7 +123,11 @@ fn main() -> Result<(), Box<dyn Error>> {
             let mut bytes = pose.as_bytes().to_vec();
             bytes.push(0);
             bytes.extend_from_slice(clip.as_bytes());
-            write(&out.join("pose_clip"), &format!("pose{p}-clip{c}.json"), &bytes)?;
+            write(
+                &out.join("pose_clip"),
+                &format!("pose{p}-clip{c}.json"),
+                &bytes,
+            )?;
         }
     }
     println!("seed corpora written to {}", out.display());

@@ -5,9 +5,7 @@
 use sprite_rig::animation::{AnimationError, BoneTrack, Clip, Key};
 use sprite_rig::both_targets;
 use sprite_rig::document::{DocumentError, RigDocument};
-use sprite_rig::limits::{
-    Limit, LimitError, MAX_CLIP_KEYS, MAX_TRIANGLES, MAX_VERTICES,
-};
+use sprite_rig::limits::{Limit, LimitError, MAX_CLIP_KEYS, MAX_TRIANGLES, MAX_VERTICES};
 use sprite_rig::rig::{Rig, RigError};
 use sprite_rig::{build_mesh, Mask, MeshError, MeshOptions, RgbaImage};
 

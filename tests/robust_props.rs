@@ -112,8 +112,11 @@ fn document(seed: u64, lim: f32) -> RigDocument {
             mesh.uvs.extend([g.unit(), g.unit()]);
         }
         for _ in 0..g.below(30) {
-            mesh.triangles
-                .extend([g.below(n as u64) as u32, g.below(n as u64) as u32, g.below(n as u64) as u32]);
+            mesh.triangles.extend([
+                g.below(n as u64) as u32,
+                g.below(n as u64) as u32,
+                g.below(n as u64) as u32,
+            ]);
         }
         if g.below(2) == 0 {
             mesh.loops.push(MeshLoop {

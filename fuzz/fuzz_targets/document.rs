@@ -6,8 +6,12 @@ use sprite_rig::rig::Rig;
 use sprite_rig::skin::{BoneTransform, Pose};
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
-    let Ok(rig) = Rig::from_json(text) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let Ok(rig) = Rig::from_json(text) else {
+        return;
+    };
     sprite_rig_fuzz::check_round_trip(&rig);
     let mut pose = Pose::default();
     for (i, bone) in rig.skeleton().bones().iter().enumerate() {

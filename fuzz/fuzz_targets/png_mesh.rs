@@ -18,10 +18,15 @@ fuzz_target!(|data: &[u8]| {
     }
     let mask = Mask::from_rgba(image.width(), image.height(), image.as_rgba(), 128)
         .expect("a decoded image makes a mask");
-    let options = MeshOptions::default().with_min_island_area(0).with_min_hole_area(0);
+    let options = MeshOptions::default()
+        .with_min_island_area(0)
+        .with_min_hole_area(0);
     let mesh = build_mesh(&mask, &options).expect("default options always mesh");
     let q = mesh.quality();
-    assert_eq!(q.opaque_pixels_outside, 0, "an opaque pixel is outside the mesh");
+    assert_eq!(
+        q.opaque_pixels_outside, 0,
+        "an opaque pixel is outside the mesh"
+    );
     assert_eq!(q.mesh_loops, q.mask_loops, "loop count changed");
     if pixels <= 48 * 48 {
         let rig = Rig::from_png(data, &MeshOptions::default()).expect("a decodable PNG rigs");

@@ -79,13 +79,21 @@ fn run(data: &[u8]) -> Result<()> {
     match rig.set_skeleton(skeleton) {
         Ok(()) => {}
         Err(_) => {
-            assert_eq!(rig.to_json().expect("saves"), before, "a failed call changed the rig");
+            assert_eq!(
+                rig.to_json().expect("saves"),
+                before,
+                "a failed call changed the rig"
+            );
             return Ok(());
         }
     }
     let with_skeleton = rig.to_json().expect("saves");
     if rig.compute_weights(&wo).is_err() {
-        assert_eq!(rig.to_json().expect("saves"), with_skeleton, "a failed call changed the rig");
+        assert_eq!(
+            rig.to_json().expect("saves"),
+            with_skeleton,
+            "a failed call changed the rig"
+        );
         return Ok(());
     }
     sprite_rig_fuzz::check_weights(&rig);

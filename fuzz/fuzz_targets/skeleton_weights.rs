@@ -5,8 +5,12 @@ use libfuzzer_sys::fuzz_target;
 use sprite_rig::{Skeleton, WeightOptions};
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
-    let Ok(skeleton) = Skeleton::from_json(text) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let Ok(skeleton) = Skeleton::from_json(text) else {
+        return;
+    };
     // Round trip of the skeleton JSON itself.
     let again = Skeleton::from_json(&skeleton.to_json()).expect("a skeleton's JSON parses");
     assert_eq!(again.to_json(), skeleton.to_json());

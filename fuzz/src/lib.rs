@@ -80,9 +80,15 @@ pub fn check_weights(rig: &Rig) {
         for (v, chunk) in w.values.chunks(k).enumerate() {
             let sum: f32 = chunk.iter().sum();
             for &x in chunk {
-                assert!(x.is_finite() && (0.0..=1.0 + 1e-6).contains(&x), "vertex {v} weight {x}");
+                assert!(
+                    x.is_finite() && (0.0..=1.0 + 1e-6).contains(&x),
+                    "vertex {v} weight {x}"
+                );
             }
-            assert!(sum == 0.0 || (sum - 1.0).abs() < 1e-4, "vertex {v} sums to {sum}");
+            assert!(
+                sum == 0.0 || (sum - 1.0).abs() < 1e-4,
+                "vertex {v} sums to {sum}"
+            );
         }
         for &b in &w.bones {
             assert!((b as usize) < bones.max(1), "bone index {b} of {bones}");
@@ -94,7 +100,11 @@ pub fn check_weights(rig: &Rig) {
 pub fn check_round_trip(rig: &Rig) {
     let saved = rig.to_json().expect("a valid rig saves");
     let loaded = Rig::from_json(&saved).expect("a saved rig loads");
-    assert_eq!(loaded.to_json().expect("saves again"), saved, "save, load, save differs");
+    assert_eq!(
+        loaded.to_json().expect("saves again"),
+        saved,
+        "save, load, save differs"
+    );
 }
 
 /// Skins every layer at rest and checks the rest positions come back (within 1e-3 px
@@ -115,17 +125,23 @@ pub fn check_skinning(rig: &Rig, pose: &Pose) {
     let moderate_pose = pose.bones.values().all(|t| {
         t.translate.iter().all(|v| v.abs() <= 1e4) && t.scale.iter().all(|v| v.abs() <= 100.0)
     }) && rig.skeleton().len() <= 16;
-    let moderate_rest = rig.document().layers.iter().all(|l| {
-        l.mesh.vertices.iter().all(|v| v.abs() <= 1e5)
-    }) && rig
-        .skeleton()
-        .bones()
+    let moderate_rest = rig
+        .document()
+        .layers
         .iter()
-        .all(|b| b.head.abs().max_element() <= 1e5 && b.tail.abs().max_element() <= 1e5);
+        .all(|l| l.mesh.vertices.iter().all(|v| v.abs() <= 1e5))
+        && rig
+            .skeleton()
+            .bones()
+            .iter()
+            .all(|b| b.head.abs().max_element() <= 1e5 && b.tail.abs().max_element() <= 1e5);
     if let Ok(layers) = rig.skin(pose) {
         if moderate_pose && moderate_rest {
             for posed in &layers {
-                assert!(posed.iter().all(|v| v.is_finite()), "a moderate pose gave a non-finite vertex");
+                assert!(
+                    posed.iter().all(|v| v.is_finite()),
+                    "a moderate pose gave a non-finite vertex"
+                );
             }
         }
     }
@@ -136,9 +152,11 @@ pub fn check_clip(rig: &Rig, name: &str, time: f32) {
     for t in [0.0, 0.25, 0.5, 1.0, -1.0, 1e6, time] {
         for wrap in [Wrap::Loop, Wrap::Clamp] {
             if let Ok(pose) = rig.sample_clip(name, t, wrap) {
-                assert!(pose.validate().is_ok(), "clip {name} at {t} gave a non-finite pose");
+                assert!(
+                    pose.validate().is_ok(),
+                    "clip {name} at {t} gave a non-finite pose"
+                );
             }
         }
     }
 }
-
