@@ -24,10 +24,12 @@ done
 rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz
 
-# Builds compete with other work for the cores: one job, many codegen units.
+# Builds compete with other work for the cores: one job, many codegen units. No sanitizer:
+# the crate is safe Rust (panics, overflow checks and debug assertions are what the
+# targets look for), and without AddressSanitizer each target runs 2-3x more inputs.
 export CARGO_BUILD_JOBS="${CARGO_BUILD_JOBS:-1}"
 cargo run --quiet --example fuzz_seeds -- fuzz/corpus
-(cd fuzz && cargo +nightly fuzz build --codegen-units 16)
+(cd fuzz && cargo +nightly fuzz build --sanitizer none --codegen-units 16)
 
 summary=()
 failed=0
@@ -36,7 +38,7 @@ for t in "${targets[@]}"; do
   log="fuzz/artifacts/$t/last-run.log"
   echo "== $t: ${seconds}s"
   status=0
-  (cd fuzz && cargo +nightly fuzz run --codegen-units 16 "$t" "corpus/$t" -- \
+  (cd fuzz && cargo +nightly fuzz run --sanitizer none --codegen-units 16 "$t" "corpus/$t" -- \
       -max_total_time="$seconds" -timeout=30 -rss_limit_mb=2048 -print_final_stats=1) >"$log" 2>&1 || status=$?
   runs=$(grep -Eo 'Done [0-9]+ runs in [0-9]+ second' "$log" | tail -1 | awk '{print $2, $5}')
   execs=${runs% *}

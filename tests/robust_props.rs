@@ -204,10 +204,11 @@ fn pose(g: &mut Gen, skeleton: &Skeleton) -> Pose {
         if g.below(4) == 0 {
             continue;
         }
-        let mut t = BoneTransform::default();
-        t.rotate = g.nasty(1e6);
-        t.translate = [g.nasty(1e4), g.nasty(1e4)];
-        t.scale = [g.nasty(100.0), g.nasty(100.0)];
+        let t = BoneTransform {
+            rotate: g.nasty(1e6),
+            translate: [g.nasty(1e4), g.nasty(1e4)],
+            scale: [g.nasty(100.0), g.nasty(100.0)],
+        };
         pose.bones.insert(b.name.clone(), t);
     }
     pose

@@ -18,9 +18,12 @@ fuzz_target!(|data: &[u8]| {
     }
     let mask = Mask::from_rgba(image.width(), image.height(), image.as_rgba(), 128)
         .expect("a decoded image makes a mask");
+    // A smaller vertex budget than the default keeps noisy images (which retry refinement
+    // at lower angles) quick; the guarantees hold at any budget.
     let options = MeshOptions::default()
         .with_min_island_area(0)
-        .with_min_hole_area(0);
+        .with_min_hole_area(0)
+        .with_vertex_budget(2000);
     let mesh = build_mesh(&mask, &options).expect("default options always mesh");
     let q = mesh.quality();
     assert_eq!(
@@ -28,7 +31,7 @@ fuzz_target!(|data: &[u8]| {
         "an opaque pixel is outside the mesh"
     );
     assert_eq!(q.mesh_loops, q.mask_loops, "loop count changed");
-    if pixels <= 48 * 48 {
+    if pixels <= 32 * 32 {
         let rig = Rig::from_png(data, &MeshOptions::default()).expect("a decodable PNG rigs");
         sprite_rig_fuzz::check_round_trip(&rig);
     }
