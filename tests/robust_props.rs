@@ -224,7 +224,7 @@ fn config(cases: u32, seed: u64) -> Config {
 }
 
 proptest! {
-    #![proptest_config(config(400, 0x0011_2026))]
+    #![proptest_config(config(1000, 0x0011_2026))]
 
     #[test]
     fn random_documents_save_load_save_byte_identically(seed in any::<u64>()) {
@@ -241,7 +241,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(config(400, 0x0012_2026))]
+    #![proptest_config(config(1000, 0x0012_2026))]
 
     #[test]
     fn the_rest_pose_returns_the_rest_positions(seed in any::<u64>()) {
@@ -267,7 +267,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(config(400, 0x0013_2026))]
+    #![proptest_config(config(1000, 0x0013_2026))]
 
     #[test]
     fn any_moderate_pose_keeps_every_vertex_finite(seed in any::<u64>()) {
@@ -286,7 +286,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(config(400, 0x0014_2026))]
+    #![proptest_config(config(1000, 0x0014_2026))]
 
     #[test]
     fn sampling_a_valid_clip_is_finite_and_skins_finitely(seed in any::<u64>(), time in -100.0f32..100.0) {

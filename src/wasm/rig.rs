@@ -25,7 +25,7 @@ export interface MeshOptions {
   /** Minimum triangle angle in degrees, 0..34 (25). */ minAngle?: number;
   /** Largest triangle area in square pixels (none). */ maxArea?: number;
   /** Interior vertex spacing in pixels; sets maxArea (none). */ spacing?: number;
-  /** Most vertices refinement may reach (see the core docs). */ vertexBudget?: number;
+  /** Most vertices refinement may reach: its step budget, 1..1000000 (20000; over the maximum throws LIMIT). */ vertexBudget?: number;
   /** Islands smaller than this many pixels are dropped (16). */ minIslandArea?: number;
   /** Holes smaller than this many pixels are filled (16). */ minHoleArea?: number;
   /** Keep holes (true). */ keepHoles?: boolean;
