@@ -40,12 +40,12 @@ for t in "${targets[@]}"; do
   status=0
   (cd fuzz && cargo +nightly fuzz run --sanitizer none --codegen-units 16 "$t" "corpus/$t" -- \
       -max_total_time="$seconds" -timeout=30 -rss_limit_mb=2048 -print_final_stats=1) >"$log" 2>&1 || status=$?
-  runs=$(grep -Eo 'Done [0-9]+ runs in [0-9]+ second' "$log" | tail -1 | awk '{print $2, $5}')
+  runs=$(grep -Eo 'Done [0-9]+ runs in [0-9]+ second' "$log" | tail -1 | awk '{print $2, $5}' || true)
   execs=${runs% *}
   secs=${runs#* }
   if [ -z "$runs" ]; then
     # Stopped early (a crash): the last status line has the count so far.
-    execs=$(grep -Eo '^#[0-9]+' "$log" | tail -1 | tr -d '#')
+    execs=$(grep -Eo '^#[0-9]+' "$log" | tail -1 | tr -d '#' || true)
     secs="$seconds"
   fi
   execs=${execs:-0}

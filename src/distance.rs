@@ -677,7 +677,9 @@ impl BucketQueue {
         if self.started && a <= self.cur {
             // Only by rounding: process it within the current bucket.
             self.current.push(e);
-        } else if a >= self.cur + r {
+        } else if a - self.cur >= r {
+            // (a > cur here; a difference, not `cur + r`, cannot overflow when keys so
+            // large that their buckets saturate at u64::MAX.)
             let pos = self.pending.partition_point(|x| x.key > e.key);
             self.pending.insert(pos, e);
         } else if let Some(bucket) = self.ring.get_mut((a % r) as usize) {
@@ -692,7 +694,7 @@ impl BucketQueue {
                 return Some(e);
             }
             if self.started {
-                self.cur += 1;
+                self.cur = self.cur.saturating_add(1);
             } else {
                 self.started = true;
             }
@@ -703,7 +705,7 @@ impl BucketQueue {
             let r = self.ring.len() as u64;
             while let Some(&e) = self.pending.last() {
                 let a = self.bucket(e.key);
-                if a >= self.cur + r {
+                if a.saturating_sub(self.cur) >= r {
                     break;
                 }
                 self.pending.pop();

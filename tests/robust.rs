@@ -187,3 +187,34 @@ both_targets! {
         }
     }
 }
+
+both_targets! {
+    /// Found by the `rgba_mesh_weights` fuzz target: a bone smoothness so small (a valid,
+    /// positive, finite 1e-40) that every distance key overflows to infinity made the
+    /// distance queue's bucket index saturate, then overflow `cur + ring` (a panic in debug
+    /// builds, an endless loop with wrapping arithmetic in release builds). The weights
+    /// now come out, normalized and finite.
+    fn a_tiny_bone_smoothness_gives_weights_instead_of_an_overflow() {
+        for smoothness in [1e-40f32, 1e-30, f32::MIN_POSITIVE] {
+            let mut rig = square_rig();
+            let skeleton = sprite_rig::Skeleton::new(vec![
+                sprite_rig::Bone::new("a", glam::Vec2::new(3.0, 3.0), glam::Vec2::new(8.0, 3.0))
+                    .with_smoothness(smoothness),
+                sprite_rig::Bone::new("b", glam::Vec2::new(3.0, 8.0), glam::Vec2::new(8.0, 8.0)),
+            ])
+            .unwrap();
+            rig.set_skeleton(skeleton).unwrap();
+            for metric in [sprite_rig::Metric::Chamfer, sprite_rig::Metric::Manhattan] {
+                rig.compute_weights(&sprite_rig::WeightOptions::default().with_metric(metric))
+                    .unwrap();
+                let w = rig.document().layers[0].weights.as_ref().unwrap();
+                let k = w.influences as usize;
+                for chunk in w.values.chunks(k) {
+                    assert!(chunk.iter().all(|v| v.is_finite() && *v >= 0.0));
+                    let sum: f32 = chunk.iter().sum();
+                    assert!((sum - 1.0).abs() < 1e-4, "{smoothness}: sum {sum}");
+                }
+            }
+        }
+    }
+}
