@@ -622,7 +622,18 @@ fn compute_for_bones(
             let min = keys.iter().map(|&(_, k)| k).fold(f32::INFINITY, f32::min);
             let mut list: Vec<(u16, f32)> = keys
                 .iter()
-                .map(|&(b, key)| (b, (-(key - min)).exp()))
+                // key == min first: when every key is infinite, inf - inf is NaN and the
+                // vertex would get no weight at all; the tied bones share it instead.
+                .map(|&(b, key)| {
+                    (
+                        b,
+                        if key == min {
+                            1.0
+                        } else {
+                            (-(key - min)).exp()
+                        },
+                    )
+                })
                 .filter(|&(_, w)| w.is_finite() && w > 0.0)
                 .collect();
             normalize(&mut list);
@@ -660,7 +671,15 @@ fn compute_for_bones(
                     nearest.push(d_min);
                     let mut list: Vec<(u16, f32)> = keys
                         .iter()
-                        .map(|&(b, key)| (b, (-(key - min) * sharpness).exp()))
+                        .map(|&(b, key)| {
+                            // As above: tied at the minimum (also both infinite) is weight 1.
+                            let w = if key == min {
+                                1.0
+                            } else {
+                                (-(key - min) * sharpness).exp()
+                            };
+                            (b, w)
+                        })
                         .filter(|&(_, w)| w.is_finite() && w > 1e-6)
                         .collect();
                     normalize(&mut list);

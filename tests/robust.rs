@@ -218,3 +218,33 @@ both_targets! {
         }
     }
 }
+
+both_targets! {
+    /// Found by the `rgba_mesh_weights` fuzz target: with every bone's key infinite at a
+    /// vertex (distance over a 1e-40 px smoothness), `exp(-(key - min))` was NaN for all
+    /// of them, so the vertex got no weight at all; the rig then refused to save ("weights
+    /// of vertex 0 sum to 0"). Such a vertex now goes to the bones tied at the smallest key.
+    fn a_vertex_whose_keys_all_overflow_still_gets_weights_and_the_rig_saves() {
+        for mode in [sprite_rig::WeightMode::Geodesic, sprite_rig::WeightMode::Smoothed] {
+            let mut rig = square_rig();
+            let skeleton = sprite_rig::Skeleton::new(vec![sprite_rig::Bone::new(
+                "a",
+                glam::Vec2::new(3.0, 3.0),
+                glam::Vec2::new(8.0, 3.0),
+            )
+            .with_smoothness(1e-40)])
+            .unwrap();
+            rig.set_skeleton(skeleton).unwrap();
+            rig.compute_weights(&sprite_rig::WeightOptions::default().with_mode(mode))
+                .unwrap();
+            let w = rig.document().layers[0].weights.as_ref().unwrap();
+            let k = w.influences as usize;
+            for chunk in w.values.chunks(k) {
+                let sum: f32 = chunk.iter().sum();
+                assert!((sum - 1.0).abs() < 1e-4, "{mode:?}: sum {sum}");
+            }
+            let saved = rig.to_json().unwrap();
+            assert_eq!(Rig::from_json(&saved).unwrap().to_json().unwrap(), saved);
+        }
+    }
+}
