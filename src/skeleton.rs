@@ -103,6 +103,9 @@ impl Bone {
 /// Distance from `p` to the segment `a`-`b` (a point when they coincide).
 #[must_use]
 pub fn segment_distance(a: Vec2, b: Vec2, p: Vec2) -> f32 {
+    // In f64: with coordinates near 1e24 the f32 squared length overflows and the
+    // projection became inf / inf = NaN (found by fuzzing).
+    let (a, b, p) = (a.as_dvec2(), b.as_dvec2(), p.as_dvec2());
     let ab = b - a;
     let len2 = ab.length_squared();
     let t = if len2 > 0.0 {
@@ -110,7 +113,7 @@ pub fn segment_distance(a: Vec2, b: Vec2, p: Vec2) -> f32 {
     } else {
         0.0
     };
-    (a + ab * t).distance(p)
+    (a + ab * t).distance(p) as f32
 }
 
 mod vec2_array {

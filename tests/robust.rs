@@ -248,3 +248,37 @@ both_targets! {
         }
     }
 }
+
+both_targets! {
+    /// Found by the `rgba_mesh_weights` fuzz target: a bone head 2.5e24 px away made the
+    /// f32 point-to-segment distance inf / inf = NaN, the vertex got no weight and the rig
+    /// could not be saved. `segment_distance` now works in f64.
+    fn smoothed_weights_with_a_bone_far_away_still_sum_to_one() {
+        let rig_options = MeshOptions::default().with_min_island_area(0);
+        let mut rig = Rig::from_rgba(1, 1, vec![255, 255, 255, 255], &rig_options).unwrap();
+        let skeleton = sprite_rig::Skeleton::new(vec![sprite_rig::Bone::new(
+            "far",
+            glam::Vec2::new(2.568_378_8e24, 0.0),
+            glam::Vec2::new(-0.01, -0.01),
+        )
+        .with_smoothness(14.1)])
+        .unwrap();
+        rig.set_skeleton(skeleton).unwrap();
+        let options = sprite_rig::WeightOptions::default()
+            .with_mode(sprite_rig::WeightMode::Smoothed)
+            .with_smoothness(18.8)
+            .with_smoothing(1.88)
+            .with_max_influences(5)
+            .with_epsilon(0.141);
+        rig.compute_weights(&options).unwrap();
+        let w = rig.document().layers[0].weights.as_ref().unwrap();
+        let k = w.influences as usize;
+        assert!(!w.values.is_empty());
+        for chunk in w.values.chunks(k) {
+            let sum: f32 = chunk.iter().sum();
+            assert!((sum - 1.0).abs() < 1e-4, "sum {sum}");
+        }
+        let saved = rig.to_json().unwrap();
+        assert_eq!(Rig::from_json(&saved).unwrap().to_json().unwrap(), saved);
+    }
+}
