@@ -25,6 +25,21 @@ const results = { machine, wasm, ...skin, ...weights, ...editor };
 writeFileSync(new URL("results.json", here), `${JSON.stringify(results, null, 2)}\n`);
 
 const f = (x, d = 2) => x.toFixed(d);
+
+/** Each issue-9 target with its measured value from this run and whether it is met. */
+function targets() {
+  const big = skin.skinning.find((r) => r.vertices === 100000);
+  const w32 = weights.weights.find((r) => r.bones === 32);
+  const yes = (ok) => (ok ? "yes" : "no");
+  return [
+    ["SIMD skinning at most 2.5x the memory-copy floor (100k vertices)", `${f(big.simdVsFloor)}x`, yes(big.simdVsFloor <= 2.5)],
+    ["SIMD skinning at least 4x faster than plain JS (100k vertices)", `${f(big.plainJsVsSimd)}x`, yes(big.plainJsVsSimd >= 4)],
+    ["weights for 32 bones at most 8x one bone's full pass (1024²)", `${f(w32.ratioToPass, 1)}x`, yes(w32.ratioToPass <= 8)],
+    ["re-weight after moving one of 32 bones at most 1/10 of the full weighting (1024²)", f(w32.moveVsFull, 3), yes(w32.moveVsFull <= 0.1)],
+    ["wasm at most 250 KB gzipped", `${Math.round(wasm.gzipBytes / 1000)} KB`, yes(wasm.gzipBytes <= 250_000)],
+    ["64 bones at most 1.6x the 32-bone time; full auto-rig of 1024² faster than the reference BFS alone", "not measured by this run", "—"],
+  ];
+}
 const md = [
   "# Benchmark results",
   "",
@@ -53,6 +68,14 @@ const md = [
   "## Editor frame rate (headless Chromium, WebGL2 through SwiftShader: software rendering, no GPU)",
   "",
   `${editor.editor.vertices} vertices (t-rex at 512 px, its skeleton and looping clip): median frame ${f(editor.editor.medianFrameMs, 1)} ms (${f(editor.editor.fps, 0)} fps), 95th percentile ${f(editor.editor.p95FrameMs, 1)} ms; with the wireframe ${f(editor.editor.wireframeMedianFrameMs, 1)} ms. The page's own work per frame (sample the clip, skin in wasm, posed bones) is ${f(editor.editor.skinWorkMedianMs, 2)} ms; the rest is SwiftShader rasterizing on the CPU. Baseline in the same page: ${editor.editor.baselineVertices} vertices, ${f(editor.editor.baselineMedianFrameMs, 1)} ms.`,
+  "",
+  "## Targets (issue 9)",
+  "",
+  "| target | measured | met |",
+  "| --- | --- | --- |",
+  ...targets().map(([what, value, met]) => `| ${what} | ${value} | ${met} |`),
+  "",
+  "What limits the ones not met: SIMD skinning stays just above 2.5x the copy floor because each vertex reads 4 bone indices and 4 weights and gathers 4 matrices (the floor only streams the positions); the all-bones weighting settles about 4 labels (K) per pixel and each offer costs more than the one-bone pass's compare, so it stays near 10x one pass (against a one-bone pass that also got 2.7x faster this round); moving one bone re-reads every pixel's labels once to drop the bone (a full scan) before spreading it; the wasm holds the whole core (PNG decode and encode, spade, serde_json, exports, auto-bones) at opt-level 3, which skinning needs (at s or z it is 2-10x slower; dependencies at z saved only 10 KB gzipped).",
   "",
   "Native criterion benches (`cargo bench --bench mesh`, `cargo bench --bench weights`) print their own figures; meshing is summarised in `bench/MESH.md`.",
   "",
