@@ -478,8 +478,13 @@ installTools(overlay, {
     if (done || reweightMs < 30) {
       try {
         const t0 = performance.now();
-        state.rig.setSkeleton(skeleton);
-        reweight(state.rig);
+        const bone = skeleton.bones.find((b) => b.name === name);
+        // moveBone re-weights only what the bone changes when it can (same result).
+        if (state.rig.skeleton().bones.length && state.weights) state.rig.moveBone(name, bone.head, bone.tail);
+        else {
+          state.rig.setSkeleton(skeleton);
+          reweight(state.rig);
+        }
         reweightMs = performance.now() - t0;
         refreshRig(state.rig);
         draft = null;
