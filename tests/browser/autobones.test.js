@@ -2,40 +2,22 @@
 // it replaces the skeleton by the suggestion (one undoable edit), and a suggested bone can be
 // posed, which changes the pixels drawn.
 import assert from "node:assert/strict";
-import { execFileSync } from "node:child_process";
 import { mkdirSync } from "node:fs";
 import { after, before, describe, test } from "node:test";
-import { chromium } from "playwright-core";
-import { startEditorServer } from "../../scripts/server.js";
+import { openEditor } from "./editor-page.js";
 import { root } from "../js/helpers/fixtures.js";
 
-const chromiumPath = execFileSync("bash", ["-c", "command -v chromium || command -v chromium-browser"], { encoding: "utf8" }).trim();
-
 describe("Suggest bones in the editor", () => {
-  let server;
-  let browser;
+  let editor;
   let page;
-  const consoleErrors = [];
 
   before(async () => {
-    let url;
-    ({ server, url } = await startEditorServer({ port: 0 }));
-    browser = await chromium.launch({
-      executablePath: chromiumPath,
-      args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run"],
-    });
-    page = await browser.newPage({ viewport: { width: 1100, height: 700 } });
-    page.on("console", (msg) => {
-      if (msg.type() === "error") consoleErrors.push(`console: ${msg.text()}`);
-    });
-    page.on("pageerror", (error) => consoleErrors.push(`page error: ${error.message}`));
-    await page.goto(url);
-    await page.waitForSelector("body[data-ready=true]", { timeout: 60_000 });
+    editor = await openEditor();
+    page = editor.page;
   });
 
   after(async () => {
-    await browser?.close();
-    await server?.close();
+    await editor?.close();
   });
 
   /** The WebGL canvas's pixels, copied through a 2D canvas. */
@@ -131,6 +113,6 @@ describe("Suggest bones in the editor", () => {
   });
 
   test("no console errors or page errors", () => {
-    assert.deepEqual(consoleErrors, []);
+    assert.deepEqual(editor.errors, []);
   });
 });

@@ -2,43 +2,24 @@
 // load with no console error, show the default sprite with the same mask as native Rust, and
 // throw coded errors for bad input without breaking the page.
 import assert from "node:assert/strict";
-import { execFileSync } from "node:child_process";
 import { mkdirSync, readFileSync, writeFileSync } from "node:fs";
 import { after, before, describe, test } from "node:test";
-import { chromium } from "playwright-core";
 import { PNG } from "pngjs";
-import { startEditorServer } from "../../scripts/server.js";
+import { dragImage, openEditor } from "./editor-page.js";
 import { Rig } from "../../js/node.js";
 import { decodeWithPngjs, nativeMaskStats, pngBytes, root } from "../js/helpers/fixtures.js";
 
-const chromiumPath = execFileSync("bash", ["-c", "command -v chromium || command -v chromium-browser"], { encoding: "utf8" }).trim();
-
 describe("editor page in Chromium", () => {
-  let server;
-  let url;
-  let browser;
+  let editor;
   let page;
-  const consoleErrors = [];
 
   before(async () => {
-    ({ server, url } = await startEditorServer({ port: 0 }));
-    browser = await chromium.launch({
-      executablePath: chromiumPath,
-      args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run"],
-    });
-    page = await browser.newPage({ viewport: { width: 1100, height: 700 } });
-    page.on("console", (msg) => {
-      if (msg.type() === "error") consoleErrors.push(`console: ${msg.text()}`);
-    });
-    page.on("pageerror", (error) => consoleErrors.push(`page error: ${error.message}`));
-    page.on("requestfailed", (request) => consoleErrors.push(`request failed: ${request.url()}`));
-    await page.goto(url);
-    await page.waitForSelector("body[data-ready=true]", { timeout: 60_000 });
+    editor = await openEditor();
+    page = editor.page;
   });
 
   after(async () => {
-    await browser?.close();
-    await server?.close();
+    await editor?.close();
   });
 
   test("shows the default sprite with the mask native Rust computes", async () => {
@@ -228,17 +209,7 @@ describe("editor page in Chromium", () => {
     });
     const before = await page.evaluate(() => globalThis.editor.state.rig.save());
     // A stroke on the tail, far from the leg (so the leg's weight there is about 0).
-    const css = (x, y) =>
-      page.evaluate(([x, y]) => {
-        const v = globalThis.editor.view();
-        const rect = document.getElementById("overlay").getBoundingClientRect();
-        return [rect.left + (x * v.scale + v.offsetX) * (rect.width / 640), rect.top + (y * v.scale + v.offsetY) * (rect.height / 640)];
-      }, [x, y]);
-    const [a, b] = [await css(170, 150), await css(174, 146)];
-    await page.mouse.move(a[0], a[1]);
-    await page.mouse.down();
-    await page.mouse.move(b[0], b[1]);
-    await page.mouse.up();
+    await dragImage(page, [170, 150], [174, 146], 1);
     const result = await page.evaluate(() => {
       const { state } = globalThis.editor;
       const { weights, mesh, skeleton } = state;
@@ -408,18 +379,7 @@ describe("editor page in Chromium", () => {
   test("bones mode: dragging a bone's tail moves it, re-weights, and undoes as one step", async () => {
     await page.check("input[name=mode][value=bones]");
     const before = await page.evaluate(() => ({ json: globalThis.editor.state.rig.save(), weights: Array.from(globalThis.editor.state.weights.values), count: globalThis.editor.state.skeleton.bones.length }));
-    const css = (x, y) =>
-      page.evaluate(([x, y]) => {
-        const v = globalThis.editor.view();
-        const rect = document.getElementById("overlay").getBoundingClientRect();
-        return [rect.left + (x * v.scale + v.offsetX) * (rect.width / 640), rect.top + (y * v.scale + v.offsetY) * (rect.height / 640)];
-      }, [x, y]);
-    const [a, b] = [await css(42, 142), await css(38, 156)];
-    await page.mouse.move(a[0], a[1]);
-    await page.mouse.down();
-    await page.mouse.move((a[0] + b[0]) / 2, (a[1] + b[1]) / 2);
-    await page.mouse.move(b[0], b[1]);
-    await page.mouse.up();
+    await dragImage(page, [42, 142], [38, 156]);
     const after = await page.evaluate(() => ({ arm: globalThis.editor.state.skeleton.bones.find((x) => x.name === "arm"), weights: Array.from(globalThis.editor.state.weights.values), count: globalThis.editor.state.skeleton.bones.length }));
     assert.equal(after.count, before.count, "a bone was drawn instead of moved");
     assert.ok(Math.abs(after.arm.tail[0] - 38) < 1 && Math.abs(after.arm.tail[1] - 156) < 1, JSON.stringify(after.arm));
@@ -559,20 +519,7 @@ describe("editor page in Chromium", () => {
 
   test("two bones drawn with the mouse; rotating one changes pixels in its limb and not far away", async () => {
     // On the crab (no bones yet): a body bone, then a left-claw bone chained from it.
-    const css = (x, y) =>
-      page.evaluate(([x, y]) => {
-        const v = globalThis.editor.view();
-        const rect = document.getElementById("overlay").getBoundingClientRect();
-        return [rect.left + (x * v.scale + v.offsetX) * (rect.width / 640), rect.top + (y * v.scale + v.offsetY) * (rect.height / 640)];
-      }, [x, y]);
-    const drag = async (from, to) => {
-      const [a, b] = [await css(...from), await css(...to)];
-      await page.mouse.move(a[0], a[1]);
-      await page.mouse.down();
-      await page.mouse.move((a[0] + b[0]) / 2, (a[1] + b[1]) / 2);
-      await page.mouse.move(b[0], b[1]);
-      await page.mouse.up();
-    };
+    const drag = (from, to) => dragImage(page, from, to);
     await page.check("input[name=mode][value=bones]");
     await drag([80, 150], [225, 172]);
     await drag([70, 120], [80, 55]);
@@ -735,6 +682,6 @@ describe("editor page in Chromium", () => {
   });
 
   test("no console errors, page errors or failed requests", () => {
-    assert.deepEqual(consoleErrors, []);
+    assert.deepEqual(editor.errors, []);
   });
 });

@@ -2,41 +2,21 @@
 // through playwright's `download` event) with the right names and contents, and nothing is
 // logged as an error.
 import assert from "node:assert/strict";
-import { execFileSync } from "node:child_process";
 import { readFileSync } from "node:fs";
 import { after, before, describe, test } from "node:test";
-import { chromium } from "playwright-core";
-import { startEditorServer } from "../../scripts/server.js";
-
-const chromiumPath = execFileSync("bash", ["-c", "command -v chromium || command -v chromium-browser"], { encoding: "utf8" }).trim();
+import { openEditor } from "./editor-page.js";
 
 describe("editor export menu in Chromium", () => {
-  let server;
-  let browser;
+  let editor;
   let page;
-  const consoleErrors = [];
 
   before(async () => {
-    const started = await startEditorServer({ port: 0 });
-    server = started.server;
-    browser = await chromium.launch({
-      executablePath: chromiumPath,
-      args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run"],
-    });
-    const context = await browser.newContext({ acceptDownloads: true, viewport: { width: 1100, height: 700 } });
-    page = await context.newPage();
-    page.on("console", (msg) => {
-      if (msg.type() === "error") consoleErrors.push(`console: ${msg.text()}`);
-    });
-    page.on("pageerror", (error) => consoleErrors.push(`page error: ${error.message}`));
-    page.on("requestfailed", (request) => consoleErrors.push(`request failed: ${request.url()}`));
-    await page.goto(started.url);
-    await page.waitForSelector("body[data-ready=true]", { timeout: 60_000 });
+    editor = await openEditor({ acceptDownloads: true });
+    page = editor.page;
   });
 
   after(async () => {
-    await browser?.close();
-    await server?.close();
+    await editor?.close();
   });
 
   /** Picks `format` in the menu and resolves to the `count` downloads it starts. */
@@ -89,6 +69,6 @@ describe("editor export menu in Chromium", () => {
   });
 
   test("no console errors", () => {
-    assert.deepEqual(consoleErrors, []);
+    assert.deepEqual(editor.errors, []);
   });
 });

@@ -1,7 +1,7 @@
 // The packed npm package in a page built by Vite (no plugin): a user's app imports
 // "sprite-rig", Vite bundles it with its wasm, and the built page rigs a sprite in Chromium.
 import assert from "node:assert/strict";
-import { execFileSync } from "node:child_process";
+import { chromiumPath } from "./editor-page.js";
 import { copyFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { after, before, test } from "node:test";
@@ -10,7 +10,6 @@ import { build, preview } from "vite";
 import { fixturesDir, nativeMaskStats } from "../js/helpers/fixtures.js";
 import { installPackedPackage } from "../js/helpers/pack.js";
 
-const chromiumPath = execFileSync("bash", ["-c", "command -v chromium || command -v chromium-browser"], { encoding: "utf8" }).trim();
 let server;
 let browser;
 
