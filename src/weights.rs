@@ -1440,21 +1440,6 @@ impl Propagation {
         prop
     }
 
-    fn rule(&self) -> Pruning<'_> {
-        let s_max = self.bones.iter().map(|b| b.smoothness).fold(0.0, f32::max);
-        let s_min = self
-            .bones
-            .iter()
-            .map(|b| b.smoothness)
-            .fold(f32::INFINITY, f32::min);
-        Pruning {
-            bones: &self.bones,
-            k: self.k,
-            log_cut: self.log_cut,
-            uniform: s_max == s_min,
-        }
-    }
-
     /// Offers local bone `bi`'s seed pixels, pushing what is taken onto `queue`.
     fn seed(&mut self, bi: usize, queue: &mut Vec<Entry>) {
         let Some(bone) = self.bones.get(bi) else {
@@ -1462,14 +1447,14 @@ impl Propagation {
         };
         let (head, tail, s) = (bone.head, bone.tail, bone.smoothness);
         let seeds = self.grid.seeds(head, tail);
+        let rule = Pruning {
+            bones: &self.bones,
+            k: self.k,
+            log_cut: self.log_cut,
+            uniform: self.is_uniform(),
+        };
         for (i, d) in seeds {
             let key = d / s;
-            let rule = Pruning {
-                bones: &self.bones,
-                k: self.k,
-                log_cut: self.log_cut,
-                uniform: self.is_uniform(),
-            };
             if self.labels.offer(i, bi as u16, key, &rule) {
                 queue.push(Entry {
                     key,
@@ -1480,8 +1465,11 @@ impl Propagation {
         }
     }
 
+    /// Whether every bone has the same smoothness (the fast paths' condition).
     fn is_uniform(&self) -> bool {
-        self.rule().uniform
+        let mut s = self.bones.iter().map(|b| b.smoothness);
+        let first = s.next();
+        s.all(|x| Some(x) == first)
     }
 
     /// Runs the Dijkstra from `initial` until nothing more can matter.
