@@ -14,7 +14,7 @@ const USAGE = `usage:
   sprite-rig info RIG.json [--json]
   sprite-rig export RIG.json --format spine|gltf|glb --out DIR [--json]`;
 
-/** Flags that cannot be used together: exit code 2, one line. */
+/** Flags that cannot be used together: bad input like any other (exit code 1), one line with a pointer to --help. */
 class UsageError extends Error {}
 
 /** A problem with the user's input: exit code 1, one line. */
@@ -397,7 +397,7 @@ export async function main(argv, io) {
   } catch (error) {
     if (error instanceof UsageError) {
       io.stderr.write(`sprite-rig: ${error.message} (see sprite-rig --help)\n`);
-      return 2;
+      return 1;
     }
     if (error instanceof InputError || error?.code?.startsWith?.("ERR_PARSE_ARGS")) {
       io.stderr.write(`sprite-rig: ${error.message}\n`);

@@ -96,12 +96,12 @@ describe("sprite-rig rig --auto-bones", () => {
     loaded.free();
   });
 
-  test("--bones with --auto-bones is a usage error (exit 2); bad options are bad input (exit 1)", () => {
+  test("--bones with --auto-bones, or its options without it, and bad options are bad input (exit 1)", () => {
     const dir = tmp();
     const image = `${fixturesDir}t-rex.png`;
     const cases = [
-      [["rig", image, "--auto-bones", "--bones", join(root, "tests/skeletons/t-rex.json"), "--out", join(dir, "a.json")], 2, /--bones or --auto-bones, not both/],
-      [["rig", image, "--bone-count", "9", "--out", join(dir, "b.json")], 2, /need --auto-bones/],
+      [["rig", image, "--auto-bones", "--bones", join(root, "tests/skeletons/t-rex.json"), "--out", join(dir, "a.json")], 1, /--bones or --auto-bones, not both/],
+      [["rig", image, "--bone-count", "9", "--out", join(dir, "b.json")], 1, /need --auto-bones/],
       [["rig", image, "--auto-bones", "--bend-angle=-5", "--out", join(dir, "c.json")], 1, /bendAngle must be a finite number >= 0, got -5/],
       [["rig", image, "--auto-bones", "--bone-count", "x", "--out", join(dir, "d.json")], 1, /--bone-count needs a number/],
     ];
