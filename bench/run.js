@@ -2,7 +2,7 @@
 // bench/RESULTS.md (with the machine they ran on). Every figure with a baseline is a ratio
 // to that baseline timed in the same process: the machines are shared and noisy.
 import { execFileSync } from "node:child_process";
-import { mkdtempSync, readFileSync, statSync, writeFileSync } from "node:fs";
+import { existsSync, mkdtempSync, readdirSync, readFileSync, statSync, writeFileSync } from "node:fs";
 import { cpus, tmpdir, totalmem } from "node:os";
 import { join } from "node:path";
 import { gzipSync } from "node:zlib";
@@ -15,13 +15,29 @@ const run = (script) => {
   return JSON.parse(readFileSync(out, "utf8"));
 };
 
+// Native criterion benches (mesh, weights, the auto-rig against the reference BFS), their
+// medians read back from criterion's own estimates.
+execFileSync("cargo", ["bench", "--bench", "mesh", "--bench", "weights"], { cwd: new URL("..", here).pathname, stdio: ["ignore", "inherit", "inherit"] });
+const criterionDir = new URL("../target/criterion/", here).pathname;
+const criterion = {};
+for (const group of readdirSync(criterionDir).filter((g) => g !== "report")) {
+  for (const bench of readdirSync(join(criterionDir, group)).filter((b) => b !== "report")) {
+    for (const param of [".", ...readdirSync(join(criterionDir, group, bench))]) {
+      const file = join(criterionDir, group, bench, param, "new", "estimates.json");
+      if (param !== "report" && existsSync(file)) {
+        criterion[[group, bench, param].filter((p) => p !== ".").join("/")] = JSON.parse(readFileSync(file, "utf8")).median.point_estimate / 1e6;
+      }
+    }
+  }
+}
+
 const skin = run("skin.js");
 const weights = run("weights.js");
 const editor = run("editor-fps.js");
 const wasmPath = new URL("../pkg/sprite_rig_bg.wasm", here);
 const wasm = { rawBytes: statSync(wasmPath).size, gzipBytes: gzipSync(readFileSync(wasmPath), { level: 9 }).length };
 const machine = { cpu: cpus()[0]?.model ?? "unknown", cores: cpus().length, memoryGiB: Math.round(totalmem() / 2 ** 30), node: process.version, date: new Date().toISOString() };
-const results = { machine, wasm, ...skin, ...weights, ...editor };
+const results = { machine, wasm, ...skin, ...weights, ...editor, criterionMedianMs: criterion };
 writeFileSync(new URL("results.json", here), `${JSON.stringify(results, null, 2)}\n`);
 
 const f = (x, d = 2) => x.toFixed(d);
@@ -37,7 +53,14 @@ function targets() {
     ["weights for 32 bones at most 8x one bone's full pass (1024²)", `${f(w32.ratioToPass, 1)}x`, yes(w32.ratioToPass <= 8)],
     ["re-weight after moving one of 32 bones at most 1/10 of the full weighting (1024²)", f(w32.moveVsFull, 3), yes(w32.moveVsFull <= 0.1)],
     ["wasm at most 250 KB gzipped", `${Math.round(wasm.gzipBytes / 1000)} KB`, yes(wasm.gzipBytes <= 250_000)],
-    ["64 bones at most 1.6x the 32-bone time; full auto-rig of 1024² faster than the reference BFS alone", "not measured by this run", "—"],
+    (() => {
+      const [a, b] = [criterion["bone_count_1024/32"], criterion["bone_count_1024/64"]];
+      return ["weights for 64 bones at most 1.6x the 32-bone time (native, same 1024² mask)", a && b ? `${f(b / a)}x` : "not run", a && b ? yes(b / a <= 1.6) : "—"];
+    })(),
+    (() => {
+      const [rig, ref] = [criterion["auto_rig_1024/full_auto_rig"], criterion["auto_rig_1024/reference_bfs_per_bone"]];
+      return ["full auto-rig (mesh + 32-bone weights) of 1024² faster than the reference BFS per bone alone (native)", rig && ref ? `${f(rig, 0)} ms vs ${f(ref, 0)} ms (${f(rig / ref)}x)` : "not run", rig && ref ? yes(rig < ref) : "—"];
+    })(),
   ];
 }
 const md = [
@@ -75,9 +98,15 @@ const md = [
   "| --- | --- | --- |",
   ...targets().map(([what, value, met]) => `| ${what} | ${value} | ${met} |`),
   "",
-  "What limits the ones not met: SIMD skinning stays just above 2.5x the copy floor because each vertex reads 4 bone indices and 4 weights and gathers 4 matrices (the floor only streams the positions); the all-bones weighting settles about 4 labels (K) per pixel and each offer costs more than the one-bone pass's compare, so it stays near 10x one pass (against a one-bone pass that also got 2.7x faster this round); moving one bone re-reads every pixel's labels once to drop the bone (a full scan) before spreading it; the wasm holds the whole core (PNG decode and encode, spade, serde_json, exports, auto-bones) at opt-level 3, which skinning needs (at s or z it is 2-10x slower; dependencies at z saved only 10 KB gzipped).",
+  "What limits the ones not met: SIMD skinning stays just above 2.5x the copy floor because each vertex reads 4 bone indices and 4 weights and gathers 4 matrices (the floor only streams the positions); the all-bones weighting settles about 4 labels (K) per pixel and each offer costs more than the one-bone pass's compare, so it stays near 10x one pass (against a one-bone pass that also got 2.7x faster this round); moving one bone re-reads every pixel's labels once to drop the bone (a full scan) before spreading it; the full auto-rig loses to the reference because the 4-neighbour BFS pass is very cheap per pixel while the all-bones weighting settles about 4 labels per pixel with a 32-step stencil (2% accurate instead of 41%); the wasm holds the whole core (PNG decode and encode, spade, serde_json, exports, auto-bones) at opt-level 3, which skinning needs (at s or z it is 2-10x slower; dependencies at z saved only 10 KB gzipped).",
   "",
-  "Native criterion benches (`cargo bench --bench mesh`, `cargo bench --bench weights`) print their own figures; meshing is summarised in `bench/MESH.md`.",
+  "## Native criterion benches (medians, ms)",
+  "",
+  "| benchmark | ms |",
+  "| --- | --- |",
+  ...Object.entries(criterion).sort(([a], [b]) => a.localeCompare(b)).map(([name, ms]) => `| ${name} | ${f(ms, 2)} |`),
+  "",
+  "Meshing against Shewchuk's Triangle is summarised in `bench/MESH.md`.",
   "",
 ];
 writeFileSync(new URL("RESULTS.md", here), md.join("\n"));

@@ -101,5 +101,34 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+/// Issue 9's end-to-end target: the full auto-rig (mesh, then weights for 32 bones) of a
+/// 1024² sprite against the seed's reference algorithm alone (a 4-neighbour breadth-first
+/// pass per bone, Manhattan distance, over the whole image).
+fn auto_rig(c: &mut Criterion) {
+    let mut group = c.benchmark_group("auto_rig_1024");
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(3));
+    let mask = scaled_mask(1024);
+    let skel = bones(&mask, 32);
+    let options = WeightOptions::default().with_smoothness(64.0);
+    group.bench_function("full_auto_rig", |b| {
+        b.iter(|| {
+            let mesh = sprite_rig::build_mesh(&mask, &sprite_rig::MeshOptions::default()).unwrap();
+            let vertices: Vec<Vec2> = mesh.positions_px().iter().map(|v| v.as_vec2()).collect();
+            compute_weights(&mask, &skel, &vertices, mesh.triangles(), &options).unwrap()
+        })
+    });
+    group.bench_function("reference_bfs_per_bone", |b| {
+        b.iter(|| {
+            skel.bones()
+                .iter()
+                .map(|bone| distance_field(&mask, bone.head, bone.tail, Metric::Manhattan).unwrap())
+                .count()
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench, auto_rig);
 criterion_main!(benches);
