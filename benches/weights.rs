@@ -124,7 +124,7 @@ fn auto_rig(c: &mut Criterion) {
             skel.bones()
                 .iter()
                 .map(|bone| distance_field(&mask, bone.head, bone.tail, Metric::Manhattan).unwrap())
-                .count()
+                .collect::<Vec<_>>()
         })
     });
     group.finish();
