@@ -1615,6 +1615,7 @@ impl Propagation {
         }
         // 3. Refill from the neighbours' settled labels (steps are symmetric).
         let mut initial = Vec::new();
+        let mut offers: Vec<(u16, f32)> = Vec::new();
         for &(i, _) in &lost {
             let mut mask = self.masks.get(i).copied().unwrap_or(0);
             while mask != 0 {
@@ -1626,13 +1627,13 @@ impl Propagation {
                 let Some(j) = i.checked_add_signed(offset) else {
                     continue;
                 };
-                let mut offers = Vec::new();
+                offers.clear();
                 self.labels.for_each_settled(j, |cb, kc| {
                     if cb != b {
                         offers.push((cb, kc));
                     }
                 });
-                for (cb, kc) in offers {
+                for &(cb, kc) in &offers {
                     let Some(s) = self.bones.get(usize::from(cb)).map(|lb| lb.smoothness) else {
                         continue;
                     };
