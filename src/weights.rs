@@ -1399,6 +1399,35 @@ fn step_masks(grid: &Grid, stencil: &Stencil) -> Vec<u32> {
         .collect()
 }
 
+/// The steps open from padded pixel `i`: `(neighbour, step length in pixels)`.
+#[inline]
+fn open_steps<'a>(
+    masks: &'a [u32],
+    steps: &'a [(isize, f32)],
+    i: usize,
+) -> impl Iterator<Item = (usize, f32)> + 'a {
+    let mut mask = masks.get(i).copied().unwrap_or(0);
+    std::iter::from_fn(move || {
+        while mask != 0 {
+            let n = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            if let Some(&(offset, len)) = steps.get(n) {
+                if let Some(j) = i.checked_add_signed(offset) {
+                    return Some((j, len));
+                }
+            }
+        }
+        None
+    })
+}
+
+/// Smallest and largest smoothness of `bones`.
+fn smoothness_range(bones: &[LocalBone]) -> (f32, f32) {
+    bones.iter().fold((f32::INFINITY, 0.0), |(lo, hi), b| {
+        (lo.min(b.smoothness), hi.max(b.smoothness))
+    })
+}
+
 /// The state of the all-bones propagation, kept so one bone can be moved later without
 /// redoing the others (see [`WeightCache`]).
 struct Propagation {
@@ -1467,19 +1496,14 @@ impl Propagation {
 
     /// Whether every bone has the same smoothness (the fast paths' condition).
     fn is_uniform(&self) -> bool {
-        let mut s = self.bones.iter().map(|b| b.smoothness);
-        let first = s.next();
-        s.all(|x| Some(x) == first)
+        let (lo, hi) = smoothness_range(&self.bones);
+        lo == hi
     }
 
     /// Runs the Dijkstra from `initial` until nothing more can matter.
     fn spread(&mut self, initial: Vec<Entry>) {
         let bones = std::mem::take(&mut self.bones);
-        let s_max = bones.iter().map(|b| b.smoothness).fold(0.0, f32::max);
-        let s_min = bones
-            .iter()
-            .map(|b| b.smoothness)
-            .fold(f32::INFINITY, f32::min);
+        let (s_min, s_max) = smoothness_range(&bones);
         let rule = Pruning {
             bones: &bones,
             k: self.k,
@@ -1499,16 +1523,7 @@ impl Propagation {
                 continue;
             }
             let inv_s = 1.0 / bone.smoothness;
-            let mut mask = self.masks.get(i).copied().unwrap_or(0);
-            while mask != 0 {
-                let n = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                let Some(&(offset, len)) = self.steps.get(n) else {
-                    continue;
-                };
-                let Some(j) = i.checked_add_signed(offset) else {
-                    continue;
-                };
+            for (j, len) in open_steps(&self.masks, &self.steps, i) {
                 let nkey = key + len * inv_s;
                 if labels.offer(j, b, nkey, &rule) {
                     queue.push(Entry {
@@ -1608,25 +1623,13 @@ impl Propagation {
             uniform: true,
         };
         for &(i, c) in &lost {
-            if let Some(px) = self.labels.pixels.get_mut(i) {
-                px.limit = f32::INFINITY;
-            }
             self.labels.update_block(i, c, &rule);
         }
         // 3. Refill from the neighbours' settled labels (steps are symmetric).
         let mut initial = Vec::new();
         let mut offers: Vec<(u16, f32)> = Vec::new();
         for &(i, _) in &lost {
-            let mut mask = self.masks.get(i).copied().unwrap_or(0);
-            while mask != 0 {
-                let n = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                let Some(&(offset, len)) = self.steps.get(n) else {
-                    continue;
-                };
-                let Some(j) = i.checked_add_signed(offset) else {
-                    continue;
-                };
+            for (j, len) in open_steps(&self.masks, &self.steps, i) {
                 offers.clear();
                 self.labels.for_each_settled(j, |cb, kc| {
                     if cb != b {
