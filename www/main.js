@@ -471,7 +471,7 @@ installTools(overlay, {
   },
   onMoveEnd: (name, which, point, done) => {
     // Moving a bone's head or tail (bones mode): the weights follow live while that is
-    // fast (the last weighting under 30 ms), else once on release; one undo step.
+    // fast (the last update under 30 ms), else once on release; one undo step.
     if (!state.rig) return;
     if (moving === null) moving = { before: state.rig.save(), skeleton: structuredClone(state.skeleton) };
     const skeleton = { bones: moving.skeleton.bones.map((b) => (b.name === name ? { ...b, [which]: point.map((v) => Math.round(v * 100) / 100) } : b)) };
@@ -485,8 +485,9 @@ installTools(overlay, {
           state.rig.setSkeleton(skeleton);
           reweight(state.rig);
         }
-        reweightMs = performance.now() - t0;
         refreshRig(state.rig);
+        // The whole update counts (refreshRig reads the document back), not only the weights.
+        reweightMs = performance.now() - t0;
         draft = null;
       } catch (error) {
         update({ error });
