@@ -679,6 +679,8 @@ pub(crate) struct BucketQueue {
     in_ring: usize,
     /// Entries beyond the ring's window, sorted with the smallest key last.
     pending: Vec<Entry>,
+    /// Scratch for the radix sort of a bucket.
+    scratch: Vec<Entry>,
 }
 
 impl BucketQueue {
@@ -703,6 +705,7 @@ impl BucketQueue {
             started: false,
             in_ring: 0,
             pending: initial,
+            scratch: Vec::new(),
         };
         if let Some(e) = q.pending.last() {
             q.cur = q.bucket(e.key);
@@ -760,12 +763,76 @@ impl BucketQueue {
             if let Some(bucket) = self.ring.get_mut((self.cur % r) as usize) {
                 std::mem::swap(bucket, &mut self.current);
                 self.in_ring -= self.current.len();
-                // By pixel (for locality), then by key: every pixel still sees its own
-                // entries in increasing key order. Largest first: `pop` takes the end.
-                self.current.sort_unstable_by_key(|e| {
-                    std::cmp::Reverse(((e.node as u64) << 32) | u64::from((e.key + 0.0).to_bits()))
-                });
+                sort_bucket(&mut self.current, &mut self.scratch);
             }
+        }
+    }
+}
+
+/// Orders one bucket by pixel (for locality), then by key: every pixel sees its own entries
+/// in increasing key order. Largest first: `pop` takes the end. A radix sort on the pixel
+/// (buckets hold hundreds to thousands of entries; a comparison sort was a fifth of the
+/// weighting's time), then an insertion pass over each pixel's few entries by key.
+fn sort_bucket(v: &mut Vec<Entry>, scratch: &mut Vec<Entry>) {
+    if v.len() < 64 {
+        v.sort_unstable_by_key(|e| {
+            std::cmp::Reverse((u64::from(e.node) << 32) | u64::from((e.key + 0.0).to_bits()))
+        });
+        return;
+    }
+    // All four byte histograms in one read.
+    let mut counts = [[0u32; 256]; 4];
+    for e in v.iter() {
+        for (byte, hist) in e.node.to_le_bytes().into_iter().zip(counts.iter_mut()) {
+            if let Some(c) = hist.get_mut(usize::from(byte)) {
+                *c += 1;
+            }
+        }
+    }
+    let n = v.len() as u32;
+    if scratch.len() != v.len() {
+        scratch.resize(
+            v.len(),
+            Entry {
+                key: 0.0,
+                node: 0,
+                tag: 0,
+            },
+        );
+    }
+    for (shift, hist) in (0u32..).step_by(8).zip(counts.iter_mut()) {
+        if hist.contains(&n) {
+            continue; // one digit for all: this pass would not move anything
+        }
+        // Descending digits: the largest pixel first.
+        let mut at = 0u32;
+        for c in hist.iter_mut().rev() {
+            let k = *c;
+            *c = at;
+            at += k;
+        }
+        for &e in v.iter() {
+            if let Some(c) = hist.get_mut(usize::from((e.node >> shift) as u8)) {
+                if let Some(slot) = scratch.get_mut(*c as usize) {
+                    *slot = e;
+                }
+                *c += 1;
+            }
+        }
+        std::mem::swap(v, scratch);
+    }
+    // Within each pixel's run, the largest key first.
+    for i in 1..v.len() {
+        let mut j = i;
+        while j > 0 {
+            let (Some(a), Some(b)) = (v.get(j - 1), v.get(j)) else {
+                break;
+            };
+            if a.node != b.node || a.key >= b.key {
+                break;
+            }
+            v.swap(j - 1, j);
+            j -= 1;
         }
     }
 }

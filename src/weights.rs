@@ -1186,27 +1186,36 @@ impl Labels {
         }
     }
 
+    /// [`Labels::offer`] with uniform smoothness.
+    #[inline(always)]
+    fn offer_fast(&mut self, i: usize, b: u16, key: f32) -> bool {
+        let exact = self.exact_bits;
+        let Some(px) = self.pixels.get_mut(i) else {
+            return false;
+        };
+        if key >= px.limit
+            || (px.pushed_bone == b && px.pushed_key <= key)
+            || (exact && px.settled & (1 << (b & 31)) != 0)
+        {
+            return false;
+        }
+        let c = px.cell as usize;
+        let cap = self.cap;
+        let Some(slots) = self.slots.get_mut(c * cap..(c + 1) * cap) else {
+            return false;
+        };
+        if !Self::offer_slots(slots, b, key) {
+            return false;
+        }
+        px.pushed_bone = b;
+        px.pushed_key = key;
+        true
+    }
+
     /// A neighbour offers bone `b` at `key` to padded pixel `i`: whether to push it.
     fn offer(&mut self, i: usize, b: u16, key: f32, rule: &Pruning<'_>) -> bool {
         if rule.uniform {
-            let exact = self.exact_bits;
-            let Some(&px) = self.pixels.get(i) else {
-                return false;
-            };
-            if key >= px.limit
-                || (px.pushed_bone == b && px.pushed_key <= key)
-                || (exact && px.settled & (1 << (b & 31)) != 0)
-            {
-                return false;
-            }
-            let pushed = self.offer_uniform(px.cell as usize, b, key);
-            if pushed {
-                if let Some(px) = self.pixels.get_mut(i) {
-                    px.pushed_bone = b;
-                    px.pushed_key = key;
-                }
-            }
-            return pushed;
+            return self.offer_fast(i, b, key);
         }
         let Some(c) = self.cell(i) else {
             return false;
@@ -1262,13 +1271,10 @@ impl Labels {
         settled
     }
 
-    /// [`Labels::offer`] with uniform smoothness, once the pixel's bound passed `key`.
-    #[inline]
-    fn offer_uniform(&mut self, c: usize, b: u16, key: f32) -> bool {
-        let cap = self.cap;
-        let Some(slots) = self.slots.get_mut(c * cap..(c + 1) * cap) else {
-            return false;
-        };
+    /// [`Labels::offer`] with uniform smoothness at one pixel's slots, once the pixel's
+    /// bound passed `key`.
+    #[inline(always)]
+    fn offer_slots(slots: &mut [Slot], b: u16, key: f32) -> bool {
         if let Some(slot) = slots.iter_mut().find(|s| s.bone == b) {
             if slot.state == SETTLED || slot.key <= key {
                 return false;
@@ -1286,15 +1292,69 @@ impl Labels {
         true
     }
 
+    /// [`Labels::settle`] with uniform smoothness: the bound, the slots and the new bound
+    /// in one visit of the pixel.
+    #[inline(always)]
+    fn settle_fast(&mut self, i: usize, b: u16, key: f32, k: usize, log_cut: f32) -> bool {
+        let Some(px) = self.pixels.get_mut(i) else {
+            return false;
+        };
+        if key >= px.limit {
+            let c = px.cell as usize;
+            self.free_tentative(c, b);
+            return false;
+        }
+        let c = px.cell as usize;
+        let cap = self.cap;
+        let Some(slots) = self.slots.get_mut(c * cap..(c + 1) * cap) else {
+            return false;
+        };
+        if !Self::settle_slots(slots, b, key) {
+            return false;
+        }
+        px.settled |= 1 << (b & 31);
+        // The new bound: the `K`-th smallest settled key (at most `cap = K + 1` settle),
+        // or the smallest plus `ln(1/epsilon)`.
+        let (mut count, mut smallest, mut first, mut second) =
+            (0usize, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
+        for slot in slots.iter() {
+            if slot.state == SETTLED {
+                count += 1;
+                smallest = smallest.min(slot.key);
+                if slot.key > first {
+                    second = first;
+                    first = slot.key;
+                } else if slot.key > second {
+                    second = slot.key;
+                }
+            }
+        }
+        let kth = if count < k {
+            f32::INFINITY
+        } else if count == k {
+            first
+        } else {
+            second
+        };
+        px.limit = kth.min(smallest + log_cut);
+        true
+    }
+
     /// Settles `b` at compact pixel `c` with uniform smoothness, once the pixel's bound
     /// passed `key`. When every slot holds a settled label, the largest gives way if `key`
     /// is smaller (only the `K` smallest can matter, and the bound then refuses the one
     /// dropped), so nothing overflows.
     fn settle_uniform(&mut self, c: usize, b: u16, key: f32) -> bool {
         let cap = self.cap;
-        let Some(slots) = self.slots.get_mut(c * cap..(c + 1) * cap) else {
-            return false;
-        };
+        match self.slots.get_mut(c * cap..(c + 1) * cap) {
+            Some(slots) => Self::settle_slots(slots, b, key),
+            None => false,
+        }
+    }
+
+    /// [`Labels::settle_uniform`] at one pixel's slots.
+    #[inline(always)]
+    fn settle_slots(slots: &mut [Slot], b: u16, key: f32) -> bool {
         let (mut empty, mut other, mut largest) = (None, None, None::<(usize, f32)>);
         for (n, slot) in slots.iter_mut().enumerate() {
             if slot.state == EMPTY {
@@ -1502,8 +1562,12 @@ impl Propagation {
 
     /// Runs the Dijkstra from `initial` until nothing more can matter.
     fn spread(&mut self, initial: Vec<Entry>) {
+        let (s_min, s_max) = smoothness_range(&self.bones);
+        if s_min == s_max {
+            self.spread_uniform(initial, s_min);
+            return;
+        }
         let bones = std::mem::take(&mut self.bones);
-        let (s_min, s_max) = smoothness_range(&bones);
         let rule = Pruning {
             bones: &bones,
             k: self.k,
@@ -1535,6 +1599,58 @@ impl Propagation {
             }
         }
         self.bones = bones;
+    }
+
+    /// [`Propagation::spread`] with one smoothness `s` for every bone: the hot loop of the
+    /// weighting, with the pruning rule's fast paths inlined and every step's length in
+    /// key units computed once.
+    fn spread_uniform(&mut self, initial: Vec<Entry>, s: f32) {
+        let (k, log_cut) = (self.k, self.log_cut);
+        let inv_s = 1.0 / s;
+        let steps: Vec<(isize, f32)> = self
+            .steps
+            .iter()
+            .map(|&(o, len)| (o, len * inv_s))
+            .collect();
+        let all = (0..steps.len().min(32)).fold(0u32, |m, n| m | (1 << n));
+        let mut queue = BucketQueue::new(inv_s, self.longest * inv_s, initial);
+        let labels = &mut self.labels;
+        let bone_count = self.bones.len();
+        while let Some(Entry { key, node, tag }) = queue.pop() {
+            let i = node as usize;
+            if tag as usize >= bone_count {
+                continue;
+            }
+            let b = tag as u16;
+            if !labels.settle_fast(i, b, key, k, log_cut) {
+                continue;
+            }
+            let mask = self.masks.get(i).copied().unwrap_or(0);
+            if mask == all {
+                for &(offset, len) in &steps {
+                    let j = i.wrapping_add_signed(offset);
+                    let nkey = key + len;
+                    if labels.offer_fast(j, b, nkey) {
+                        queue.push(Entry {
+                            key: nkey,
+                            node: j as u32,
+                            tag,
+                        });
+                    }
+                }
+            } else {
+                for (j, len) in open_steps(&self.masks, &steps, i) {
+                    let nkey = key + len;
+                    if labels.offer_fast(j, b, nkey) {
+                        queue.push(Entry {
+                            key: nkey,
+                            node: j as u32,
+                            tag,
+                        });
+                    }
+                }
+            }
+        }
     }
 
     /// Every vertex's scaled distances; vertices no bone reaches get straight-line ones
