@@ -1742,28 +1742,51 @@ impl Propagation {
             self.labels.update_block(i, c, &rule);
         }
         // 3. Refill from the neighbours' settled labels (steps are symmetric).
+        // Each neighbour's labels give a candidate per bone; only each bone's nearest is
+        // offered (a pixel's neighbours hold few distinct bones, in about 150 labels).
+        let inv_s = 1.0 / smoothness_range(&self.bones).0;
+        let steps: Vec<(isize, f32)> = self
+            .steps
+            .iter()
+            .map(|&(o, len)| (o, len * inv_s))
+            .collect();
         let mut initial = Vec::new();
-        let mut offers: Vec<(u16, f32)> = Vec::new();
+        let mut best: Vec<(u16, f32)> = Vec::new();
+        // With at most 32 bones the settled bits are exact: a neighbour whose bones the
+        // pixel already has (or `b`) offers nothing new and its slots are not read.
+        let exact = self.labels.exact_bits;
+        let without_b = !(1u32 << (b & 31));
         for &(i, _) in &lost {
-            for (j, len) in open_steps(&self.masks, &self.steps, i) {
-                offers.clear();
-                self.labels.for_each_settled(j, |cb, kc| {
-                    if cb != b {
-                        offers.push((cb, kc));
-                    }
-                });
-                for &(cb, kc) in &offers {
-                    let Some(s) = self.bones.get(usize::from(cb)).map(|lb| lb.smoothness) else {
+            best.clear();
+            let own = self.labels.pixels.get(i).map_or(0, |px| px.settled);
+            for (j, len) in open_steps(&self.masks, &steps, i) {
+                let Some(q) = self.labels.pixels.get(j) else {
+                    continue;
+                };
+                if q.cell == u32::MAX || (exact && q.settled & !own & without_b == 0) {
+                    continue;
+                }
+                for slot in self.labels.slots(q.cell as usize) {
+                    if slot.state != SETTLED
+                        || slot.bone == b
+                        || (exact && own & (1 << (slot.bone & 31)) != 0)
+                    {
                         continue;
-                    };
-                    let key = kc + len / s;
-                    if self.labels.offer(i, cb, key, &rule) {
-                        initial.push(Entry {
-                            key,
-                            node: i as u32,
-                            tag: u32::from(cb),
-                        });
                     }
+                    let key = slot.key + len;
+                    match best.iter_mut().find(|e| e.0 == slot.bone) {
+                        Some(e) => e.1 = e.1.min(key),
+                        None => best.push((slot.bone, key)),
+                    }
+                }
+            }
+            for &(cb, key) in &best {
+                if self.labels.offer(i, cb, key, &rule) {
+                    initial.push(Entry {
+                        key,
+                        node: i as u32,
+                        tag: u32::from(cb),
+                    });
                 }
             }
         }

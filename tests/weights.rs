@@ -173,18 +173,35 @@ both_targets! {
             ([5.0, 45.0], [15.0, 50.0], Some(30.0)),
             ([55.0, 20.0], [58.0, 30.0], None),
         ];
-        for mixed in [false, true] {
-            let bones: Vec<Bone> = spots
-                .iter()
-                .enumerate()
-                .map(|(i, &(h, t, s))| {
-                    let b = Bone::new(format!("b{i}"), Vec2::from(h), Vec2::from(t));
-                    match (mixed, s) {
-                        (true, Some(s)) => b.with_smoothness(s),
-                        _ => b,
-                    }
-                })
-                .collect();
+        // 40 bones as well: beyond 32, a pixel's settled-bone bits are shared (bit b % 32)
+        // and the fast paths must read the slots.
+        let opaque: Vec<Vec2> = (0..64 * 64)
+            .map(|i| (i % 64, i / 64))
+            .filter(|&(x, y)| mask.is_opaque(x, y))
+            .map(|(x, y)| Vec2::new(x as f32 + 0.5, y as f32 + 0.5))
+            .collect();
+        let forty: Vec<Bone> = (0..40)
+            .map(|i| {
+                let p = opaque[(i * 977 + 5) % opaque.len()];
+                Bone::new(format!("m{i}"), p, p + Vec2::new(1.0 + (i % 3) as f32, (i % 4) as f32))
+            })
+            .collect();
+        for (mixed, many) in [(false, false), (true, false), (false, true)] {
+            let bones: Vec<Bone> = if many {
+                forty.clone()
+            } else {
+                spots
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &(h, t, s))| {
+                        let b = Bone::new(format!("b{i}"), Vec2::from(h), Vec2::from(t));
+                        match (mixed, s) {
+                            (true, Some(s)) => b.with_smoothness(s),
+                            _ => b,
+                        }
+                    })
+                    .collect()
+            };
             let skel = Skeleton::new(bones).unwrap();
             for k in [1usize, 2, 4] {
                 let options = WeightOptions::default().with_max_influences(k).with_smoothness(8.0);
@@ -227,7 +244,7 @@ both_targets! {
                         let got = w.weight(vi, b);
                         assert!(
                             (got - expected).abs() < 1e-3,
-                            "mixed={mixed} k={k} vertex {vi} {v} bone {b}: {got} vs {expected}"
+                            "mixed={mixed} many={many} k={k} vertex {vi} {v} bone {b}: {got} vs {expected}"
                         );
                     }
                 }
@@ -568,6 +585,56 @@ both_targets! {
         assert!(s >= 0.85, "smoothed keeps only {s} of the elbow area");
         for &(e, s) in &results[1..] {
             assert!(s >= e - 0.01, "smoothed {s} vs exponential {e}");
+        }
+    }
+}
+
+both_targets! {
+    fn moving_one_of_more_than_32_bones_equals_a_full_recompute() {
+        // Beyond 32 bones a pixel's settled bits are shared by several bones (bit b % 32):
+        // the fast paths must then read the slots. 40 short bones over the t-rex; bones 3
+        // and 35 share a bit.
+        use sprite_rig::weights::compute_weights_cached;
+        let mask = Mask::from_png(include_bytes!("fixtures/t-rex.png"), DEFAULT_THRESHOLD).unwrap();
+        let mut opaque = Vec::new();
+        for y in 0..mask.height() as i64 {
+            for x in 0..mask.width() as i64 {
+                if mask.is_opaque(x, y) {
+                    opaque.push(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+                }
+            }
+        }
+        let bones: Vec<Bone> = (0..40)
+            .map(|i| {
+                let p = opaque[(i * 7919 + 13) % opaque.len()];
+                // Lengths differ, so no two bones are translates of each other: with
+                // equal distances at the `K`-th place, which bone is kept depends on the
+                // order the labels arrive in (both are right).
+                Bone::new(format!("p{i}"), p, p + Vec2::new(3.0 + (i % 7) as f32, 1.0 + (i % 5) as f32))
+            })
+            .collect();
+        let mut skel = Skeleton::new(bones).unwrap();
+        let (vertices, triangles) = grid_mesh(&mask, 4);
+        let options = WeightOptions::default().with_smoothness(10.0);
+        let (first, cache) = compute_weights_cached(&mask, &skel, &vertices, &triangles, &options).unwrap();
+        assert_eq!(first, compute_weights(&mask, &skel, &vertices, &triangles, &options).unwrap());
+        let mut cache = cache.expect("uniform geodesic weights keep a cache");
+        for (step, &(b, shift)) in [(3usize, Vec2::new(9.0, -6.0)), (35, Vec2::new(-8.0, 5.0)), (3, Vec2::new(-9.0, 6.0))].iter().enumerate() {
+            let mut bones = skel.bones().to_vec();
+            bones[b].head += shift;
+            bones[b].tail += shift;
+            let (head, tail) = (bones[b].head, bones[b].tail);
+            skel = Skeleton::new(bones).unwrap();
+            let fast = cache.move_bone(b as u16, head, tail).unwrap();
+            assert_normalized(&fast);
+            let full = compute_weights(&mask, &skel, &vertices, &triangles, &options).unwrap();
+            let mut worst = 0.0f32;
+            for v in 0..vertices.len() {
+                for bone in 0..skel.len() as u16 {
+                    worst = worst.max((fast.weight(v, bone) - full.weight(v, bone)).abs());
+                }
+            }
+            assert!(worst < 1e-5, "move {step}: incremental differs from full by {worst}");
         }
     }
 }
