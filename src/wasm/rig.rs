@@ -649,15 +649,34 @@ impl Rig {
         }
     }
 
-    /// The geodesic distance field of bone `name` over a layer's mask (default layer 0).
+    /// The geodesic distance field of bone `name` over a layer's mask (default layer 0), by
+    /// `metric` (default `"chamfer"`; `"manhattan"` is the 4-neighbour reference pass,
+    /// `"straightLine"` ignores the shape).
     ///
-    /// Throws `NOT_FOUND` for an unknown bone or layer.
+    /// Throws `NOT_FOUND` for an unknown bone or layer, `BAD_ARGUMENT` for an unknown metric.
     #[wasm_bindgen(js_name = distanceField, unchecked_return_type = "DistanceFieldData")]
-    pub fn distance_field(&self, name: &str, layer: Option<f64>) -> Result<JsValue, JsValue> {
+    pub fn distance_field(
+        &self,
+        name: &str,
+        layer: Option<f64>,
+        #[wasm_bindgen(unchecked_param_type = "\"chamfer\" | \"manhattan\" | \"straightLine\"")]
+        metric: Option<String>,
+    ) -> Result<JsValue, JsValue> {
+        let metric = match metric.as_deref() {
+            None | Some("chamfer") => Metric::Chamfer,
+            Some("manhattan") => Metric::Manhattan,
+            Some("straightLine") => Metric::StraightLine,
+            Some(other) => {
+                return Err(js_error(
+                    "BAD_ARGUMENT",
+                    &format!("unknown metric \"{other}\" (metrics: chamfer, manhattan, straightLine)"),
+                ))
+            }
+        };
         let i = layer_index(layer)?;
         let field = self
             .core
-            .distance_field(i, name, Metric::Chamfer)
+            .distance_field(i, name, metric)
             .map_err(|e| rig_error(&e))?;
         let out = js_sys::Object::new();
         set(&out, "width", &JsValue::from(field.width()))?;
