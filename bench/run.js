@@ -1,6 +1,7 @@
-// `npm run bench`: runs the wasm-in-node benchmarks and writes bench/results.json and
-// bench/RESULTS.md (with the machine they ran on). Every figure with a baseline is a ratio
-// to that baseline timed in the same process: the machines are shared and noisy.
+// `npm run bench`: runs the native criterion benches and the wasm-in-node benchmarks, each
+// part timed (wall clock), and writes bench/results.json (every figure) and bench/RESULTS.md
+// (with the machine they ran on). Every figure with a baseline is a ratio to that baseline
+// timed in the same process: the machines are shared and noisy.
 import { execFileSync } from "node:child_process";
 import { existsSync, mkdtempSync, readdirSync, readFileSync, statSync, writeFileSync } from "node:fs";
 import { cpus, tmpdir, totalmem } from "node:os";
@@ -8,99 +9,199 @@ import { join } from "node:path";
 import { gzipSync } from "node:zlib";
 
 const here = new URL(".", import.meta.url);
+const repo = new URL("..", here).pathname;
 const dir = mkdtempSync(join(tmpdir(), "sprite-rig-bench-"));
+const runStarted = performance.now();
+
+/** Wall time of each part, in the order run. */
+const parts = [];
+function part(name, fn) {
+  console.log(`\n[bench] ${name} ...`);
+  const t0 = performance.now();
+  const result = fn();
+  const seconds = (performance.now() - t0) / 1000;
+  parts.push({ part: name, seconds });
+  console.log(`[bench] ${name}: ${seconds.toFixed(1)} s`);
+  return result;
+}
+
 const run = (script) => {
   const out = join(dir, `${script}.json`);
   execFileSync(process.execPath, [new URL(script, here).pathname, "--json", out], { stdio: ["ignore", "inherit", "inherit"] });
   return JSON.parse(readFileSync(out, "utf8"));
 };
 
+/** When `npm run bench` started (epoch ms), read from the parent shell's or npm's start time
+ * in /proc, so the total includes setup and build; null when not run that way. */
+function npmScriptStartMs() {
+  try {
+    const cmdline = readFileSync(`/proc/${process.ppid}/cmdline`, "utf8").split("\0").join(" ");
+    if (!cmdline.includes("bench/run.js") && !/\brun bench\b/.test(cmdline)) return null;
+    const stat = readFileSync(`/proc/${process.ppid}/stat`, "utf8");
+    const startTicks = Number(stat.slice(stat.lastIndexOf(")") + 2).split(" ")[19]); // field 22
+    const hz = Number(execFileSync("getconf", ["CLK_TCK"], { encoding: "utf8" })) || 100;
+    const uptimeS = Number(readFileSync("/proc/uptime", "utf8").split(" ")[0]);
+    const started = Date.now() - uptimeS * 1000 + (startTicks / hz) * 1000;
+    return Number.isFinite(started) && started <= Date.now() ? started : null;
+  } catch {
+    return null;
+  }
+}
+const scriptStarted = npmScriptStartMs();
+const setupAndBuildSeconds = scriptStarted === null ? null : (Date.now() - scriptStarted) / 1000 - (performance.now() - runStarted) / 1000;
+
 // Native criterion benches (mesh, weights, the auto-rig against the reference BFS), their
-// medians read back from criterion's own estimates.
-execFileSync("cargo", ["bench", "--bench", "mesh", "--bench", "weights"], { cwd: new URL("..", here).pathname, stdio: ["ignore", "inherit", "inherit"] });
-const criterionDir = new URL("../target/criterion/", here).pathname;
+// medians read back from criterion's own estimates (only those written by this run).
+const cargoBench = ["bench", "--bench", "mesh", "--bench", "weights"];
+part("native bench build (cargo bench --no-run)", () => execFileSync("cargo", [...cargoBench, "--no-run"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
+const criterionStarted = Date.now();
+part("native criterion benches", () => execFileSync("cargo", [...cargoBench, "--", "--noplot"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
+const criterionDir = join(repo, "target/criterion/");
 const criterion = {};
 for (const group of readdirSync(criterionDir).filter((g) => g !== "report")) {
   for (const bench of readdirSync(join(criterionDir, group)).filter((b) => b !== "report")) {
     for (const param of [".", ...readdirSync(join(criterionDir, group, bench))]) {
       const file = join(criterionDir, group, bench, param, "new", "estimates.json");
-      if (param !== "report" && existsSync(file)) {
+      if (param !== "report" && existsSync(file) && statSync(file).mtimeMs >= criterionStarted - 1000) {
         criterion[[group, bench, param].filter((p) => p !== ".").join("/")] = JSON.parse(readFileSync(file, "utf8")).median.point_estimate / 1e6;
       }
     }
   }
 }
 
-const skin = run("skin.js");
-const weights = run("weights.js");
-const editor = run("editor-fps.js");
+const skin = part("skinning (bench/skin.js)", () => run("skin.js"));
+const mesh = part("meshing (bench/mesh.js)", () => run("mesh.js"));
+const weights = part("weights (bench/weights.js)", () => run("weights.js"));
+const scene = part("4096² scene and peak memory (bench/scene4096.js)", () => run("scene4096.js"));
+const editor = part("editor frame rate (bench/editor-fps.js)", () => run("editor-fps.js"));
 const wasmPath = new URL("../pkg/sprite_rig_bg.wasm", here);
 const wasm = { rawBytes: statSync(wasmPath).size, gzipBytes: gzipSync(readFileSync(wasmPath), { level: 9 }).length };
 const machine = { cpu: cpus()[0]?.model ?? "unknown", cores: cpus().length, memoryGiB: Math.round(totalmem() / 2 ** 30), node: process.version, date: new Date().toISOString() };
-const results = { machine, wasm, ...skin, ...weights, ...editor, criterionMedianMs: criterion };
+const runSeconds = (performance.now() - runStarted) / 1000;
+const nativeBuildSeconds = parts[0].seconds;
+const wallTime = { parts, runJsSeconds: runSeconds, runJsWithoutNativeBuildSeconds: runSeconds - nativeBuildSeconds, setupAndBuildSeconds, npmRunBenchSeconds: setupAndBuildSeconds === null ? null : setupAndBuildSeconds + runSeconds };
+const results = { machine, wallTime, wasm, ...skin, ...mesh, ...weights, ...scene, ...editor, criterionMedianMs: criterion };
 writeFileSync(new URL("results.json", here), `${JSON.stringify(results, null, 2)}\n`);
 
-const f = (x, d = 2) => x.toFixed(d);
+const f = (x, d = 2) => (x === null || x === undefined ? "—" : x.toFixed(d));
+const mib = (b) => (b === null ? "not reachable" : `${f(b / 2 ** 20, 0)} MiB`);
+const yes = (ok) => (ok ? "yes" : "no");
+const trex = (size, bones) => weights.weights.find((r) => r.size === size && r.bones === bones);
 
-/** Each issue-9 target with its measured value from this run and whether it is met. */
+/** Each issue-9 target: [what, measured value, met, what limits it when not met]. */
 function targets() {
   const big = skin.skinning.find((r) => r.vertices === 100000);
-  const w32 = weights.weights.find((r) => r.bones === 32);
-  const yes = (ok) => (ok ? "yes" : "no");
+  const w32 = trex(1024, 32);
+  const w64 = trex(1024, 64);
+  const rexRig = weights.weightsPerSprite.find((r) => r.sprite === "t-rex");
+  const fasterRigs = weights.weightsPerSprite.filter((r) => r.autoRigVsReference < 1).length;
+  const within8 = weights.weightsPerSprite.filter((r) => r.ratioToPass <= 8).length;
+  const native = (a, b, fn) => (criterion[a] && criterion[b] ? fn(criterion[a], criterion[b]) : ["not run", "—"]);
   return [
-    ["SIMD skinning at most 2.5x the memory-copy floor (100k vertices)", `${f(big.simdVsFloor)}x`, yes(big.simdVsFloor <= 2.5)],
-    ["SIMD skinning at least 4x faster than plain JS (100k vertices)", `${f(big.plainJsVsSimd)}x`, yes(big.plainJsVsSimd >= 4)],
-    ["weights for 32 bones at most 8x one bone's full pass (1024²)", `${f(w32.ratioToPass, 1)}x`, yes(w32.ratioToPass <= 8)],
-    ["re-weight after moving one of 32 bones at most 1/10 of the full weighting (1024²)", f(w32.moveVsFull, 3), yes(w32.moveVsFull <= 0.1)],
-    ["wasm at most 250 KB gzipped", `${Math.round(wasm.gzipBytes / 1000)} KB`, yes(wasm.gzipBytes <= 250_000)],
-    (() => {
-      const [a, b] = [criterion["bone_count_1024/32"], criterion["bone_count_1024/64"]];
-      return ["weights for 64 bones at most 1.6x the 32-bone time (native, same 1024² mask)", a && b ? `${f(b / a)}x` : "not run", a && b ? yes(b / a <= 1.6) : "—"];
-    })(),
-    (() => {
-      const [rig, ref] = [criterion["auto_rig_1024/full_auto_rig"], criterion["auto_rig_1024/reference_bfs_per_bone"]];
-      return ["full auto-rig (mesh + 32-bone weights) of 1024² faster than the reference BFS per bone alone (native)", rig && ref ? `${f(rig, 0)} ms vs ${f(ref, 0)} ms (${f(rig / ref)}x)` : "not run", rig && ref ? yes(rig < ref) : "—"];
-    })(),
+    ["SIMD skinning at most 2.5x the memory-copy floor (100k vertices)", `${f(big.simdVsFloor)}x`, yes(big.simdVsFloor <= 2.5), "each vertex reads 4 bone indices and 4 weights and gathers 4 matrices; the floor only streams the bytes"],
+    ["SIMD skinning at least 4x faster than plain JS (100k vertices)", `${f(big.plainJsVsSimd)}x`, yes(big.plainJsVsSimd >= 4), ""],
+    ["weights for 32 bones at most 8x one bone's full pass (1024², t-rex, wasm)", `${f(w32.ratioToPass, 1)}x`, yes(w32.ratioToPass <= 8), "the all-bones weighting settles about 4 labels (K) per pixel and each offer costs more than the one-bone pass's compare"],
+    ["the same, each of the 8 sprites at 1024² with its own skeleton padded to 32 bones (wasm)", `${within8} of 8 (${f(Math.min(...weights.weightsPerSprite.map((r) => r.ratioToPass)), 1)}x to ${f(Math.max(...weights.weightsPerSprite.map((r) => r.ratioToPass)), 1)}x)`, yes(within8 === 8), "as above"],
+    ["re-weight after moving one of 32 bones at most 1/10 of the full weighting (1024²)", f(w32.moveVsFull, 3), yes(w32.moveVsFull <= 0.1), "the bone's region and its neighbours' refill are re-propagated"],
+    ["wasm at most 250 KB gzipped", `${Math.round(wasm.gzipBytes / 1000)} KB`, yes(wasm.gzipBytes <= 250_000), "the wasm holds the whole core (PNG decode and encode, spade, serde_json, exports, auto-bones) at opt-level 3, which skinning needs"],
+    ["weights for 64 bones at most 1.6x the 32-bone time (native, same 1024² mask)", ...native("bone_count_1024/32", "bone_count_1024/64", (a, b) => [`${f(b / a)}x`, yes(b / a <= 1.6)]), ""],
+    ["weights for 64 bones at most 1.6x the 32-bone time (wasm, t-rex 1024²)", `${f(w64.allBonesMs / w32.allBonesMs)}x`, yes(w64.allBonesMs / w32.allBonesMs <= 1.6), ""],
+    ["full auto-rig (mesh + 32-bone weights) of 1024² faster than the reference BFS per bone alone (native)", ...native("auto_rig_1024/full_auto_rig", "auto_rig_1024/reference_bfs_per_bone", (rig, ref) => [`${f(rig, 0)} ms vs ${f(ref, 0)} ms (${f(rig / ref)}x)`, yes(rig < ref)]), "the 4-neighbour BFS pass is very cheap per pixel, while the all-bones weighting settles about 4 labels per pixel with a 32-step stencil (2% accurate instead of 41%)"],
+    ["the same in wasm, t-rex at 1024² (default mesh options)", `${f(rexRig.meshMs + rexRig.weightsMs, 0)} ms vs ${f(rexRig.referenceMs, 0)} ms (${f(rexRig.autoRigVsReference)}x)`, yes(rexRig.autoRigVsReference < 1), "as above"],
+    ["the same in wasm, each of the 8 sprites at 1024²", `${fasterRigs} of 8 faster`, yes(fasterRigs === 8), "as above"],
   ];
 }
+const rows = targets();
+const spriteNames = [...new Set(mesh.mesh.rows.map((r) => r.sprite))];
+const meshCell = (sprite, side) => {
+  const r = mesh.mesh.rows.find((m) => m.sprite === sprite && m.width === side);
+  return r ? `${f(r.meshMs, 1)} | ${r.vertices} | ${r.triangles}` : "— | — | —";
+};
 const md = [
   "# Benchmark results",
   "",
   `Written by \`npm run bench\` on ${machine.cpu} (${machine.cores} cores, ${machine.memoryGiB} GiB), node ${machine.node}, ${machine.date.slice(0, 10)}.`,
-  "Times are medians; ratios are against baselines timed in the same process.",
+  "Times are medians unless said otherwise; ratios are against baselines timed in the same process. The machine is shared with other work, so absolute times are noisy; the ratios matter.",
   "",
-  `wasm: ${wasm.rawBytes} bytes, ${wasm.gzipBytes} gzipped.`,
+  `wasm: ${wasm.rawBytes} bytes, ${wasm.gzipBytes} gzipped (gzip -9).`,
+  "",
+  "## Targets (issue 9)",
+  "",
+  "| target | measured | met |",
+  "| --- | --- | --- |",
+  ...rows.map(([what, value, met]) => `| ${what} | ${value} | ${met} |`),
+  "",
+  ...(rows.some(([, , met, why]) => met === "no" && why) ? ["What limits the ones not met:", "", ...rows.filter(([, , met, why]) => met === "no" && why).map(([what, , , why]) => `- ${what}: ${why}.`), ""] : []),
+  "## Run time",
+  "",
+  "| part | wall time s |",
+  "| --- | --- |",
+  ...parts.map((p) => `| ${p.part} | ${f(p.seconds, 1)} |`),
+  `| **bench/run.js total** | **${f(runSeconds, 1)}** |`,
+  `| bench/run.js without the native bench build | ${f(wallTime.runJsWithoutNativeBuildSeconds, 1)} |`,
+  ...(setupAndBuildSeconds === null ? [] : [`| setup and wasm build before it (\`scripts/setup.sh\`, \`scripts/build.sh\`) | ${f(setupAndBuildSeconds, 1)} |`, `| **\`npm run bench\` total** | **${f(wallTime.npmRunBenchSeconds, 1)}** |`]),
+  "",
+  "## Meshing (wasm in node, each sprite at its size and upscaled)",
+  "",
+  `Default mesh options (those of the command line and the package when given none; the editor's sliders start at the same values): ${mesh.mesh.options}. Upscaled: ${mesh.mesh.upscale} (the sprites are square, so each fills the canvas). Timed: \`rig.remesh\` (mask, outline, triangulation, refinement; not \`Rig.fromRgba\`'s PNG encoding).`,
+  "",
+  "| sprite | 256² ms | vertices | triangles | 1024² ms | vertices | triangles | 4096² ms | vertices | triangles |",
+  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+  ...spriteNames.map((s) => `| ${s} | ${meshCell(s, 256)} | ${meshCell(s, 1024)} | ${meshCell(s, 4096)} |`),
   "",
   "## Skinning (wasm in node, 4 influences, 32 bones)",
   "",
-  "| vertices | memcpy floor ns/v | plain JS ns/v | wasm scalar ns/v | wasm SIMD ns/v | dual-complex ns/v | SIMD / floor | plain JS / SIMD |",
-  "| --- | --- | --- | --- | --- | --- | --- | --- |",
+  "| vertices | memcpy floor ns/v | plain JS ns/v | wasm scalar ns/v | wasm SIMD ns/v | dual-complex ns/v | SIMD / floor | scalar / floor | plain JS / floor | plain JS / SIMD |",
+  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
   ...skin.skinning.map((r) => {
     const n = r.nsPerVertex;
-    return `| ${r.vertices} | ${f(n.memcpyFloor)} | ${f(n.plainJs)} | ${f(n.wasmScalar)} | ${f(n.wasmSimd)} | ${f(n.wasmDualComplex)} | ${f(r.simdVsFloor)} | ${f(r.plainJsVsSimd)} |`;
+    return `| ${r.vertices} | ${f(n.memcpyFloor)} | ${f(n.plainJs)} | ${f(n.wasmScalar)} | ${f(n.wasmSimd)} | ${f(n.wasmDualComplex)} | ${f(r.simdVsFloor)} | ${f(r.scalarVsFloor)} | ${f(r.plainJsVsFloor)} | ${f(r.plainJsVsSimd)} |`;
   }),
   "",
   `Elbow area kept (90-degree bend): linear blend ${f(skin.elbowAreaKept.linear, 3)}, dual-complex ${f(skin.elbowAreaKept.dualComplex, 3)}.`,
   "",
   "## Weights (wasm in node, t-rex upscaled)",
   "",
-  "| image | bones | vertices | one distance pass ms | one-bone weights ms | all bones ms | / one pass | / one-bone weights | move one bone ms | move / all |",
+  "The t-rex's 8 hand-placed bones scaled, padded with point bones on opaque pixels; mesh spacing side / 32; one smoothness for all bones (16 px at 256², scaled). Baselines: one bone's full chamfer pass (`distanceField`), the same rig weighted with one bone, and the seed's reference algorithm: one full-image 4-neighbour breadth-first pass per bone (`distanceField(bone, 0, \"manhattan\")` for every bone; each call also copies its field to JS, a copy that alone takes the *field copy* time).",
+  "",
+  "| image | bones | vertices | one pass ms | one-bone weights ms | all bones ms | reference ms | field copy ms | / one pass | / one-bone weights | / reference | move one bone ms | move / all |",
+  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+  ...weights.weights.map((r) => `| ${r.size}² | ${r.bones} | ${r.vertices} | ${f(r.onePassMs, 1)} | ${f(r.oneBoneWeightsMs, 1)} | ${f(r.allBonesMs, 1)} | ${f(r.referenceMs, 1)} | ${f(r.fieldCopyMs, 2)} | ${f(r.ratioToPass, 1)}x | ${f(r.ratioToOneBone, 1)}x | ${f(r.ratioToReference)}x | ${f(r.moveOneBoneMs, 1)} | ${f(r.moveVsFull, 3)} |`),
+  "",
+  `64 bones against 32 on the same 1024² mask: ${f(trex(1024, 64).allBonesMs / trex(1024, 32).allBonesMs)}x.`,
+  "",
+  "## Weights per sprite (wasm in node, 1024², 32 bones)",
+  "",
+  "Each sprite upscaled to 1024² (nearest neighbour), meshed with the default options, its hand-placed skeleton (tests/skeletons) scaled and padded with point bones to 32; one smoothness for all bones (64 px). Same baselines as above.",
+  "",
+  "| sprite | hand-placed bones | vertices | mesh ms | one pass ms | weights ms | reference ms | / one pass | / reference | (mesh + weights) / reference |",
   "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-  ...weights.weights.map((r) => `| ${r.size}² | ${r.bones} | ${r.vertices} | ${f(r.onePassMs, 1)} | ${f(r.oneBoneWeightsMs, 1)} | ${f(r.allBonesMs, 1)} | ${f(r.ratioToPass, 1)}x | ${f(r.ratioToOneBone, 1)}x | ${f(r.moveOneBoneMs, 1)} | ${f(r.moveVsFull, 3)} |`),
+  ...weights.weightsPerSprite.map((r) => `| ${r.sprite} | ${r.handPlacedBones} | ${r.vertices} | ${f(r.meshMs, 1)} | ${f(r.onePassMs, 1)} | ${f(r.weightsMs, 1)} | ${f(r.referenceMs, 1)} | ${f(r.ratioToPass, 1)}x | ${f(r.ratioToReference)}x | ${f(r.autoRigVsReference)}x |`),
+  "",
+  "## The 4096² scene and peak memory (wasm in node)",
+  "",
+  `The t-rex upscaled to 4096² (nearest neighbour), default mesh options, its skeleton padded to ${scene.scene4096.bones} bones; one run each, in a child process. Peak memory: that child's peak RSS (\`process.resourceUsage().maxRSS\`, taken right after the weighting) minus that of a baseline child that only loads the wasm and builds the same image; the wasm linear memory only grows, so its size after the weighting is its peak.`,
+  "",
+  "| figure | value |",
+  "| --- | --- |",
+  `| vertices / triangles | ${scene.scene4096.vertices} / ${scene.scene4096.triangles} |`,
+  `| \`Rig.fromRgba\` (PNG encoding + mesh) ms | ${f(scene.scene4096.fromRgbaMs, 0)} |`,
+  `| mesh (\`remesh\`) ms | ${f(scene.scene4096.meshMs, 0)} |`,
+  `| weights, ${scene.scene4096.bones} bones ms | ${f(scene.scene4096.weightsMs, 0)} |`,
+  `| reference (one 4-neighbour pass per bone) ms | ${f(scene.scene4096.referenceMs, 0)} |`,
+  `| weights / reference | ${f(scene.scene4096.ratioToReference)}x |`,
+  `| peak RSS, scene child | ${mib(scene.scene4096.peakRssBytes)} |`,
+  `| peak RSS, baseline child (wasm loaded, ${f(scene.scene4096.imageBytes / 2 ** 20, 0)} MiB image built) | ${mib(scene.scene4096.baselineRssBytes)} |`,
+  `| **peak RSS of the scene over the baseline** | **${mib(scene.scene4096.peakRssOverBaselineBytes)}** |`,
+  `| wasm linear memory after the weighting (baseline child) | ${mib(scene.scene4096.wasmMemoryBytes)} (${mib(scene.scene4096.baselineWasmMemoryBytes)}) |`,
   "",
   "## Editor frame rate (headless Chromium, WebGL2 through SwiftShader: software rendering, no GPU)",
   "",
   `${editor.editor.vertices} vertices (t-rex at 512 px, its skeleton and looping clip): median frame ${f(editor.editor.medianFrameMs, 1)} ms (${f(editor.editor.fps, 0)} fps), 95th percentile ${f(editor.editor.p95FrameMs, 1)} ms; with the wireframe ${f(editor.editor.wireframeMedianFrameMs, 1)} ms. The page's own work per frame (sample the clip, skin in wasm, posed bones) is ${f(editor.editor.skinWorkMedianMs, 2)} ms; the rest is SwiftShader rasterizing on the CPU. Baseline in the same page: ${editor.editor.baselineVertices} vertices, ${f(editor.editor.baselineMedianFrameMs, 1)} ms.`,
   "",
-  "## Targets (issue 9)",
-  "",
-  "| target | measured | met |",
-  "| --- | --- | --- |",
-  ...targets().map(([what, value, met]) => `| ${what} | ${value} | ${met} |`),
-  "",
-  "What limits the ones not met: SIMD skinning stays just above 2.5x the copy floor because each vertex reads 4 bone indices and 4 weights and gathers 4 matrices (the floor only streams the positions); the all-bones weighting settles about 4 labels (K) per pixel and each offer costs more than the one-bone pass's compare, so it stays near 10x one pass (against a one-bone pass that also got 2.7x faster this round); the full auto-rig loses to the reference because the 4-neighbour BFS pass is very cheap per pixel while the all-bones weighting settles about 4 labels per pixel with a 32-step stencil (2% accurate instead of 41%); the wasm holds the whole core (PNG decode and encode, spade, serde_json, exports, auto-bones) at opt-level 3, which skinning needs (at s or z it is 2-10x slower; dependencies at z saved only 10 KB gzipped).",
-  "",
   "## Native criterion benches (medians, ms)",
+  "",
+  "10 samples (criterion's smallest), 0.2 s warm-up, 0.5 s (mesh) or 1 s (weights) measurement; a benchmark slower than that still takes its 10 runs.",
   "",
   "| benchmark | ms |",
   "| --- | --- |",
@@ -110,4 +211,5 @@ const md = [
   "",
 ];
 writeFileSync(new URL("RESULTS.md", here), md.join("\n"));
+console.log(`\n[bench] total ${runSeconds.toFixed(1)} s in bench/run.js${wallTime.npmRunBenchSeconds === null ? "" : `, ${wallTime.npmRunBenchSeconds.toFixed(1)} s for npm run bench`}`);
 console.log("wrote bench/results.json and bench/RESULTS.md");

@@ -45,6 +45,8 @@ for (const vertices of [10_000, 100_000]) {
     bones: 32,
     nsPerVertex: { memcpyFloor: ns(floor), plainJs: ns(plain), wasmScalar: ns(scalar), wasmSimd: ns(simd), wasmDualComplex: ns(dual) },
     simdVsFloor: simd / floor,
+    scalarVsFloor: scalar / floor,
+    plainJsVsFloor: plain / floor,
     plainJsVsSimd: plain / simd,
     scalarVsSimd: scalar / simd,
   };

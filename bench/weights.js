@@ -8,7 +8,7 @@
 // Scenes: the t-rex upscaled to 256², 1024² (32 and 64 bones) and 2048² with its 8
 // hand-placed bones padded with point bones (mesh spacing side / 32), plus moving one bone;
 // and each of the eight sprites at 1024² with its own skeleton padded to 32 bones (default
-// mesh options). One smoothness for all bones (16 px at 256², scaled). Medians.
+// mesh options; the mesh timed too, for the full auto-rig). One smoothness for all bones (16 px at 256², scaled). Medians.
 //   node bench/weights.js [--json out.json]
 import { writeFileSync } from "node:fs";
 import { Rig } from "sprite-rig";
@@ -64,13 +64,14 @@ for (const name of SPRITES) {
   const smoothness = 16 * scene.scale;
   const rig = Rig.fromRgba(scene.rgba, 1024, 1024, {});
   const vertices = rig.mesh().positions.length / 2;
+  const mesh = time(() => rig.remesh({}), 3);
   const skeleton = scaledSkeleton(loadSkeleton(name), scene, 32);
   rig.setSkeleton(skeleton);
   const first = skeleton.bones[0].name;
   const pass = time(() => rig.distanceField(first), 3);
   const all = time(() => rig.computeWeights({ smoothness }), 3);
   const reference = time(referencePasses(rig), 3);
-  perSprite.push({ sprite: name, size: 1024, bones: 32, handPlacedBones: loadSkeleton(name).bones.length, vertices, onePassMs: pass, weightsMs: all, referenceMs: reference, ratioToPass: all / pass, ratioToReference: all / reference });
+  perSprite.push({ sprite: name, size: 1024, bones: 32, handPlacedBones: loadSkeleton(name).bones.length, vertices, meshMs: mesh, onePassMs: pass, weightsMs: all, referenceMs: reference, ratioToPass: all / pass, ratioToReference: all / reference, autoRigVsReference: (mesh + all) / reference });
   rig.free();
 }
 
@@ -80,8 +81,8 @@ console.log("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |
 for (const r of rows) {
   console.log(`| ${r.size}² | ${r.bones} | ${r.vertices} | ${f(r.onePassMs)} | ${f(r.oneBoneWeightsMs)} | ${f(r.allBonesMs)} | ${f(r.referenceMs)} | ${f(r.ratioToPass)}x | ${f(r.ratioToOneBone)}x | ${f(r.ratioToReference, 2)}x | ${f(r.moveOneBoneMs)} | ${f(r.moveVsFull, 3)} |`);
 }
-console.log("\n| sprite (1024², 32 bones) | vertices | one pass ms | weights ms | reference ms | / one pass | / reference |");
-console.log("| --- | --- | --- | --- | --- | --- | --- |");
-for (const r of perSprite) console.log(`| ${r.sprite} | ${r.vertices} | ${f(r.onePassMs)} | ${f(r.weightsMs)} | ${f(r.referenceMs)} | ${f(r.ratioToPass)}x | ${f(r.ratioToReference, 2)}x |`);
+console.log("\n| sprite (1024², 32 bones) | vertices | mesh ms | one pass ms | weights ms | reference ms | / one pass | / reference | (mesh + weights) / reference |");
+console.log("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+for (const r of perSprite) console.log(`| ${r.sprite} | ${r.vertices} | ${f(r.meshMs)} | ${f(r.onePassMs)} | ${f(r.weightsMs)} | ${f(r.referenceMs)} | ${f(r.ratioToPass)}x | ${f(r.ratioToReference, 2)}x | ${f(r.autoRigVsReference, 2)}x |`);
 const out = jsonOut();
 if (out) writeFileSync(out, `${JSON.stringify({ weights: rows, weightsPerSprite: perSprite }, null, 2)}\n`);

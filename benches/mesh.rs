@@ -89,9 +89,11 @@ fn bench(c: &mut Criterion) {
         );
     }
     let mut group = c.benchmark_group("build_mesh");
+    // Criterion's smallest sample and short windows: `npm run bench` must fit in 10 minutes
+    // on a shared 2-core machine.
     group.sample_size(10);
-    group.warm_up_time(Duration::from_millis(300));
-    group.measurement_time(Duration::from_secs(1));
+    group.warm_up_time(Duration::from_millis(200));
+    group.measurement_time(Duration::from_millis(500));
     for (name, mask) in &inputs {
         group.bench_function(name.as_str(), |b| {
             b.iter(|| build_mesh(black_box(mask), &options))

@@ -11,6 +11,11 @@ use sprite_rig::weights::compute_weights;
 use sprite_rig::{Bone, Mask, Metric, Skeleton, WeightOptions, DEFAULT_THRESHOLD};
 use std::time::Duration;
 
+/// Criterion's windows, cut so `npm run bench` fits in 10 minutes on a shared 2-core machine
+/// (with 10 samples, the smallest criterion allows, a slow benchmark takes 10 runs anyway).
+const WARM_UP: Duration = Duration::from_millis(200);
+const MEASUREMENT: Duration = Duration::from_secs(1);
+
 const T_REX: &[u8] = include_bytes!("../tests/fixtures/t-rex.png");
 
 /// The t-rex mask scaled to `side` x `side` (nearest neighbour).
@@ -63,8 +68,8 @@ fn vertices(mask: &Mask) -> Vec<Vec2> {
 fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("weights");
     group.sample_size(10);
-    group.warm_up_time(Duration::from_millis(500));
-    group.measurement_time(Duration::from_secs(3));
+    group.warm_up_time(WARM_UP);
+    group.measurement_time(MEASUREMENT);
     for (side, n) in [(256u32, 12usize), (1024, 32), (2048, 64)] {
         let mask = scaled_mask(side);
         let skel = bones(&mask, n);
@@ -87,8 +92,8 @@ fn bench(c: &mut Criterion) {
     // The same 1024² mask with 8, 32 and 64 bones: the work should barely grow.
     let mut group = c.benchmark_group("bone_count_1024");
     group.sample_size(10);
-    group.warm_up_time(Duration::from_millis(500));
-    group.measurement_time(Duration::from_secs(3));
+    group.warm_up_time(WARM_UP);
+    group.measurement_time(MEASUREMENT);
     let mask = scaled_mask(1024);
     let verts = vertices(&mask);
     let options = WeightOptions::default().with_smoothness(64.0);
@@ -107,8 +112,8 @@ fn bench(c: &mut Criterion) {
 fn auto_rig(c: &mut Criterion) {
     let mut group = c.benchmark_group("auto_rig_1024");
     group.sample_size(10);
-    group.warm_up_time(Duration::from_millis(500));
-    group.measurement_time(Duration::from_secs(3));
+    group.warm_up_time(WARM_UP);
+    group.measurement_time(MEASUREMENT);
     let mask = scaled_mask(1024);
     let skel = bones(&mask, 32);
     let options = WeightOptions::default().with_smoothness(64.0);
