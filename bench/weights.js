@@ -8,11 +8,13 @@
 // Scenes: the t-rex upscaled to 256², 1024² (32 and 64 bones) and 2048² with its 8
 // hand-placed bones padded with point bones (mesh spacing side / 32), plus moving one bone;
 // and each of the eight sprites at 1024² with its own skeleton padded to 32 bones (default
-// mesh options; the mesh timed too, for the full auto-rig). One smoothness for all bones (16 px at 256², scaled). Medians.
+// mesh options; the mesh timed too, for the full auto-rig). One smoothness for all bones
+// (16 px at 256², scaled). Medians; the figures of one scene are timed round by round
+// (interleaved), so load changes on the shared machine hit them alike.
 //   node bench/weights.js [--json out.json]
 import { writeFileSync } from "node:fs";
 import { Rig } from "sprite-rig";
-import { SPRITES, jsonOut, loadSkeleton, loadSprite, time, upscaleSquare, scaledSkeleton } from "./lib/scenes.js";
+import { SPRITES, jsonOut, loadSkeleton, loadSprite, scaledSkeleton, time, timeInterleaved, upscaleSquare } from "./lib/scenes.js";
 
 /** ms of one reference weighting: one Manhattan pass per bone of the rig's skeleton. */
 function referencePasses(rig) {
@@ -32,28 +34,33 @@ function fieldCopyMs(side, runs) {
 const trex = loadSprite("t-rex");
 const trexBones = loadSkeleton("t-rex");
 const rows = [];
-for (const [side, count, runs] of [[256, 12, 7], [1024, 32, 3], [1024, 64, 3], [2048, 64, 1]]) {
+for (const [side, count, runs] of [[256, 12, 15], [1024, 32, 5], [1024, 64, 3], [2048, 64, 1]]) {
   const scene = upscaleSquare(trex, side);
   const smoothness = 16 * scene.scale;
   const rig = Rig.fromRgba(scene.rgba, side, side, { spacing: side / 32 });
   const vertices = rig.mesh().positions.length / 2;
-  rig.setSkeleton(scaledSkeleton(trexBones, scene, 1));
-  const pass = time(() => rig.distanceField("body"), runs);
-  const one = time(() => rig.computeWeights({ smoothness }), runs);
   rig.setSkeleton(scaledSkeleton(trexBones, scene, count));
-  const all = time(() => rig.computeWeights({ smoothness }), runs);
-  const reference = time(referencePasses(rig), runs);
-  // Live re-weighting: move one bone (a leg) back and forth by a few pixels after a full
-  // weighting; only what it changes is recomputed.
-  rig.computeWeights({ smoothness });
+  // The one-bone baseline on its own rig (same image and mesh), so all figures can be
+  // timed round by round.
+  const single = Rig.fromRgba(scene.rgba, side, side, { spacing: side / 32 });
+  single.setSkeleton(scaledSkeleton(trexBones, scene, 1));
+  // Live re-weighting: right after each full weighting, move one bone (a leg) by a few
+  // pixels, back and forth from round to round; only what it changes is recomputed.
   const leg = rig.skeleton().bones.find((b) => b.name === "leg_l") ?? rig.skeleton().bones[1];
   let flip = 1;
-  const move = time(() => {
-    flip = -flip;
-    const d = flip * 3 * scene.scale;
-    rig.moveBone(leg.name, [leg.head[0] + d, leg.head[1]], [leg.tail[0] + d, leg.tail[1]]);
-  }, Math.max(runs, 5));
-  rows.push({ size: side, bones: count, vertices, onePassMs: pass, oneBoneWeightsMs: one, allBonesMs: all, referenceMs: reference, fieldCopyMs: fieldCopyMs(side, runs), moveOneBoneMs: move, ratioToPass: all / pass, ratioToOneBone: all / one, ratioToReference: all / reference, moveVsFull: move / all });
+  const t = timeInterleaved({
+    pass: () => rig.distanceField("body"),
+    one: () => single.computeWeights({ smoothness }),
+    all: () => rig.computeWeights({ smoothness }),
+    move: () => {
+      flip = -flip;
+      const d = flip * 3 * scene.scale;
+      rig.moveBone(leg.name, [leg.head[0] + d, leg.head[1]], [leg.tail[0] + d, leg.tail[1]]);
+    },
+    reference: referencePasses(rig),
+  }, runs);
+  rows.push({ size: side, bones: count, vertices, runs, onePassMs: t.pass, oneBoneWeightsMs: t.one, allBonesMs: t.all, referenceMs: t.reference, fieldCopyMs: fieldCopyMs(side, runs), moveOneBoneMs: t.move, ratioToPass: t.all / t.pass, ratioToOneBone: t.all / t.one, ratioToReference: t.all / t.reference, moveVsFull: t.move / t.all });
+  single.free();
   rig.free();
 }
 
@@ -64,13 +71,17 @@ for (const name of SPRITES) {
   const smoothness = 16 * scene.scale;
   const rig = Rig.fromRgba(scene.rgba, 1024, 1024, {});
   const vertices = rig.mesh().positions.length / 2;
-  const mesh = time(() => rig.remesh({}), 3);
   const skeleton = scaledSkeleton(loadSkeleton(name), scene, 32);
   rig.setSkeleton(skeleton);
   const first = skeleton.bones[0].name;
-  const pass = time(() => rig.distanceField(first), 3);
-  const all = time(() => rig.computeWeights({ smoothness }), 3);
-  const reference = time(referencePasses(rig), 3);
+  // Remeshing drops the weights; the weighting after it in each round computes them again.
+  const t = timeInterleaved({
+    mesh: () => rig.remesh({}),
+    pass: () => rig.distanceField(first),
+    all: () => rig.computeWeights({ smoothness }),
+    reference: referencePasses(rig),
+  }, 3);
+  const [mesh, pass, all, reference] = [t.mesh, t.pass, t.all, t.reference];
   perSprite.push({ sprite: name, size: 1024, bones: 32, handPlacedBones: loadSkeleton(name).bones.length, vertices, meshMs: mesh, onePassMs: pass, weightsMs: all, referenceMs: reference, ratioToPass: all / pass, ratioToReference: all / reference, autoRigVsReference: (mesh + all) / reference });
   rig.free();
 }

@@ -88,6 +88,25 @@ export function time(fn, runs) {
   return median(samples);
 }
 
+/**
+ * Median ms of each function in `fns` (an object of name -> function), the calls
+ * interleaved round by round (one untimed warm-up round first), so a change in the shared
+ * machine's load hits every figure alike and their ratios stay fair. Returns name -> ms.
+ */
+export function timeInterleaved(fns, runs) {
+  const entries = Object.entries(fns);
+  for (const [, fn] of entries) fn();
+  const samples = Object.fromEntries(entries.map(([name]) => [name, []]));
+  for (let i = 0; i < runs; i++) {
+    for (const [name, fn] of entries) {
+      const t0 = performance.now();
+      fn();
+      samples[name].push(performance.now() - t0);
+    }
+  }
+  return Object.fromEntries(entries.map(([name]) => [name, median(samples[name])]));
+}
+
 /** The file named after `--json` on the command line, or null. */
 export function jsonOut() {
   const at = process.argv.indexOf("--json");

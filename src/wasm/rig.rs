@@ -662,17 +662,18 @@ impl Rig {
         #[wasm_bindgen(unchecked_param_type = "\"chamfer\" | \"manhattan\" | \"straightLine\"")]
         metric: Option<String>,
     ) -> Result<JsValue, JsValue> {
-        let metric = match metric.as_deref() {
-            None | Some("chamfer") => Metric::Chamfer,
-            Some("manhattan") => Metric::Manhattan,
-            Some("straightLine") => Metric::StraightLine,
-            Some(other) => {
-                return Err(js_error(
+        let metric =
+            match metric.as_deref() {
+                None | Some("chamfer") => Metric::Chamfer,
+                Some("manhattan") => Metric::Manhattan,
+                Some("straightLine") => Metric::StraightLine,
+                Some(other) => return Err(js_error(
                     "BAD_ARGUMENT",
-                    &format!("unknown metric \"{other}\" (metrics: chamfer, manhattan, straightLine)"),
-                ))
-            }
-        };
+                    &format!(
+                        "unknown metric \"{other}\" (metrics: chamfer, manhattan, straightLine)"
+                    ),
+                )),
+            };
         let i = layer_index(layer)?;
         let field = self
             .core
