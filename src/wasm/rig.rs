@@ -377,6 +377,19 @@ pub struct Rig {
     core: CoreRig,
 }
 
+/// `distanceField`'s metric name; none is chamfer.
+fn metric_argument(name: Option<&str>) -> Result<Metric, JsValue> {
+    match name {
+        None | Some("chamfer") => Ok(Metric::Chamfer),
+        Some("manhattan") => Ok(Metric::Manhattan),
+        Some("straightLine") => Ok(Metric::StraightLine),
+        Some(other) => Err(js_error(
+            "BAD_ARGUMENT",
+            &format!("unknown metric \"{other}\" (metrics: chamfer, manhattan, straightLine)"),
+        )),
+    }
+}
+
 fn layer_index(layer: Option<f64>) -> Result<usize, JsValue> {
     Ok(super::whole_number("layer", layer.unwrap_or(0.0), f64::from(u32::MAX))? as usize)
 }
@@ -662,18 +675,7 @@ impl Rig {
         #[wasm_bindgen(unchecked_param_type = "\"chamfer\" | \"manhattan\" | \"straightLine\"")]
         metric: Option<String>,
     ) -> Result<JsValue, JsValue> {
-        let metric =
-            match metric.as_deref() {
-                None | Some("chamfer") => Metric::Chamfer,
-                Some("manhattan") => Metric::Manhattan,
-                Some("straightLine") => Metric::StraightLine,
-                Some(other) => return Err(js_error(
-                    "BAD_ARGUMENT",
-                    &format!(
-                        "unknown metric \"{other}\" (metrics: chamfer, manhattan, straightLine)"
-                    ),
-                )),
-            };
+        let metric = metric_argument(metric.as_deref())?;
         let i = layer_index(layer)?;
         let field = self
             .core
