@@ -672,7 +672,6 @@ impl Rig {
         &self,
         name: &str,
         layer: Option<f64>,
-        #[wasm_bindgen(unchecked_param_type = "\"chamfer\" | \"manhattan\" | \"straightLine\"")]
         metric: Option<String>,
     ) -> Result<JsValue, JsValue> {
         let metric = metric_argument(metric.as_deref())?;
