@@ -92,7 +92,6 @@ const trex = (size, bones) => weights.weights.find((r) => r.size === size && r.b
 function targets() {
   const big = skin.skinning.find((r) => r.vertices === 100000);
   const w32 = trex(1024, 32);
-  const w64 = trex(1024, 64);
   const rexRig = weights.weightsPerSprite.find((r) => r.sprite === "t-rex");
   const fasterRigs = weights.weightsPerSprite.filter((r) => r.autoRigVsReference < 1).length;
   const within8 = weights.weightsPerSprite.filter((r) => r.ratioToPass <= 8).length;
@@ -105,7 +104,7 @@ function targets() {
     ["re-weight after moving one of 32 bones at most 1/10 of the full weighting (1024²)", f(w32.moveVsFull, 3), yes(w32.moveVsFull <= 0.1), "the bone's region and its neighbours' refill are re-propagated"],
     ["wasm at most 250 KB gzipped", `${Math.round(wasm.gzipBytes / 1000)} KB`, yes(wasm.gzipBytes <= 250_000), "the wasm holds the whole core (PNG decode and encode, spade, serde_json, exports, auto-bones) at opt-level 3, which skinning needs"],
     ["weights for 64 bones at most 1.6x the 32-bone time (native, same 1024² mask)", ...native("bone_count_1024/32", "bone_count_1024/64", (a, b) => [`${f(b / a)}x`, yes(b / a <= 1.6)]), ""],
-    ["weights for 64 bones at most 1.6x the 32-bone time (wasm, t-rex 1024²)", `${f(w64.allBonesMs / w32.allBonesMs)}x`, yes(w64.allBonesMs / w32.allBonesMs <= 1.6), ""],
+    ["weights for 64 bones at most 1.6x the 32-bone time (wasm, t-rex 1024², timed in the same rounds)", `${f(w32.moreBonesVsAll)}x`, yes(w32.moreBonesVsAll <= 1.6), ""],
     ["full auto-rig (mesh + 32-bone weights) of 1024² faster than the reference BFS per bone alone (native)", ...native("auto_rig_1024/full_auto_rig", "auto_rig_1024/reference_bfs_per_bone", (rig, ref) => [`${f(rig, 0)} ms vs ${f(ref, 0)} ms (${f(rig / ref)}x)`, yes(rig < ref)]), "the 4-neighbour BFS pass is very cheap per pixel, while the all-bones weighting settles about 4 labels per pixel with a 32-step stencil (2% accurate instead of 41%)"],
     ["the same in wasm, t-rex at 1024² (default mesh options)", `${f(rexRig.meshMs + rexRig.weightsMs, 0)} ms vs ${f(rexRig.referenceMs, 0)} ms (${f(rexRig.autoRigVsReference)}x)`, yes(rexRig.autoRigVsReference < 1), "as above"],
     ["the same in wasm, each of the 8 sprites at 1024²", `${fasterRigs} of 8 faster`, yes(fasterRigs === 8), "as above"],
@@ -168,7 +167,7 @@ const md = [
   "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
   ...weights.weights.map((r) => `| ${r.size}² | ${r.bones} | ${r.vertices} | ${f(r.onePassMs, 1)} | ${f(r.oneBoneWeightsMs, 1)} | ${f(r.allBonesMs, 1)} | ${f(r.referenceMs, 1)} | ${f(r.fieldCopyMs, 2)} | ${f(r.ratioToPass, 1)}x | ${f(r.ratioToOneBone, 1)}x | ${f(r.ratioToReference)}x | ${f(r.moveOneBoneMs, 1)} | ${f(r.moveVsFull, 3)} |`),
   "",
-  `64 bones against 32 on the same 1024² mask: ${f(trex(1024, 64).allBonesMs / trex(1024, 32).allBonesMs)}x.`,
+  `64 bones against 32 on the same 1024² mask and mesh, timed in the same rounds as the 32-bone row: ${f(trex(1024, 32).moreBonesMs, 1)} ms, ${f(trex(1024, 32).moreBonesVsAll)}x (the 64-bone row is a separate scene, timed later).`,
   "",
   "## Weights per sprite (wasm in node, 1024², 32 bones)",
   "",
@@ -193,7 +192,7 @@ const md = [
   `| peak RSS, scene child | ${mib(scene.scene4096.peakRssBytes)} |`,
   `| peak RSS, baseline child (wasm loaded, ${f(scene.scene4096.imageBytes / 2 ** 20, 0)} MiB image built) | ${mib(scene.scene4096.baselineRssBytes)} |`,
   `| **peak RSS of the scene over the baseline** | **${mib(scene.scene4096.peakRssOverBaselineBytes)}** |`,
-  `| wasm linear memory after the weighting (baseline child) | ${mib(scene.scene4096.wasmMemoryBytes)} (${mib(scene.scene4096.baselineWasmMemoryBytes)}) |`,
+  `| wasm linear memory after the weighting | ${mib(scene.scene4096.wasmMemoryBytes)} (baseline child: ${mib(scene.scene4096.baselineWasmMemoryBytes)}) |`,
   "",
   "## Editor frame rate (headless Chromium, WebGL2 through SwiftShader: software rendering, no GPU)",
   "",

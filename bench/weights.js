@@ -34,7 +34,8 @@ function fieldCopyMs(side, runs) {
 const trex = loadSprite("t-rex");
 const trexBones = loadSkeleton("t-rex");
 const rows = [];
-for (const [side, count, runs] of [[256, 12, 15], [1024, 32, 5], [1024, 64, 3], [2048, 64, 1]]) {
+// [side, bones, timed rounds, more bones timed in the same rounds on a second rig]
+for (const [side, count, runs, more] of [[256, 12, 15], [1024, 32, 5, 64], [1024, 64, 3], [2048, 64, 1]]) {
   const scene = upscaleSquare(trex, side);
   const smoothness = 16 * scene.scale;
   const rig = Rig.fromRgba(scene.rgba, side, side, { spacing: side / 32 });
@@ -48,7 +49,11 @@ for (const [side, count, runs] of [[256, 12, 15], [1024, 32, 5], [1024, 64, 3], 
   // pixels, back and forth from round to round; only what it changes is recomputed.
   const leg = rig.skeleton().bones.find((b) => b.name === "leg_l") ?? rig.skeleton().bones[1];
   let flip = 1;
+  // The bone-count comparison: the same image and mesh with `more` bones, in the same rounds.
+  const bigger = more ? Rig.fromRgba(scene.rgba, side, side, { spacing: side / 32 }) : null;
+  bigger?.setSkeleton(scaledSkeleton(trexBones, scene, more));
   const t = timeInterleaved({
+    ...(bigger ? { more: () => bigger.computeWeights({ smoothness }) } : {}),
     pass: () => rig.distanceField("body"),
     one: () => single.computeWeights({ smoothness }),
     all: () => rig.computeWeights({ smoothness }),
@@ -59,7 +64,8 @@ for (const [side, count, runs] of [[256, 12, 15], [1024, 32, 5], [1024, 64, 3], 
     },
     reference: referencePasses(rig),
   }, runs);
-  rows.push({ size: side, bones: count, vertices, runs, onePassMs: t.pass, oneBoneWeightsMs: t.one, allBonesMs: t.all, referenceMs: t.reference, fieldCopyMs: fieldCopyMs(side, runs), moveOneBoneMs: t.move, ratioToPass: t.all / t.pass, ratioToOneBone: t.all / t.one, ratioToReference: t.all / t.reference, moveVsFull: t.move / t.all });
+  rows.push({ size: side, bones: count, vertices, runs, onePassMs: t.pass, oneBoneWeightsMs: t.one, allBonesMs: t.all, referenceMs: t.reference, fieldCopyMs: fieldCopyMs(side, runs), moveOneBoneMs: t.move, ratioToPass: t.all / t.pass, ratioToOneBone: t.all / t.one, ratioToReference: t.all / t.reference, moveVsFull: t.move / t.all, ...(bigger ? { moreBones: more, moreBonesMs: t.more, moreBonesVsAll: t.more / t.all } : {}) });
+  bigger?.free();
   single.free();
   rig.free();
 }
@@ -90,6 +96,7 @@ const f = (x, d = 1) => x.toFixed(d);
 console.log("| image | bones | vertices | one pass ms | one-bone weights ms | all bones ms | reference ms | / one pass | / one-bone weights | / reference | move one bone ms | move / all |");
 console.log("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
 for (const r of rows) {
+  if (r.moreBones) console.log(`(${r.size}²: ${r.moreBones} bones in the same rounds ${f(r.moreBonesMs)} ms, ${f(r.moreBonesVsAll, 2)}x the ${r.bones}-bone time)`);
   console.log(`| ${r.size}² | ${r.bones} | ${r.vertices} | ${f(r.onePassMs)} | ${f(r.oneBoneWeightsMs)} | ${f(r.allBonesMs)} | ${f(r.referenceMs)} | ${f(r.ratioToPass)}x | ${f(r.ratioToOneBone)}x | ${f(r.ratioToReference, 2)}x | ${f(r.moveOneBoneMs)} | ${f(r.moveVsFull, 3)} |`);
 }
 console.log("\n| sprite (1024², 32 bones) | vertices | mesh ms | one pass ms | weights ms | reference ms | / one pass | / reference | (mesh + weights) / reference |");
