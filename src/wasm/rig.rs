@@ -377,6 +377,19 @@ pub struct Rig {
     core: CoreRig,
 }
 
+/// `distanceField`'s metric name; none is chamfer.
+fn metric_argument(name: Option<&str>) -> Result<Metric, JsValue> {
+    match name {
+        None | Some("chamfer") => Ok(Metric::Chamfer),
+        Some("manhattan") => Ok(Metric::Manhattan),
+        Some("straightLine") => Ok(Metric::StraightLine),
+        Some(other) => Err(js_error(
+            "BAD_ARGUMENT",
+            &format!("unknown metric \"{other}\" (metrics: chamfer, manhattan, straightLine)"),
+        )),
+    }
+}
+
 fn layer_index(layer: Option<f64>) -> Result<usize, JsValue> {
     Ok(super::whole_number("layer", layer.unwrap_or(0.0), f64::from(u32::MAX))? as usize)
 }
@@ -649,15 +662,23 @@ impl Rig {
         }
     }
 
-    /// The geodesic distance field of bone `name` over a layer's mask (default layer 0).
+    /// The geodesic distance field of bone `name` over a layer's mask (default layer 0), by
+    /// `metric` (default `"chamfer"`; `"manhattan"` is the 4-neighbour reference pass,
+    /// `"straightLine"` ignores the shape).
     ///
-    /// Throws `NOT_FOUND` for an unknown bone or layer.
+    /// Throws `NOT_FOUND` for an unknown bone or layer, `BAD_ARGUMENT` for an unknown metric.
     #[wasm_bindgen(js_name = distanceField, unchecked_return_type = "DistanceFieldData")]
-    pub fn distance_field(&self, name: &str, layer: Option<f64>) -> Result<JsValue, JsValue> {
+    pub fn distance_field(
+        &self,
+        name: &str,
+        layer: Option<f64>,
+        metric: Option<String>,
+    ) -> Result<JsValue, JsValue> {
+        let metric = metric_argument(metric.as_deref())?;
         let i = layer_index(layer)?;
         let field = self
             .core
-            .distance_field(i, name, Metric::Chamfer)
+            .distance_field(i, name, metric)
             .map_err(|e| rig_error(&e))?;
         let out = js_sys::Object::new();
         set(&out, "width", &JsValue::from(field.width()))?;
