@@ -157,28 +157,36 @@ impl RgbaImage {
     pub fn from_png(bytes: &[u8]) -> Result<Self, MaskError> {
         let (width, height) = png_header_size(bytes)?;
         let pixels = checked_pixels(width, height)?;
-        let mut decoder_limits = image::Limits::default();
-        decoder_limits.max_image_width = Some(limits::MAX_IMAGE_SIDE);
-        decoder_limits.max_image_height = Some(limits::MAX_IMAGE_SIDE);
         // Room for a 16-bit RGBA decode of the largest image plus the RGBA8 copy.
-        decoder_limits.max_alloc = Some(pixels.saturating_mul(8 + 4).saturating_add(1 << 20));
-        let decoder = image::codecs::png::PngDecoder::with_limits(
+        let max_bytes = usize::try_from(pixels.saturating_mul(8 + 4).saturating_add(1 << 20))
+            .unwrap_or(usize::MAX);
+        let mut decoder = png::Decoder::new_with_limits(
             std::io::Cursor::new(bytes),
-            decoder_limits,
-        )
-        .map_err(png_error)?;
-        let decoded = image::DynamicImage::from_decoder(decoder).map_err(png_error)?;
-        let rgba = decoded.into_rgba8();
-        let (w, h) = rgba.dimensions();
-        if (w, h) != (width, height) {
-            return Err(MaskError::Png {
-                message: format!("decoded size {w}x{h} differs from the header's {width}x{height}"),
-            });
+            png::Limits { bytes: max_bytes },
+        );
+        // Palettes, tRNS and bit depths under 8 expand to 8-bit gray/RGB(A); 16-bit stays
+        // 16-bit and is rounded below as the `image` crate does.
+        decoder.set_transformations(png::Transformations::EXPAND);
+        let mut reader = decoder.read_info().map_err(png_error)?;
+        let size = reader
+            .output_buffer_size()
+            .ok_or_else(|| png_message("decoded image does not fit in memory"))?;
+        let mut decoded = vec![0u8; size];
+        let frame = reader.next_frame(&mut decoded).map_err(png_error)?;
+        if (frame.width, frame.height) != (width, height) {
+            return Err(png_message(&format!(
+                "decoded size {}x{} differs from the header's {width}x{height}",
+                frame.width, frame.height
+            )));
         }
+        let samples = decoded.get(..frame.buffer_size()).unwrap_or(&decoded);
+        let rgba = to_rgba8(samples, frame.color_type, frame.bit_depth)
+            .ok_or_else(|| png_message("unsupported PNG colour type or bit depth"))?;
+        check_len(pixels * 4, rgba.len())?;
         Ok(Self {
             width,
             height,
-            rgba: rgba.into_raw(),
+            rgba,
         })
     }
 
@@ -223,10 +231,55 @@ impl fmt::Debug for RgbaImage {
     }
 }
 
-fn png_error(e: image::ImageError) -> MaskError {
+fn png_error(e: png::DecodingError) -> MaskError {
+    png_message(&e.to_string())
+}
+
+fn png_message(message: &str) -> MaskError {
     MaskError::Png {
-        message: e.to_string(),
+        message: message.to_owned(),
     }
+}
+
+/// One 16-bit sample (big-endian) to 8 bits, rounded to nearest as the `image` crate does.
+fn sample16_to_8(hi: u8, lo: u8) -> u8 {
+    let v = u32::from(u16::from_be_bytes([hi, lo]));
+    // (v + 128) / 257 is at most 255 for any u16.
+    u8::try_from((v + 128) / 257).unwrap_or(u8::MAX)
+}
+
+/// Decoded PNG samples (after `Transformations::EXPAND`: gray, gray + alpha, RGB or RGBA at
+/// 8 or 16 bits) as straight RGBA8: gray is copied to R, G and B, a missing alpha is 255.
+/// `None` for any other layout (EXPAND leaves none).
+fn to_rgba8(samples: &[u8], color: png::ColorType, depth: png::BitDepth) -> Option<Vec<u8>> {
+    let channels = match color {
+        png::ColorType::Grayscale => 1,
+        png::ColorType::GrayscaleAlpha => 2,
+        png::ColorType::Rgb => 3,
+        png::ColorType::Rgba => 4,
+        png::ColorType::Indexed => return None,
+    };
+    let eight: Vec<u8> = match depth {
+        png::BitDepth::Eight => samples.to_vec(),
+        png::BitDepth::Sixteen => samples
+            .chunks_exact(2)
+            .map(|s| sample16_to_8(s[0], s[1]))
+            .collect(),
+        _ => return None,
+    };
+    if channels == 4 {
+        return Some(eight);
+    }
+    let mut rgba = Vec::with_capacity(eight.len() / channels * 4);
+    for px in eight.chunks_exact(channels) {
+        match *px {
+            [g] => rgba.extend_from_slice(&[g, g, g, u8::MAX]),
+            [g, a] => rgba.extend_from_slice(&[g, g, g, a]),
+            [r, g, b] => rgba.extend_from_slice(&[r, g, b, u8::MAX]),
+            _ => return None,
+        }
+    }
+    Some(rgba)
 }
 
 /// Reads width and height from a PNG's signature and IHDR chunk, without decoding.

@@ -220,24 +220,116 @@ impl From<LimitError> for RenderError {
     }
 }
 
-/// Encodes a straight-alpha RGBA8 image as an 8-bit RGBA PNG.
+/// Encodes a straight-alpha RGBA8 image as an 8-bit RGBA PNG: signature, `IHDR`, the
+/// pixels in `IDAT` chunks (each row with the filter whose bytes have the smallest sum of
+/// absolute values, zlib from `fdeflate`, the `png` crate's fast setting), `IEND`.
+///
+/// Written here rather than through the `png` crate's encoder, which links a second
+/// deflate implementation (`flate2` + `miniz_oxide`) into the wasm for its other settings
+/// (docs/SIZE.md). `png` decodes the output (tests/render.rs).
 ///
 /// # Errors
-/// [`RenderError::Png`] if the encoder fails (it does not for a valid image in memory).
+/// [`RenderError::Png`] if the image is empty or its data does not fit a PNG (neither
+/// happens for an image within the limits).
 pub fn encode_png(image: &RgbaImage) -> Result<Vec<u8>, RenderError> {
-    use image::ImageEncoder as _;
-    let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(
-            image.as_rgba(),
-            image.width(),
-            image.height(),
-            image::ExtendedColorType::Rgba8,
-        )
-        .map_err(|e| RenderError::Png {
-            message: e.to_string(),
-        })?;
+    let fail = |message: &str| RenderError::Png {
+        message: message.to_owned(),
+    };
+    let stride = usize::try_from(image.width())
+        .ok()
+        .and_then(|w| w.checked_mul(4))
+        .filter(|&s| s > 0)
+        .ok_or_else(|| fail("the image is empty"))?;
+    let rgba = image.as_rgba();
+    let mut filtered = Vec::with_capacity(rgba.len() + rgba.len() / stride);
+    let zero_row = vec![0u8; stride];
+    let mut prev: &[u8] = &zero_row;
+    let (mut candidate, mut best) = (vec![0u8; stride], vec![0u8; stride]);
+    for row in rgba.chunks_exact(stride) {
+        let mut best_filter = (u8::MAX, u64::MAX);
+        for filter in 0..5u8 {
+            filter_row(filter, row, prev, &mut candidate);
+            let cost = candidate
+                .iter()
+                .map(|&b| u64::from(i8::from_ne_bytes([b]).unsigned_abs()))
+                .sum::<u64>();
+            if cost < best_filter.1 {
+                best_filter = (filter, cost);
+                std::mem::swap(&mut best, &mut candidate);
+            }
+        }
+        filtered.push(best_filter.0);
+        filtered.extend_from_slice(&best);
+        prev = row;
+    }
+    let io = |e: std::io::Error| fail(&e.to_string());
+    let mut zlib = fdeflate::Compressor::new(Vec::with_capacity(filtered.len() / 4)).map_err(io)?;
+    zlib.write_data(&filtered).map_err(io)?;
+    let zlib = zlib.finish().map_err(io)?;
+
+    let mut png = vec![0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
+    let mut header = Vec::with_capacity(13);
+    header.extend_from_slice(&image.width().to_be_bytes());
+    header.extend_from_slice(&image.height().to_be_bytes());
+    // 8 bits, RGBA, deflate, adaptive filtering, no interlace.
+    header.extend_from_slice(&[8, 6, 0, 0, 0]);
+    png_chunk(&mut png, *b"IHDR", &header)?;
+    for part in zlib.chunks(1 << 20) {
+        png_chunk(&mut png, *b"IDAT", part)?;
+    }
+    png_chunk(&mut png, *b"IEND", &[])?;
     Ok(png)
+}
+
+/// Appends one PNG chunk: length, type, data, CRC-32 of type and data.
+fn png_chunk(png: &mut Vec<u8>, kind: [u8; 4], data: &[u8]) -> Result<(), RenderError> {
+    let length = u32::try_from(data.len()).map_err(|_| RenderError::Png {
+        message: "a PNG chunk is over 4 GiB".to_owned(),
+    })?;
+    png.extend_from_slice(&length.to_be_bytes());
+    png.extend_from_slice(&kind);
+    png.extend_from_slice(data);
+    let mut crc = crc32fast::Hasher::new();
+    crc.update(&kind);
+    crc.update(data);
+    png.extend_from_slice(&crc.finalize().to_be_bytes());
+    Ok(())
+}
+
+/// One row through PNG filter `filter` (0 none, 1 sub, 2 up, 3 average, 4 Paeth) at 4 bytes
+/// per pixel; `prev` is the row above (zeros for the first), all three the same length.
+fn filter_row(filter: u8, row: &[u8], prev: &[u8], out: &mut [u8]) {
+    for (i, ((o, &x), &b)) in out.iter_mut().zip(row).zip(prev).enumerate() {
+        let left = |r: &[u8]| {
+            i.checked_sub(4)
+                .and_then(|j| r.get(j))
+                .copied()
+                .unwrap_or(0)
+        };
+        let (a, c) = (left(row), left(prev));
+        let predicted = match filter {
+            1 => a,
+            2 => b,
+            3 => ((u16::from(a) + u16::from(b)) / 2) as u8,
+            4 => paeth(a, b, c),
+            _ => 0,
+        };
+        *o = x.wrapping_sub(predicted);
+    }
+}
+
+/// The PNG Paeth predictor of a byte from its left `a`, upper `b` and upper-left `c` bytes.
+fn paeth(a: u8, b: u8, c: u8) -> u8 {
+    let (ia, ib, ic) = (i16::from(a), i16::from(b), i16::from(c));
+    let p = ia + ib - ic;
+    let (pa, pb, pc) = ((p - ia).abs(), (p - ib).abs(), (p - ic).abs());
+    if pa <= pb && pa <= pc {
+        a
+    } else if pb <= pc {
+        b
+    } else {
+        c
+    }
 }
 
 /// Maps flat `[x0, y0, x1, y1, ...]` positions to `[x * scale + offset[0], y * scale +
