@@ -28,11 +28,12 @@
 //! hold at every pixel behind it, so the pruning is exact (a test checks it against one
 //! full field per bone); each pixel settles about `K` bones whatever their number. The
 //! queue is a bucket queue (Dial's algorithm) whose buckets are no wider than the
-//! smallest step, taken pixel by pixel, which keeps the order exact and the memory access
-//! local. Measured (release, 2-core machine, noisy): 10x one bone's full-image pass for
-//! 12 bones on 256², 15x for 32 bones on 1024², 26x for 64 bones on 2048² (the larger
-//! label arrays miss the caches); on 1024² the time grows only from 0.89 s to 1.05 s to
-//! 1.20 s for 8, 32 and 64 bones (see `benches/weights.rs`).
+//! smallest step, each radix-sorted by pixel (then by key within a pixel), which keeps the
+//! order exact and the memory access local. With one smoothness for every bone (the usual
+//! case) a dedicated loop runs with the step lengths in key units and three checks per
+//! pixel header (bound, last label pushed, settled bits) that refuse nine offers in ten.
+//! The cost is about `K` labels per pixel whatever the number of bones, each a little
+//! dearer than one bone's pass per pixel: `bench/RESULTS.md` has the measured ratios.
 //!
 //! **Modes** ([`WeightMode`]): `Geodesic` is the rule above. `Smoothed` is geodesic bone
 //! heat: per bone, the screened Poisson problem `(c L + M H) w = M H p` over the mesh,
@@ -534,7 +535,9 @@ pub fn compute_weights_cached(
 /// bone and re-weight only the pixels and vertices it changes: the bone's labels are
 /// removed, the pixels it held are refilled from their neighbours' labels (other bones'
 /// distances never depend on it, only which are kept), and it spreads again from its new
-/// place. The result equals a full [`compute_weights`] with the moved skeleton.
+/// place. The result equals a full [`compute_weights`] with the moved skeleton (where two
+/// bones are exactly as far from a pixel at the `K`-th place, either may be kept, as a full
+/// run would with its bones in another order).
 pub struct WeightCache {
     prop: Propagation,
     options: WeightOptions,
