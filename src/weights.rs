@@ -1510,6 +1510,11 @@ impl Propagation {
     fn run(mask: &Mask, metric: Metric, bones: Vec<LocalBone>, k: usize, log_cut: f32) -> Self {
         let grid = Grid::new(mask);
         let stencil = Stencil::new(&grid, metric);
+        // `K + 1` slots, not `K`: a settled label is only ever dropped (the largest giving
+        // way) at a pixel holding `K + 1`, so after one bone is removed a pixel keeps either
+        // its `K` nearest others, or never dropped one and its neighbours' labels refill it
+        // exactly (`Propagation::move_bone`). With `K` slots a dropped `K`-th label's
+        // distance is lost and the refill gets it wrong; the cache test catches that.
         let labels = Labels::new(&grid, k + 1, bones.len());
         let masks = step_masks(&grid, &stencil);
         let steps: Vec<(isize, f32)> = stencil.steps.iter().map(|s| (s.offset, s.len)).collect();
