@@ -1142,12 +1142,6 @@ impl Labels {
         (false, pending)
     }
 
-    /// Whether the bound of padded pixel `i` refuses `key` (uniform smoothness only).
-    #[inline]
-    fn blocked(&self, i: usize, key: f32) -> bool {
-        self.pixels.get(i).is_none_or(|px| key >= px.limit)
-    }
-
     /// Recomputes the bound of padded pixel `i` (compact `c`) after a label settled there.
     fn update_block(&mut self, i: usize, c: usize, rule: &Pruning<'_>) {
         if !rule.uniform {
@@ -1254,18 +1248,7 @@ impl Labels {
             return false;
         };
         if rule.uniform {
-            if self.blocked(i, key) {
-                self.free_tentative(c, b);
-                return false;
-            }
-            let settled = self.settle_uniform(c, b, key);
-            if settled {
-                if let Some(px) = self.pixels.get_mut(i) {
-                    px.settled |= 1 << (b & 31);
-                }
-                self.update_block(i, c, rule);
-            }
-            return settled;
+            return self.settle_fast(i, b, key, rule.k, rule.log_cut);
         }
         let settled = self.settle_at(c, b, key, rule);
         if settled {
@@ -1343,19 +1326,10 @@ impl Labels {
         true
     }
 
-    /// Settles `b` at compact pixel `c` with uniform smoothness, once the pixel's bound
+    /// Settles `b` in one pixel's slots with uniform smoothness, once the pixel's bound
     /// passed `key`. When every slot holds a settled label, the largest gives way if `key`
     /// is smaller (only the `K` smallest can matter, and the bound then refuses the one
     /// dropped), so nothing overflows.
-    fn settle_uniform(&mut self, c: usize, b: u16, key: f32) -> bool {
-        let cap = self.cap;
-        match self.slots.get_mut(c * cap..(c + 1) * cap) {
-            Some(slots) => Self::settle_slots(slots, b, key),
-            None => false,
-        }
-    }
-
-    /// [`Labels::settle_uniform`] at one pixel's slots.
     #[inline(always)]
     fn settle_slots(slots: &mut [Slot], b: u16, key: f32) -> bool {
         let (mut empty, mut other, mut largest) = (None, None, None::<(usize, f32)>);
@@ -1633,8 +1607,9 @@ impl Propagation {
             if !labels.settle_fast(i, b, key, k, log_cut) {
                 continue;
             }
-            let mask = self.masks.get(i).copied().unwrap_or(0);
-            if mask == all {
+            // Two copies of the loop body: the whole-stencil one is the hot loop, and
+            // sharing one closure costs 1% more instructions (cachegrind).
+            if self.masks.get(i).copied().unwrap_or(0) == all {
                 for &(offset, len) in &steps {
                     let j = i.wrapping_add_signed(offset);
                     let nkey = key + len;
