@@ -19,6 +19,17 @@ use sprite_rig::{
 
 /// Every vertex: weights sum to 1 within 1e-6, none NaN or negative, heaviest first,
 /// no bone twice, at most K.
+/// The largest difference of any vertex's weight for any of `bones` bones.
+fn largest_difference(a: &Weights, b: &Weights, bones: usize) -> f32 {
+    let mut worst = 0.0f32;
+    for v in 0..a.vertex_count().max(b.vertex_count()) {
+        for bone in 0..bones as u16 {
+            worst = worst.max((a.weight(v, bone) - b.weight(v, bone)).abs());
+        }
+    }
+    worst
+}
+
 fn assert_normalized(w: &Weights) {
     for v in 0..w.vertex_count() {
         let list: Vec<(u16, f32)> = w.influences(v).collect();
@@ -628,12 +639,7 @@ both_targets! {
             let fast = cache.move_bone(b as u16, head, tail).unwrap();
             assert_normalized(&fast);
             let full = compute_weights(&mask, &skel, &vertices, &triangles, &options).unwrap();
-            let mut worst = 0.0f32;
-            for v in 0..vertices.len() {
-                for bone in 0..skel.len() as u16 {
-                    worst = worst.max((fast.weight(v, bone) - full.weight(v, bone)).abs());
-                }
-            }
+            let worst = largest_difference(&fast, &full, skel.len());
             assert!(worst < 1e-5, "move {step}: incremental differs from full by {worst}");
         }
     }
@@ -670,12 +676,7 @@ both_targets! {
                 let fast = cache.move_bone(b as u16, head, tail).unwrap();
                 assert_normalized(&fast);
                 let full = compute_weights(&mask, &skel, &vertices, &triangles, &options).unwrap();
-                let mut worst = 0.0f32;
-                for v in 0..vertices.len() {
-                    for bone in 0..skel.len() as u16 {
-                        worst = worst.max((fast.weight(v, bone) - full.weight(v, bone)).abs());
-                    }
-                }
+                let worst = largest_difference(&fast, &full, skel.len());
                 assert!(worst < 1e-5, "{name} move {step}: incremental differs from full by {worst}");
             }
         }
