@@ -694,6 +694,26 @@ fn m_neighbours(grid: &PixelGrid, on: &[bool], i: usize) -> Vec<usize> {
     out
 }
 
+/// The path `from`..=`to` a breadth-first search recorded in `came_from` (each pixel's
+/// predecessor, `from` its own).
+fn path_back(
+    came_from: &std::collections::HashMap<usize, usize>,
+    from: usize,
+    to: usize,
+) -> Vec<usize> {
+    let mut out = vec![to];
+    let mut cur = to;
+    while cur != from {
+        let Some(&prev) = came_from.get(&cur) else {
+            break;
+        };
+        out.push(prev);
+        cur = prev;
+    }
+    out.reverse();
+    out
+}
+
 /// Pixels from `from` to `to` (both included) through the pixels of node `id`, each step
 /// to an m-neighbour, so consecutive path pixels are always adjacent (a breadth-first
 /// search; `[from, to]` if they are not connected, which the cluster growth rules out).
@@ -713,17 +733,7 @@ fn cluster_link(
     let mut queue = std::collections::VecDeque::from([from]);
     while let Some(p) = queue.pop_front() {
         if p == to {
-            let mut out = vec![to];
-            let mut cur = to;
-            while cur != from {
-                let Some(&prev) = came_from.get(&cur) else {
-                    break;
-                };
-                out.push(prev);
-                cur = prev;
-            }
-            out.reverse();
-            return out;
+            return path_back(&came_from, from, to);
         }
         for q in m_neighbours(grid, on, p) {
             if node_of.get(q) == Some(&id) && !came_from.contains_key(&q) {
@@ -1061,17 +1071,7 @@ fn detour(grid: &PixelGrid, from: usize, to: usize) -> Vec<usize> {
     let mut queue = std::collections::VecDeque::from([from]);
     while let Some(p) = queue.pop_front() {
         if p == to {
-            let mut out = vec![to];
-            let mut cur = to;
-            while cur != from {
-                let Some(&prev) = came_from.get(&cur) else {
-                    break;
-                };
-                out.push(prev);
-                cur = prev;
-            }
-            out.reverse();
-            return out;
+            return path_back(&came_from, from, to);
         }
         let (px, py) = (p % grid.pw, p / grid.pw);
         let steps = [
