@@ -1006,6 +1006,9 @@ struct Pixel {
     /// pixel up to 32 times in a row).
     pushed_key: f32,
     pushed_bone: u16,
+    /// Whether every stencil step from here is open (see [`step_masks`]): read with the
+    /// header a settle has just loaded, so such pixels need not read their step mask.
+    inside: bool,
 }
 
 /// What [`Labels::scan`] needs besides the pixel and the label.
@@ -1018,7 +1021,9 @@ struct Pruning<'a> {
 }
 
 impl Labels {
-    fn new(grid: &Grid, cap: usize, bone_count: usize) -> Self {
+    /// Empty labels for `grid`, whose [`step_masks`] are `masks` (`all` when every step is
+    /// open).
+    fn new(grid: &Grid, masks: &[u32], all: u32, cap: usize, bone_count: usize) -> Self {
         let mut pixels = vec![
             Pixel {
                 cell: u32::MAX,
@@ -1026,6 +1031,7 @@ impl Labels {
                 settled: 0,
                 pushed_key: f32::INFINITY,
                 pushed_bone: NONE,
+                inside: false,
             };
             grid.len()
         ];
@@ -1034,6 +1040,7 @@ impl Labels {
             if grid.is_opaque(i) {
                 px.cell = n;
                 px.limit = f32::INFINITY;
+                px.inside = masks.get(i) == Some(&all);
                 n += 1;
             }
         }
@@ -1186,13 +1193,29 @@ impl Labels {
     /// [`Labels::offer`] with uniform smoothness.
     #[inline(always)]
     fn offer_fast(&mut self, i: usize, b: u16, key: f32) -> bool {
-        let exact = self.exact_bits;
+        let bit = self.settled_bit(b);
+        self.offer_fast_bit(i, b, bit, key)
+    }
+
+    /// The bit [`Pixel::settled`] has for bone `b` when those bits are exact, else 0.
+    #[inline(always)]
+    fn settled_bit(&self, b: u16) -> u32 {
+        if self.exact_bits {
+            1 << (b & 31)
+        } else {
+            0
+        }
+    }
+
+    /// [`Labels::offer_fast`] with `b`'s [`Labels::settled_bit`] computed once by the caller.
+    /// The checks go from the most to the least often refusing: the last label pushed
+    /// (three offers in four), the bound, the settled bits.
+    #[inline(always)]
+    fn offer_fast_bit(&mut self, i: usize, b: u16, bit: u32, key: f32) -> bool {
         let Some(px) = self.pixels.get_mut(i) else {
             return false;
         };
-        if key >= px.limit
-            || (px.pushed_bone == b && px.pushed_key <= key)
-            || (exact && px.settled & (1 << (b & 31)) != 0)
+        if (px.pushed_bone == b && px.pushed_key <= key) || key >= px.limit || px.settled & bit != 0
         {
             return false;
         }
@@ -1413,10 +1436,15 @@ impl Labels {
     }
 }
 
+/// The step mask with every step of `stencil` open (its first 32 steps).
+fn all_steps(stencil: &Stencil) -> u32 {
+    (0..stencil.steps.len().min(32)).fold(0u32, |m, n| m | (1 << n))
+}
+
 /// Per padded pixel, a bit per stencil step that may be taken from it. Pixels deep inside
 /// (every cell the stencil reaches is opaque) take every step without checking.
 fn step_masks(grid: &Grid, stencil: &Stencil) -> Vec<u32> {
-    let all = (0..stencil.steps.len().min(32)).fold(0u32, |m, n| m | (1 << n));
+    let all = all_steps(stencil);
     let interior = grid.interior(stencil.reach);
     (0..grid.len())
         .map(|i| {
@@ -1489,8 +1517,8 @@ impl Propagation {
         // its `K` nearest others, or never dropped one and its neighbours' labels refill it
         // exactly (`Propagation::move_bone`). With `K` slots a dropped `K`-th label's
         // distance is lost and the refill gets it wrong; the cache test catches that.
-        let labels = Labels::new(&grid, k + 1, bones.len());
         let masks = step_masks(&grid, &stencil);
+        let labels = Labels::new(&grid, &masks, all_steps(&stencil), k + 1, bones.len());
         let steps: Vec<(isize, f32)> = stencil.steps.iter().map(|s| (s.offset, s.len)).collect();
         let longest = stencil.steps.iter().map(|s| s.len).fold(1.0, f32::max);
         let mut prop = Self {
@@ -1594,7 +1622,6 @@ impl Propagation {
             .iter()
             .map(|&(o, len)| (o, len * inv_s))
             .collect();
-        let all = (0..steps.len().min(32)).fold(0u32, |m, n| m | (1 << n));
         let mut queue = BucketQueue::new(inv_s, self.longest * inv_s, initial);
         let labels = &mut self.labels;
         let bone_count = self.bones.len();
@@ -1607,13 +1634,14 @@ impl Propagation {
             if !labels.settle_fast(i, b, key, k, log_cut) {
                 continue;
             }
+            let bit = labels.settled_bit(b);
             // Two copies of the loop body: the whole-stencil one is the hot loop, and
             // sharing one closure costs 1% more instructions (cachegrind).
-            if self.masks.get(i).copied().unwrap_or(0) == all {
+            if labels.pixels.get(i).is_some_and(|px| px.inside) {
                 for &(offset, len) in &steps {
                     let j = i.wrapping_add_signed(offset);
                     let nkey = key + len;
-                    if labels.offer_fast(j, b, nkey) {
+                    if labels.offer_fast_bit(j, b, bit, nkey) {
                         queue.push(Entry {
                             key: nkey,
                             node: j as u32,
@@ -1624,7 +1652,7 @@ impl Propagation {
             } else {
                 for (j, len) in open_steps(&self.masks, &steps, i) {
                     let nkey = key + len;
-                    if labels.offer_fast(j, b, nkey) {
+                    if labels.offer_fast_bit(j, b, bit, nkey) {
                         queue.push(Entry {
                             key: nkey,
                             node: j as u32,
