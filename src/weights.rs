@@ -31,7 +31,8 @@
 //! smallest step, each radix-sorted by pixel (then by key within a pixel), which keeps the
 //! order exact and the memory access local. With one smoothness for every bone (the usual
 //! case) a dedicated loop runs with the step lengths in key units and three checks per
-//! pixel header (bound, last label pushed, settled bits) that refuse nine offers in ten.
+//! pixel header (last label pushed, bound, settled bits, in the order that refuses most
+//! first) that refuse nine offers in ten.
 //! The cost is about `K` labels per pixel whatever the number of bones, each a little
 //! dearer than one bone's pass per pixel: `bench/RESULTS.md` has the measured ratios.
 //!
