@@ -957,30 +957,125 @@ fn incident_triangles(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
 
 /// One label slot: a bone and its scaled distance `d/s`, empty, tentative (pushed on the
 /// queue, not yet popped; kept so the same bone is not pushed again with a longer
-/// distance) or settled (final). Packed into 7 bytes (fields are only ever copied, never
-/// borrowed): the slots are two thirds of the bytes the weighting touches, and 35 bytes
-/// a pixel instead of 40 cut the simulated cache misses by 8% and the wasm time by ~5%.
+/// distance) or settled (final). Six bytes, the state in the bone's top bits (fields are
+/// only ever copied, never borrowed): the slots are most of the bytes the weighting
+/// touches, see [`SlotStore`].
 #[derive(Clone, Copy)]
-#[repr(C, packed)]
+#[repr(C, packed(2))]
 struct Slot {
     key: f32,
-    bone: u16,
-    state: u8,
+    /// The bone in the low 14 bits, the state in the top 2.
+    tag: u16,
 }
 
 const EMPTY: u8 = 0;
 /// The bone of an empty slot (bones are below `MAX_BONES`), so a search for a bone never
 /// stops at an empty slot.
-const NONE: u16 = u16::MAX;
-const EMPTY_SLOT: Slot = Slot {
-    key: f32::INFINITY,
-    bone: NONE,
-    state: EMPTY,
-};
+const NONE: u16 = 0x3fff;
+const BONE_BITS: u16 = 0x3fff;
+const _: () = assert!(MAX_BONES <= NONE as usize);
+const EMPTY_SLOT: Slot = Slot::new(f32::INFINITY, NONE, EMPTY);
 const TENTATIVE: u8 = 1;
 const SETTLED: u8 = 2;
 
-/// Per opaque pixel, `cap` slots in one run of memory. Settled labels beyond the slots go
+/// One pixel's slots, `N` of them in a block aligned to 32 bytes, so a pixel's labels sit
+/// in one cache line (`N = 5`: 30 bytes in 32) and are not split between two.
+#[derive(Clone, Copy)]
+#[repr(C, align(32))]
+struct Block<const N: usize>([Slot; N]);
+
+/// Every opaque pixel's label slots, in one block per pixel: 32 bytes for up to 5 slots
+/// (`K` up to 4, the default), 64 for up to 10. Measured against 8-byte slots in runs of
+/// 40 bytes (cachegrind, 512², 32 bones): 5% fewer instructions and 24% fewer simulated
+/// cache misses, with the 7-byte packed slots in between.
+enum SlotStore {
+    Five(Vec<Block<5>>),
+    Ten(Vec<Block<10>>),
+}
+
+impl SlotStore {
+    /// `cap` empty slots (at most 10) for each of `n` pixels.
+    fn new(n: usize, cap: usize) -> Self {
+        if cap <= 5 {
+            Self::Five(vec![Block([EMPTY_SLOT; 5]); n])
+        } else {
+            Self::Ten(vec![Block([EMPTY_SLOT; 10]); n])
+        }
+    }
+
+    /// The first `cap` slots of compact pixel `c`.
+    #[inline(always)]
+    fn get(&self, c: usize, cap: usize) -> Option<&[Slot]> {
+        match self {
+            Self::Five(v) => v.get(c).and_then(|b| b.0.get(..cap)),
+            Self::Ten(v) => v.get(c).and_then(|b| b.0.get(..cap)),
+        }
+    }
+
+    /// As [`SlotStore::get`], mutable.
+    #[inline(always)]
+    fn get_mut(&mut self, c: usize, cap: usize) -> Option<&mut [Slot]> {
+        match self {
+            Self::Five(v) => v.get_mut(c).and_then(|b| b.0.get_mut(..cap)),
+            Self::Ten(v) => v.get_mut(c).and_then(|b| b.0.get_mut(..cap)),
+        }
+    }
+}
+
+impl Slot {
+    #[inline(always)]
+    const fn new(key: f32, bone: u16, state: u8) -> Self {
+        Self {
+            key,
+            tag: (bone & BONE_BITS) | ((state as u16) << 14),
+        }
+    }
+
+    #[inline(always)]
+    fn bone(self) -> u16 {
+        self.tag & BONE_BITS
+    }
+
+    #[inline(always)]
+    fn state(self) -> u8 {
+        (self.tag >> 14) as u8
+    }
+
+    #[inline(always)]
+    fn set_state(&mut self, state: u8) {
+        self.tag = (self.tag & BONE_BITS) | (u16::from(state) << 14);
+    }
+}
+
+/// Runs `$body` with `$fast` bound to the [`Fast`] view of `$labels` for its layout.
+macro_rules! with_fast {
+    ($labels:expr, |$fast:ident| $body:expr) => {{
+        let labels: &mut Labels = $labels;
+        let (cap, exact_bits) = (labels.cap, labels.exact_bits);
+        match &mut labels.slots {
+            SlotStore::Five(blocks) => {
+                let mut $fast = Fast {
+                    pixels: &mut labels.pixels,
+                    blocks,
+                    cap,
+                    exact_bits,
+                };
+                $body
+            }
+            SlotStore::Ten(blocks) => {
+                let mut $fast = Fast {
+                    pixels: &mut labels.pixels,
+                    blocks,
+                    cap,
+                    exact_bits,
+                };
+                $body
+            }
+        }
+    }};
+}
+
+/// Per opaque pixel, `cap` slots in one aligned block ([`SlotStore`]). Settled labels beyond the slots go
 /// to `overflow` (only with mixed smoothness can more than `K` settle at a pixel).
 struct Labels {
     cap: usize,
@@ -991,7 +1086,7 @@ struct Labels {
     pixels: Vec<Pixel>,
     /// Whether [`Pixel::settled`] names bones exactly (at most 32 bones).
     exact_bits: bool,
-    slots: Vec<Slot>,
+    slots: SlotStore,
     spilled: Vec<bool>,
     overflow: HashMap<u32, Vec<(u16, f32)>>,
 }
@@ -1053,7 +1148,7 @@ impl Labels {
             cap,
             pixels,
             exact_bits: bone_count <= 32,
-            slots: vec![EMPTY_SLOT; n * cap],
+            slots: SlotStore::new(n, cap),
             spilled: vec![false; n],
             overflow: HashMap::new(),
         }
@@ -1068,16 +1163,11 @@ impl Labels {
     }
 
     fn slots(&self, c: usize) -> &[Slot] {
-        self.slots
-            .get(c * self.cap..(c + 1) * self.cap)
-            .unwrap_or_default()
+        self.slots.get(c, self.cap).unwrap_or_default()
     }
 
     fn slots_mut(&mut self, c: usize) -> &mut [Slot] {
-        let cap = self.cap;
-        self.slots
-            .get_mut(c * cap..(c + 1) * cap)
-            .unwrap_or_default()
+        self.slots.get_mut(c, self.cap).unwrap_or_default()
     }
 
     /// Calls `f(bone, d/s)` for every settled label of padded pixel `i`.
@@ -1086,8 +1176,8 @@ impl Labels {
             return;
         };
         for slot in self.slots(c) {
-            if slot.state == SETTLED {
-                f(slot.bone, slot.key);
+            if slot.state() == SETTLED {
+                f(slot.bone(), slot.key);
             }
         }
         if self.spilled.get(c) == Some(&true) {
@@ -1133,11 +1223,11 @@ impl Labels {
             false
         };
         for (n, slot) in self.slots(c).iter().enumerate() {
-            if slot.state == SETTLED {
-                if check(slot.bone, slot.key) {
+            if slot.state() == SETTLED {
+                if check(slot.bone(), slot.key) {
                     return (true, None);
                 }
-            } else if slot.state == TENTATIVE && slot.bone == b {
+            } else if slot.state() == TENTATIVE && slot.bone() == b {
                 pending = Some(n);
             }
         }
@@ -1176,7 +1266,7 @@ impl Labels {
             }
         };
         for slot in self.slots(c) {
-            if slot.state == SETTLED {
+            if slot.state() == SETTLED {
                 insert(slot.key);
             }
         }
@@ -1194,46 +1284,14 @@ impl Labels {
         }
     }
 
-    /// [`Labels::offer`] with uniform smoothness.
-    #[inline(always)]
+    /// [`Fast::offer_fast`] on these labels.
     fn offer_fast(&mut self, i: usize, b: u16, key: f32) -> bool {
-        let bit = self.settled_bit(b);
-        self.offer_fast_bit(i, b, bit, key)
+        with_fast!(self, |fast| fast.offer_fast(i, b, key))
     }
 
-    /// The bit [`Pixel::settled`] has for bone `b` when those bits are exact, else 0.
-    #[inline(always)]
-    fn settled_bit(&self, b: u16) -> u32 {
-        if self.exact_bits {
-            1 << (b & 31)
-        } else {
-            0
-        }
-    }
-
-    /// [`Labels::offer_fast`] with `b`'s [`Labels::settled_bit`] computed once by the caller.
-    /// The checks go from the most to the least often refusing: the last label pushed
-    /// (three offers in four), the bound, the settled bits.
-    #[inline(always)]
-    fn offer_fast_bit(&mut self, i: usize, b: u16, bit: u32, key: f32) -> bool {
-        let Some(px) = self.pixels.get_mut(i) else {
-            return false;
-        };
-        if (px.pushed_bone == b && px.pushed_key <= key) || key >= px.limit || px.settled & bit != 0
-        {
-            return false;
-        }
-        let c = px.cell as usize;
-        let cap = self.cap;
-        let Some(slots) = self.slots.get_mut(c * cap..(c + 1) * cap) else {
-            return false;
-        };
-        if !Self::offer_slots(slots, b, key) {
-            return false;
-        }
-        px.pushed_bone = b;
-        px.pushed_key = key;
-        true
+    /// [`Fast::settle_fast`] on these labels.
+    fn settle_fast(&mut self, i: usize, b: u16, key: f32, k: usize, log_cut: f32) -> bool {
+        with_fast!(self, |fast| fast.settle_fast(i, b, key, k, log_cut))
     }
 
     /// A neighbour offers bone `b` at `key` to padded pixel `i`: whether to push it.
@@ -1257,12 +1315,8 @@ impl Labels {
                 slot.key = key;
             }
             None => {
-                if let Some(slot) = slots.iter_mut().find(|s| s.state == EMPTY) {
-                    *slot = Slot {
-                        key,
-                        bone: b,
-                        state: TENTATIVE,
-                    };
+                if let Some(slot) = slots.iter_mut().find(|s| s.state() == EMPTY) {
+                    *slot = Slot::new(key, b, TENTATIVE);
                 }
             }
         }
@@ -1288,20 +1342,147 @@ impl Labels {
     /// bound passed `key`.
     #[inline(always)]
     fn offer_slots(slots: &mut [Slot], b: u16, key: f32) -> bool {
-        if let Some(slot) = slots.iter_mut().find(|s| s.bone == b) {
-            if slot.state == SETTLED || slot.key <= key {
+        if let Some(slot) = slots.iter_mut().find(|s| s.bone() == b) {
+            if slot.state() == SETTLED || slot.key <= key {
                 return false;
             }
             slot.key = key;
             return true;
         }
-        if let Some(slot) = slots.iter_mut().find(|s| s.bone == NONE) {
-            *slot = Slot {
-                key,
-                bone: b,
-                state: TENTATIVE,
-            };
+        if let Some(slot) = slots.iter_mut().find(|s| s.bone() == NONE) {
+            *slot = Slot::new(key, b, TENTATIVE);
         }
+        true
+    }
+
+    /// Settles `b` in one pixel's slots with uniform smoothness, once the pixel's bound
+    /// passed `key`. When every slot holds a settled label, the largest gives way if `key`
+    /// is smaller (only the `K` smallest can matter, and the bound then refuses the one
+    /// dropped), so nothing overflows.
+    #[inline(always)]
+    fn settle_slots(slots: &mut [Slot], b: u16, key: f32) -> bool {
+        let (mut empty, mut other, mut largest) = (None, None, None::<(usize, f32)>);
+        for (n, slot) in slots.iter_mut().enumerate() {
+            if slot.state() == EMPTY {
+                empty = empty.or(Some(n));
+            } else if slot.bone() == b {
+                if slot.state() == SETTLED || slot.key < key {
+                    // Settled already, or a shorter path is still on the queue.
+                    return false;
+                }
+                slot.set_state(SETTLED);
+                slot.key = key;
+                return true;
+            } else if slot.state() == TENTATIVE {
+                other = other.or(Some(n));
+            } else if largest.is_none_or(|(_, k)| slot.key > k) {
+                largest = Some((n, slot.key));
+            }
+        }
+        let at = match (empty, other, largest) {
+            (Some(n), _, _) | (None, Some(n), _) => n,
+            (None, None, Some((n, k))) if key < k => n,
+            _ => return false,
+        };
+        if let Some(slot) = slots.get_mut(at) {
+            *slot = Slot::new(key, b, SETTLED);
+        }
+        true
+    }
+
+    /// Frees a tentative slot of `b` at compact pixel `c`, if any (`b` is dead there).
+    fn free_tentative(&mut self, c: usize, b: u16) {
+        if let Some(slot) = self
+            .slots_mut(c)
+            .iter_mut()
+            .find(|s| s.state() == TENTATIVE && s.bone() == b)
+        {
+            *slot = EMPTY_SLOT;
+        }
+    }
+
+    fn settle_at(&mut self, c: usize, b: u16, key: f32, rule: &Pruning<'_>) -> bool {
+        let (blocked, pending) = self.scan(c, b, key, rule);
+        if blocked {
+            self.free_tentative(c, b);
+            return false;
+        }
+        let slots = self.slots_mut(c);
+        if let Some(slot) = pending.and_then(|n| slots.get_mut(n)) {
+            if slot.key < key {
+                return false; // a shorter path is still on the queue
+            }
+            slot.set_state(SETTLED);
+            slot.key = key;
+            return true;
+        }
+        let settled = Slot::new(key, b, SETTLED);
+        // An empty slot, else a tentative one (that only costs duplicate pushes).
+        if let Some(slot) = slots.iter_mut().find(|s| s.state() == EMPTY) {
+            *slot = settled;
+            return true;
+        }
+        if let Some(slot) = slots.iter_mut().find(|s| s.state() == TENTATIVE) {
+            *slot = settled;
+            return true;
+        }
+        self.overflow.entry(c as u32).or_default().push((b, key));
+        if let Some(flag) = self.spilled.get_mut(c) {
+            *flag = true;
+        }
+        true
+    }
+}
+
+/// The one-smoothness fast paths of [`Labels`] over one [`SlotStore`] layout, so that the
+/// hot loop is compiled once per block size with nothing to dispatch inside it.
+struct Fast<'a, const N: usize> {
+    pixels: &'a mut [Pixel],
+    blocks: &'a mut [Block<N>],
+    cap: usize,
+    exact_bits: bool,
+}
+
+impl<const N: usize> Fast<'_, N> {
+    /// [`Labels::offer`] with uniform smoothness.
+    #[inline(always)]
+    fn offer_fast(&mut self, i: usize, b: u16, key: f32) -> bool {
+        let bit = self.settled_bit(b);
+        self.offer_fast_bit(i, b, bit, key)
+    }
+
+    /// The bit [`Pixel::settled`] has for bone `b` when those bits are exact, else 0.
+    #[inline(always)]
+    fn settled_bit(&self, b: u16) -> u32 {
+        if self.exact_bits {
+            1 << (b & 31)
+        } else {
+            0
+        }
+    }
+
+    /// [`Fast::offer_fast`] with `b`'s [`Fast::settled_bit`] computed once by the caller.
+    /// The checks go from the most to the least often refusing: the last label pushed
+    /// (three offers in four), the bound, the settled bits.
+    #[inline(always)]
+    fn offer_fast_bit(&mut self, i: usize, b: u16, bit: u32, key: f32) -> bool {
+        let Some(px) = self.pixels.get_mut(i) else {
+            return false;
+        };
+        if (px.pushed_bone == b && px.pushed_key <= key) || key >= px.limit || px.settled & bit != 0
+        {
+            return false;
+        }
+        let c = px.cell as usize;
+        let cap = self.cap;
+        let Some(slots) = self.blocks.get_mut(c).and_then(|s| s.0.get_mut(..cap)) else {
+            return false;
+        };
+        if !Labels::offer_slots(slots, b, key) {
+            return false;
+        }
+        px.pushed_bone = b;
+        px.pushed_key = key;
         true
     }
 
@@ -1313,16 +1494,26 @@ impl Labels {
             return false;
         };
         if key >= px.limit {
-            let c = px.cell as usize;
-            self.free_tentative(c, b);
+            let cap = self.cap;
+            if let Some(slot) = self
+                .blocks
+                .get_mut(px.cell as usize)
+                .and_then(|s| s.0.get_mut(..cap))
+                .and_then(|s| {
+                    s.iter_mut()
+                        .find(|s| s.state() == TENTATIVE && s.bone() == b)
+                })
+            {
+                *slot = EMPTY_SLOT; // `b` is dead here
+            }
             return false;
         }
         let c = px.cell as usize;
         let cap = self.cap;
-        let Some(slots) = self.slots.get_mut(c * cap..(c + 1) * cap) else {
+        let Some(slots) = self.blocks.get_mut(c).and_then(|s| s.0.get_mut(..cap)) else {
             return false;
         };
-        if !Self::settle_slots(slots, b, key) {
+        if !Labels::settle_slots(slots, b, key) {
             return false;
         }
         px.settled |= 1 << (b & 31);
@@ -1331,7 +1522,7 @@ impl Labels {
         let (mut count, mut smallest, mut first, mut second) =
             (0usize, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
         for slot in slots.iter() {
-            if slot.state == SETTLED {
+            if slot.state() == SETTLED {
                 count += 1;
                 smallest = smallest.min(slot.key);
                 if slot.key > first {
@@ -1350,92 +1541,6 @@ impl Labels {
             second
         };
         px.limit = kth.min(smallest + log_cut);
-        true
-    }
-
-    /// Settles `b` in one pixel's slots with uniform smoothness, once the pixel's bound
-    /// passed `key`. When every slot holds a settled label, the largest gives way if `key`
-    /// is smaller (only the `K` smallest can matter, and the bound then refuses the one
-    /// dropped), so nothing overflows.
-    #[inline(always)]
-    fn settle_slots(slots: &mut [Slot], b: u16, key: f32) -> bool {
-        let (mut empty, mut other, mut largest) = (None, None, None::<(usize, f32)>);
-        for (n, slot) in slots.iter_mut().enumerate() {
-            if slot.state == EMPTY {
-                empty = empty.or(Some(n));
-            } else if slot.bone == b {
-                if slot.state == SETTLED || slot.key < key {
-                    // Settled already, or a shorter path is still on the queue.
-                    return false;
-                }
-                slot.state = SETTLED;
-                slot.key = key;
-                return true;
-            } else if slot.state == TENTATIVE {
-                other = other.or(Some(n));
-            } else if largest.is_none_or(|(_, k)| slot.key > k) {
-                largest = Some((n, slot.key));
-            }
-        }
-        let at = match (empty, other, largest) {
-            (Some(n), _, _) | (None, Some(n), _) => n,
-            (None, None, Some((n, k))) if key < k => n,
-            _ => return false,
-        };
-        if let Some(slot) = slots.get_mut(at) {
-            *slot = Slot {
-                key,
-                bone: b,
-                state: SETTLED,
-            };
-        }
-        true
-    }
-
-    /// Frees a tentative slot of `b` at compact pixel `c`, if any (`b` is dead there).
-    fn free_tentative(&mut self, c: usize, b: u16) {
-        if let Some(slot) = self
-            .slots_mut(c)
-            .iter_mut()
-            .find(|s| s.state == TENTATIVE && s.bone == b)
-        {
-            *slot = EMPTY_SLOT;
-        }
-    }
-
-    fn settle_at(&mut self, c: usize, b: u16, key: f32, rule: &Pruning<'_>) -> bool {
-        let (blocked, pending) = self.scan(c, b, key, rule);
-        if blocked {
-            self.free_tentative(c, b);
-            return false;
-        }
-        let slots = self.slots_mut(c);
-        if let Some(slot) = pending.and_then(|n| slots.get_mut(n)) {
-            if slot.key < key {
-                return false; // a shorter path is still on the queue
-            }
-            slot.state = SETTLED;
-            slot.key = key;
-            return true;
-        }
-        let settled = Slot {
-            key,
-            bone: b,
-            state: SETTLED,
-        };
-        // An empty slot, else a tentative one (that only costs duplicate pushes).
-        if let Some(slot) = slots.iter_mut().find(|s| s.state == EMPTY) {
-            *slot = settled;
-            return true;
-        }
-        if let Some(slot) = slots.iter_mut().find(|s| s.state == TENTATIVE) {
-            *slot = settled;
-            return true;
-        }
-        self.overflow.entry(c as u32).or_default().push((b, key));
-        if let Some(flag) = self.spilled.get_mut(c) {
-            *flag = true;
-        }
         true
     }
 }
@@ -1619,7 +1724,6 @@ impl Propagation {
     /// weighting, with the pruning rule's fast paths inlined and every step's length in
     /// key units computed once.
     fn spread_uniform(&mut self, initial: Vec<Entry>, s: f32) {
-        let (k, log_cut) = (self.k, self.log_cut);
         let inv_s = 1.0 / s;
         let steps: Vec<(isize, f32)> = self
             .steps
@@ -1627,45 +1731,11 @@ impl Propagation {
             .map(|&(o, len)| (o, len * inv_s))
             .collect();
         let mut queue = BucketQueue::new(inv_s, self.longest * inv_s, initial);
-        let labels = &mut self.labels;
-        let bone_count = self.bones.len();
-        while let Some(Entry { key, node, tag }) = queue.pop() {
-            let i = node as usize;
-            if tag as usize >= bone_count {
-                continue;
-            }
-            let b = tag as u16;
-            if !labels.settle_fast(i, b, key, k, log_cut) {
-                continue;
-            }
-            let bit = labels.settled_bit(b);
-            // Two copies of the loop body: the whole-stencil one is the hot loop, and
-            // sharing one closure costs 1% more instructions (cachegrind).
-            if labels.pixels.get(i).is_some_and(|px| px.inside) {
-                for &(offset, len) in &steps {
-                    let j = i.wrapping_add_signed(offset);
-                    let nkey = key + len;
-                    if labels.offer_fast_bit(j, b, bit, nkey) {
-                        queue.push(Entry {
-                            key: nkey,
-                            node: j as u32,
-                            tag,
-                        });
-                    }
-                }
-            } else {
-                for (j, len) in open_steps(&self.masks, &steps, i) {
-                    let nkey = key + len;
-                    if labels.offer_fast_bit(j, b, bit, nkey) {
-                        queue.push(Entry {
-                            key: nkey,
-                            node: j as u32,
-                            tag,
-                        });
-                    }
-                }
-            }
-        }
+        let (k, log_cut, bone_count) = (self.k, self.log_cut, self.bones.len());
+        let masks = &self.masks;
+        with_fast!(&mut self.labels, |fast| {
+            spread_uniform_in(&mut fast, &mut queue, masks, &steps, bone_count, k, log_cut)
+        });
     }
 
     /// Every vertex's scaled distances; vertices no bone reaches get straight-line ones
@@ -1725,10 +1795,10 @@ impl Propagation {
             }
             let c = px.cell as usize;
             let mut had = false;
-            if let Some(slots) = self.labels.slots.get_mut(c * cap..(c + 1) * cap) {
+            if let Some(slots) = self.labels.slots.get_mut(c, cap) {
                 for slot in slots.iter_mut() {
-                    if slot.bone == b {
-                        had |= slot.state == SETTLED;
+                    if slot.bone() == b {
+                        had |= slot.state() == SETTLED;
                         *slot = EMPTY_SLOT;
                     }
                 }
@@ -1782,16 +1852,16 @@ impl Propagation {
                     continue;
                 }
                 for slot in self.labels.slots(q.cell as usize) {
-                    if slot.state != SETTLED
-                        || slot.bone == b
-                        || (exact && own & (1 << (slot.bone & 31)) != 0)
+                    if slot.state() != SETTLED
+                        || slot.bone() == b
+                        || (exact && own & (1 << (slot.bone() & 31)) != 0)
                     {
                         continue;
                     }
                     let key = slot.key + len;
-                    match best.iter_mut().find(|e| e.0 == slot.bone) {
+                    match best.iter_mut().find(|e| e.0 == slot.bone()) {
                         Some(e) => e.1 = e.1.min(key),
-                        None => best.push((slot.bone, key)),
+                        None => best.push((slot.bone(), key)),
                     }
                 }
             }
@@ -1813,6 +1883,55 @@ impl Propagation {
         self.seed(bi, &mut initial);
         self.spread(initial);
         lost.len()
+    }
+}
+
+/// The loop of [`Propagation::spread_uniform`] over one slot layout; `steps` in key units.
+fn spread_uniform_in<const N: usize>(
+    labels: &mut Fast<'_, N>,
+    queue: &mut BucketQueue,
+    masks: &[u32],
+    steps: &[(isize, f32)],
+    bone_count: usize,
+    k: usize,
+    log_cut: f32,
+) {
+    while let Some(Entry { key, node, tag }) = queue.pop() {
+        let i = node as usize;
+        if tag as usize >= bone_count {
+            continue;
+        }
+        let b = tag as u16;
+        if !labels.settle_fast(i, b, key, k, log_cut) {
+            continue;
+        }
+        let bit = labels.settled_bit(b);
+        // Two copies of the loop body: the whole-stencil one is the hot loop, and
+        // sharing one closure costs 1% more instructions (cachegrind).
+        if labels.pixels.get(i).is_some_and(|px| px.inside) {
+            for &(offset, len) in steps {
+                let j = i.wrapping_add_signed(offset);
+                let nkey = key + len;
+                if labels.offer_fast_bit(j, b, bit, nkey) {
+                    queue.push(Entry {
+                        key: nkey,
+                        node: j as u32,
+                        tag,
+                    });
+                }
+            }
+        } else {
+            for (j, len) in open_steps(masks, steps, i) {
+                let nkey = key + len;
+                if labels.offer_fast_bit(j, b, bit, nkey) {
+                    queue.push(Entry {
+                        key: nkey,
+                        node: j as u32,
+                        tag,
+                    });
+                }
+            }
+        }
     }
 }
 

@@ -214,7 +214,8 @@ both_targets! {
                     .collect()
             };
             let skel = Skeleton::new(bones).unwrap();
-            for k in [1usize, 2, 4] {
+            // 6: more than 5 slots, the 64-byte slot blocks.
+            for k in [1usize, 2, 4, 6] {
                 let options = WeightOptions::default().with_max_influences(k).with_smoothness(8.0);
                 let w = compute_weights(&mask, &skel, &vertices, &[], &options).unwrap();
                 assert_normalized(&w);
@@ -657,27 +658,30 @@ both_targets! {
             let uniform = |skel: &Skeleton| {
                 Skeleton::new(skel.bones().iter().map(|b| { let mut b = b.clone(); b.smoothness = None; b }).collect()).unwrap()
             };
-            let mut skel = uniform(&Skeleton::from_json(json).unwrap());
             let (vertices, triangles) = grid_mesh(&mask, 4);
-            let options = WeightOptions::default();
-            let (first, cache) = compute_weights_cached(&mask, &skel, &vertices, &triangles, &options).unwrap();
-            assert_eq!(first, compute_weights(&mask, &skel, &vertices, &triangles, &options).unwrap());
-            let mut cache = cache.expect("uniform geodesic weights keep a cache");
-            // Move bone 1, then bone 2, then bone 1 back: each time equal to a full run.
-            let original = skel.bones()[1].clone();
-            let moves = [(1usize, Vec2::new(12.0, -9.0)), (2, Vec2::new(-7.0, 11.0)), (1, Vec2::ZERO)];
-            for (step, &(b, shift)) in moves.iter().enumerate() {
-                let bone = if shift == Vec2::ZERO { original.clone() } else { skel.bones()[b].clone() };
-                let (head, tail) = if shift == Vec2::ZERO { (bone.head, bone.tail) } else { (bone.head + shift, bone.tail + shift) };
-                let mut bones = skel.bones().to_vec();
-                bones[b].head = head;
-                bones[b].tail = tail;
-                skel = Skeleton::new(bones).unwrap();
-                let fast = cache.move_bone(b as u16, head, tail).unwrap();
-                assert_normalized(&fast);
-                let full = compute_weights(&mask, &skel, &vertices, &triangles, &options).unwrap();
-                let worst = largest_difference(&fast, &full, skel.len());
-                assert!(worst < 1e-5, "{name} move {step}: incremental differs from full by {worst}");
+            // K = 6 too: more than 5 slots per pixel, the 64-byte slot blocks.
+            for k in [4usize, 6] {
+                let mut skel = uniform(&Skeleton::from_json(json).unwrap());
+                let options = WeightOptions::default().with_max_influences(k);
+                let (first, cache) = compute_weights_cached(&mask, &skel, &vertices, &triangles, &options).unwrap();
+                assert_eq!(first, compute_weights(&mask, &skel, &vertices, &triangles, &options).unwrap());
+                let mut cache = cache.expect("uniform geodesic weights keep a cache");
+                // Move bone 1, then bone 2, then bone 1 back: each time equal to a full run.
+                let original = skel.bones()[1].clone();
+                let moves = [(1usize, Vec2::new(12.0, -9.0)), (2, Vec2::new(-7.0, 11.0)), (1, Vec2::ZERO)];
+                for (step, &(b, shift)) in moves.iter().enumerate() {
+                    let bone = if shift == Vec2::ZERO { original.clone() } else { skel.bones()[b].clone() };
+                    let (head, tail) = if shift == Vec2::ZERO { (bone.head, bone.tail) } else { (bone.head + shift, bone.tail + shift) };
+                    let mut bones = skel.bones().to_vec();
+                    bones[b].head = head;
+                    bones[b].tail = tail;
+                    skel = Skeleton::new(bones).unwrap();
+                    let fast = cache.move_bone(b as u16, head, tail).unwrap();
+                    assert_normalized(&fast);
+                    let full = compute_weights(&mask, &skel, &vertices, &triangles, &options).unwrap();
+                    let worst = largest_difference(&fast, &full, skel.len());
+                    assert!(worst < 1e-5, "{name} K = {k} move {step}: incremental differs from full by {worst}");
+                }
             }
         }
     }
