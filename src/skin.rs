@@ -48,6 +48,7 @@
 
 use glam::{Affine2, Mat2, Vec2};
 use std::fmt;
+use std::sync::OnceLock;
 
 mod ik;
 mod pose;
@@ -212,25 +213,6 @@ impl<'a> Influences<'a> {
         })
     }
 
-    /// Wraps arrays that [`Influences::new`] already accepted with the same `k` and
-    /// `bone_count`, without checking them again (the per-frame path of a long-lived
-    /// skinner). Were they not valid, skinning would skip bad indices, never panic.
-    #[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
-    #[must_use]
-    pub(crate) fn revalidated(
-        k: usize,
-        bones: &'a [u16],
-        values: &'a [f32],
-        bone_count: usize,
-    ) -> Self {
-        Self {
-            k: k.clamp(1, MAX_INFLUENCES),
-            bones,
-            values,
-            bone_count,
-        }
-    }
-
     /// Influences per vertex.
     #[must_use]
     pub fn k(&self) -> usize {
@@ -267,8 +249,10 @@ pub struct SkinMatrices {
     /// Per bone `[m00, m10, m01, m11, tx, ty, 0, 0]`: column-major linear part, then
     /// translation, padded to two 4-lane vectors for the SIMD loop.
     padded: Vec<[f32; 8]>,
-    /// Per bone the dual-complex rigid part and the stretch that precedes it.
-    dual: Vec<DualBone>,
+    /// Per bone the dual-complex rigid part and the stretch that precedes it; computed on
+    /// first use (linear blending never needs it, and it costs an `atan2` and a `sin_cos` per
+    /// bone).
+    dual: OnceLock<Vec<DualBone>>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -290,20 +274,24 @@ impl SkinMatrices {
             return Err(SkinError::TooManyBones(transforms.len()));
         }
         let mut padded = Vec::with_capacity(transforms.len());
-        let mut dual = Vec::with_capacity(transforms.len());
         for (bone, m) in transforms.iter().enumerate() {
             if !m.is_finite() {
                 return Err(SkinError::NonFiniteMatrix { bone });
             }
             let (x, y, t) = (m.matrix2.x_axis, m.matrix2.y_axis, m.translation);
             padded.push([x.x, x.y, y.x, y.y, t.x, t.y, 0.0, 0.0]);
-            dual.push(DualBone::from_affine(m));
         }
         Ok(Self {
             affine: transforms.to_vec(),
             padded,
-            dual,
+            dual: OnceLock::new(),
         })
+    }
+
+    /// The dual-complex data of every bone, computed on first use.
+    fn dual(&self) -> &[DualBone] {
+        self.dual
+            .get_or_init(|| self.affine.iter().map(DualBone::from_affine).collect())
     }
 
     /// Number of bones.
@@ -341,6 +329,186 @@ impl DualBone {
             q: [c, s, d.x, d.y],
             stretch,
         }
+    }
+}
+
+/// Rest positions and influences held together for skinning many poses (a long-lived
+/// skinner such as the JS `Skinner`): checked once when built, and laid out once for the SIMD
+/// kernel (with 4 influences per vertex and bones below 2048, bone indices become byte offsets
+/// into the matrix table, checked against it once per call instead of once per influence).
+///
+/// [`SkinLayout::skin`] gives exactly the positions [`skin`] gives for the same rest positions
+/// and influences.
+///
+/// ```
+/// use glam::{Affine2, Vec2};
+/// use sprite_rig::skin::{Influences, SkinLayout, SkinMatrices, SkinMode};
+/// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+/// let influences = Influences::new(1, &[0, 1], &[1.0, 1.0], 2)?;
+/// let layout = SkinLayout::new(&[5.0, 0.0, 20.0, 0.0], &influences)?;
+/// let shift = Affine2::from_translation(Vec2::new(0.0, 3.0));
+/// let matrices = SkinMatrices::new(&[Affine2::IDENTITY, shift])?;
+/// let mut out = [0.0; 4];
+/// layout.skin(SkinMode::Linear, &matrices, &mut out)?;
+/// assert_eq!(out, [5.0, 0.0, 20.0, 3.0]);
+/// # Ok(())
+/// # }
+/// ```
+#[derive(Debug, Clone)]
+pub struct SkinLayout {
+    rest: Vec<f32>,
+    k: usize,
+    bones: Vec<u16>,
+    values: Vec<f32>,
+    bone_count: usize,
+    /// The bones as byte offsets for the `k = 4` SIMD kernel, when they fit.
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    offsets: Option<simd::BoneOffsets>,
+}
+
+impl SkinLayout {
+    /// Copies `rest` (flat `[x, y, ...]` image pixels, 2 floats per vertex of `influences`)
+    /// and `influences` into one layout.
+    ///
+    /// # Errors
+    /// [`SkinError::PositionLength`] when `rest` does not have 2 floats per vertex.
+    pub fn new(rest: &[f32], influences: &Influences<'_>) -> Result<Self, SkinError> {
+        check_positions(influences.vertex_count() * 2, rest.len())?;
+        Ok(Self {
+            rest: rest.to_vec(),
+            k: influences.k,
+            bones: influences.bones.to_vec(),
+            values: influences.values.to_vec(),
+            bone_count: influences.bone_count,
+            #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+            offsets: if influences.k == 4 {
+                simd::BoneOffsets::new(influences.bones)
+            } else {
+                None
+            },
+        })
+    }
+
+    /// Number of vertices.
+    #[must_use]
+    pub fn vertex_count(&self) -> usize {
+        self.rest.len() / 2
+    }
+
+    /// The rest positions, flat `[x, y, ...]` image pixels.
+    #[must_use]
+    pub fn rest(&self) -> &[f32] {
+        &self.rest
+    }
+
+    /// The influences, as [`Influences::new`] accepted them.
+    #[must_use]
+    pub fn influences(&self) -> Influences<'_> {
+        Influences {
+            k: self.k,
+            bones: &self.bones,
+            values: &self.values,
+            bone_count: self.bone_count,
+        }
+    }
+
+    /// Skins the rest positions into `out` (2 floats per vertex) with `mode`: the same
+    /// positions as [`skin`] with this layout's rest positions and influences.
+    ///
+    /// # Errors
+    /// As [`skin`]; on error `out` is untouched.
+    pub fn skin(
+        &self,
+        mode: SkinMode,
+        matrices: &SkinMatrices,
+        out: &mut [f32],
+    ) -> Result<(), SkinError> {
+        check_positions(self.rest.len(), out.len())?;
+        self.skin_range(mode, matrices, 0, out)
+    }
+
+    /// Skins the vertices `first_vertex..first_vertex + out.len() / 2` into `out` (2 floats
+    /// per vertex): the same positions [`SkinLayout::skin`] writes for them. For skinning in
+    /// chunks that stay in cache (the JS `Skinner` copies each chunk out while it is hot).
+    ///
+    /// # Errors
+    /// [`SkinError::PositionLength`] when `out` has an odd length or runs past the last
+    /// vertex (`expected` is then the floats from `first_vertex` to the end), or
+    /// [`SkinError::BoneOutOfRange`] when a vertex of the range names a bone `matrices`
+    /// lacks. On error `out` is untouched.
+    pub fn skin_range(
+        &self,
+        mode: SkinMode,
+        matrices: &SkinMatrices,
+        first_vertex: usize,
+        out: &mut [f32],
+    ) -> Result<(), SkinError> {
+        let k = self.k;
+        let start = first_vertex.saturating_mul(2).min(self.rest.len());
+        let after = self.rest.len() - start;
+        let end = first_vertex.saturating_add(out.len() / 2);
+        let (Some(rest), Some(bones), Some(values), true) = (
+            self.rest.get(start..start + out.len()),
+            self.bones
+                .get(first_vertex.saturating_mul(k)..end.saturating_mul(k)),
+            self.values
+                .get(first_vertex.saturating_mul(k)..end.saturating_mul(k)),
+            out.len().is_multiple_of(2),
+        ) else {
+            return Err(SkinError::PositionLength {
+                expected: after,
+                actual: out.len(),
+            });
+        };
+        let range = Influences {
+            k,
+            bones,
+            values,
+            bone_count: self.bone_count,
+        };
+        check_call(rest, &range, matrices, out).map_err(|e| match e {
+            SkinError::BoneOutOfRange {
+                vertex,
+                bone,
+                bones,
+            } => SkinError::BoneOutOfRange {
+                vertex: vertex + first_vertex,
+                bone,
+                bones,
+            },
+            other => other,
+        })?;
+        #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+        if let (SkinMode::Linear, Some(offsets)) = (mode, &self.offsets) {
+            let done = simd::linear4(
+                &self.rest,
+                offsets,
+                &self.values,
+                &matrices.padded,
+                first_vertex,
+                out,
+            );
+            if done.is_ok() {
+                return Ok(());
+            }
+        }
+        match mode {
+            SkinMode::Linear => linear(rest, &range, matrices, out),
+            SkinMode::DualComplex => dual_complex(rest, &range, matrices, out),
+        }
+        Ok(())
+    }
+
+    /// Linear blend skinning on the scalar path (as [`skin_linear_scalar`]).
+    ///
+    /// # Errors
+    /// As [`skin`].
+    pub fn skin_linear_scalar(
+        &self,
+        matrices: &SkinMatrices,
+        out: &mut [f32],
+    ) -> Result<(), SkinError> {
+        skin_linear_scalar(&self.rest, &self.influences(), matrices, out)
     }
 }
 
@@ -465,6 +633,7 @@ fn dual_complex(
     matrices: &SkinMatrices,
     out: &mut [f32],
 ) {
+    let dual = matrices.dual();
     let vertices = rest.chunks_exact(2).zip(out.chunks_exact_mut(2));
     let per_vertex = influences.rows();
     for ((p, o), (bones, values)) in vertices.zip(per_vertex) {
@@ -473,7 +642,7 @@ fn dual_complex(
             .iter()
             .zip(values)
             .max_by(|a, b| a.1.total_cmp(b.1))
-            .and_then(|(&b, _)| matrices.dual.get(usize::from(b)));
+            .and_then(|(&b, _)| dual.get(usize::from(b)));
         let Some(dominant) = dominant else {
             o.copy_from_slice(p);
             continue;
@@ -482,7 +651,7 @@ fn dual_complex(
         let mut stretch = Mat2::ZERO;
         let mut total = 0.0f32;
         for (&bone, &w) in bones.iter().zip(values) {
-            let Some(b) = matrices.dual.get(usize::from(bone)) else {
+            let Some(b) = dual.get(usize::from(bone)) else {
                 continue;
             };
             let sign = if b.q[0] * dominant.q[0] + b.q[1] * dominant.q[1] < 0.0 {

@@ -4,7 +4,9 @@
 
 use glam::{Affine2, Vec2};
 use sprite_rig::both_targets;
-use sprite_rig::skin::{skin, skin_linear_scalar, Influences, SkinError, SkinMatrices, SkinMode};
+use sprite_rig::skin::{
+    skin, skin_linear_scalar, Influences, SkinError, SkinLayout, SkinMatrices, SkinMode,
+};
 use std::f32::consts::{FRAC_PI_2, PI};
 
 /// Small fixed-seed generator (xorshift32), so the same data runs on both targets.
@@ -50,6 +52,48 @@ fn area(positions: &[f32], triangles: &[[usize; 3]]) -> f32 {
         .iter()
         .map(|t| (p(t[1]) - p(t[0])).perp_dot(p(t[2]) - p(t[0])).abs() * 0.5)
         .sum()
+}
+
+/// A random scene: `bones_n` scaled and rotated transforms, `verts` vertices in a 1024 px
+/// square, `k` normalized influences per vertex over bones below `bones_n`.
+fn random_scene(
+    seed: u32,
+    bones_n: usize,
+    verts: usize,
+    k: usize,
+) -> (Vec<Affine2>, Vec<f32>, Vec<u16>, Vec<f32>) {
+    let mut rng = Rng(seed);
+    let transforms = (0..bones_n)
+        .map(|_| {
+            Affine2::from_scale_angle_translation(
+                Vec2::new(0.5 + rng.next(), 0.5 + rng.next()),
+                rng.next() * 2.0 * PI,
+                Vec2::new(rng.next() * 512.0 - 256.0, rng.next() * 512.0 - 256.0),
+            )
+        })
+        .collect();
+    let rest = (0..verts * 2).map(|_| rng.next() * 1024.0).collect();
+    let mut bones = Vec::new();
+    let mut values = Vec::new();
+    for _ in 0..verts {
+        let w: Vec<f32> = (0..k).map(|_| rng.next()).collect();
+        let sum: f32 = w.iter().sum();
+        for wi in w {
+            bones.push(((rng.next() * bones_n as f32) as usize % bones_n) as u16);
+            values.push(wi / sum);
+        }
+    }
+    (transforms, rest, bones, values)
+}
+
+/// Index and values of the first float whose bits differ, if any.
+fn first_bit_difference(a: &[f32], b: &[f32]) -> Option<(usize, f32, f32)> {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .enumerate()
+        .find(|(_, (x, y))| x.to_bits() != y.to_bits())
+        .map(|(i, (&x, &y))| (i, x, y))
 }
 
 both_targets! {
@@ -200,5 +244,142 @@ both_targets! {
         let err = skin(SkinMode::DualComplex, &[0.0; 4], &two, &matrices, &mut out).unwrap_err();
         assert_eq!(err, SkinError::BoneOutOfRange { vertex: 1, bone: 1, bones: 1 });
         assert_eq!(out, [7.0; 4]);
+    }
+
+    fn layout_skins_bitwise_as_skin_and_as_the_scalar_path_for_every_k() {
+        for k in 1..=8 {
+            // 1001 vertices: an odd count, so no kernel may assume pairs.
+            let (transforms, rest, bones, values) = random_scene(0x9e37_79b9 + k as u32, 32, 1001, k);
+            let matrices = SkinMatrices::new(&transforms).unwrap();
+            let influences = Influences::new(k, &bones, &values, 32).unwrap();
+            let layout = SkinLayout::new(&rest, &influences).unwrap();
+            assert_eq!(layout.vertex_count(), 1001);
+            assert_eq!(layout.rest(), &rest[..]);
+            assert_eq!(layout.influences().k(), k);
+            let n = rest.len();
+            let (mut fast, mut direct, mut scalar) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            layout.skin(SkinMode::Linear, &matrices, &mut fast).unwrap();
+            skin(SkinMode::Linear, &rest, &influences, &matrices, &mut direct).unwrap();
+            layout.skin_linear_scalar(&matrices, &mut scalar).unwrap();
+            assert_eq!(first_bit_difference(&fast, &direct), None, "k = {k}: layout vs skin");
+            assert_eq!(first_bit_difference(&fast, &scalar), None, "k = {k}: layout vs scalar");
+            assert!(fast.iter().zip(&rest).any(|(a, b)| (a - b).abs() > 1.0), "k = {k}: the pose moved nothing");
+            let (mut dual_layout, mut dual_direct) = (vec![0.0; n], vec![0.0; n]);
+            layout.skin(SkinMode::DualComplex, &matrices, &mut dual_layout).unwrap();
+            skin(SkinMode::DualComplex, &rest, &influences, &matrices, &mut dual_direct).unwrap();
+            assert_eq!(first_bit_difference(&dual_layout, &dual_direct), None, "k = {k}: dual-complex");
+        }
+    }
+
+    fn skin_and_the_scalar_path_agree_bitwise() {
+        let (transforms, rest, bones, values) = random_scene(0x0bad_cafe, 12, 777, 4);
+        let matrices = SkinMatrices::new(&transforms).unwrap();
+        let influences = Influences::new(4, &bones, &values, 12).unwrap();
+        let (mut fast, mut scalar) = (vec![0.0; rest.len()], vec![0.0; rest.len()]);
+        skin(SkinMode::Linear, &rest, &influences, &matrices, &mut fast).unwrap();
+        skin_linear_scalar(&rest, &influences, &matrices, &mut scalar).unwrap();
+        assert_eq!(first_bit_difference(&fast, &scalar), None);
+    }
+
+    fn layout_with_bones_past_2048_skins_as_the_scalar_path() {
+        // Bone 2048 and up has no 16-bit byte offset: the layout keeps plain indices.
+        let (mut transforms, rest, mut bones, values) = random_scene(0x5eed, 8, 300, 4);
+        let far = Affine2::from_angle_translation(1.0, Vec2::new(30.0, -40.0));
+        transforms.resize(3000, Affine2::IDENTITY);
+        transforms[2999] = far;
+        bones[5] = 2999;
+        bones[401] = 2048;
+        let matrices = SkinMatrices::new(&transforms).unwrap();
+        let influences = Influences::new(4, &bones, &values, 3000).unwrap();
+        let layout = SkinLayout::new(&rest, &influences).unwrap();
+        let (mut fast, mut scalar) = (vec![0.0; rest.len()], vec![0.0; rest.len()]);
+        layout.skin(SkinMode::Linear, &matrices, &mut fast).unwrap();
+        skin_linear_scalar(&rest, &influences, &matrices, &mut scalar).unwrap();
+        assert_eq!(first_bit_difference(&fast, &scalar), None);
+    }
+
+    fn layout_refuses_bad_sizes_and_missing_bones_and_leaves_output_untouched() {
+        let influences = Influences::new(4, &[0, 1, 2, 3, 3, 2, 1, 0], &[0.25; 8], 4).unwrap();
+        let err = SkinLayout::new(&[0.0; 3], &influences).unwrap_err();
+        assert_eq!(err, SkinError::PositionLength { expected: 4, actual: 3 });
+        let layout = SkinLayout::new(&[1.0, 2.0, 3.0, 4.0], &influences).unwrap();
+        let four = SkinMatrices::new(&[Affine2::IDENTITY; 4]).unwrap();
+        for mode in [SkinMode::Linear, SkinMode::DualComplex] {
+            let mut out = [7.0; 5];
+            let err = layout.skin(mode, &four, &mut out).unwrap_err();
+            assert_eq!(err, SkinError::PositionLength { expected: 4, actual: 5 });
+            assert_eq!(out, [7.0; 5]);
+            // Bone 3 is named but only bones 0..3 have transforms.
+            let three = SkinMatrices::new(&[Affine2::IDENTITY; 3]).unwrap();
+            let mut out = [7.0; 4];
+            let err = layout.skin(mode, &three, &mut out).unwrap_err();
+            assert_eq!(err, SkinError::BoneOutOfRange { vertex: 0, bone: 3, bones: 3 });
+            assert_eq!(out, [7.0; 4]);
+            let err = layout.skin_linear_scalar(&three, &mut out).unwrap_err();
+            assert_eq!(err, SkinError::BoneOutOfRange { vertex: 0, bone: 3, bones: 3 });
+            assert_eq!(out, [7.0; 4]);
+            layout.skin(mode, &four, &mut out).unwrap();
+            assert_eq!(out, [1.0, 2.0, 3.0, 4.0]);
+        }
+        // Validated for 8 bones, every one named has a transform among 4: skins.
+        let wide = Influences::new(4, &[0, 1, 2, 3, 3, 2, 1, 0], &[0.25; 8], 8).unwrap();
+        let layout = SkinLayout::new(&[1.0, 2.0, 3.0, 4.0], &wide).unwrap();
+        let shift = [Affine2::from_translation(Vec2::new(1.0, -1.0)); 4];
+        let mut out = [0.0; 4];
+        layout.skin(SkinMode::Linear, &SkinMatrices::new(&shift).unwrap(), &mut out).unwrap();
+        assert_eq!(out, [2.0, 1.0, 4.0, 3.0]);
+    }
+
+    fn matrices_give_the_same_dual_complex_result_before_and_after_a_linear_use() {
+        // The dual-complex data is computed on first use: using the matrices for linear
+        // blending first must not change it.
+        let (transforms, rest, bones, values) = random_scene(0xfeed, 6, 50, 2);
+        let influences = Influences::new(2, &bones, &values, 6).unwrap();
+        let fresh = SkinMatrices::new(&transforms).unwrap();
+        let used = fresh.clone();
+        let mut scratch = vec![0.0; rest.len()];
+        skin(SkinMode::Linear, &rest, &influences, &used, &mut scratch).unwrap();
+        let (mut a, mut b) = (vec![0.0; rest.len()], vec![0.0; rest.len()]);
+        skin(SkinMode::DualComplex, &rest, &influences, &fresh, &mut a).unwrap();
+        skin(SkinMode::DualComplex, &rest, &influences, &used, &mut b).unwrap();
+        assert_eq!(first_bit_difference(&a, &b), None);
+        assert!(a.iter().zip(&rest).any(|(x, r)| (x - r).abs() > 1.0));
+    }
+
+    fn layout_ranges_give_the_whole_skin_piece_by_piece() {
+        for k in [4, 3] {
+            let (transforms, rest, bones, values) = random_scene(0x1357 + k as u32, 16, 1000, k);
+            let matrices = SkinMatrices::new(&transforms).unwrap();
+            let influences = Influences::new(k, &bones, &values, 16).unwrap();
+            let layout = SkinLayout::new(&rest, &influences).unwrap();
+            for mode in [SkinMode::Linear, SkinMode::DualComplex] {
+                let mut whole = vec![0.0; rest.len()];
+                layout.skin(mode, &matrices, &mut whole).unwrap();
+                // Chunks of 333 vertices: the last one is short.
+                let mut pieces = vec![0.0; rest.len()];
+                for (i, part) in pieces.chunks_mut(2 * 333).enumerate() {
+                    layout.skin_range(mode, &matrices, 333 * i, part).unwrap();
+                }
+                assert_eq!(first_bit_difference(&whole, &pieces), None, "k = {k}, {mode:?}");
+            }
+            let mut out = [7.0; 4];
+            let err = layout.skin_range(SkinMode::Linear, &matrices, 999, &mut out).unwrap_err();
+            assert_eq!(err, SkinError::PositionLength { expected: 2, actual: 4 });
+            let err = layout.skin_range(SkinMode::Linear, &matrices, 0, &mut out[..3]).unwrap_err();
+            assert_eq!(err, SkinError::PositionLength { expected: 2000, actual: 3 });
+            let err = layout.skin_range(SkinMode::Linear, &matrices, usize::MAX, &mut out).unwrap_err();
+            assert_eq!(err, SkinError::PositionLength { expected: 0, actual: 4 });
+            assert_eq!(out, [7.0; 4]);
+        }
+        // A missing bone is reported with the vertex's index in the whole layout.
+        let influences = Influences::new(1, &[0, 0, 0, 1], &[1.0; 4], 2).unwrap();
+        let layout = SkinLayout::new(&[0.0; 8], &influences).unwrap();
+        let one = SkinMatrices::new(&[Affine2::IDENTITY]).unwrap();
+        let mut out = [7.0; 4];
+        let err = layout.skin_range(SkinMode::Linear, &one, 2, &mut out).unwrap_err();
+        assert_eq!(err, SkinError::BoneOutOfRange { vertex: 3, bone: 1, bones: 1 });
+        assert_eq!(out, [7.0; 4]);
+        layout.skin_range(SkinMode::Linear, &one, 1, &mut out).unwrap();
+        assert_eq!(out, [0.0; 4]);
     }
 }

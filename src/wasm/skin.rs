@@ -1,10 +1,12 @@
-//! Skinning exports: a `Skinner` holds rest positions and influences in wasm memory once, then
-//! skins a pose per frame into a caller's `Float32Array` with no allocation on the JS side.
+//! Skinning exports: a `Skinner` holds rest positions and influences in wasm memory once (a
+//! [`SkinLayout`]), then skins a pose per frame into a caller's `Float32Array` with no
+//! allocation on the JS side, or into its own output buffer that JS reads through a view of
+//! wasm memory with no copy at all (`skinToView`).
 
 use super::{js_error, whole_number};
-use crate::skin::{skin, skin_linear_scalar, Influences, SkinError, SkinMatrices, SkinMode};
+use crate::skin::{Influences, SkinError, SkinLayout, SkinMatrices, SkinMode};
 use glam::{Affine2, Mat2, Vec2};
-use js_sys::{Float32Array, Uint16Array};
+use js_sys::{Float32Array, Uint16Array, WebAssembly};
 use wasm_bindgen::prelude::*;
 
 fn skin_error(e: &SkinError) -> JsValue {
@@ -32,13 +34,17 @@ fn mode(value: Option<String>) -> Result<SkinMode, JsValue> {
 /// Skins one mesh: rest positions and per-vertex influences are set once, poses per frame.
 #[wasm_bindgen]
 pub struct Skinner {
-    rest: Vec<f32>,
-    k: usize,
-    bones: Vec<u16>,
-    values: Vec<f32>,
+    layout: SkinLayout,
     bone_count: usize,
+    /// What `skinToView` and `skinScalar` wrote last (`outputView` is a view of it).
     out: Vec<f32>,
+    /// `skin` skins [`CHUNK_VERTICES`] at a time into this (2 floats per vertex), and copies
+    /// each chunk out while it is in cache.
+    chunk: Vec<f32>,
 }
+
+/// Vertices `skin` skins per chunk: 32 KB of positions, within a core's L1 data cache.
+const CHUNK_VERTICES: usize = 4096;
 
 #[wasm_bindgen]
 impl Skinner {
@@ -65,21 +71,13 @@ impl Skinner {
         let values = floats("values", values)?;
         let checked =
             Influences::new(k, &bones, &values, bone_count).map_err(|e| skin_error(&e))?;
-        let expected = checked.vertex_count() * 2;
-        if rest.len() != expected {
-            return Err(skin_error(&SkinError::PositionLength {
-                expected,
-                actual: rest.len(),
-            }));
-        }
-        let out = rest.clone();
+        let layout = SkinLayout::new(&rest, &checked).map_err(|e| skin_error(&e))?;
+        let chunk = vec![0.0; rest.len().min(2 * CHUNK_VERTICES)];
         Ok(Skinner {
-            rest,
-            k,
-            bones,
-            values,
+            layout,
             bone_count,
-            out,
+            out: rest,
+            chunk,
         })
     }
 
@@ -87,7 +85,7 @@ impl Skinner {
     #[wasm_bindgen(getter, js_name = vertexCount)]
     #[must_use]
     pub fn vertex_count(&self) -> usize {
-        self.rest.len() / 2
+        self.layout.vertex_count()
     }
 
     /// Skins with one transform per bone, 6 floats each `[a, b, c, d, e, f]` as in canvas
@@ -105,9 +103,67 @@ impl Skinner {
         >,
     ) -> Result<(), JsValue> {
         let mode = mode(mode_name)?;
-        self.run(transforms, out, |rest, inf, m, o| {
-            skin(mode, rest, inf, m, o)
-        })
+        self.check_out(out)?;
+        let matrices = self.matrices(transforms)?;
+        // Every check that can fail is above: `transforms` has a matrix for each of
+        // `boneCount` bones, every finite, and the layout names no bone past `boneCount`; so
+        // no chunk fails after an earlier one was copied to `out`. (Were one to, its error
+        // would still be thrown.)
+        let n = self.layout.vertex_count();
+        let per_chunk = (self.chunk.len() / 2).max(1);
+        let mut view: Option<Float32Array> = None;
+        for first in (0..n).step_by(per_chunk) {
+            let count = per_chunk.min(n - first);
+            let Some(part) = self.chunk.get_mut(..2 * count) else {
+                break;
+            };
+            self.layout
+                .skin_range(mode, &matrices, first, part)
+                .map_err(|e| skin_error(&e))?;
+            // Made after the first chunk: the first dual-complex use allocates, which may grow
+            // wasm memory and detach an earlier view. Nothing allocates after it.
+            let whole = view.get_or_insert_with(|| memory_view(&self.chunk));
+            let offset = (2 * first) as u32;
+            if count == per_chunk {
+                out.set(whole, offset);
+            } else {
+                out.set(&whole.subarray(0, (2 * count) as u32), offset);
+            }
+        }
+        Ok(())
+    }
+
+    /// Skins as `skin` does, into the skinner's own buffer in wasm memory, and returns a
+    /// `Float32Array` *view* of it (`2 * vertexCount` floats, no copy). The view shows the
+    /// latest pose: every later `skinToView` or `skinScalar` call overwrites it, and it stops being
+    /// valid when the skinner is freed or when wasm memory grows (any later call into the
+    /// package may grow it; a view of grown memory has length 0). Read it (or copy it, e.g.
+    /// upload it to the GPU) before the next call into the package; do not write to it.
+    ///
+    /// Throws as `skin`; the buffer then keeps the previous pose.
+    #[wasm_bindgen(js_name = skinToView)]
+    pub fn skin_to_view(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "Float32Array")] transforms: &JsValue,
+        #[wasm_bindgen(unchecked_param_type = "\"linear\" | \"dualComplex\"")] mode_name: Option<
+            String,
+        >,
+    ) -> Result<Float32Array, JsValue> {
+        let mode = mode(mode_name)?;
+        let matrices = self.matrices(transforms)?;
+        self.layout
+            .skin(mode, &matrices, &mut self.out)
+            .map_err(|e| skin_error(&e))?;
+        Ok(self.output_view())
+    }
+
+    /// A `Float32Array` view of the skinner's own output buffer in wasm memory (what the last
+    /// `skinToView` or `skinScalar` call wrote; the rest positions before any). Valid as the
+    /// view `skinToView` returns is.
+    #[wasm_bindgen(js_name = outputView)]
+    #[must_use]
+    pub fn output_view(&self) -> Float32Array {
+        memory_view(&self.out)
     }
 
     /// Linear blend skinning on the scalar path (for comparison with the SIMD one).
@@ -119,15 +175,31 @@ impl Skinner {
         #[wasm_bindgen(unchecked_param_type = "Float32Array")] transforms: &JsValue,
         out: &Float32Array,
     ) -> Result<(), JsValue> {
-        self.run(transforms, out, skin_linear_scalar)
+        self.check_out(out)?;
+        let matrices = self.matrices(transforms)?;
+        self.layout
+            .skin_linear_scalar(&matrices, &mut self.out)
+            .map_err(|e| skin_error(&e))?;
+        out.copy_from(&self.out);
+        Ok(())
     }
 
-    fn run(
-        &mut self,
-        transforms: &JsValue,
-        out: &Float32Array,
-        kernel: impl FnOnce(&[f32], &Influences<'_>, &SkinMatrices, &mut [f32]) -> Result<(), SkinError>,
-    ) -> Result<(), JsValue> {
+    fn check_out(&self, out: &Float32Array) -> Result<(), JsValue> {
+        if out.length() as usize != self.out.len() {
+            return Err(js_error(
+                "BAD_ARGUMENT",
+                &format!(
+                    "out has {} floats, expected {}",
+                    out.length(),
+                    self.out.len()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The skinning matrices of `transforms`, checked to be one finite matrix per bone.
+    fn matrices(&self, transforms: &JsValue) -> Result<SkinMatrices, JsValue> {
         let flat = floats("transforms", transforms)?;
         if flat.len() != self.bone_count * 6 {
             return Err(js_error(
@@ -140,16 +212,6 @@ impl Skinner {
                 ),
             ));
         }
-        if out.length() as usize != self.out.len() {
-            return Err(js_error(
-                "BAD_ARGUMENT",
-                &format!(
-                    "out has {} floats, expected {}",
-                    out.length(),
-                    self.out.len()
-                ),
-            ));
-        }
         let affines: Vec<Affine2> = flat
             .chunks_exact(6)
             .map(|m| {
@@ -159,12 +221,18 @@ impl Skinner {
                 )
             })
             .collect();
-        let matrices = SkinMatrices::new(&affines).map_err(|e| skin_error(&e))?;
-        // Checked once in `new`; the arrays cannot change since.
-        let influences =
-            Influences::revalidated(self.k, &self.bones, &self.values, self.bone_count);
-        kernel(&self.rest, &influences, &matrices, &mut self.out).map_err(|e| skin_error(&e))?;
-        out.copy_from(&self.out);
-        Ok(())
+        SkinMatrices::new(&affines).map_err(|e| skin_error(&e))
     }
+}
+
+/// A `Float32Array` view of `floats` in wasm memory (no copy); valid until memory grows.
+fn memory_view(floats: &[f32]) -> Float32Array {
+    let memory: WebAssembly::Memory = wasm_bindgen::memory().unchecked_into();
+    // wasm32 addresses are 32-bit; an `f32` slice is 4-byte aligned.
+    let byte_offset = floats.as_ptr() as usize as u32;
+    Float32Array::new_with_byte_offset_and_length(
+        &memory.buffer(),
+        byte_offset,
+        u32::try_from(floats.len()).unwrap_or(0),
+    )
 }

@@ -62,3 +62,63 @@ test("bad input throws coded errors and leaves out untouched", () => {
   skinner.skin(new Float32Array([1, 0, 0, 1, 10, 20]), out);
   assert.deepEqual([...out], [11, 22]);
 });
+
+const bits = (a) => new Uint32Array(a.buffer, a.byteOffset, a.length);
+const sameBits = (a, b) => a.length === b.length && bits(a).every((x, i) => x === bits(b)[i]);
+
+test("skin in chunks, skinToView and skinScalar agree bitwise over several chunks", () => {
+  // 10001 vertices: more than two 4096-vertex chunks, the last one short.
+  const scene = randomScene({ vertices: 10001, bones: 32, k: 4, seed: 777 });
+  const skinner = new Skinner(scene.rest, scene.k, scene.bones, scene.values, scene.boneCount);
+  const simd = new Float32Array(20002);
+  const scalar = new Float32Array(20002);
+  const plain = new Float32Array(20002);
+  skinner.skin(scene.transforms, simd);
+  skinner.skinScalar(scene.transforms, scalar);
+  skinLinearPlainJs(scene.rest, scene.k, scene.bones, scene.values, scene.transforms, plain);
+  assert.ok(sameBits(simd, scalar), "SIMD and scalar differ");
+  assert.ok(maxDiff(simd, plain) <= 1e-3, `simd vs plain JS ${maxDiff(simd, plain)}`);
+  assert.ok(maxDiff(simd, scene.rest) > 1, "the pose moved the vertices");
+  const view = skinner.skinToView(scene.transforms);
+  assert.ok(view instanceof Float32Array && view.length === 20002);
+  assert.ok(sameBits(view, simd), "view and skin differ");
+  for (const mode of ["linear", "dualComplex"]) {
+    const out = new Float32Array(20002);
+    skinner.skin(scene.transforms, out, mode);
+    assert.ok(sameBits(skinner.skinToView(scene.transforms, mode), out), `${mode}: view and skin differ`);
+    assert.ok(sameBits(skinner.outputView(), out), `${mode}: outputView shows another pose`);
+  }
+  skinner.free();
+});
+
+test("skinToView and outputView: the latest pose, kept on errors, invalid once memory grows", () => {
+  const rest = new Float32Array([1, 2, 3, 4]);
+  const skinner = new Skinner(rest, 1, new Uint16Array([0, 1]), new Float32Array([1, 1]), 2);
+  assert.deepEqual([...skinner.outputView()], [1, 2, 3, 4]);
+  const shift = new Float32Array([1, 0, 0, 1, 10, 20, 1, 0, 0, 1, -1, -2]);
+  const view = skinner.skinToView(shift, "linear");
+  assert.deepEqual([...view], [11, 22, 2, 2]);
+  const check = (fn, code, message) =>
+    assert.throws(fn, (e) => e instanceof Error && e.code === code && e.message === message);
+  check(() => skinner.skinToView(new Float32Array(6)), "BAD_ARGUMENT", "transforms has 6 floats, expected 12 (6 for each of 2 bones)");
+  check(() => skinner.skinToView(new Float32Array([1, 0, 0, 1, 0, 0, 1, 0, 0, 1, Infinity, 0])), "BAD_ARGUMENT",
+    "skinning transform of bone 1 is not finite");
+  check(() => skinner.skinToView(shift, "cubic"), "BAD_OPTION", 'skinning mode must be "linear" or "dualComplex", got "cubic"');
+  assert.deepEqual([...skinner.outputView()], [11, 22, 2, 2]);
+  // `skin` into a caller's array leaves the skinner's own buffer alone.
+  const out = new Float32Array(4);
+  skinner.skin(new Float32Array([1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0]), out);
+  assert.deepEqual([...out], [1, 2, 3, 4]);
+  assert.deepEqual([...skinner.outputView()], [11, 22, 2, 2]);
+  // Grow wasm memory (big skinners) until the buffer changes: the old view is then empty.
+  const big = [];
+  const n = 1 << 20;
+  while (skinner.outputView().buffer === view.buffer && big.length < 16) {
+    big.push(new Skinner(new Float32Array(2 * n), 1, new Uint16Array(n), new Float32Array(n), 1));
+  }
+  assert.notEqual(skinner.outputView().buffer, view.buffer, "memory did not grow");
+  assert.equal(view.length, 0);
+  assert.deepEqual([...skinner.outputView()], [11, 22, 2, 2]);
+  for (const b of big) b.free();
+  skinner.free();
+});
