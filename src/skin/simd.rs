@@ -8,8 +8,8 @@
 //! - [`linear4`]: `k = 4` over [`BoneOffsets`], byte offsets into the matrix table computed
 //!   and range-checked once (when a long-lived skinner is built), so the per-vertex loop has no
 //!   bounds check, no index scaling, one 128-bit load of the four weights, a 64-bit load of the
-//!   position and a 64-bit store of the result. In `bench/skin.js` terms it is about 30%
-//!   faster than [`linear`] (100k vertices, 4 influences, 32 bones).
+//!   position and a 64-bit store of the result: about 30% less time per vertex than [`linear`]
+//!   (10k and 100k vertices, 4 influences, 32 bones, node 20 on x86-64).
 #![allow(unsafe_code)]
 
 use core::arch::wasm32::{
@@ -155,16 +155,32 @@ fn apply_pair(linear: v128, translation: v128, p: &[f32; 2], o: &mut [f32; 2]) {
     unsafe { v128_store64_lane::<0>(sum, o.as_mut_ptr().cast::<u64>()) };
 }
 
-/// Why [`linear4`] did not run; nothing was written.
+/// Why [`linear4`] did not run; nothing was written. The caller then takes [`linear`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) struct Mismatch;
+pub(super) enum KernelError {
+    /// An array length does not fit the offsets, the vertex range runs past the last vertex,
+    /// or the matrix table lacks a bone the offsets name.
+    Mismatch,
+}
+
+impl std::fmt::Display for KernelError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            KernelError::Mismatch => {
+                write!(f, "arrays do not fit the bone offsets or the vertex range")
+            }
+        }
+    }
+}
+
+impl std::error::Error for KernelError {}
 
 /// `out[v] = (Σ w·M_bone) · rest[v]` for the vertices `first..first + out.len() / 2` of
 /// `bones` (`k = 4`), as [`linear`] computes it. `rest` and `values` are those of every
 /// vertex (2 and 4 floats per vertex of `bones`).
 ///
 /// # Errors
-/// [`Mismatch`] when an array length does not fit `bones`, the range runs past the last
+/// [`KernelError::Mismatch`] when an array length does not fit `bones`, the range runs past the last
 /// vertex, or `padded` has fewer matrices than `bones` names.
 pub(super) fn linear4(
     rest: &[f32],
@@ -173,24 +189,24 @@ pub(super) fn linear4(
     padded: &[[f32; 8]],
     first: usize,
     out: &mut [f32],
-) -> Result<(), Mismatch> {
+) -> Result<(), KernelError> {
     let n = bones.vertex_count();
     let count = out.len() / 2;
-    let end = first.checked_add(count).ok_or(Mismatch)?;
+    let end = first.checked_add(count).ok_or(KernelError::Mismatch)?;
     if padded.len() < bones.rows_needed
         || rest.len() != 2 * n
         || values.len() != 4 * n
         || !out.len().is_multiple_of(2)
         || end > n
     {
-        return Err(Mismatch);
+        return Err(KernelError::Mismatch);
     }
     let (Some(rest), Some(offsets), Some(values)) = (
         rest.get(2 * first..2 * end),
         bones.offsets.get(4 * first..4 * end),
         values.get(4 * first..4 * end),
     ) else {
-        return Err(Mismatch);
+        return Err(KernelError::Mismatch);
     };
     let table = padded.as_ptr().cast::<u8>();
     let vertices = rest.chunks_exact(2).zip(out.chunks_exact_mut(2));

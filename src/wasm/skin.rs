@@ -43,8 +43,9 @@ pub struct Skinner {
     chunk: Vec<f32>,
 }
 
-/// Vertices `skin` skins per chunk: 32 KB of positions, within a core's L1 data cache.
-const CHUNK_VERTICES: usize = 4096;
+/// Vertices `skin` skins per chunk: 16 KB of positions, well within a core's L1 data cache
+/// (of 1024, 2048 and 4096, 2048 measured fastest at 10k and 100k vertices in node 20).
+const CHUNK_VERTICES: usize = 2048;
 
 #[wasm_bindgen]
 impl Skinner {

@@ -67,7 +67,7 @@ const bits = (a) => new Uint32Array(a.buffer, a.byteOffset, a.length);
 const sameBits = (a, b) => a.length === b.length && bits(a).every((x, i) => x === bits(b)[i]);
 
 test("skin in chunks, skinToView and skinScalar agree bitwise over several chunks", () => {
-  // 10001 vertices: more than two 4096-vertex chunks, the last one short.
+  // 10001 vertices: four 2048-vertex chunks and a short one.
   const scene = randomScene({ vertices: 10001, bones: 32, k: 4, seed: 777 });
   const skinner = new Skinner(scene.rest, scene.k, scene.bones, scene.values, scene.boneCount);
   const simd = new Float32Array(20002);
