@@ -25,7 +25,11 @@
 //!
 //! On `wasm32` with the `simd128` target feature (this project's build enables it), linear
 //! blending runs on explicit 128-bit SIMD (`core::arch::wasm32`); elsewhere it runs the
-//! scalar loop. Both give the same positions within 1e-4 px.
+//! scalar loop. Both give the same positions bit for bit: the SIMD loop multiplies and adds
+//! in the scalar loop's order, with no fused multiply-add (only a position that comes out
+//! exactly zero may differ in the sign of that zero). A [`SkinLayout`] built once for many
+//! poses runs the fastest kernel (with 4 influences, bone offsets checked once instead of
+//! once per influence).
 //!
 //! ```
 //! use glam::{Affine2, Vec2};
