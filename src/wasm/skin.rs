@@ -99,9 +99,8 @@ impl Skinner {
         &mut self,
         #[wasm_bindgen(unchecked_param_type = "Float32Array")] transforms: &JsValue,
         out: &Float32Array,
-        #[wasm_bindgen(unchecked_param_type = "\"linear\" | \"dualComplex\"")] mode_name: Option<
-            String,
-        >,
+        #[wasm_bindgen(js_name = mode, unchecked_optional_param_type = "\"linear\" | \"dualComplex\"")]
+        mode_name: Option<String>,
     ) -> Result<(), JsValue> {
         let mode = mode(mode_name)?;
         self.check_out(out)?;
@@ -146,9 +145,8 @@ impl Skinner {
     pub fn skin_to_view(
         &mut self,
         #[wasm_bindgen(unchecked_param_type = "Float32Array")] transforms: &JsValue,
-        #[wasm_bindgen(unchecked_param_type = "\"linear\" | \"dualComplex\"")] mode_name: Option<
-            String,
-        >,
+        #[wasm_bindgen(js_name = mode, unchecked_optional_param_type = "\"linear\" | \"dualComplex\"")]
+        mode_name: Option<String>,
     ) -> Result<Float32Array, JsValue> {
         let mode = mode(mode_name)?;
         let matrices = self.matrices(transforms)?;
