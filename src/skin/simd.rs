@@ -8,7 +8,7 @@
 //! - [`linear4`]: `k = 4` over [`BoneOffsets`], byte offsets into the matrix table computed
 //!   and range-checked once (when a long-lived skinner is built), so the per-vertex loop has no
 //!   bounds check, no index scaling, one 128-bit load of the four weights, a 64-bit load of the
-//!   position and a 64-bit store of the result: about 30% less time per vertex than [`linear`]
+//!   position and a 64-bit store of the result: 25-30% less time per vertex than [`linear`]
 //!   (10k and 100k vertices, 4 influences, 32 bones, node 20 on x86-64).
 #![allow(unsafe_code)]
 
