@@ -718,6 +718,12 @@ impl BucketQueue {
     }
 
     pub(crate) fn push(&mut self, e: Entry) {
+        let _ = self.push_tracked(e);
+    }
+
+    /// [`BucketQueue::push`], returning the entry's place in its bucket when it went to a
+    /// bucket still to come (for [`BucketQueue::decrease`]), else `u32::MAX`.
+    pub(crate) fn push_tracked(&mut self, e: Entry) -> u32 {
         let a = self.bucket(e.key);
         let r = self.ring.len() as u64;
         if self.started && a <= self.cur {
@@ -729,8 +735,37 @@ impl BucketQueue {
             let pos = self.pending.partition_point(|x| x.key > e.key);
             self.pending.insert(pos, e);
         } else if let Some(bucket) = self.ring.get_mut((a % r) as usize) {
+            let pos = u32::try_from(bucket.len()).unwrap_or(u32::MAX);
             bucket.push(e);
             self.in_ring += 1;
+            return pos;
+        }
+        u32::MAX
+    }
+
+    /// Lowers, in place, the key of the entry [`BucketQueue::push_tracked`] put at `pos`
+    /// (`node`, `tag`, key `old`) to `new`, when `new` falls in the same bucket and that
+    /// bucket is still to come: the same order of pops as pushing `new` afterwards, minus
+    /// the outdated entry. Returns whether it did; otherwise nothing changed.
+    pub(crate) fn decrease(&mut self, pos: u32, node: u32, tag: u32, old: f32, new: f32) -> bool {
+        let a = self.bucket(old);
+        if !self.started || a <= self.cur || self.bucket(new) != a || new > old {
+            return false;
+        }
+        let r = self.ring.len() as u64;
+        if a - self.cur >= r {
+            return false;
+        }
+        let entry = self
+            .ring
+            .get_mut((a % r) as usize)
+            .and_then(|bucket| bucket.get_mut(pos as usize));
+        match entry {
+            Some(e) if e.node == node && e.tag == tag && e.key.to_bits() == old.to_bits() => {
+                e.key = new;
+                true
+            }
+            _ => false,
         }
     }
 

@@ -1105,6 +1105,9 @@ struct Pixel {
     /// pixel up to 32 times in a row).
     pushed_key: f32,
     pushed_bone: u16,
+    /// Where that label's entry went in the queue's buckets ([`BucketQueue::push_tracked`]),
+    /// so a shorter path for it can lower it in place; `u32::MAX` if not known.
+    pushed_at: u32,
     /// Whether every stencil step from here is open (see [`step_masks`]): read with the
     /// header a settle has just loaded, so such pixels need not read their step mask.
     inside: bool,
@@ -1130,6 +1133,7 @@ impl Labels {
                 settled: 0,
                 pushed_key: f32::INFINITY,
                 pushed_bone: NONE,
+                pushed_at: u32::MAX,
                 inside: false,
             };
             grid.len()
@@ -1483,7 +1487,36 @@ impl<const N: usize> Fast<'_, N> {
         }
         px.pushed_bone = b;
         px.pushed_key = key;
+        px.pushed_at = u32::MAX;
         true
+    }
+
+    /// [`Fast::offer_fast_bit`] that also queues what it takes: a shorter path for the
+    /// label last pushed here lowers that entry in place when it stays in its bucket (seven
+    /// of ten such offers; one offer in three that passes), instead of pushing another.
+    #[inline(always)]
+    fn offer_into(&mut self, queue: &mut BucketQueue, i: usize, b: u16, bit: u32, key: f32) {
+        let Some(px) = self.pixels.get_mut(i) else {
+            return;
+        };
+        if (px.pushed_bone == b && px.pushed_key <= key) || key >= px.limit || px.settled & bit != 0
+        {
+            return;
+        }
+        let c = px.cell as usize;
+        let cap = self.cap;
+        let Some(slots) = self.blocks.get_mut(c).and_then(|s| s.0.get_mut(..cap)) else {
+            return;
+        };
+        if !Labels::offer_slots(slots, b, key) {
+            return;
+        }
+        let (node, tag) = (i as u32, u32::from(b));
+        if px.pushed_bone != b || !queue.decrease(px.pushed_at, node, tag, px.pushed_key, key) {
+            px.pushed_at = queue.push_tracked(Entry { key, node, tag });
+        }
+        px.pushed_bone = b;
+        px.pushed_key = key;
     }
 
     /// [`Labels::settle`] with uniform smoothness: the bound, the slots and the new bound
@@ -1906,30 +1939,14 @@ fn spread_uniform_in<const N: usize>(
             continue;
         }
         let bit = labels.settled_bit(b);
-        // Two copies of the loop body: the whole-stencil one is the hot loop, and
-        // sharing one closure costs 1% more instructions (cachegrind).
+        // Pixels deep inside take every step unchecked: the hot loop.
         if labels.pixels.get(i).is_some_and(|px| px.inside) {
             for &(offset, len) in steps {
-                let j = i.wrapping_add_signed(offset);
-                let nkey = key + len;
-                if labels.offer_fast_bit(j, b, bit, nkey) {
-                    queue.push(Entry {
-                        key: nkey,
-                        node: j as u32,
-                        tag,
-                    });
-                }
+                labels.offer_into(queue, i.wrapping_add_signed(offset), b, bit, key + len);
             }
         } else {
             for (j, len) in open_steps(masks, steps, i) {
-                let nkey = key + len;
-                if labels.offer_fast_bit(j, b, bit, nkey) {
-                    queue.push(Entry {
-                        key: nkey,
-                        node: j as u32,
-                        tag,
-                    });
-                }
+                labels.offer_into(queue, j, b, bit, key + len);
             }
         }
     }
