@@ -1494,6 +1494,8 @@ impl<const N: usize> Fast<'_, N> {
     /// [`Fast::offer_fast_bit`] that also queues what it takes: a shorter path for the
     /// label last pushed here lowers that entry in place when it stays in its bucket (seven
     /// of ten such offers; one offer in three that passes), instead of pushing another.
+    /// The checks are written out again: sharing them with [`Fast::offer_fast_bit`] through
+    /// one function returning the header cost 2% more instructions (cachegrind, 512²/32).
     #[inline(always)]
     fn offer_into(&mut self, queue: &mut BucketQueue, i: usize, b: u16, bit: u32, key: f32) {
         let Some(px) = self.pixels.get_mut(i) else {
