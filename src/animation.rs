@@ -423,13 +423,13 @@ impl Clip {
     #[must_use]
     pub fn sample(&self, t: f32, wrap: Wrap) -> Pose {
         let t = self.wrap_time(t, wrap);
-        Pose {
-            bones: self
-                .bones
-                .iter()
-                .map(|(name, track)| (name.clone(), track.sample(t)))
-                .collect(),
+        // Inserted one by one: collecting into a `BTreeMap` sorts first, with its own copy of
+        // the standard library's sort (docs/SIZE.md).
+        let mut bones = BTreeMap::new();
+        for (name, track) in &self.bones {
+            bones.insert(name.clone(), track.sample(t));
         }
+        Pose { bones }
     }
 
     /// The draw order (layer names, back to front) at `t` seconds, if the clip keys one.

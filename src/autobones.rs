@@ -265,7 +265,9 @@ pub fn suggest_skeleton(mask: &Mask, options: &SuggestOptions) -> Result<Skeleto
         });
     }
     // Largest first; equal areas in raster order.
-    islands.sort_by(|a, b| b.area.cmp(&a.area).then(a.label.cmp(&b.label)));
+    crate::sort::sort_by(&mut islands, |a, b| {
+        b.area.cmp(&a.area).then(a.label.cmp(&b.label))
+    });
 
     // Pinholes (holes under SMALL_HOLE pixels, which the mesh fills too) are filled for the
     // local radius and the thinning, so noise neither makes the shape look thin nor rings
@@ -452,7 +454,7 @@ impl PixelGrid {
                 }
             }
         }
-        ts.sort_by(f32::total_cmp);
+        crate::sort::sort_f32(&mut ts);
         ts.dedup();
         let at = |t: f32| a.lerp(b, t);
         ts.iter().all(|&t| self.opaque_at(at(t)))
@@ -1331,7 +1333,7 @@ fn cut_cycles(g: &mut Graph, radius: &[f32]) {
         .filter(|(_, e)| e.alive)
         .map(|(i, e)| (i, thinnest(e).1))
         .collect();
-    order.sort_by(|a, b| b.1.total_cmp(&a.1));
+    crate::sort::sort_by_u32_key(&mut order, |e| !crate::sort::f32_key(e.1));
     let mut parent: Vec<usize> = (0..g.nodes.len()).collect();
     fn find(parent: &mut [usize], mut x: usize) -> usize {
         while let Some(&p) = parent.get(x) {
@@ -1490,7 +1492,7 @@ fn components(g: &Graph) -> Vec<(Vec<usize>, Vec<usize>)> {
                 }
             }
         }
-        edges.sort_unstable();
+        crate::sort::sort_usize(&mut edges);
         edges.dedup();
         out.push((nodes, edges));
     }
@@ -1599,7 +1601,7 @@ fn walk_chains(g: &Graph, grid: &PixelGrid, radius: &[f32], root: usize) -> Vec<
             })
             .map(|(i, _)| (i, subtree(g, grid, i, node)))
             .collect();
-        c.sort_by(|a, b| b.1.total_cmp(&a.1));
+        crate::sort::sort_by_u32_key(&mut c, |e| !crate::sort::f32_key(e.1));
         c.into_iter().map(|(i, _)| i).collect()
     };
     let mut chains: Vec<ChainPlan> = Vec::new();

@@ -60,6 +60,7 @@ pub mod render;
 pub mod rig;
 pub mod skeleton;
 pub mod skin;
+pub mod sort;
 pub mod weights;
 
 #[cfg(target_arch = "wasm32")]

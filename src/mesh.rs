@@ -794,7 +794,7 @@ fn boundary_loops(positions: &[DVec2], triangles: &[[u32; 3]]) -> Vec<BoundaryLo
     }
     let pos = |i: u32| positions.get(i as usize).copied().unwrap_or(DVec2::ZERO);
     let mut starts: Vec<u32> = next.keys().copied().collect();
-    starts.sort_unstable();
+    crate::sort::sort_u32(&mut starts);
     let mut seen: HashSet<u32> = HashSet::new();
     let mut raw: Vec<Vec<u32>> = Vec::new();
     for s in starts {
@@ -832,7 +832,7 @@ fn boundary_loops(positions: &[DVec2], triangles: &[[u32; 3]]) -> Vec<BoundaryLo
     };
     let (mut outers, holes): (Vec<Vec<u32>>, Vec<Vec<u32>>) =
         raw.into_iter().partition(|r| area(r) < 0.0);
-    outers.sort_by(|a, b| {
+    crate::sort::sort_by(&mut outers, |a, b| {
         top_left(a)
             .partial_cmp(&top_left(b))
             .unwrap_or(std::cmp::Ordering::Equal)
@@ -867,7 +867,7 @@ fn boundary_loops(positions: &[DVec2], triangles: &[[u32; 3]]) -> Vec<BoundaryLo
             island,
             vertices: outer,
         });
-        hs.sort_by(|a, b| {
+        crate::sort::sort_by(&mut hs, |a, b| {
             top_left(a)
                 .partial_cmp(&top_left(b))
                 .unwrap_or(std::cmp::Ordering::Equal)

@@ -1014,8 +1014,7 @@ impl<'a> Simplifier<'a> {
             }
             k = (k + 1) % n;
         }
-        self.crossings
-            .sort_unstable_by(|x, y| x.0.cmp(&y.0).then(x.1.total_cmp(&y.1)));
+        self.crossings.sort_unstable_by(by_row_then_x);
         for pair in self.crossings.chunks(2) {
             let [(r0, x0), (r1, x1)] = pair else {
                 return false;
@@ -1239,6 +1238,13 @@ fn chord_clear_of_centres(a: DVec2, b: DVec2) -> bool {
 
 /// Pushes the crossings of segment `p q` with the horizontal lines through pixel centres
 /// (`y = k + 0.5`), half-open in y so a closed curve crosses each line an even number of times.
+/// The order of row crossings: by row, then by x. One named function for both sorts of
+/// crossings, so they share one copy of the sort (a closure each compiled two; docs/SIZE.md).
+/// Equal crossings are identical values, so the unstable sort's tie order cannot show.
+fn by_row_then_x(a: &(i64, f64), b: &(i64, f64)) -> std::cmp::Ordering {
+    a.0.cmp(&b.0).then(a.1.total_cmp(&b.1))
+}
+
 fn push_row_crossings(out: &mut Vec<(i64, f64)>, p: DVec2, q: DVec2) {
     if p.y == q.y {
         return;
@@ -1425,8 +1431,7 @@ impl<'a> CornerPass<'a> {
         for (e0, e1) in [(a, b1), (b1, b2), (b2, c), (c, p), (p, a)] {
             push_row_crossings(&mut self.crossings, e0, e1);
         }
-        self.crossings
-            .sort_unstable_by(|x, y| x.0.cmp(&y.0).then(x.1.total_cmp(&y.1)));
+        self.crossings.sort_unstable_by(by_row_then_x);
         for pair in self.crossings.chunks(2) {
             let [(r0, x0), (r1, x1)] = pair else {
                 return false;

@@ -928,17 +928,19 @@ impl Canvas {
         let vertices = check_positions(positions)?;
         check_triangles(triangles, vertices)?;
         check_size("line width", width)?;
-        let mut edges: Vec<(u32, u32)> = triangles
+        // Each edge packed as `low << 32 | high`: sorting the keys sorts the pairs.
+        let mut keys: Vec<u64> = triangles
             .chunks_exact(3)
             .filter_map(|t| match *t {
                 [a, b, c] => Some([(a, b), (b, c), (c, a)]),
                 _ => None,
             })
             .flatten()
-            .map(|(a, b)| (a.min(b), a.max(b)))
+            .map(|(a, b)| (u64::from(a.min(b)) << 32) | u64::from(a.max(b)))
             .collect();
-        edges.sort_unstable();
-        edges.dedup();
+        crate::sort::sort_u64(&mut keys);
+        keys.dedup();
+        let edges: Vec<(u32, u32)> = keys.iter().map(|&k| ((k >> 32) as u32, k as u32)).collect();
         if edges.is_empty() {
             return Ok(());
         }

@@ -830,7 +830,9 @@ impl Rig {
     #[must_use]
     pub fn draw_order(&self) -> Vec<usize> {
         let mut order: Vec<usize> = (0..self.doc.layers.len()).collect();
-        order.sort_by_key(|&i| self.doc.layers.get(i).map_or(0, |l| l.draw_order));
+        crate::sort::sort_by_u32_key(&mut order, |&i| {
+            crate::sort::i32_key(self.doc.layers.get(i).map_or(0, |l| l.draw_order))
+        });
         order
     }
 

@@ -477,7 +477,7 @@ fn build(
         for influences in &layer.influences {
             let mut list = influences.clone();
             if list.len() > 4 {
-                list.sort_by(|a, b| b.1.total_cmp(&a.1));
+                crate::sort::sort_by_u32_key(&mut list, |e| !crate::sort::f32_key(e.1));
                 list.truncate(4);
                 let sum: f64 = list.iter().map(|(_, w)| f64::from(*w)).sum();
                 for entry in &mut list {

@@ -330,7 +330,9 @@ impl<'a> Model<'a> {
         let mut images: Vec<ExportImage> = Vec::new();
         let mut layers = Vec::new();
         let mut order: Vec<usize> = (0..doc.layers.len()).collect();
-        order.sort_by_key(|&i| doc.layers.get(i).map_or(0, |l| l.draw_order));
+        crate::sort::sort_by_u32_key(&mut order, |&i| {
+            crate::sort::i32_key(doc.layers.get(i).map_or(0, |l| l.draw_order))
+        });
         for &li in &order {
             let Some(layer) = doc.layers.get(li) else {
                 continue;
@@ -678,7 +680,7 @@ pub(crate) fn keyed_draw_order(layers: &[ExportLayer], names: &[String]) -> Vec<
         }
     }
     let mut places: Vec<usize> = listed.clone();
-    places.sort_unstable();
+    crate::sort::sort_usize(&mut places);
     let mut order: Vec<usize> = (0..layers.len()).collect();
     for (place, layer) in places.iter().zip(&listed) {
         if let Some(slot) = order.get_mut(*place) {

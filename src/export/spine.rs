@@ -262,11 +262,12 @@ pub fn to_spine(
         by_name.insert(layer.name.clone(), mesh);
         attachments.insert(layer.name.clone(), by_name);
     }
-    let animations = doc
-        .clips
-        .iter()
-        .map(|clip| (clip.name.clone(), animation(&model, clip, options)))
-        .collect();
+    // Inserted one by one: collecting into a `BTreeMap` sorts first, with its own copy of
+    // the standard library's sort (docs/SIZE.md).
+    let mut animations = BTreeMap::new();
+    for clip in &doc.clips {
+        animations.insert(clip.name.clone(), animation(&model, clip, options));
+    }
     let out = SpineJson {
         skeleton: SkeletonInfo {
             hash: "",
