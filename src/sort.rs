@@ -48,6 +48,16 @@ pub fn sort_u32(values: &mut [u32]) {
 }
 
 /// Sorts `values` ascending, through [`sort_u64`].
+pub fn sort_u16(values: &mut [u16]) {
+    let mut keys: Vec<u64> = values.iter().map(|&v| u64::from(v)).collect();
+    sort_u64(&mut keys);
+    for (v, k) in values.iter_mut().zip(keys) {
+        // Exact: every key came from a `u16`.
+        *v = k as u16;
+    }
+}
+
+/// Sorts `values` ascending, through [`sort_u64`].
 pub fn sort_usize(values: &mut [usize]) {
     let mut keys: Vec<u64> = values.iter().map(|&v| v as u64).collect();
     sort_u64(&mut keys);
@@ -98,11 +108,11 @@ pub fn i32_key(x: i32) -> u32 {
 /// Stable sort of `values` by a 32-bit key, ascending; equal keys keep their order. Packs
 /// key and position into one `u64` for [`sort_u64`] (slices of more than `u32::MAX`
 /// elements, which only a 64-bit target can hold, take [`stable_order`] instead).
-pub fn sort_by_u32_key<T: Clone>(values: &mut Vec<T>, mut key: impl FnMut(&T) -> u32) {
+pub fn sort_by_u32_key<T>(values: &mut [T], mut key: impl FnMut(&T) -> u32) {
     if values.len() < 2 {
         return;
     }
-    let order: Vec<usize> = if u32::try_from(values.len()).is_ok() {
+    let mut order: Vec<usize> = if u32::try_from(values.len()).is_ok() {
         let mut packed: Vec<u64> = values
             .iter()
             .enumerate()
@@ -114,11 +124,7 @@ pub fn sort_by_u32_key<T: Clone>(values: &mut Vec<T>, mut key: impl FnMut(&T) ->
         let keys: Vec<u32> = values.iter().map(key).collect();
         stable_order(values.len(), &mut |a, b| keys.get(a).cmp(&keys.get(b)))
     };
-    let sorted: Vec<T> = order
-        .iter()
-        .filter_map(|&i| values.get(i).cloned())
-        .collect();
-    *values = sorted;
+    apply_order(values, &mut order);
 }
 
 /// The indices `0..len` in the order `compare` gives them, equal ones in increasing order
@@ -136,9 +142,9 @@ pub fn stable_order(len: usize, compare: &mut dyn FnMut(usize, usize) -> Orderin
 const INSERTION_MAX: usize = 20;
 
 /// Stable sort of `values` with `compare`, the same order as `values.sort_by(compare)`:
-/// by insertion for short slices, else through [`stable_order`] (the elements are moved
-/// once, after the sort).
-pub fn sort_by<T>(values: &mut Vec<T>, mut compare: impl FnMut(&T, &T) -> Ordering) {
+/// by insertion for short slices, else through [`stable_order`] (then each element is
+/// moved once, in place).
+pub fn sort_by<T>(values: &mut [T], mut compare: impl FnMut(&T, &T) -> Ordering) {
     if values.len() < 2 {
         return;
     }
@@ -154,17 +160,29 @@ pub fn sort_by<T>(values: &mut Vec<T>, mut compare: impl FnMut(&T, &T) -> Orderi
         }
         return;
     }
-    let order = {
+    let mut order = {
         let v: &[T] = values;
         stable_order(v.len(), &mut |a, b| match (v.get(a), v.get(b)) {
             (Some(x), Some(y)) => compare(x, y),
             _ => Ordering::Equal,
         })
     };
-    let mut slots: Vec<Option<T>> = std::mem::take(values).into_iter().map(Some).collect();
-    values.extend(
-        order
-            .iter()
-            .filter_map(|&i| slots.get_mut(i).and_then(Option::take)),
-    );
+    apply_order(values, &mut order);
+}
+
+/// Rearranges `values` so that position `p` holds what was at `order[p]` (`order` a
+/// permutation of `0..values.len()`), in place by following its cycles; `order` is used up.
+fn apply_order<T>(values: &mut [T], order: &mut [usize]) {
+    for start in 0..order.len() {
+        let mut p = start;
+        loop {
+            let Some(slot) = order.get_mut(p) else { break };
+            let from = std::mem::replace(slot, p);
+            if from == start || from == p || from >= values.len() {
+                break;
+            }
+            values.swap(p, from);
+            p = from;
+        }
+    }
 }

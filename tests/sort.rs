@@ -82,6 +82,12 @@ both_targets! {
             want.sort();
             assert_eq!(got, want);
 
+            let v16: Vec<u16> = (0..n).map(|_| (rng.next() % 70_000) as u16).collect();
+            let (mut got, mut want) = (v16.clone(), v16);
+            sort::sort_u16(&mut got);
+            want.sort();
+            assert_eq!(got, want);
+
             let vs: Vec<usize> = (0..n).map(|_| (rng.next() % 50) as usize).collect();
             let (mut got, mut want) = (vs.clone(), vs);
             sort::sort_usize(&mut got);
