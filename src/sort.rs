@@ -175,8 +175,7 @@ pub fn sort_by<T>(values: &mut [T], mut compare: impl FnMut(&T, &T) -> Ordering)
 fn apply_order<T>(values: &mut [T], order: &mut [usize]) {
     for start in 0..order.len() {
         let mut p = start;
-        loop {
-            let Some(slot) = order.get_mut(p) else { break };
+        while let Some(slot) = order.get_mut(p) {
             let from = std::mem::replace(slot, p);
             if from == start || from == p || from >= values.len() {
                 break;
