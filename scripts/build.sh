@@ -1,13 +1,18 @@
 #!/usr/bin/env bash
 # Builds the wasm package into pkg/: cargo (release, wasm32) -> wasm-bindgen --target web
-# -> wasm-opt -Oz, stripping the producers and target-features sections (docs/SIZE.md).
+# -> wasm-opt -Oz (one-caller inlining limited), stripping the producers and target-features
+# sections (docs/SIZE.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 cargo build --lib --target wasm32-unknown-unknown --release
 wasm-bindgen --target web --out-dir pkg target/wasm32-unknown-unknown/release/sprite_rig.wasm
 # The features Rust's wasm32 target enables by default, so wasm-opt accepts and keeps them.
-node_modules/.bin/wasm-opt -Oz --strip-producers --strip-target-features \
+# --one-caller-inline-max-function-size=20: a function with one caller is inlined into it only
+# when it is at most 20 bytes (default: any size). 3.6 KB less gzipped (2.0 KB more raw), and no
+# slower: the export shims stay smaller (docs/SIZE.md).
+node_modules/.bin/wasm-opt -Oz --one-caller-inline-max-function-size=20 \
+  --strip-producers --strip-target-features \
   --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext \
   --enable-mutable-globals --enable-reference-types --enable-multivalue \
   pkg/sprite_rig_bg.wasm -o pkg/sprite_rig_bg.wasm
