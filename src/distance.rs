@@ -696,7 +696,7 @@ impl BucketQueue {
         } else {
             1
         };
-        initial.sort_unstable_by(|a, b| b.key.total_cmp(&a.key));
+        crate::sort::sort_by_u32_key(&mut initial, |e| !crate::sort::f32_key(e.key));
         let mut q = Self {
             width,
             ring: vec![Vec::new(); buckets + 2],
@@ -810,8 +810,9 @@ impl BucketQueue {
 /// weighting's time), then an insertion pass over each pixel's few entries by key.
 fn sort_bucket(v: &mut Vec<Entry>, scratch: &mut Vec<Entry>) {
     if v.len() < 64 {
-        v.sort_unstable_by_key(|e| {
-            std::cmp::Reverse((u64::from(e.node) << 32) | u64::from((e.key + 0.0).to_bits()))
+        crate::sort::sort_by(v, |a, b| {
+            let k = |e: &Entry| (u64::from(e.node) << 32) | u64::from((e.key + 0.0).to_bits());
+            k(b).cmp(&k(a))
         });
         return;
     }

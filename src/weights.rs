@@ -477,7 +477,7 @@ pub fn compute_weights(
     let allowed: Vec<u16> = match &options.allowed_bones {
         Some(a) => {
             let mut a = a.clone();
-            a.sort_unstable();
+            crate::sort::sort_u16(&mut a);
             a.dedup();
             a
         }
@@ -503,7 +503,7 @@ pub fn compute_weights_cached(
     let allowed: Vec<u16> = match &options.allowed_bones {
         Some(a) => {
             let mut a = a.clone();
-            a.sort_unstable();
+            crate::sort::sort_u16(&mut a);
             a.dedup();
             a
         }
@@ -638,7 +638,7 @@ pub fn recompute_with_locks(
         None => (0..skeleton.len().min(MAX_BONES) as u16).collect(),
     };
     let mut unlocked: Vec<u16> = base.into_iter().filter(|&b| !is_locked(b)).collect();
-    unlocked.sort_unstable();
+    crate::sort::sort_u16(&mut unlocked);
     unlocked.dedup();
     let fresh = if unlocked.is_empty() {
         None
@@ -691,7 +691,7 @@ pub fn recompute_with_locks(
 }
 
 fn sort_desc(list: &mut [(u16, f32)]) {
-    list.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    crate::sort::sort_by(list, |a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
 }
 
 fn normalize(list: &mut [(u16, f32)]) {
@@ -2052,7 +2052,7 @@ fn islands_of(unreachable: &[u32], reached: &[bool], triangles: &[[u32; 3]]) -> 
         groups.entry(r).or_default().push(v);
     }
     let mut islands: Vec<Vec<u32>> = groups.into_values().collect();
-    islands.sort_by_key(|g| g.first().copied());
+    crate::sort::sort_by(&mut islands, |a, b| a.first().cmp(&b.first()));
     islands
 }
 
@@ -2228,7 +2228,7 @@ fn fem_operators(vertices: &[Vec2], triangles: &[[u32; 3]]) -> (Vec<f32>, Vec<Ve
         }
     }
     for l in &mut adjacency {
-        l.sort_by_key(|e| e.0);
+        crate::sort::sort_by(l, |a, b| a.0.cmp(&b.0));
     }
     (mass, adjacency)
 }
