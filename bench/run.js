@@ -88,6 +88,9 @@ const mib = (b) => (b === null ? "not reachable" : `${f(b / 2 ** 20, 0)} MiB`);
 const yes = (ok) => (ok ? "yes" : "no");
 const trex = (size, bones) => weights.weights.find((r) => r.size === size && r.bones === bones);
 
+/** What bounds the weights' ratio to one bone's pass. */
+const LIMITS_8X = "the all-bones weighting settles about 4 labels (K) per pixel (1.45M for 362k opaque pixels at 1024²) with 32 offers each, like the pass does once per pixel; it runs about 4x the one-bone pass's instructions (cachegrind, 512²), and the rest is cache misses: an offer reads a 24-byte pixel header, and one in ten a 32-byte block of label slots, where the pass reads a 4-byte distance that mostly stays in the L2 cache";
+
 /** Each issue-9 target: [what, measured value, met, what limits it when not met]. */
 function targets() {
   const big = skin.skinning.find((r) => r.vertices === 100000);
@@ -99,10 +102,11 @@ function targets() {
   return [
     ["SIMD skinning at most 2.5x the memory-copy floor (100k vertices)", `${f(big.simdVsFloor)}x`, yes(big.simdVsFloor <= 2.5), "each vertex reads 4 bone indices and 4 weights and gathers 4 matrices; the floor only streams the bytes"],
     ["SIMD skinning at least 4x faster than plain JS (100k vertices)", `${f(big.plainJsVsSimd)}x`, yes(big.plainJsVsSimd >= 4), ""],
-    ["weights for 32 bones at most 8x one bone's full pass (1024², t-rex, wasm)", `${f(w32.ratioToPass, 1)}x`, yes(w32.ratioToPass <= 8), "the all-bones weighting settles about 4 labels (K) per pixel (1.45M for 362k opaque pixels at 1024²); it runs about 5x the one-bone pass's instructions (cachegrind, 512²), and the rest is cache misses: each visit reads a 20-byte pixel header and 40 bytes of label slots where the pass reads a 4-byte distance"],
+    ["weights for 32 bones at most 8x one bone's full pass (1024², t-rex, wasm)", `${f(w32.ratioToPass, 1)}x`, yes(w32.ratioToPass <= 8), LIMITS_8X],
+    ["the same natively (criterion: 1024², 32 short bones spread over the t-rex, no mesh)", ...native("weights/one_bone_full_pass/1024", "weights/32_bones/1024", (pass, all) => [`${f(all / pass, 1)}x`, yes(all / pass <= 8)]), `${LIMITS_8X}; natively the one-bone pass gains more over wasm than the weighting does (about 1.8x against 1.25x), so the ratio is higher than in wasm`],
     ["the same, each of the 8 sprites at 1024² with its own skeleton padded to 32 bones (wasm)", `${within8} of 8 (${f(Math.min(...weights.weightsPerSprite.map((r) => r.ratioToPass)), 1)}x to ${f(Math.max(...weights.weightsPerSprite.map((r) => r.ratioToPass)), 1)}x)`, yes(within8 === 8), "as above"],
     ["re-weight after moving one of 32 bones at most 1/10 of the full weighting (1024²)", f(w32.moveVsFull, 3), yes(w32.moveVsFull <= 0.1), "the bone's region and its neighbours' refill are re-propagated"],
-    ["wasm at most 250 KB gzipped", `${Math.round(wasm.gzipBytes / 1000)} KB`, yes(wasm.gzipBytes <= 250_000), "settings cannot get there (the whole crate at opt-level z is still 427 KB and makes skinning 33x slower); what is left is code: serde derives for the document, formatted error messages, exports and auto-bones (about 120 KB raw), see docs/SIZE.md"],
+    ["wasm at most 250 KB gzipped", `${Math.round(wasm.gzipBytes / 1000)} KB`, yes(wasm.gzipBytes <= 250_000), "settings cannot get there (the whole crate at opt-level z is still 427 KB and makes skinning 33x slower); what is left is code, measured by throwaway stubs (docs/SIZE.md): serde and serde_json for every JSON (about 100 KB gzipped; a hand-written reader and writer would give back about 18), export and auto-bones (65 KB gzipped, candidates for a second wasm loaded on demand); with all three gone the floor is still 292 KB (mesh, weights, skin, PNG decoding, bindings)"],
     ["weights for 64 bones at most 1.6x the 32-bone time (native, same 1024² mask)", ...native("bone_count_1024/32", "bone_count_1024/64", (a, b) => [`${f(b / a)}x`, yes(b / a <= 1.6)]), ""],
     ["weights for 64 bones at most 1.6x the 32-bone time (wasm, t-rex 1024², timed in the same rounds)", `${f(w32.moreBonesVsAll)}x`, yes(w32.moreBonesVsAll <= 1.6), ""],
     ["full auto-rig (mesh + 32-bone weights) of 1024² faster than the reference BFS per bone alone (native)", ...native("auto_rig_1024/full_auto_rig", "auto_rig_1024/reference_bfs_per_bone", (rig, ref) => [`${f(rig, 0)} ms vs ${f(ref, 0)} ms (${f(rig / ref)}x)`, yes(rig < ref)]), "the 4-neighbour BFS pass is very cheap per pixel, while the all-bones weighting settles about 4 labels per pixel with a 32-step stencil (2% accurate instead of 41%)"],

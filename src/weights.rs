@@ -32,7 +32,9 @@
 //! order exact and the memory access local. With one smoothness for every bone (the usual
 //! case) a dedicated loop runs with the step lengths in key units and three checks per
 //! pixel header (last label pushed, bound, settled bits, in the order that refuses most
-//! first) that refuse nine offers in ten.
+//! first) that refuse nine offers in ten; a pixel's `K + 1` label slots share one 32-byte
+//! block, and a shorter path for the label last pushed at a pixel lowers its queue entry in
+//! place instead of pushing a second one.
 //! The cost is about `K` labels per pixel whatever the number of bones, each a little
 //! dearer than one bone's pass per pixel: `bench/RESULTS.md` has the measured ratios.
 //!
@@ -1091,7 +1093,7 @@ struct Labels {
     overflow: HashMap<u32, Vec<(u16, f32)>>,
 }
 
-/// What an offer reads first at a padded pixel.
+/// What an offer reads first at a padded pixel (24 bytes).
 #[derive(Clone, Copy)]
 struct Pixel {
     /// Compact index, `u32::MAX` if transparent.
