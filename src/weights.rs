@@ -979,12 +979,26 @@ const _: () = assert!(MAX_BONES <= NONE as usize);
 const EMPTY_SLOT: Slot = Slot::new(f32::INFINITY, NONE, EMPTY);
 const TENTATIVE: u8 = 1;
 const SETTLED: u8 = 2;
+/// A slot of a [`Block`] beyond the pixel's `cap`.
+const UNUSED: u8 = 3;
 
 /// One pixel's slots, `N` of them in a block aligned to 32 bytes, so a pixel's labels sit
 /// in one cache line (`N = 5`: 30 bytes in 32) and are not split between two.
 #[derive(Clone, Copy)]
 #[repr(C, align(32))]
 struct Block<const N: usize>([Slot; N]);
+
+impl<const N: usize> Block<N> {
+    /// `cap` empty slots, the rest [`UNUSED`]: the fast paths scan all `N` slots (a loop of
+    /// fixed length), and an unused slot is never empty, settled or any bone's.
+    fn new(cap: usize) -> Self {
+        let mut slots = [Slot::new(f32::INFINITY, NONE, UNUSED); N];
+        for slot in slots.iter_mut().take(cap) {
+            *slot = EMPTY_SLOT;
+        }
+        Self(slots)
+    }
+}
 
 /// Every opaque pixel's label slots, in one block per pixel: 32 bytes for up to 5 slots
 /// (`K` up to 4, the default), 64 for up to 10. Measured against 8-byte slots in runs of
@@ -999,9 +1013,9 @@ impl SlotStore {
     /// `cap` empty slots (at most 10) for each of `n` pixels.
     fn new(n: usize, cap: usize) -> Self {
         if cap <= 5 {
-            Self::Five(vec![Block([EMPTY_SLOT; 5]); n])
+            Self::Five(vec![Block::new(cap); n])
         } else {
-            Self::Ten(vec![Block([EMPTY_SLOT; 10]); n])
+            Self::Ten(vec![Block::new(cap); n])
         }
     }
 
@@ -1053,13 +1067,12 @@ impl Slot {
 macro_rules! with_fast {
     ($labels:expr, |$fast:ident| $body:expr) => {{
         let labels: &mut Labels = $labels;
-        let (cap, exact_bits) = (labels.cap, labels.exact_bits);
+        let exact_bits = labels.exact_bits;
         match &mut labels.slots {
             SlotStore::Five(blocks) => {
                 let mut $fast = Fast {
                     pixels: &mut labels.pixels,
                     blocks,
-                    cap,
                     exact_bits,
                 };
                 $body
@@ -1068,7 +1081,6 @@ macro_rules! with_fast {
                 let mut $fast = Fast {
                     pixels: &mut labels.pixels,
                     blocks,
-                    cap,
                     exact_bits,
                 };
                 $body
@@ -1355,7 +1367,7 @@ impl Labels {
             slot.key = key;
             return true;
         }
-        if let Some(slot) = slots.iter_mut().find(|s| s.bone() == NONE) {
+        if let Some(slot) = slots.iter_mut().find(|s| s.tag == EMPTY_SLOT.tag) {
             *slot = Slot::new(key, b, TENTATIVE);
         }
         true
@@ -1381,7 +1393,7 @@ impl Labels {
                 return true;
             } else if slot.state() == TENTATIVE {
                 other = other.or(Some(n));
-            } else if largest.is_none_or(|(_, k)| slot.key > k) {
+            } else if slot.state() == SETTLED && largest.is_none_or(|(_, k)| slot.key > k) {
                 largest = Some((n, slot.key));
             }
         }
@@ -1445,7 +1457,6 @@ impl Labels {
 struct Fast<'a, const N: usize> {
     pixels: &'a mut [Pixel],
     blocks: &'a mut [Block<N>],
-    cap: usize,
     exact_bits: bool,
 }
 
@@ -1480,8 +1491,7 @@ impl<const N: usize> Fast<'_, N> {
             return false;
         }
         let c = px.cell as usize;
-        let cap = self.cap;
-        let Some(slots) = self.blocks.get_mut(c).and_then(|s| s.0.get_mut(..cap)) else {
+        let Some(slots) = self.blocks.get_mut(c).map(|s| &mut s.0) else {
             return false;
         };
         if !Labels::offer_slots(slots, b, key) {
@@ -1508,8 +1518,7 @@ impl<const N: usize> Fast<'_, N> {
             return;
         }
         let c = px.cell as usize;
-        let cap = self.cap;
-        let Some(slots) = self.blocks.get_mut(c).and_then(|s| s.0.get_mut(..cap)) else {
+        let Some(slots) = self.blocks.get_mut(c).map(|s| &mut s.0) else {
             return;
         };
         if !Labels::offer_slots(slots, b, key) {
@@ -1531,11 +1540,10 @@ impl<const N: usize> Fast<'_, N> {
             return false;
         };
         if key >= px.limit {
-            let cap = self.cap;
             if let Some(slot) = self
                 .blocks
                 .get_mut(px.cell as usize)
-                .and_then(|s| s.0.get_mut(..cap))
+                .map(|s| &mut s.0)
                 .and_then(|s| {
                     s.iter_mut()
                         .find(|s| s.state() == TENTATIVE && s.bone() == b)
@@ -1546,8 +1554,7 @@ impl<const N: usize> Fast<'_, N> {
             return false;
         }
         let c = px.cell as usize;
-        let cap = self.cap;
-        let Some(slots) = self.blocks.get_mut(c).and_then(|s| s.0.get_mut(..cap)) else {
+        let Some(slots) = self.blocks.get_mut(c).map(|s| &mut s.0) else {
             return false;
         };
         if !Labels::settle_slots(slots, b, key) {
