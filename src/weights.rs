@@ -1738,7 +1738,7 @@ impl Propagation {
             uniform: s_max == s_min,
         };
         // Smallest step in key units is 1 / largest smoothness; largest is sqrt(13) / smallest.
-        let mut queue = BucketQueue::new(1.0 / s_max, self.longest / s_min, initial);
+        let mut queue = BucketQueue::new(1.0 / s_max, self.longest / s_min, initial).alternating();
         let labels = &mut self.labels;
         while let Some(Entry { key, node, tag }) = queue.pop() {
             let i = node as usize;
@@ -1774,7 +1774,7 @@ impl Propagation {
             .iter()
             .map(|&(o, len)| (o, len * inv_s))
             .collect();
-        let mut queue = BucketQueue::new(inv_s, self.longest * inv_s, initial);
+        let mut queue = BucketQueue::new(inv_s, self.longest * inv_s, initial).alternating();
         let (k, log_cut, bone_count) = (self.k, self.log_cut, self.bones.len());
         let masks = &self.masks;
         with_fast!(&mut self.labels, |fast| {
