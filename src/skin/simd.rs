@@ -116,17 +116,7 @@ pub(super) fn linear(
             ) else {
                 continue;
             };
-            let ((l0, t0), (l1, t1), (l2, t2), (l3, t3)) = (load(m0), load(m1), load(m2), load(m3));
-            let (w0, w1, w2, w3) = splat4(w);
-            // Summed in the scalar path's order, so both round identically.
-            let mut linear = f32x4_mul(w0, l0);
-            linear = f32x4_add(linear, f32x4_mul(w1, l1));
-            linear = f32x4_add(linear, f32x4_mul(w2, l2));
-            linear = f32x4_add(linear, f32x4_mul(w3, l3));
-            let mut translation = f32x4_mul(w0, t0);
-            translation = f32x4_add(translation, f32x4_mul(w1, t1));
-            translation = f32x4_add(translation, f32x4_mul(w2, t2));
-            translation = f32x4_add(translation, f32x4_mul(w3, t3));
+            let (linear, translation) = blend4([load(m0), load(m1), load(m2), load(m3)], w);
             apply_pair(linear, translation, p, o);
         }
         return;
@@ -146,6 +136,23 @@ pub(super) fn linear(
         }
         (o[0], o[1]) = apply(linear, translation, p[0], p[1]);
     }
+}
+
+/// The weighted sum of four matrices (their linear and translation halves), summed in the
+/// scalar path's order so both round identically.
+#[inline(always)]
+fn blend4(m: [(v128, v128); 4], w: &[f32; 4]) -> (v128, v128) {
+    let [(l0, t0), (l1, t1), (l2, t2), (l3, t3)] = m;
+    let (w0, w1, w2, w3) = splat4(w);
+    let mut linear = f32x4_mul(w0, l0);
+    linear = f32x4_add(linear, f32x4_mul(w1, l1));
+    linear = f32x4_add(linear, f32x4_mul(w2, l2));
+    linear = f32x4_add(linear, f32x4_mul(w3, l3));
+    let mut translation = f32x4_mul(w0, t0);
+    translation = f32x4_add(translation, f32x4_mul(w1, t1));
+    translation = f32x4_add(translation, f32x4_mul(w2, t2));
+    translation = f32x4_add(translation, f32x4_mul(w3, t3));
+    (linear, translation)
 }
 
 /// Each of four weights in all four lanes: one 128-bit load and four shuffles (cheaper than
@@ -254,18 +261,8 @@ pub(super) fn linear4(
                 )
             }
         };
-        let ((l0, t0), (l1, t1), (l2, t2), (l3, t3)) =
-            (matrix(b[0]), matrix(b[1]), matrix(b[2]), matrix(b[3]));
-        let (w0, w1, w2, w3) = splat4(w);
-        // Summed in the scalar path's order, so both round identically.
-        let mut linear = f32x4_mul(w0, l0);
-        linear = f32x4_add(linear, f32x4_mul(w1, l1));
-        linear = f32x4_add(linear, f32x4_mul(w2, l2));
-        linear = f32x4_add(linear, f32x4_mul(w3, l3));
-        let mut translation = f32x4_mul(w0, t0);
-        translation = f32x4_add(translation, f32x4_mul(w1, t1));
-        translation = f32x4_add(translation, f32x4_mul(w2, t2));
-        translation = f32x4_add(translation, f32x4_mul(w3, t3));
+        let matrices = [matrix(b[0]), matrix(b[1]), matrix(b[2]), matrix(b[3])];
+        let (linear, translation) = blend4(matrices, w);
         apply_pair(linear, translation, p, o);
     }
     Ok(())
