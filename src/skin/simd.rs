@@ -95,19 +95,9 @@ pub(super) fn linear(
     padded: &[[f32; 8]],
     out: &mut [f32],
 ) {
-    let vertices = rest.chunks_exact(2).zip(out.chunks_exact_mut(2));
     if k == 4 {
         // The common case, unrolled.
-        let per_vertex = bones.chunks_exact(4).zip(values.chunks_exact(4));
-        for ((p, o), (b, w)) in vertices.zip(per_vertex) {
-            let (Ok(p), Ok(o), Ok(b), Ok(w)) = (
-                <&[f32; 2]>::try_from(p),
-                <&mut [f32; 2]>::try_from(o),
-                <&[u16; 4]>::try_from(b),
-                <&[f32; 4]>::try_from(w),
-            ) else {
-                continue;
-            };
+        for ((p, o), (b, w)) in quads(rest, out, bones, values) {
             let (Some(m0), Some(m1), Some(m2), Some(m3)) = (
                 padded.get(usize::from(b[0])),
                 padded.get(usize::from(b[1])),
@@ -121,6 +111,7 @@ pub(super) fn linear(
         }
         return;
     }
+    let vertices = rest.chunks_exact(2).zip(out.chunks_exact_mut(2));
     let per_vertex = bones.chunks_exact(k).zip(values.chunks_exact(k));
     for ((p, o), (bones, values)) in vertices.zip(per_vertex) {
         let mut linear = f32x4_splat(0.0);
@@ -136,6 +127,34 @@ pub(super) fn linear(
         }
         (o[0], o[1]) = apply(linear, translation, p[0], p[1]);
     }
+}
+
+/// Per vertex with four influences: its rest position, its output pair, its four bones (or
+/// offsets) and its four weights, as arrays (as many vertices as every slice has whole).
+#[allow(clippy::type_complexity)]
+fn quads<'a>(
+    rest: &'a [f32],
+    out: &'a mut [f32],
+    bones: &'a [u16],
+    values: &'a [f32],
+) -> impl Iterator<
+    Item = (
+        (&'a [f32; 2], &'a mut [f32; 2]),
+        (&'a [u16; 4], &'a [f32; 4]),
+    ),
+> {
+    let vertices = rest
+        .as_chunks::<2>()
+        .0
+        .iter()
+        .zip(out.as_chunks_mut::<2>().0);
+    vertices.zip(
+        bones
+            .as_chunks::<4>()
+            .0
+            .iter()
+            .zip(values.as_chunks::<4>().0),
+    )
 }
 
 /// The weighted sum of four matrices (their linear and translation halves), summed in the
@@ -236,17 +255,7 @@ pub(super) fn linear4(
         return Err(KernelError::Mismatch);
     };
     let table = padded.as_ptr().cast::<u8>();
-    let vertices = rest.chunks_exact(2).zip(out.chunks_exact_mut(2));
-    let influences = offsets.chunks_exact(4).zip(values.chunks_exact(4));
-    for ((p, o), (b, w)) in vertices.zip(influences) {
-        let (Ok(p), Ok(o), Ok(b), Ok(w)) = (
-            <&[f32; 2]>::try_from(p),
-            <&mut [f32; 2]>::try_from(o),
-            <&[u16; 4]>::try_from(b),
-            <&[f32; 4]>::try_from(w),
-        ) else {
-            continue;
-        };
+    for ((p, o), (b, w)) in quads(rest, out, offsets, values) {
         let matrix = |slot: u16| -> (v128, v128) {
             // SAFETY: every offset is `bone * 32` for a bone below `rows_needed` (checked in
             // `BoneOffsets::new`, and the offsets never change after), and `padded` has at
