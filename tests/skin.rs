@@ -102,29 +102,9 @@ both_targets! {
     }
 
     fn simd_and_scalar_agree_within_1e4_px() {
-        let mut rng = Rng(0x1234_5678);
         let (bones_n, verts, k) = (12usize, 1000usize, 4usize);
-        let transforms: Vec<Affine2> = (0..bones_n)
-            .map(|_| {
-                Affine2::from_scale_angle_translation(
-                    Vec2::new(0.5 + rng.next(), 0.5 + rng.next()),
-                    rng.next() * 2.0 * PI,
-                    Vec2::new(rng.next() * 512.0 - 256.0, rng.next() * 512.0 - 256.0),
-                )
-            })
-            .collect();
+        let (transforms, rest, bones, values) = random_scene(0x1234_5678, bones_n, verts, k);
         let matrices = SkinMatrices::new(&transforms).unwrap();
-        let rest: Vec<f32> = (0..verts * 2).map(|_| rng.next() * 1024.0).collect();
-        let mut bones = Vec::new();
-        let mut values = Vec::new();
-        for _ in 0..verts {
-            let w: Vec<f32> = (0..k).map(|_| rng.next()).collect();
-            let sum: f32 = w.iter().sum();
-            for wi in w {
-                bones.push((rng.next() * bones_n as f32) as u16 % bones_n as u16);
-                values.push(wi / sum);
-            }
-        }
         let influences = Influences::new(k, &bones, &values, bones_n).unwrap();
         let mut fast = vec![0.0; verts * 2];
         let mut scalar = vec![0.0; verts * 2];
