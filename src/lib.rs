@@ -52,6 +52,7 @@ pub mod autobones;
 pub mod distance;
 pub mod document;
 pub mod export;
+pub mod json;
 pub mod limits;
 pub mod mask;
 pub mod mesh;
