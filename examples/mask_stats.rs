@@ -3,6 +3,7 @@
 //!
 //! `cargo run --example mask_stats -- [--threshold N] a.png b.png ...`
 
+use sprite_rig::json::Writer;
 use sprite_rig::{Mask, DEFAULT_THRESHOLD};
 use std::process::ExitCode;
 
@@ -29,15 +30,16 @@ fn main() -> ExitCode {
             .and_then(|bytes| Mask::from_png(&bytes, threshold).map_err(|e| e.to_string()));
         match result {
             Ok(mask) => {
-                let summary = serde_json::json!({
-                    "file": file,
-                    "width": mask.width(),
-                    "height": mask.height(),
-                    "threshold": mask.threshold(),
-                    "opaqueCount": mask.opaque_count(),
-                    "bbox": mask.bounding_box(),
+                let mut w = Writer::new();
+                w.object(|o| {
+                    o.field("file", &file)
+                        .field("width", &mask.width())
+                        .field("height", &mask.height())
+                        .field("threshold", &mask.threshold())
+                        .field("opaqueCount", &mask.opaque_count())
+                        .field("bbox", &mask.bounding_box());
                 });
-                println!("{summary}");
+                println!("{}", w.finish());
             }
             Err(e) => {
                 eprintln!("mask_stats: {file}: {e}");

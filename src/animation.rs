@@ -22,6 +22,7 @@
 //! # }
 //! ```
 
+use crate::json::{self, read_fields, FromJson, JsonError, Reader, ToJson, Writer};
 use crate::skin::{BoneTransform, Pose};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -30,8 +31,7 @@ use std::fmt;
 pub use crate::limits::MAX_CLIP_KEYS;
 
 /// How a key's value moves to the next key's.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "camelCase")]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Interpolation {
     /// Hold the value until the next key.
     Stepped,
@@ -97,33 +97,26 @@ fn solve_bezier_parameter(x1: f32, x2: f32, x: f32) -> f32 {
 }
 
 /// A keyed value.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Key<T> {
     /// Seconds from the clip's start.
     pub time: f32,
     /// The value at `time`.
     pub value: T,
     /// How the value moves to the next key's. Default linear.
-    #[serde(default)]
     pub interpolation: Interpolation,
 }
 
 /// Keyed transforms of one bone. Every track is optional.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default, deny_unknown_fields, rename_all = "camelCase")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BoneTrack {
     /// Rotation keys, degrees (clockwise on screen).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub rotate: Vec<Key<f32>>,
     /// Translation keys, pixels in the parent's frame.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub translate: Vec<Key<[f32; 2]>>,
     /// Scale keys along the bone's axes.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub scale: Vec<Key<[f32; 2]>>,
     /// Whether rotation takes the short way round between keys. Default `true`.
-    #[serde(skip_serializing_if = "is_true")]
     pub shortest_rotation: bool,
 }
 
@@ -138,13 +131,8 @@ impl Default for BoneTrack {
     }
 }
 
-fn is_true(b: &bool) -> bool {
-    *b
-}
-
 /// A draw-order key: layer names from back to front, held until the next key.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct DrawOrderKey {
     /// Seconds from the clip's start.
     pub time: f32,
@@ -153,18 +141,15 @@ pub struct DrawOrderKey {
 }
 
 /// A named animation clip.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Clip {
     /// The clip's name.
     pub name: String,
     /// Length in seconds (> 0); sampling loops or clamps at it.
     pub duration: f32,
     /// Tracks by bone name.
-    #[serde(default)]
     pub bones: BTreeMap<String, BoneTrack>,
     /// Draw-order keys (stepped).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub draw_order: Vec<DrawOrderKey>,
 }
 
@@ -364,10 +349,15 @@ impl Clip {
     /// # Errors
     /// [`AnimationError::Json`] or any error of [`Clip::validate`].
     pub fn from_json(json: &str) -> Result<Self, AnimationError> {
-        let clip: Clip =
-            serde_json::from_str(json).map_err(|e| AnimationError::Json(e.to_string()))?;
+        let clip: Clip = json::from_str(json).map_err(|e| AnimationError::Json(e.to_string()))?;
         clip.validate()?;
         Ok(clip)
+    }
+
+    /// The clip as JSON, in the form [`Clip::from_json`] reads (compact, deterministic).
+    #[must_use]
+    pub fn to_json(&self) -> String {
+        json::to_string(self)
     }
 
     /// Checks the name, duration, key times (in `0..=duration`, strictly increasing per
@@ -480,4 +470,138 @@ pub fn mix_poses(a: &Pose, b: &Pose, weight: f32) -> Pose {
         bones.insert(name.clone(), mixed);
     }
     Pose { bones }
+}
+
+/// JSON names of [`Interpolation`]'s variants, in order.
+const INTERPOLATIONS: &[&str] = &["stepped", "linear", "bezier"];
+
+/// `"stepped"`, `"linear"` or `{"bezier": [x1, y1, x2, y2]}`.
+impl FromJson for Interpolation {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        if r.at_string() {
+            return match r.variant("enum Interpolation", INTERPOLATIONS)? {
+                0 => Ok(Interpolation::Stepped),
+                1 => Ok(Interpolation::Linear),
+                _ => Err(r.error("invalid type: unit variant, expected newtype variant")),
+            };
+        }
+        let mut curve = None;
+        r.object("enum Interpolation", |r, key| match key {
+            "bezier" if curve.is_none() => r.field(&mut curve, key),
+            "stepped" | "linear" => {
+                Err(r.error("invalid type: newtype variant, expected unit variant"))
+            }
+            _ if curve.is_some() => Err(r.error("expected a single key for an enum")),
+            _ => Err(r.unknown_variant(key, INTERPOLATIONS)),
+        })?;
+        Ok(Interpolation::Bezier(r.required(curve, "bezier")?))
+    }
+}
+
+impl ToJson for Interpolation {
+    fn to_json(&self, w: &mut Writer) {
+        match self {
+            Interpolation::Stepped => w.string("stepped"),
+            Interpolation::Linear => w.string("linear"),
+            Interpolation::Bezier(c) => w.object(|o| {
+                o.field("bezier", c);
+            }),
+        }
+    }
+}
+
+impl<T: FromJson> FromJson for Key<T> {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct Key", {
+            time: "time", value: "value", interpolation: "interpolation",
+        });
+        Ok(Self {
+            time: r.required(time, "time")?,
+            value: r.required(value, "value")?,
+            interpolation: interpolation.unwrap_or_default(),
+        })
+    }
+}
+
+impl<T: ToJson> ToJson for Key<T> {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("time", &self.time)
+                .field("value", &self.value)
+                .field("interpolation", &self.interpolation);
+        });
+    }
+}
+
+impl FromJson for BoneTrack {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct BoneTrack", {
+            rotate: "rotate", translate: "translate", scale: "scale",
+            shortest_rotation: "shortestRotation",
+        });
+        Ok(Self {
+            rotate: rotate.unwrap_or_default(),
+            translate: translate.unwrap_or_default(),
+            scale: scale.unwrap_or_default(),
+            shortest_rotation: shortest_rotation.unwrap_or(true),
+        })
+    }
+}
+
+impl ToJson for BoneTrack {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field_unless(self.rotate.is_empty(), "rotate", &self.rotate)
+                .field_unless(self.translate.is_empty(), "translate", &self.translate)
+                .field_unless(self.scale.is_empty(), "scale", &self.scale)
+                .field_unless(
+                    self.shortest_rotation,
+                    "shortestRotation",
+                    &self.shortest_rotation,
+                );
+        });
+    }
+}
+
+impl FromJson for DrawOrderKey {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct DrawOrderKey", { time: "time", order: "order" });
+        Ok(Self {
+            time: r.required(time, "time")?,
+            order: r.required(order, "order")?,
+        })
+    }
+}
+
+impl ToJson for DrawOrderKey {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("time", &self.time).field("order", &self.order);
+        });
+    }
+}
+
+impl FromJson for Clip {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct Clip", {
+            name: "name", duration: "duration", bones: "bones", draw_order: "drawOrder",
+        });
+        Ok(Self {
+            name: r.required(name, "name")?,
+            duration: r.required(duration, "duration")?,
+            bones: bones.unwrap_or_default(),
+            draw_order: draw_order.unwrap_or_default(),
+        })
+    }
+}
+
+impl ToJson for Clip {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", &self.name)
+                .field("duration", &self.duration)
+                .field("bones", &self.bones)
+                .field_unless(self.draw_order.is_empty(), "drawOrder", &self.draw_order);
+        });
+    }
 }

@@ -30,14 +30,14 @@
 //! ```
 
 use crate::animation::Clip;
+use crate::json::{self, read_fields, FromJson, JsonError, Reader, ToJson, Writer};
 use crate::limits::{Limit, LimitError, MAX_DOCUMENT_BYTES, MAX_VERTICES};
 use crate::mask::{PixelRect, RgbaImage};
 use crate::mesh::MeshQuality;
 use crate::outline::RegionKind;
-use crate::skeleton::{Bone, Skeleton};
+use crate::skeleton::Skeleton;
 use crate::skin::SkinMode;
 use base64::Engine as _;
-use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashSet};
 use std::fmt;
 
@@ -54,7 +54,7 @@ pub enum DocumentError {
     Json {
         /// JSON path of the problem (`.` for the top level).
         path: String,
-        /// What serde said, with line and column.
+        /// What the JSON reader said, with line and column.
         message: String,
     },
     /// A value is wrong; `path` names it.
@@ -92,17 +92,14 @@ fn invalid(path: impl Into<String>, message: impl Into<String>) -> DocumentError
 }
 
 /// An image the layers draw from.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ImageEntry {
     /// Unique name that layers refer to.
     pub name: String,
     /// The PNG file, base64 (standard alphabet, padded). Absent when the image is only
     /// referenced by name (`uri`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub png: Option<String>,
     /// Where the image lives when not embedded (a file name or URL, resolved by the loader).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub uri: Option<String>,
     /// Width in pixels.
     pub width: u32,
@@ -145,8 +142,7 @@ impl ImageEntry {
 }
 
 /// A boundary loop of a layer's mesh.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct MeshLoop {
     /// Index of the island (connected part) the loop bounds.
     pub island: u32,
@@ -157,8 +153,7 @@ pub struct MeshLoop {
 }
 
 /// A layer's triangle mesh, flat arrays as the JS API and exporters use them.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct MeshData {
     /// `[x0, y0, x1, y1, ...]` in image pixels (x right, y down, origin top-left).
     pub vertices: Vec<f32>,
@@ -167,7 +162,6 @@ pub struct MeshData {
     /// Vertex indices, three per triangle, counter-clockwise on screen.
     pub triangles: Vec<u32>,
     /// Boundary loops, each island's outer loop first, then its holes.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub loops: Vec<MeshLoop>,
 }
 
@@ -180,8 +174,7 @@ impl MeshData {
 }
 
 /// A layer's bone weights: `influences` (K) entries per vertex in `bones` and `values`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct WeightData {
     /// Entries per vertex, 1..=8.
     pub influences: u32,
@@ -192,44 +185,34 @@ pub struct WeightData {
 }
 
 /// One drawable part of the rig.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Layer {
     /// Unique name (draw-order keys refer to it).
     pub name: String,
     /// Name of the image in `images` it draws from; absent for a layer with no image yet.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub image: Option<String>,
     /// The part of the image the layer uses; absent for the whole image.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub region: Option<PixelRect>,
     /// Only this island of the image (after the region): islands are the 8-connected opaque
     /// parts at the rig's threshold, numbered in raster order of their first pixel. Absent
     /// for every island.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub island: Option<u32>,
     /// Back-to-front position: lower draws first. Default 0; ties keep list order.
-    #[serde(default)]
     pub draw_order: i32,
     /// Whether the layer is drawn. Default `true`.
-    #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub visible: bool,
     /// Names of the bones allowed to influence this layer; absent for every bone.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bones: Option<Vec<String>>,
     /// The mesh.
     pub mesh: MeshData,
     /// The weights; absent before they are computed.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub weights: Option<WeightData>,
     /// The quality report of the meshing that made `mesh` (informational, not checked).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub quality: Option<QualityReport>,
 }
 
 /// A region left out of a mesh, as the document stores it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct DroppedReport {
     /// `"island"` (removed) or `"hole"` (filled).
     pub kind: String,
@@ -241,8 +224,7 @@ pub struct DroppedReport {
 
 /// A layer's mesh quality report as the document stores it (see [`MeshQuality`] for each
 /// field's meaning; `minAngle` is in degrees, warnings are sentences).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[derive(Debug, Clone, PartialEq)]
 #[allow(missing_docs)]
 pub struct QualityReport {
     pub vertex_count: usize,
@@ -301,17 +283,8 @@ impl From<&MeshQuality> for QualityReport {
     }
 }
 
-fn yes() -> bool {
-    true
-}
-
-fn is_true(b: &bool) -> bool {
-    *b
-}
-
 /// The whole rig as a document.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RigDocument {
     /// Always `"sprite-rig"`.
     pub format: String,
@@ -322,51 +295,17 @@ pub struct RigDocument {
     /// Canvas height in image pixels.
     pub height: u32,
     /// The images layers draw from.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub images: Vec<ImageEntry>,
     /// The skeleton, as skeleton JSON (`{"bones": [...]}`).
-    #[serde(with = "skeleton_json")]
     pub skeleton: Skeleton,
     /// The layers.
-    #[serde(default)]
     pub layers: Vec<Layer>,
     /// Animation clips.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub clips: Vec<Clip>,
     /// How vertices follow bones. Default `"linear"`.
-    #[serde(default)]
     pub skinning: SkinMode,
     /// The options the rig was built with (meshing, weights), as given; kept for rebuilding.
-    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
-    pub options: BTreeMap<String, serde_json::Value>,
-}
-
-mod skeleton_json {
-    use super::{Bone, Skeleton};
-    use serde::{de::Error as _, Deserialize, Deserializer, Serialize, Serializer};
-
-    #[derive(Serialize)]
-    struct Out<'a> {
-        bones: &'a [Bone],
-    }
-
-    #[derive(Deserialize)]
-    #[serde(deny_unknown_fields)]
-    struct In {
-        bones: Vec<Bone>,
-    }
-
-    pub fn serialize<S: Serializer>(skeleton: &Skeleton, s: S) -> Result<S::Ok, S::Error> {
-        Out {
-            bones: skeleton.bones(),
-        }
-        .serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Skeleton, D::Error> {
-        let parsed = In::deserialize(d)?;
-        Skeleton::new(parsed.bones).map_err(D::Error::custom)
-    }
+    pub options: BTreeMap<String, json::Value>,
 }
 
 impl RigDocument {
@@ -403,7 +342,7 @@ impl RigDocument {
                 max: MAX_DOCUMENT_BYTES,
             }));
         }
-        let doc: RigDocument = serde_json::from_str(json).map_err(|e| DocumentError::Json {
+        let doc: RigDocument = json::from_str(json).map_err(|e| DocumentError::Json {
             path: json_path_at(json, e.line(), e.column()),
             message: e.to_string(),
         })?;
@@ -418,7 +357,7 @@ impl RigDocument {
     /// for a document that could not be read back).
     pub fn to_json(&self) -> Result<String, DocumentError> {
         self.validate()?;
-        serde_json::to_string(self).map_err(|e| invalid(".", e.to_string()))
+        Ok(json::to_string(self))
     }
 
     /// Checks everything a loaded document must satisfy; see `docs/FORMAT.md`.
@@ -689,6 +628,263 @@ impl RigDocument {
             }
         }
         Ok(())
+    }
+}
+
+impl FromJson for ImageEntry {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct ImageEntry", {
+            name: "name", png: "png", uri: "uri", width: "width", height: "height",
+        });
+        Ok(Self {
+            name: r.required(name, "name")?,
+            png: png.flatten(),
+            uri: uri.flatten(),
+            width: r.required(width, "width")?,
+            height: r.required(height, "height")?,
+        })
+    }
+}
+
+impl ToJson for ImageEntry {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", &self.name)
+                .field_opt("png", &self.png)
+                .field_opt("uri", &self.uri)
+                .field("width", &self.width)
+                .field("height", &self.height);
+        });
+    }
+}
+
+impl FromJson for MeshLoop {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct MeshLoop", { island: "island", hole: "hole", vertices: "vertices" });
+        Ok(Self {
+            island: r.required(island, "island")?,
+            hole: r.required(hole, "hole")?,
+            vertices: r.required(vertices, "vertices")?,
+        })
+    }
+}
+
+impl ToJson for MeshLoop {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("island", &self.island)
+                .field("hole", &self.hole)
+                .field("vertices", &self.vertices);
+        });
+    }
+}
+
+impl FromJson for MeshData {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct MeshData", {
+            vertices: "vertices", uvs: "uvs", triangles: "triangles", loops: "loops",
+        });
+        Ok(Self {
+            vertices: r.required(vertices, "vertices")?,
+            uvs: r.required(uvs, "uvs")?,
+            triangles: r.required(triangles, "triangles")?,
+            loops: loops.unwrap_or_default(),
+        })
+    }
+}
+
+impl ToJson for MeshData {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("vertices", &self.vertices)
+                .field("uvs", &self.uvs)
+                .field("triangles", &self.triangles)
+                .field_unless(self.loops.is_empty(), "loops", &self.loops);
+        });
+    }
+}
+
+impl FromJson for WeightData {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct WeightData", {
+            influences: "influences", bones: "bones", values: "values",
+        });
+        Ok(Self {
+            influences: r.required(influences, "influences")?,
+            bones: r.required(bones, "bones")?,
+            values: r.required(values, "values")?,
+        })
+    }
+}
+
+impl ToJson for WeightData {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("influences", &self.influences)
+                .field("bones", &self.bones)
+                .field("values", &self.values);
+        });
+    }
+}
+
+impl FromJson for Layer {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct Layer", {
+            name: "name", image: "image", region: "region", island: "island",
+            draw_order: "drawOrder", visible: "visible", bones: "bones", mesh: "mesh",
+            weights: "weights", quality: "quality",
+        });
+        Ok(Self {
+            name: r.required(name, "name")?,
+            image: image.flatten(),
+            region: region.flatten(),
+            island: island.flatten(),
+            draw_order: draw_order.unwrap_or_default(),
+            visible: visible.unwrap_or(true),
+            bones: bones.flatten(),
+            mesh: r.required(mesh, "mesh")?,
+            weights: weights.flatten(),
+            quality: quality.flatten(),
+        })
+    }
+}
+
+impl ToJson for Layer {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", &self.name)
+                .field_opt("image", &self.image)
+                .field_opt("region", &self.region)
+                .field_opt("island", &self.island)
+                .field("drawOrder", &self.draw_order)
+                .field_unless(self.visible, "visible", &self.visible)
+                .field_opt("bones", &self.bones)
+                .field("mesh", &self.mesh)
+                .field_opt("weights", &self.weights)
+                .field_opt("quality", &self.quality);
+        });
+    }
+}
+
+impl FromJson for DroppedReport {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct DroppedReport", { kind: "kind", pixel_area: "pixelArea", bbox: "bbox" });
+        Ok(Self {
+            kind: r.required(kind, "kind")?,
+            pixel_area: r.required(pixel_area, "pixelArea")?,
+            bbox: r.required(bbox, "bbox")?,
+        })
+    }
+}
+
+impl ToJson for DroppedReport {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("kind", &self.kind)
+                .field("pixelArea", &self.pixel_area)
+                .field("bbox", &self.bbox);
+        });
+    }
+}
+
+impl FromJson for QualityReport {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct QualityReport", {
+            vertex_count: "vertexCount", triangle_count: "triangleCount",
+            outline_vertex_count: "outlineVertexCount", min_angle: "minAngle",
+            share_under_20_deg: "shareUnder20Deg", opaque_pixels_outside: "opaquePixelsOutside",
+            opaque_pixels_dropped: "opaquePixelsDropped",
+            transparent_pixels_inside: "transparentPixelsInside", iou: "iou",
+            outline_max_distance: "outlineMaxDistance", mask_loops: "maskLoops",
+            mask_loops_kept: "maskLoopsKept", mesh_loops: "meshLoops", dropped: "dropped",
+            min_edge_length: "minEdgeLength", edges_below_min_spacing: "edgesBelowMinSpacing",
+            refinement_complete: "refinementComplete", warnings: "warnings",
+        });
+        Ok(Self {
+            vertex_count: r.required(vertex_count, "vertexCount")?,
+            triangle_count: r.required(triangle_count, "triangleCount")?,
+            outline_vertex_count: r.required(outline_vertex_count, "outlineVertexCount")?,
+            min_angle: r.required(min_angle, "minAngle")?,
+            share_under_20_deg: r.required(share_under_20_deg, "shareUnder20Deg")?,
+            opaque_pixels_outside: r.required(opaque_pixels_outside, "opaquePixelsOutside")?,
+            opaque_pixels_dropped: r.required(opaque_pixels_dropped, "opaquePixelsDropped")?,
+            transparent_pixels_inside: r
+                .required(transparent_pixels_inside, "transparentPixelsInside")?,
+            iou: r.required(iou, "iou")?,
+            outline_max_distance: r.required(outline_max_distance, "outlineMaxDistance")?,
+            mask_loops: r.required(mask_loops, "maskLoops")?,
+            mask_loops_kept: r.required(mask_loops_kept, "maskLoopsKept")?,
+            mesh_loops: r.required(mesh_loops, "meshLoops")?,
+            dropped: r.required(dropped, "dropped")?,
+            min_edge_length: r.required(min_edge_length, "minEdgeLength")?,
+            edges_below_min_spacing: r.required(edges_below_min_spacing, "edgesBelowMinSpacing")?,
+            refinement_complete: r.required(refinement_complete, "refinementComplete")?,
+            warnings: r.required(warnings, "warnings")?,
+        })
+    }
+}
+
+impl ToJson for QualityReport {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("vertexCount", &self.vertex_count)
+                .field("triangleCount", &self.triangle_count)
+                .field("outlineVertexCount", &self.outline_vertex_count)
+                .field("minAngle", &self.min_angle)
+                .field("shareUnder20Deg", &self.share_under_20_deg)
+                .field("opaquePixelsOutside", &self.opaque_pixels_outside)
+                .field("opaquePixelsDropped", &self.opaque_pixels_dropped)
+                .field("transparentPixelsInside", &self.transparent_pixels_inside)
+                .field("iou", &self.iou)
+                .field("outlineMaxDistance", &self.outline_max_distance)
+                .field("maskLoops", &self.mask_loops)
+                .field("maskLoopsKept", &self.mask_loops_kept)
+                .field("meshLoops", &self.mesh_loops)
+                .field("dropped", &self.dropped)
+                .field("minEdgeLength", &self.min_edge_length)
+                .field("edgesBelowMinSpacing", &self.edges_below_min_spacing)
+                .field("refinementComplete", &self.refinement_complete)
+                .field("warnings", &self.warnings);
+        });
+    }
+}
+
+impl FromJson for RigDocument {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct RigDocument", {
+            format: "format", version: "version", width: "width", height: "height",
+            images: "images", skeleton: "skeleton", layers: "layers", clips: "clips",
+            skinning: "skinning", options: "options",
+        });
+        Ok(Self {
+            format: r.required(format, "format")?,
+            version: r.required(version, "version")?,
+            width: r.required(width, "width")?,
+            height: r.required(height, "height")?,
+            images: images.unwrap_or_default(),
+            skeleton: r.required(skeleton, "skeleton")?,
+            layers: layers.unwrap_or_default(),
+            clips: clips.unwrap_or_default(),
+            skinning: skinning.unwrap_or_default(),
+            options: options.unwrap_or_default(),
+        })
+    }
+}
+
+impl ToJson for RigDocument {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("format", &self.format)
+                .field("version", &self.version)
+                .field("width", &self.width)
+                .field("height", &self.height)
+                .field_unless(self.images.is_empty(), "images", &self.images)
+                .field("skeleton", &self.skeleton)
+                .field("layers", &self.layers)
+                .field_unless(self.clips.is_empty(), "clips", &self.clips)
+                .field("skinning", &self.skinning)
+                .field_unless(self.options.is_empty(), "options", &self.options);
+        });
     }
 }
 

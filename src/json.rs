@@ -80,7 +80,11 @@ impl fmt::Display for JsonError {
         if self.line == 0 {
             f.write_str(&self.message)
         } else {
-            write!(f, "{} at line {} column {}", self.message, self.line, self.column)
+            write!(
+                f,
+                "{} at line {} column {}",
+                self.message, self.line, self.column
+            )
         }
     }
 }
@@ -197,6 +201,8 @@ pub struct Reader<'a> {
     bytes: &'a [u8],
     pos: usize,
     depth: usize,
+    /// Just past the last object key read: where key errors are reported, as serde_json does.
+    key_end: usize,
 }
 
 impl<'a> Reader<'a> {
@@ -208,13 +214,21 @@ impl<'a> Reader<'a> {
             bytes: text.as_bytes(),
             pos: 0,
             depth: 0,
+            key_end: 0,
         }
     }
 
     /// An error at the reader's position (the last character read).
     #[must_use]
     pub fn error(&self, message: impl Into<String>) -> JsonError {
-        let upto = self.text.get(..self.pos.min(self.text.len())).unwrap_or(self.text);
+        self.error_at(self.pos, message)
+    }
+
+    fn error_at(&self, pos: usize, message: impl Into<String>) -> JsonError {
+        let upto = self
+            .text
+            .get(..pos.min(self.text.len()))
+            .unwrap_or(self.text);
         let mut line = 1;
         let mut column = 0;
         for ch in upto.chars() {
@@ -451,9 +465,9 @@ impl<'a> Reader<'a> {
         let (text, integer) = self.number_token()?;
         match self.number_found(text, integer)? {
             Found::Int(v) if (min..=max).contains(&v) => Ok(v),
-            Found::Int(v) => Err(self.error(format!(
-                "invalid value: integer `{v}`, expected {expected}"
-            ))),
+            Found::Int(v) => {
+                Err(self.error(format!("invalid value: integer `{v}`, expected {expected}")))
+            }
             found => Err(self.error(format!("invalid type: {found}, expected {expected}"))),
         }
     }
@@ -650,6 +664,7 @@ impl<'a> Reader<'a> {
                 None => return Err(self.eof("an object")),
             }
             let key = self.string_raw()?;
+            self.key_end = self.pos;
             match self.peek() {
                 Some(b':') => self.pos += 1,
                 Some(_) => {
@@ -685,9 +700,13 @@ impl<'a> Reader<'a> {
     ///
     /// # Errors
     /// `duplicate field` or the value's error.
-    pub fn field<T: FromJson>(&mut self, slot: &mut Option<T>, name: &str) -> Result<(), JsonError> {
+    pub fn field<T: FromJson>(
+        &mut self,
+        slot: &mut Option<T>,
+        name: &str,
+    ) -> Result<(), JsonError> {
         if slot.is_some() {
-            return Err(self.error(format!("duplicate field `{name}`")));
+            return Err(self.error_at(self.key_end, format!("duplicate field `{name}`")));
         }
         *slot = Some(T::from_json(self)?);
         Ok(())
@@ -704,16 +723,16 @@ impl<'a> Reader<'a> {
     /// The error for a key no field has: `unknown field`, listing `expected`.
     #[must_use]
     pub fn unknown_field(&self, name: &str, expected: &[&str]) -> JsonError {
-        self.unknown("field", name, expected)
+        self.unknown(self.key_end, "field", name, expected)
     }
 
     /// The error for a string naming no variant: `unknown variant`, listing `expected`.
     #[must_use]
     pub fn unknown_variant(&self, name: &str, expected: &[&str]) -> JsonError {
-        self.unknown("variant", name, expected)
+        self.unknown(self.pos, "variant", name, expected)
     }
 
-    fn unknown(&self, what: &str, name: &str, expected: &[&str]) -> JsonError {
+    fn unknown(&self, pos: usize, what: &str, name: &str, expected: &[&str]) -> JsonError {
         let mut message = format!("unknown {what} `{name}`, ");
         match expected {
             [] => message.push_str(&format!("there are no {what}s")),
@@ -729,7 +748,7 @@ impl<'a> Reader<'a> {
                 }
             }
         }
-        self.error(message)
+        self.error_at(pos, message)
     }
 
     /// Reads any value (used for untyped options and to skip values).
@@ -1073,7 +1092,11 @@ impl Writer {
     }
 
     /// Writes an array with one element per item, each written by `each`.
-    pub fn array_of<I: IntoIterator>(&mut self, items: I, mut each: impl FnMut(&mut Self, I::Item)) {
+    pub fn array_of<I: IntoIterator>(
+        &mut self,
+        items: I,
+        mut each: impl FnMut(&mut Self, I::Item),
+    ) {
         self.out.push('[');
         for (i, item) in items.into_iter().enumerate() {
             if i > 0 {
@@ -1180,3 +1203,18 @@ impl ToJson for Value {
         }
     }
 }
+
+/// Reads an object's fields into `Option` locals named `$var`, one per JSON key `$key`;
+/// refuses unknown and repeated keys. The struct is then built from the locals with
+/// [`Reader::required`], `unwrap_or_default` or `flatten` (optional fields are
+/// `Option<Option<T>>`, so an explicit `null` reads as absent).
+macro_rules! read_fields {
+    ($r:expr, $what:expr, { $($var:ident : $key:literal),* $(,)? }) => {
+        $(let mut $var = None;)*
+        $r.object($what, |r, key| match key {
+            $($key => r.field(&mut $var, key),)*
+            _ => Err(r.unknown_field(key, &[$($key),*])),
+        })?;
+    };
+}
+pub(crate) use read_fields;

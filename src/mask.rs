@@ -99,7 +99,7 @@ fn check_len(expected: u64, actual: usize) -> Result<(), MaskError> {
 }
 
 /// A rectangle of whole pixels, in image pixels.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct PixelRect {
     /// Left column (inclusive).
     pub x: u32,
@@ -488,4 +488,29 @@ fn check_threshold(threshold: u8) -> Result<(), MaskError> {
         return Err(MaskError::BadThreshold);
     }
     Ok(())
+}
+
+impl crate::json::FromJson for PixelRect {
+    fn from_json(r: &mut crate::json::Reader<'_>) -> Result<Self, crate::json::JsonError> {
+        crate::json::read_fields!(r, "struct PixelRect", {
+            x: "x", y: "y", width: "width", height: "height",
+        });
+        Ok(Self {
+            x: r.required(x, "x")?,
+            y: r.required(y, "y")?,
+            width: r.required(width, "width")?,
+            height: r.required(height, "height")?,
+        })
+    }
+}
+
+impl crate::json::ToJson for PixelRect {
+    fn to_json(&self, w: &mut crate::json::Writer) {
+        w.object(|o| {
+            o.field("x", &self.x)
+                .field("y", &self.y)
+                .field("width", &self.width)
+                .field("height", &self.height);
+        });
+    }
 }

@@ -33,30 +33,25 @@
 //! # }
 //! ```
 
+use crate::json::{FromJson, JsonError, Reader, ToJson, Writer};
 use crate::limits::{Limit, LimitError, MAX_BONES};
 use glam::Vec2;
-use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::fmt;
 
 /// One bone, in image pixels.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Bone {
     /// Unique, non-empty name.
     pub name: String,
     /// Name of the parent bone, or `None` for a root.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub parent: Option<String>,
     /// The joint the bone rotates about, `[x, y]` in JSON.
-    #[serde(with = "vec2_array")]
     pub head: Vec2,
     /// The other end of the bone, `[x, y]` in JSON; equal to `head` for a point handle.
-    #[serde(with = "vec2_array")]
     pub tail: Vec2,
     /// Falloff length of this bone's weights in pixels (must be > 0), or `None` for the
     /// rig-wide default.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub smoothness: Option<f32>,
 }
 
@@ -116,18 +111,72 @@ pub fn segment_distance(a: Vec2, b: Vec2, p: Vec2) -> f32 {
     (a + ab * t).distance(p) as f32
 }
 
-mod vec2_array {
-    use glam::Vec2;
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+const BONE_FIELDS: &[&str] = &["name", "parent", "head", "tail", "smoothness"];
 
-    pub fn serialize<S: Serializer>(v: &Vec2, s: S) -> Result<S::Ok, S::Error> {
-        [v.x, v.y].serialize(s)
+impl FromJson for Bone {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        let (mut name, mut parent, mut head, mut tail, mut smoothness) =
+            (None, None, None, None, None);
+        r.object("struct Bone", |r, key| match key {
+            "name" => r.field(&mut name, key),
+            "parent" => r.field(&mut parent, key),
+            "head" => r.field::<[f32; 2]>(&mut head, key),
+            "tail" => r.field::<[f32; 2]>(&mut tail, key),
+            "smoothness" => r.field(&mut smoothness, key),
+            _ => Err(r.unknown_field(key, BONE_FIELDS)),
+        })?;
+        Ok(Self {
+            name: r.required(name, "name")?,
+            parent: parent.flatten(),
+            head: Vec2::from(r.required(head, "head")?),
+            tail: Vec2::from(r.required(tail, "tail")?),
+            smoothness: smoothness.flatten(),
+        })
     }
+}
 
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec2, D::Error> {
-        let [x, y] = <[f32; 2]>::deserialize(d)?;
-        Ok(Vec2::new(x, y))
+impl ToJson for Bone {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", &self.name)
+                .field_opt("parent", &self.parent)
+                .field("head", &self.head.to_array())
+                .field("tail", &self.tail.to_array())
+                .field_opt("smoothness", &self.smoothness);
+        });
     }
+}
+
+/// The skeleton JSON, checked by [`Skeleton::new`]; its error is placed at the end of the
+/// skeleton's object.
+impl FromJson for Skeleton {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        let bones = read_bones(r)?;
+        Skeleton::new(bones).map_err(|e| r.error(e.to_string()))
+    }
+}
+
+impl ToJson for Skeleton {
+    fn to_json(&self, w: &mut Writer) {
+        write_bones(&self.bones, w);
+    }
+}
+
+/// The skeleton JSON: `{"bones": [...]}`, nothing else.
+fn read_bones(r: &mut Reader<'_>) -> Result<Vec<Bone>, JsonError> {
+    let mut bones = None;
+    r.object("struct SkeletonJson", |r, key| match key {
+        "bones" => r.field(&mut bones, key),
+        _ => Err(r.unknown_field(key, &["bones"])),
+    })?;
+    r.required(bones, "bones")
+}
+
+/// Writes the skeleton JSON of `bones`.
+fn write_bones(bones: &[Bone], w: &mut Writer) {
+    w.object(|o| {
+        o.field("bones", bones);
+    });
 }
 
 /// Why a skeleton was refused.
@@ -136,7 +185,7 @@ mod vec2_array {
 pub enum SkeletonError {
     /// The JSON could not be read (syntax, wrong type, missing or unknown field).
     Json {
-        /// What serde said, including its line and column.
+        /// What the JSON reader said, including its line and column.
         message: String,
         /// 1-based line of the error (0 when unknown).
         line: usize,
@@ -220,17 +269,6 @@ impl std::error::Error for SkeletonError {
             _ => None,
         }
     }
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SkeletonJson {
-    bones: Vec<Bone>,
-}
-
-#[derive(Serialize)]
-struct SkeletonJsonRef<'a> {
-    bones: &'a [Bone],
 }
 
 /// A validated skeleton: unique names, known parents, no cycles, finite coordinates.
@@ -319,19 +357,23 @@ impl Skeleton {
     /// # Errors
     /// [`SkeletonError::Json`] for malformed JSON, or any error of [`Skeleton::new`].
     pub fn from_json(json: &str) -> Result<Self, SkeletonError> {
-        let parsed: SkeletonJson = serde_json::from_str(json).map_err(|e| SkeletonError::Json {
-            message: e.to_string(),
-            line: e.line(),
-            column: e.column(),
-        })?;
-        Self::new(parsed.bones)
+        let mut r = Reader::new(json);
+        let bones = read_bones(&mut r)
+            .and_then(|bones| r.end().map(|()| bones))
+            .map_err(|e| SkeletonError::Json {
+                message: e.to_string(),
+                line: e.line(),
+                column: e.column(),
+            })?;
+        Self::new(bones)
     }
 
     /// The skeleton as JSON, in the same form [`Skeleton::from_json`] reads.
     #[must_use]
     pub fn to_json(&self) -> String {
-        // Serializing plain strings and finite floats cannot fail.
-        serde_json::to_string(&SkeletonJsonRef { bones: &self.bones }).unwrap_or_default()
+        let mut w = Writer::new();
+        write_bones(&self.bones, &mut w);
+        w.finish()
     }
 
     /// The bones, in the order they were given.

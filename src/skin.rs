@@ -70,10 +70,7 @@ pub const SIMD: bool = cfg!(all(target_arch = "wasm32", target_feature = "simd12
 pub const MAX_INFLUENCES: usize = 8;
 
 /// How blended bone transforms move a vertex.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
-)]
-#[serde(rename_all = "camelCase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum SkinMode {
     /// Linear blend skinning: blend the matrices. The default.
     #[default]
@@ -682,5 +679,26 @@ fn dual_complex(
         let s = stretch * Vec2::new(p[0], p[1]);
         o[0] = cos * s.x - sin * s.y + t.x;
         o[1] = sin * s.x + cos * s.y + t.y;
+    }
+}
+
+/// JSON names of [`SkinMode`]'s variants, in order.
+const SKIN_MODES: &[&str] = &["linear", "dualComplex"];
+
+impl crate::json::FromJson for SkinMode {
+    fn from_json(r: &mut crate::json::Reader<'_>) -> Result<Self, crate::json::JsonError> {
+        Ok(match r.variant("enum SkinMode", SKIN_MODES)? {
+            0 => SkinMode::Linear,
+            _ => SkinMode::DualComplex,
+        })
+    }
+}
+
+impl crate::json::ToJson for SkinMode {
+    fn to_json(&self, w: &mut crate::json::Writer) {
+        w.string(match self {
+            SkinMode::Linear => "linear",
+            SkinMode::DualComplex => "dualComplex",
+        });
     }
 }

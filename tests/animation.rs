@@ -108,8 +108,8 @@ both_targets! {
     fn clip_json_round_trips() {
         let json = r#"{"name": "c", "duration": 1.5, "bones": {"a": {"rotate": [{"time": 0, "value": 5, "interpolation": {"bezier": [0.1, 0.2, 0.3, 0.4]}}], "shortestRotation": false}}, "drawOrder": [{"time": 0, "order": ["x"]}]}"#;
         let c = clip(json);
-        let again = serde_json::to_string(&c).unwrap();
+        let again = c.to_json();
         assert_eq!(Clip::from_json(&again).unwrap(), c);
-        assert_eq!(serde_json::to_string(&Clip::from_json(&again).unwrap()).unwrap(), again);
+        assert_eq!(Clip::from_json(&again).unwrap().to_json(), again);
     }
 }

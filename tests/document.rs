@@ -76,7 +76,7 @@ fn sample() -> RigDocument {
     doc.skinning = SkinMode::DualComplex;
     doc.options.insert(
         "mesh".into(),
-        serde_json::json!({"tolerance": 1.0, "minAngle": 25}),
+        sprite_rig::json::from_str(r#"{"tolerance": 1.0, "minAngle": 25}"#).unwrap(),
     );
     doc
 }

@@ -190,7 +190,12 @@ fn document(seed: u64, lim: f32) -> RigDocument {
     if g.below(2) == 0 {
         doc.options.insert(
             "mesh".into(),
-            serde_json::json!({"tolerance": f64::from_bits(g.next() >> 2) % 1e6, "minAngle": g.below(35)}),
+            sprite_rig::json::from_str(&format!(
+                r#"{{"tolerance": {}, "minAngle": {}}}"#,
+                f64::from_bits(g.next() >> 2) % 1e6,
+                g.below(35)
+            ))
+            .unwrap(),
         );
     }
     doc

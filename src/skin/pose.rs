@@ -14,14 +14,14 @@
 //! bone's rest frame relative to its parent's. A bone's skinning transform is its world pose
 //! times the inverse of its world rest frame ([`RestSkeleton::skin_transforms`]).
 
+use crate::json::{self, read_fields, FromJson, JsonError, Reader, ToJson, Writer};
 use crate::skeleton::Skeleton;
 use glam::{Affine2, Vec2};
 use std::collections::BTreeMap;
 use std::fmt;
 
 /// One bone's motion relative to its rest pose.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BoneTransform {
     /// Rotation in degrees about the head; positive is clockwise on screen. Default 0.
     pub rotate: f32,
@@ -77,11 +77,9 @@ impl BoneTransform {
 /// # Ok(())
 /// # }
 /// ```
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Pose {
     /// Transforms by bone name.
-    #[serde(default)]
     pub bones: BTreeMap<String, BoneTransform>,
 }
 
@@ -89,9 +87,9 @@ impl Pose {
     /// Parses pose JSON and checks every number is finite.
     ///
     /// # Errors
-    /// [`PoseError::Json`] (with serde's line and column) or [`PoseError::NonFinite`].
+    /// [`PoseError::Json`] (with the line and column) or [`PoseError::NonFinite`].
     pub fn from_json(json: &str) -> Result<Self, PoseError> {
-        let pose: Pose = serde_json::from_str(json).map_err(|e| PoseError::Json(e.to_string()))?;
+        let pose: Pose = json::from_str(json).map_err(|e| PoseError::Json(e.to_string()))?;
         pose.validate()?;
         Ok(pose)
     }
@@ -398,4 +396,44 @@ fn parent_first_order(bones: &[RestBone]) -> Result<Vec<usize>, PoseError> {
         }
     }
     Ok(order)
+}
+
+impl FromJson for BoneTransform {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct BoneTransform", {
+            rotate: "rotate", translate: "translate", scale: "scale",
+        });
+        Ok(Self {
+            rotate: rotate.unwrap_or(Self::IDENTITY.rotate),
+            translate: translate.unwrap_or(Self::IDENTITY.translate),
+            scale: scale.unwrap_or(Self::IDENTITY.scale),
+        })
+    }
+}
+
+impl ToJson for BoneTransform {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("rotate", &self.rotate)
+                .field("translate", &self.translate)
+                .field("scale", &self.scale);
+        });
+    }
+}
+
+impl FromJson for Pose {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct Pose", { bones: "bones" });
+        Ok(Self {
+            bones: bones.unwrap_or_default(),
+        })
+    }
+}
+
+impl ToJson for Pose {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("bones", &self.bones);
+        });
+    }
 }

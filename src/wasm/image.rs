@@ -1,30 +1,35 @@
 //! Image and mask exports.
 
-use super::{bytes, dimension, js_error, mask_error, threshold};
+use super::{bytes, dimension, mask_error, threshold};
 use crate::mask::{Mask, PixelRect, RgbaImage};
 use js_sys::{Reflect, Uint8Array};
-use serde::Serialize;
 use wasm_bindgen::prelude::*;
 
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
-struct MaskInfo {
-    width: u32,
-    height: u32,
-    threshold: u8,
-    opaque_count: u64,
-    bbox: Option<PixelRect>,
-}
-
+/// `{width, height, threshold, opaqueCount, bbox}`, `bbox` `null` for an empty mask.
 fn mask_info(mask: &Mask) -> Result<JsValue, JsValue> {
-    let info = MaskInfo {
-        width: mask.width(),
-        height: mask.height(),
-        threshold: mask.threshold(),
-        opaque_count: mask.opaque_count(),
-        bbox: mask.bounding_box(),
+    let out = js_sys::Object::new();
+    let set = |key: &str, value: JsValue| Reflect::set(&out, &JsValue::from_str(key), &value);
+    set("width", mask.width().into())?;
+    set("height", mask.height().into())?;
+    set("threshold", mask.threshold().into())?;
+    set("opaqueCount", JsValue::from(mask.opaque_count() as f64))?;
+    let bbox = match mask.bounding_box() {
+        Some(PixelRect {
+            x,
+            y,
+            width,
+            height,
+        }) => {
+            let b = js_sys::Object::new();
+            for (key, v) in [("x", x), ("y", y), ("width", width), ("height", height)] {
+                Reflect::set(&b, &JsValue::from_str(key), &v.into())?;
+            }
+            b.into()
+        }
+        None => JsValue::NULL,
     };
-    serde_wasm_bindgen::to_value(&info).map_err(|e| js_error("BAD_ARGUMENT", &e.to_string()))
+    set("bbox", bbox)?;
+    Ok(out.into())
 }
 
 /// Summarizes the alpha mask of an RGBA8 buffer (`Uint8Array` or the `Uint8ClampedArray`

@@ -7,6 +7,7 @@ use super::{bytes, dimension, js_error, mask_error};
 use crate::animation::{Clip, Wrap};
 use crate::autobones::{SuggestError, SuggestOptions};
 use crate::distance::Metric;
+use crate::json::{self, read_fields, FromJson, JsonError, Reader};
 use crate::limits::LimitError;
 use crate::mesh::MeshOptions;
 use crate::rig::{Rig as CoreRig, RigError};
@@ -14,7 +15,6 @@ use crate::skeleton::{Skeleton, SkeletonError};
 use crate::skin::{IkOptions, Pose, SkinMode};
 use crate::weights::{WeightMode, WeightOptions};
 use js_sys::{Float32Array, Uint16Array, Uint32Array};
-use serde::Deserialize;
 use wasm_bindgen::prelude::*;
 
 #[wasm_bindgen(typescript_custom_section)]
@@ -152,19 +152,15 @@ fn json_text(name: &str, value: &JsValue) -> Result<String, JsValue> {
         .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{name} cannot be written as JSON")))
 }
 
-fn options<T: for<'de> Deserialize<'de> + Default>(
-    name: &str,
-    value: &JsValue,
-) -> Result<T, JsValue> {
+fn options<T: FromJson + Default>(name: &str, value: &JsValue) -> Result<T, JsValue> {
     if value.is_undefined() || value.is_null() {
         return Ok(T::default());
     }
     let text = json_text(name, value)?;
-    serde_json::from_str(&text).map_err(|e| js_error("BAD_OPTION", &format!("bad {name}: {e}")))
+    json::from_str(&text).map_err(|e| js_error("BAD_OPTION", &format!("bad {name}: {e}")))
 }
 
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[derive(Default)]
 struct JsMeshOptions {
     threshold: Option<u8>,
     tolerance: Option<f64>,
@@ -176,6 +172,29 @@ struct JsMeshOptions {
     min_hole_area: Option<u64>,
     keep_holes: Option<bool>,
     min_vertex_spacing: Option<f64>,
+}
+
+impl FromJson for JsMeshOptions {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct JsMeshOptions", {
+            threshold: "threshold", tolerance: "tolerance", min_angle: "minAngle",
+            max_area: "maxArea", spacing: "spacing", vertex_budget: "vertexBudget",
+            min_island_area: "minIslandArea", min_hole_area: "minHoleArea",
+            keep_holes: "keepHoles", min_vertex_spacing: "minVertexSpacing",
+        });
+        Ok(Self {
+            threshold: threshold.flatten(),
+            tolerance: tolerance.flatten(),
+            min_angle: min_angle.flatten(),
+            max_area: max_area.flatten(),
+            spacing: spacing.flatten(),
+            vertex_budget: vertex_budget.flatten(),
+            min_island_area: min_island_area.flatten(),
+            min_hole_area: min_hole_area.flatten(),
+            keep_holes: keep_holes.flatten(),
+            min_vertex_spacing: min_vertex_spacing.flatten(),
+        })
+    }
 }
 
 impl JsMeshOptions {
@@ -215,8 +234,6 @@ impl JsMeshOptions {
     }
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
 struct JsIkRequest {
     bones: Vec<String>,
     target: [f32; 2],
@@ -226,8 +243,6 @@ struct JsIkRequest {
     iterations: Option<u32>,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
 struct JsBrushStroke {
     bone: String,
     op: JsBrushOp,
@@ -237,12 +252,91 @@ struct JsBrushStroke {
     radius: f32,
     strength: Option<f32>,
     falloff: Option<JsFalloff>,
-    #[serde(default)]
     locked: Vec<String>,
 }
 
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "camelCase")]
+impl FromJson for JsIkRequest {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct JsIkRequest", {
+            bones: "bones", target: "target", mix: "mix", bend_clockwise: "bendClockwise",
+            stretch: "stretch", iterations: "iterations",
+        });
+        Ok(Self {
+            bones: r.required(bones, "bones")?,
+            target: r.required(target, "target")?,
+            mix: mix.flatten(),
+            bend_clockwise: bend_clockwise.flatten(),
+            stretch: stretch.flatten(),
+            iterations: iterations.flatten(),
+        })
+    }
+}
+
+impl FromJson for JsBrushStroke {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct JsBrushStroke", {
+            bone: "bone", op: "op", value: "value", x: "x", y: "y", radius: "radius",
+            strength: "strength", falloff: "falloff", locked: "locked",
+        });
+        Ok(Self {
+            bone: r.required(bone, "bone")?,
+            op: r.required(op, "op")?,
+            value: value.flatten(),
+            x: r.required(x, "x")?,
+            y: r.required(y, "y")?,
+            radius: r.required(radius, "radius")?,
+            strength: strength.flatten(),
+            falloff: falloff.flatten(),
+            locked: locked.unwrap_or_default(),
+        })
+    }
+}
+
+/// A unit-variant enum read from its camelCase name: `$name` lists the variants in the
+/// order of `$names`.
+macro_rules! js_enum {
+    ($ty:ident, $what:literal, [$($variant:ident = $name:literal),*]) => {
+        impl FromJson for $ty {
+            fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+                const VARIANTS: &[$ty] = &[$($ty::$variant),*];
+                let i = r.variant($what, &[$($name),*])?;
+                VARIANTS.get(i).copied().ok_or_else(|| r.error("unknown variant"))
+            }
+        }
+    };
+}
+
+js_enum!(
+    JsBrushOp,
+    "enum JsBrushOp",
+    [
+        Set = "set",
+        Add = "add",
+        Subtract = "subtract",
+        Smooth = "smooth"
+    ]
+);
+js_enum!(
+    JsFalloff,
+    "enum JsFalloff",
+    [Constant = "constant", Linear = "linear", Smooth = "smooth"]
+);
+js_enum!(
+    JsMetric,
+    "enum JsMetric",
+    [
+        Chamfer = "chamfer",
+        Manhattan = "manhattan",
+        StraightLine = "straightLine"
+    ]
+);
+js_enum!(
+    JsWeightMode,
+    "enum JsWeightMode",
+    [Geodesic = "geodesic", Smoothed = "smoothed"]
+);
+
+#[derive(Clone, Copy)]
 enum JsBrushOp {
     Set,
     Add,
@@ -250,16 +344,14 @@ enum JsBrushOp {
     Smooth,
 }
 
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "camelCase")]
+#[derive(Clone, Copy)]
 enum JsFalloff {
     Constant,
     Linear,
     Smooth,
 }
 
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[derive(Default)]
 struct JsWeightOptions {
     smoothness: Option<f32>,
     influences: Option<usize>,
@@ -269,8 +361,24 @@ struct JsWeightOptions {
     smoothing: Option<f32>,
 }
 
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "camelCase")]
+impl FromJson for JsWeightOptions {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_fields!(r, "struct JsWeightOptions", {
+            smoothness: "smoothness", influences: "influences", epsilon: "epsilon",
+            metric: "metric", mode: "mode", smoothing: "smoothing",
+        });
+        Ok(Self {
+            smoothness: smoothness.flatten(),
+            influences: influences.flatten(),
+            epsilon: epsilon.flatten(),
+            metric: metric.flatten(),
+            mode: mode.flatten(),
+            smoothing: smoothing.flatten(),
+        })
+    }
+}
+
+#[derive(Clone, Copy)]
 enum JsMetric {
     Chamfer,
     Manhattan,
@@ -287,8 +395,7 @@ impl From<JsMetric> for Metric {
     }
 }
 
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "camelCase")]
+#[derive(Clone, Copy)]
 enum JsWeightMode {
     Geodesic,
     Smoothed,
@@ -557,7 +664,7 @@ impl Rig {
             ));
         }
         let text = json_text("stroke", stroke)?;
-        let s: JsBrushStroke = serde_json::from_str(&text)
+        let s: JsBrushStroke = json::from_str(&text)
             .map_err(|e| js_error("BAD_ARGUMENT", &format!("bad brush stroke: {e}")))?;
         let op = match s.op {
             JsBrushOp::Set => crate::weights::BrushOp::Set(s.value.unwrap_or(1.0)),
@@ -594,9 +701,9 @@ impl Rig {
         #[wasm_bindgen(unchecked_param_type = "[number, number]")] tail: &JsValue,
     ) -> Result<(), JsValue> {
         let point = |what: &str, v: &JsValue| -> Result<glam::Vec2, JsValue> {
-            let p: [f32; 2] = serde_wasm_bindgen::from_value(v.clone())
-                .map_err(|e| js_error("BAD_ARGUMENT", &format!("{what} must be [x, y]: {e}")))?;
-            Ok(glam::Vec2::from(p))
+            point(v)
+                .map(glam::Vec2::from)
+                .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{what} must be [x, y]")))
         };
         let (head, tail) = (point("head", head)?, point("tail", tail)?);
         self.core
@@ -621,8 +728,7 @@ impl Rig {
             "indices",
             &Uint32Array::from(l.mesh.triangles.as_slice()),
         )?;
-        let loops = serde_wasm_bindgen::to_value(&l.mesh.loops)
-            .map_err(|e| js_error("BAD_ARGUMENT", &e.to_string()))?;
+        let loops = js_sys::JSON::parse(&json::to_string(&l.mesh.loops))?;
         set(&out, "loops", &loops)?;
         Ok(out.into())
     }
@@ -653,11 +759,7 @@ impl Rig {
         let i = layer_index(layer)?;
         self.layer(i)?;
         match self.core.quality(i) {
-            Some(q) => {
-                let text = serde_json::to_string(q)
-                    .map_err(|e| js_error("BAD_ARGUMENT", &e.to_string()))?;
-                js_sys::JSON::parse(&text)
-            }
+            Some(q) => js_sys::JSON::parse(&json::to_string(q)),
             None => Ok(JsValue::NULL),
         }
     }
@@ -735,7 +837,7 @@ impl Rig {
         let text = json_text("pose", pose)?;
         let pose = Pose::from_json(&text).map_err(|e| js_error("BAD_POSE", &e.to_string()))?;
         let request_text = json_text("request", request)?;
-        let r: JsIkRequest = serde_json::from_str(&request_text)
+        let r: JsIkRequest = json::from_str(&request_text)
             .map_err(|e| js_error("BAD_ARGUMENT", &format!("bad IK request: {e}")))?;
         let mut options = IkOptions::default();
         if let Some(v) = r.mix {
@@ -755,9 +857,7 @@ impl Rig {
             .core
             .solve_ik(&pose, &r.bones, target, &options)
             .map_err(|e| rig_error(&e))?;
-        let out =
-            serde_json::to_string(&solved).map_err(|e| js_error("BAD_POSE", &e.to_string()))?;
-        js_sys::JSON::parse(&out)
+        js_sys::JSON::parse(&json::to_string(&solved))
     }
 
     /// Skins a layer at `time` seconds of clip `name` (looping), as `skin`.
@@ -785,9 +885,7 @@ impl Rig {
             .core
             .sample_clip(name, time, Wrap::Loop)
             .map_err(|e| rig_error(&e))?;
-        let text =
-            serde_json::to_string(&pose).map_err(|e| js_error("BAD_POSE", &e.to_string()))?;
-        js_sys::JSON::parse(&text)
+        js_sys::JSON::parse(&json::to_string(&pose))
     }
 
     /// Adds a clip (clip JSON as an object or text), replacing one of the same name.
@@ -938,7 +1036,7 @@ impl Rig {
         let names: Option<Vec<String>> = if bones.is_null() || bones.is_undefined() {
             None
         } else {
-            Some(serde_wasm_bindgen::from_value(bones.clone()).map_err(|e| {
+            Some(json::from_str(&json_text("bones", bones)?).map_err(|e| {
                 js_error(
                     "BAD_ARGUMENT",
                     &format!("bones must be an array of names: {e}"),
@@ -1049,6 +1147,19 @@ impl Rig {
         out.copy_from(&layer_positions);
         Ok(out)
     }
+}
+
+/// `[x, y]`: a JS array of exactly two numbers (any number, NaN included: the callee
+/// checks finiteness), or `None`.
+fn point(v: &JsValue) -> Option<[f32; 2]> {
+    if !js_sys::Array::is_array(v) {
+        return None;
+    }
+    let a = js_sys::Array::from(v);
+    if a.length() != 2 {
+        return None;
+    }
+    Some([a.get(0).as_f64()? as f32, a.get(1).as_f64()? as f32])
 }
 
 fn set(object: &js_sys::Object, key: &str, value: &JsValue) -> Result<(), JsValue> {
