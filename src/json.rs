@@ -220,10 +220,14 @@ impl<'a> Reader<'a> {
 
     /// An error at the reader's position (the last character read).
     #[must_use]
+    #[cold]
+    #[inline(never)]
     pub fn error(&self, message: impl Into<String>) -> JsonError {
         self.error_at(self.pos, message)
     }
 
+    #[cold]
+    #[inline(never)]
     fn error_at(&self, pos: usize, message: impl Into<String>) -> JsonError {
         let upto = self
             .text
@@ -304,6 +308,8 @@ impl<'a> Reader<'a> {
     }
 
     /// The error for a value of the wrong type: reads the value to describe it.
+    #[cold]
+    #[inline(never)]
     fn invalid_type(&mut self, expected: &str) -> JsonError {
         let found = match self.peek() {
             None => return self.eof("a value"),
@@ -599,6 +605,15 @@ impl<'a> Reader<'a> {
         expected: &str,
         mut item: impl FnMut(&mut Self) -> Result<(), JsonError>,
     ) -> Result<(), JsonError> {
+        self.array_dyn(expected, &mut item)
+    }
+
+    /// [`Reader::array`] compiled once: the element reader is called through `dyn`.
+    fn array_dyn(
+        &mut self,
+        expected: &str,
+        item: &mut dyn FnMut(&mut Self) -> Result<(), JsonError>,
+    ) -> Result<(), JsonError> {
         if self.peek() != Some(b'[') {
             return Err(self.invalid_type(expected));
         }
@@ -643,6 +658,15 @@ impl<'a> Reader<'a> {
         &mut self,
         expected: &str,
         mut field: impl FnMut(&mut Self, &str) -> Result<(), JsonError>,
+    ) -> Result<(), JsonError> {
+        self.object_dyn(expected, &mut field)
+    }
+
+    /// [`Reader::object`] compiled once: the field reader is called through `dyn`.
+    fn object_dyn(
+        &mut self,
+        expected: &str,
+        field: &mut dyn FnMut(&mut Self, &str) -> Result<(), JsonError>,
     ) -> Result<(), JsonError> {
         if self.peek() != Some(b'{') {
             return Err(self.invalid_type(expected));
@@ -706,7 +730,7 @@ impl<'a> Reader<'a> {
         name: &str,
     ) -> Result<(), JsonError> {
         if slot.is_some() {
-            return Err(self.error_at(self.key_end, format!("duplicate field `{name}`")));
+            return Err(self.duplicate(name));
         }
         *slot = Some(T::from_json(self)?);
         Ok(())
@@ -717,11 +741,25 @@ impl<'a> Reader<'a> {
     /// # Errors
     /// `missing field` if `slot` is empty.
     pub fn required<T>(&self, slot: Option<T>, name: &str) -> Result<T, JsonError> {
-        slot.ok_or_else(|| self.error(format!("missing field `{name}`")))
+        slot.ok_or_else(|| self.missing(name))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn missing(&self, name: &str) -> JsonError {
+        self.error(format!("missing field `{name}`"))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn duplicate(&self, name: &str) -> JsonError {
+        self.error_at(self.key_end, format!("duplicate field `{name}`"))
     }
 
     /// The error for a key no field has: `unknown field`, listing `expected`.
     #[must_use]
+    #[cold]
+    #[inline(never)]
     pub fn unknown_field(&self, name: &str, expected: &[&str]) -> JsonError {
         self.unknown(self.key_end, "field", name, expected)
     }
@@ -841,8 +879,7 @@ macro_rules! int_from_json {
         }
         impl ToJson for $t {
             fn to_json(&self, w: &mut Writer) {
-                let mut buf = itoa::Buffer::new();
-                w.out.push_str(buf.format(*self));
+                w.integer(i128::from(*self));
             }
         }
     )*};
@@ -860,8 +897,8 @@ impl FromJson for usize {
 
 impl ToJson for usize {
     fn to_json(&self, w: &mut Writer) {
-        let mut buf = itoa::Buffer::new();
-        w.out.push_str(buf.format(*self));
+        // usize is at most 64 bits on every target.
+        w.integer(*self as i128);
     }
 }
 
@@ -963,6 +1000,7 @@ pub struct ObjectWriter<'w> {
 
 impl ObjectWriter<'_> {
     /// Writes the key of the next field; its value must be written next.
+    #[inline(never)]
     pub fn key(&mut self, name: &str) -> &mut Writer {
         if !self.first {
             self.w.out.push(',');
@@ -1024,7 +1062,15 @@ impl Writer {
         self.out.push_str(if b { "true" } else { "false" });
     }
 
+    /// Writes an integer.
+    #[inline(never)]
+    pub fn integer(&mut self, v: i128) {
+        let mut buf = itoa::Buffer::new();
+        self.out.push_str(buf.format(v));
+    }
+
     /// Writes the shortest text that reads back to `v` (`null` if not finite).
+    #[inline(never)]
     pub fn f32(&mut self, v: f32) {
         if v.is_finite() {
             let mut buf = zmij::Buffer::new();
@@ -1035,6 +1081,7 @@ impl Writer {
     }
 
     /// Writes the shortest text that reads back to `v` (`null` if not finite).
+    #[inline(never)]
     pub fn f64(&mut self, v: f64) {
         if v.is_finite() {
             let mut buf = zmij::Buffer::new();
@@ -1045,6 +1092,7 @@ impl Writer {
     }
 
     /// Writes a string, escaping quotes, backslashes and control characters.
+    #[inline(never)]
     pub fn string(&mut self, s: &str) {
         self.out.push('"');
         let mut start = 0;
