@@ -22,8 +22,8 @@ use super::{
     Model,
 };
 use crate::animation::Interpolation;
+use crate::json::{ToJson, Writer};
 use base64::Engine as _;
-use serde::Serialize;
 
 const FLOAT: u32 = 5126;
 const UNSIGNED_BYTE: u32 = 5121;
@@ -58,7 +58,7 @@ pub fn to_gltf(
         byte_length: bin.len(),
         uri: Some(uri),
     }];
-    serde_json::to_string(&root).map_err(|e| ExportError::TooLarge(e.to_string()))
+    Ok(crate::json::to_string(&root))
 }
 
 /// Exports `doc` as a binary `.glb`.
@@ -76,8 +76,7 @@ pub fn to_glb(
         byte_length: bin.len(),
         uri: None,
     }];
-    let mut json_bytes =
-        serde_json::to_vec(&root).map_err(|e| ExportError::TooLarge(e.to_string()))?;
+    let mut json_bytes = crate::json::to_string(&root).into_bytes();
     while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }
@@ -99,208 +98,311 @@ pub fn to_glb(
     Ok(out)
 }
 
-// The glTF JSON, as far as the export uses it (field names as the specification spells them).
+// The glTF JSON, as far as the export uses it (field names as the specification spells
+// them, fields in the order written).
 
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
 struct Root {
-    asset: Asset,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     extensions_used: Vec<&'static str>,
-    scene: usize,
     scenes: Vec<Scene>,
     nodes: Vec<Node>,
     skins: Vec<Skin>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     meshes: Vec<Mesh>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     materials: Vec<Material>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     textures: Vec<Texture>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     images: Vec<Image>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     samplers: Vec<Sampler>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     animations: Vec<Animation>,
     accessors: Vec<Accessor>,
     buffer_views: Vec<BufferView>,
     buffers: Vec<Buffer>,
 }
 
-#[derive(Serialize)]
-struct Asset {
-    version: &'static str,
-    generator: &'static str,
+impl ToJson for Root {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.key("asset").object(|a| {
+                a.field("version", "2.0").field(
+                    "generator",
+                    concat!("sprite-rig ", env!("CARGO_PKG_VERSION")),
+                );
+            });
+            o.field_unless(
+                self.extensions_used.is_empty(),
+                "extensionsUsed",
+                &self.extensions_used,
+            )
+            .field("scene", &0usize)
+            .field("scenes", &self.scenes)
+            .field("nodes", &self.nodes)
+            .field("skins", &self.skins)
+            .field_unless(self.meshes.is_empty(), "meshes", &self.meshes)
+            .field_unless(self.materials.is_empty(), "materials", &self.materials)
+            .field_unless(self.textures.is_empty(), "textures", &self.textures)
+            .field_unless(self.images.is_empty(), "images", &self.images)
+            .field_unless(self.samplers.is_empty(), "samplers", &self.samplers)
+            .field_unless(self.animations.is_empty(), "animations", &self.animations)
+            .field("accessors", &self.accessors)
+            .field("bufferViews", &self.buffer_views)
+            .field("buffers", &self.buffers);
+        });
+    }
 }
 
-#[derive(Serialize)]
 struct Scene {
     name: String,
     nodes: Vec<usize>,
 }
 
-#[derive(Serialize, Default)]
+impl ToJson for Scene {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", &self.name).field("nodes", &self.nodes);
+        });
+    }
+}
+
+#[derive(Default)]
 struct Node {
     name: String,
-    #[serde(skip_serializing_if = "Option::is_none")]
     translation: Option<[f32; 3]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     rotation: Option<[f32; 4]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     scale: Option<[f32; 3]>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     children: Vec<usize>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     mesh: Option<usize>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     skin: Option<usize>,
 }
 
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
+impl ToJson for Node {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", &self.name)
+                .field_opt("translation", &self.translation)
+                .field_opt("rotation", &self.rotation)
+                .field_opt("scale", &self.scale)
+                .field_unless(self.children.is_empty(), "children", &self.children)
+                .field_opt("mesh", &self.mesh)
+                .field_opt("skin", &self.skin);
+        });
+    }
+}
+
 struct Skin {
     name: String,
     joints: Vec<usize>,
     inverse_bind_matrices: usize,
-    skeleton: usize,
 }
 
-#[derive(Serialize)]
+impl ToJson for Skin {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", &self.name)
+                .field("joints", &self.joints)
+                .field("inverseBindMatrices", &self.inverse_bind_matrices)
+                .field("skeleton", &0usize);
+        });
+    }
+}
+
+/// A mesh of one triangle primitive: its accessors and material.
 struct Mesh {
     name: String,
-    primitives: Vec<Primitive>,
-}
-
-#[derive(Serialize)]
-struct Primitive {
-    attributes: Attributes,
+    position: usize,
+    texcoord: usize,
+    joints: usize,
+    weights: usize,
     indices: usize,
     material: usize,
-    mode: u32,
 }
 
-#[derive(Serialize)]
-#[allow(non_snake_case)]
-struct Attributes {
-    POSITION: usize,
-    TEXCOORD_0: usize,
-    JOINTS_0: usize,
-    WEIGHTS_0: usize,
+impl ToJson for Mesh {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", &self.name);
+            o.key("primitives").array_of([self], |w, m| {
+                w.object(|p| {
+                    p.key("attributes").object(|a| {
+                        a.field("POSITION", &m.position)
+                            .field("TEXCOORD_0", &m.texcoord)
+                            .field("JOINTS_0", &m.joints)
+                            .field("WEIGHTS_0", &m.weights);
+                    });
+                    p.field("indices", &m.indices)
+                        .field("material", &m.material)
+                        .field("mode", &4u32);
+                });
+            });
+        });
+    }
 }
 
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
+/// A material: texture `index` (the image of the same index), blended, double-sided, unlit.
 struct Material {
     name: String,
-    pbr_metallic_roughness: Pbr,
-    alpha_mode: &'static str,
-    double_sided: bool,
-    extensions: MaterialExtensions,
+    texture: usize,
 }
 
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
-struct Pbr {
-    base_color_texture: TextureRef,
-    metallic_factor: f32,
-    roughness_factor: f32,
+impl ToJson for Material {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", &self.name);
+            o.key("pbrMetallicRoughness").object(|p| {
+                p.key("baseColorTexture").object(|t| {
+                    t.field("index", &self.texture);
+                });
+                p.field("metallicFactor", &0.0f32)
+                    .field("roughnessFactor", &1.0f32);
+            });
+            o.field("alphaMode", "BLEND").field("doubleSided", &true);
+            o.key("extensions").object(|e| {
+                e.key("KHR_materials_unlit").object(|_| {});
+            });
+        });
+    }
 }
 
-#[derive(Serialize)]
-struct TextureRef {
-    index: usize,
-}
-
-#[derive(Serialize)]
-struct MaterialExtensions {
-    #[serde(rename = "KHR_materials_unlit")]
-    unlit: Empty,
-}
-
-#[derive(Serialize)]
-struct Empty {}
-
-#[derive(Serialize)]
 struct Texture {
-    sampler: usize,
     source: usize,
 }
 
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
+impl ToJson for Texture {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("sampler", &0usize).field("source", &self.source);
+        });
+    }
+}
+
 struct Image {
     name: String,
-    mime_type: &'static str,
     buffer_view: usize,
 }
 
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
-struct Sampler {
-    mag_filter: u32,
-    min_filter: u32,
-    wrap_s: u32,
-    wrap_t: u32,
+impl ToJson for Image {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", &self.name)
+                .field("mimeType", "image/png")
+                .field("bufferView", &self.buffer_view);
+        });
+    }
 }
 
-#[derive(Serialize)]
+/// The one sampler: linear filtering, clamped to the edges.
+struct Sampler;
+
+impl ToJson for Sampler {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("magFilter", &LINEAR_FILTER)
+                .field("minFilter", &LINEAR_FILTER)
+                .field("wrapS", &CLAMP_TO_EDGE)
+                .field("wrapT", &CLAMP_TO_EDGE);
+        });
+    }
+}
+
 struct Animation {
     name: String,
     samplers: Vec<AnimationSampler>,
     channels: Vec<AnimationChannel>,
 }
 
-#[derive(Serialize)]
+impl ToJson for Animation {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", &self.name)
+                .field("samplers", &self.samplers)
+                .field("channels", &self.channels);
+        });
+    }
+}
+
 struct AnimationSampler {
     input: usize,
     output: usize,
     interpolation: &'static str,
 }
 
-#[derive(Serialize)]
-struct AnimationChannel {
-    sampler: usize,
-    target: ChannelTarget,
+impl ToJson for AnimationSampler {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("input", &self.input)
+                .field("output", &self.output)
+                .field("interpolation", self.interpolation);
+        });
+    }
 }
 
-#[derive(Serialize)]
-struct ChannelTarget {
+/// A channel: sampler `sampler` drives `path` of node `node`.
+struct AnimationChannel {
+    sampler: usize,
     node: usize,
     path: &'static str,
 }
 
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
+impl ToJson for AnimationChannel {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("sampler", &self.sampler);
+            o.key("target").object(|t| {
+                t.field("node", &self.node).field("path", self.path);
+            });
+        });
+    }
+}
+
 struct Accessor {
     buffer_view: usize,
     component_type: u32,
     count: usize,
-    #[serde(rename = "type")]
     kind: &'static str,
     /// Exact `f32` bounds, written as the `f64` of the `f32` so they match the data.
-    #[serde(skip_serializing_if = "Option::is_none")]
     min: Option<Vec<f64>>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     max: Option<Vec<f64>>,
 }
 
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
+impl ToJson for Accessor {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("bufferView", &self.buffer_view)
+                .field("componentType", &self.component_type)
+                .field("count", &self.count)
+                .field("type", self.kind)
+                .field_opt("min", &self.min)
+                .field_opt("max", &self.max);
+        });
+    }
+}
+
 struct BufferView {
-    buffer: usize,
     byte_offset: usize,
     byte_length: usize,
-    #[serde(skip_serializing_if = "Option::is_none")]
     target: Option<u32>,
 }
 
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
+impl ToJson for BufferView {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("buffer", &0usize)
+                .field("byteOffset", &self.byte_offset)
+                .field("byteLength", &self.byte_length)
+                .field_opt("target", &self.target);
+        });
+    }
+}
+
 struct Buffer {
     byte_length: usize,
-    #[serde(skip_serializing_if = "Option::is_none")]
     uri: Option<String>,
+}
+
+impl ToJson for Buffer {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("byteLength", &self.byte_length)
+                .field_opt("uri", &self.uri);
+        });
+    }
 }
 
 /// The binary buffer being filled, with its buffer views and accessors.
@@ -317,7 +419,6 @@ impl Bin {
             self.data.push(0);
         }
         self.views.push(BufferView {
-            buffer: 0,
             byte_offset: self.data.len(),
             byte_length: bytes.len(),
             target,
@@ -440,23 +541,12 @@ fn build(
         let view = bin.view(&image.png, None);
         images.push(Image {
             name: image.name.clone(),
-            mime_type: "image/png",
             buffer_view: view,
         });
-        textures.push(Texture {
-            sampler: 0,
-            source: i,
-        });
+        textures.push(Texture { source: i });
         materials.push(Material {
             name: image.name.clone(),
-            pbr_metallic_roughness: Pbr {
-                base_color_texture: TextureRef { index: i },
-                metallic_factor: 0.0,
-                roughness_factor: 1.0,
-            },
-            alpha_mode: "BLEND",
-            double_sided: true,
-            extensions: MaterialExtensions { unlit: Empty {} },
+            texture: i,
         });
     }
     // Meshes.
@@ -526,17 +616,12 @@ fn build(
         };
         meshes.push(Mesh {
             name: layer.name.clone(),
-            primitives: vec![Primitive {
-                attributes: Attributes {
-                    POSITION: position,
-                    TEXCOORD_0: texcoord,
-                    JOINTS_0: joints_accessor,
-                    WEIGHTS_0: weights_accessor,
-                },
-                indices,
-                material: layer.image,
-                mode: 4,
-            }],
+            position,
+            texcoord,
+            joints: joints_accessor,
+            weights: weights_accessor,
+            indices,
+            material: layer.image,
         });
         scene_nodes.push(nodes.len());
         nodes.push(Node {
@@ -574,7 +659,8 @@ fn build(
                 });
                 channels.push(AnimationChannel {
                     sampler: samplers.len() - 1,
-                    target: ChannelTarget { node, path },
+                    node,
+                    path,
                 });
             };
             if !track.rotate.is_empty() {
@@ -635,16 +721,11 @@ fn build(
         data.push(0);
     }
     let root = Root {
-        asset: Asset {
-            version: "2.0",
-            generator: concat!("sprite-rig ", env!("CARGO_PKG_VERSION")),
-        },
         extensions_used: if has_meshes {
             vec!["KHR_materials_unlit"]
         } else {
             Vec::new()
         },
-        scene: 0,
         scenes: vec![Scene {
             name: options.name.clone(),
             nodes: scene_nodes,
@@ -654,19 +735,13 @@ fn build(
             name: options.name.clone(),
             joints: (0..joint_count).collect(),
             inverse_bind_matrices: ibm_accessor,
-            skeleton: 0,
         }],
         meshes,
         materials: if has_meshes { materials } else { Vec::new() },
         textures: if has_meshes { textures } else { Vec::new() },
         images: if has_meshes { images } else { Vec::new() },
         samplers: if has_meshes {
-            vec![Sampler {
-                mag_filter: LINEAR_FILTER,
-                min_filter: LINEAR_FILTER,
-                wrap_s: CLAMP_TO_EDGE,
-                wrap_t: CLAMP_TO_EDGE,
-            }]
+            vec![Sampler]
         } else {
             Vec::new()
         },

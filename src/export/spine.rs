@@ -29,8 +29,8 @@ use super::{
     ExportOptions, Model,
 };
 use crate::animation::Interpolation;
+use crate::json::{ToJson, Writer};
 use crate::mask::RgbaImage;
-use serde::Serialize;
 use std::collections::BTreeMap;
 
 /// The Spine version written in `skeleton.spine`.
@@ -53,9 +53,9 @@ pub struct SpineExport {
     pub png: Vec<u8>,
 }
 
-// The Spine JSON, as far as the export uses it (field names as Spine spells them).
+// The Spine JSON, as far as the export uses it (field names as Spine spells them, fields
+// in the order written).
 
-#[derive(Serialize)]
 struct SpineJson {
     skeleton: SkeletonInfo,
     bones: Vec<SpineBone>,
@@ -64,51 +64,92 @@ struct SpineJson {
     animations: BTreeMap<String, SpineAnimation>,
 }
 
-#[derive(Serialize)]
-struct SkeletonInfo {
-    hash: &'static str,
-    spine: &'static str,
-    x: f32,
-    y: f32,
-    width: u32,
-    height: u32,
-    images: &'static str,
-    audio: &'static str,
+impl ToJson for SpineJson {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("skeleton", &self.skeleton)
+                .field("bones", &self.bones)
+                .field("slots", &self.slots)
+                .field("skins", &self.skins)
+                .field("animations", &self.animations);
+        });
+    }
 }
 
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
+struct SkeletonInfo {
+    width: u32,
+    height: u32,
+}
+
+impl ToJson for SkeletonInfo {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("hash", "")
+                .field("spine", SPINE_VERSION)
+                .field("x", &0.0f32)
+                .field("y", &0.0f32)
+                .field("width", &self.width)
+                .field("height", &self.height)
+                .field("images", "./")
+                .field("audio", "");
+        });
+    }
+}
+
 struct SpineBone {
     name: String,
-    #[serde(skip_serializing_if = "Option::is_none")]
     parent: Option<String>,
     length: f32,
     x: f32,
     y: f32,
     rotation: f32,
-    scale_x: f32,
-    scale_y: f32,
 }
 
-#[derive(Serialize)]
+impl ToJson for SpineBone {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", &self.name)
+                .field_opt("parent", &self.parent)
+                .field("length", &self.length)
+                .field("x", &self.x)
+                .field("y", &self.y)
+                .field("rotation", &self.rotation)
+                .field("scaleX", &1.0f32)
+                .field("scaleY", &1.0f32);
+        });
+    }
+}
+
 struct SpineSlot {
     name: String,
     bone: String,
-    #[serde(skip_serializing_if = "Option::is_none")]
     attachment: Option<String>,
 }
 
-#[derive(Serialize)]
+impl ToJson for SpineSlot {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", &self.name)
+                .field("bone", &self.bone)
+                .field_opt("attachment", &self.attachment);
+        });
+    }
+}
+
 struct SpineSkin {
-    name: &'static str,
     attachments: BTreeMap<String, BTreeMap<String, SpineMesh>>,
 }
 
-#[derive(Serialize)]
+impl ToJson for SpineSkin {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("name", "default")
+                .field("attachments", &self.attachments);
+        });
+    }
+}
+
 struct SpineMesh {
-    #[serde(rename = "type")]
-    kind: &'static str,
-    #[serde(skip_serializing_if = "Option::is_none")]
     path: Option<String>,
     uvs: Vec<f32>,
     triangles: Vec<u32>,
@@ -119,63 +160,128 @@ struct SpineMesh {
     height: u32,
 }
 
+impl ToJson for SpineMesh {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("type", "mesh")
+                .field_opt("path", &self.path)
+                .field("uvs", &self.uvs)
+                .field("triangles", &self.triangles)
+                .field("vertices", &self.vertices)
+                .field("hull", &self.hull)
+                .field("edges", &self.edges)
+                .field("width", &self.width)
+                .field("height", &self.height);
+        });
+    }
+}
+
 /// A number of the weighted vertex list: counts and bone indices are integers.
-#[derive(Serialize)]
-#[serde(untagged)]
 enum Number {
     Int(usize),
     Float(f32),
 }
 
-#[derive(Serialize, Default)]
-#[serde(rename_all = "camelCase")]
+impl ToJson for Number {
+    fn to_json(&self, w: &mut Writer) {
+        match self {
+            Number::Int(i) => i.to_json(w),
+            Number::Float(x) => w.f32(*x),
+        }
+    }
+}
+
+#[derive(Default)]
 struct SpineAnimation {
-    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     bones: BTreeMap<String, Timelines>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     draw_order: Vec<DrawOrderKey>,
 }
 
-#[derive(Serialize, Default)]
+impl ToJson for SpineAnimation {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field_unless(self.bones.is_empty(), "bones", &self.bones)
+                .field_unless(self.draw_order.is_empty(), "drawOrder", &self.draw_order);
+        });
+    }
+}
+
+#[derive(Default)]
 struct Timelines {
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     rotate: Vec<TimelineKey>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     translate: Vec<TimelineKey>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     scale: Vec<TimelineKey>,
 }
 
-#[derive(Serialize)]
+impl ToJson for Timelines {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field_unless(self.rotate.is_empty(), "rotate", &self.rotate)
+                .field_unless(self.translate.is_empty(), "translate", &self.translate)
+                .field_unless(self.scale.is_empty(), "scale", &self.scale);
+        });
+    }
+}
+
 struct TimelineKey {
     time: f32,
-    #[serde(skip_serializing_if = "Option::is_none")]
     value: Option<f32>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     x: Option<f32>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     y: Option<f32>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     curve: Option<Curve>,
 }
 
-#[derive(Serialize)]
-#[serde(untagged)]
+impl ToJson for TimelineKey {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("time", &self.time)
+                .field_opt("value", &self.value)
+                .field_opt("x", &self.x)
+                .field_opt("y", &self.y)
+                .field_opt("curve", &self.curve);
+        });
+    }
+}
+
+/// A key's curve: `"stepped"` or the Bezier control points.
 enum Curve {
-    Stepped(&'static str),
+    Stepped,
     Bezier(Vec<f32>),
 }
 
-#[derive(Serialize)]
+impl ToJson for Curve {
+    fn to_json(&self, w: &mut Writer) {
+        match self {
+            Curve::Stepped => w.string("stepped"),
+            Curve::Bezier(points) => w.array(points),
+        }
+    }
+}
+
 struct DrawOrderKey {
     time: f32,
     offsets: Vec<Offset>,
 }
 
-#[derive(Serialize)]
+impl ToJson for DrawOrderKey {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("time", &self.time).field("offsets", &self.offsets);
+        });
+    }
+}
+
 struct Offset {
     slot: String,
     offset: i64,
+}
+
+impl ToJson for Offset {
+    fn to_json(&self, w: &mut Writer) {
+        w.object(|o| {
+            o.field("slot", &self.slot).field("offset", &self.offset);
+        });
+    }
 }
 
 /// Exports `doc` as Spine JSON, atlas and page.
@@ -208,8 +314,6 @@ pub fn to_spine(
             x: b.x as f32,
             y: b.y as f32,
             rotation: b.rotation as f32,
-            scale_x: 1.0,
-            scale_y: 1.0,
         })
         .collect();
     let slots = model
@@ -241,7 +345,6 @@ pub fn to_spine(
         }
         let (width, height) = image.map_or((0, 0), |i| (i.pixels.width(), i.pixels.height()));
         let mesh = SpineMesh {
-            kind: "mesh",
             path: image
                 .filter(|i| i.name != layer.name)
                 .map(|i| i.name.clone()),
@@ -270,24 +373,15 @@ pub fn to_spine(
     }
     let out = SpineJson {
         skeleton: SkeletonInfo {
-            hash: "",
-            spine: SPINE_VERSION,
-            x: 0.0,
-            y: 0.0,
             width: doc.width,
             height: doc.height,
-            images: "./",
-            audio: "",
         },
         bones,
         slots,
-        skins: vec![SpineSkin {
-            name: "default",
-            attachments,
-        }],
+        skins: vec![SpineSkin { attachments }],
         animations,
     };
-    let json = serde_json::to_string(&out).map_err(|e| ExportError::Image(e.to_string()))?;
+    let json = crate::json::to_string(&out);
     let mut atlas = format!(
         "{}.png\nsize: {},{}\nformat: RGBA8888\nfilter: Linear,Linear\nrepeat: none\npma: false\n",
         options.name, page_size.0, page_size.1
@@ -569,11 +663,7 @@ fn timeline<const N: usize>(keys: &[ExportKey<N>], tolerance: f64) -> Vec<Timeli
                 }
             }
             (Interpolation::Stepped, Some(_)) => {
-                out.push(key(
-                    f64::from(k.time),
-                    &k.value,
-                    Some(Curve::Stepped("stepped")),
-                ));
+                out.push(key(f64::from(k.time), &k.value, Some(Curve::Stepped)));
             }
             _ => out.push(key(f64::from(k.time), &k.value, None)),
         }
