@@ -889,7 +889,7 @@ impl ToJson for RigDocument {
 }
 
 /// The JSON path (`layers[0].mesh.triangles[3]`) of the value at 1-based `line` and
-/// `column` of `json`, found by scanning the text up to there: what serde's position means
+/// `column` of `json`, found by scanning the text up to there: what the reader's position means
 /// to a person. `.` for the top level.
 fn json_path_at(json: &str, line: usize, column: usize) -> String {
     enum Frame {
