@@ -724,6 +724,7 @@ impl<'a> Reader<'a> {
     ///
     /// # Errors
     /// `duplicate field` or the value's error.
+    #[inline(never)]
     pub fn field<T: FromJson>(
         &mut self,
         slot: &mut Option<T>,
