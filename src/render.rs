@@ -298,37 +298,66 @@ fn png_chunk(png: &mut Vec<u8>, kind: [u8; 4], data: &[u8]) -> Result<(), Render
 
 /// One row through PNG filter `filter` (0 none, 1 sub, 2 up, 3 average, 4 Paeth) at 4 bytes
 /// per pixel; `prev` is the row above (zeros for the first), all three the same length.
+///
+/// The first pixel (no left neighbour: `a = c = 0`) is done apart, so each filter's loop over
+/// the rest is a plain zip of slices that the compiler vectorizes.
 fn filter_row(filter: u8, row: &[u8], prev: &[u8], out: &mut [u8]) {
-    for (i, ((o, &x), &b)) in out.iter_mut().zip(row).zip(prev).enumerate() {
-        let left = |r: &[u8]| {
-            i.checked_sub(4)
-                .and_then(|j| r.get(j))
-                .copied()
-                .unwrap_or(0)
-        };
-        let (a, c) = (left(row), left(prev));
-        let predicted = match filter {
-            1 => a,
-            2 => b,
-            3 => ((u16::from(a) + u16::from(b)) / 2) as u8,
-            4 => paeth(a, b, c),
+    let first = 4.min(row.len()).min(prev.len()).min(out.len());
+    let (out_first, out_rest) = out.split_at_mut(first);
+    let (row_first, row_rest) = row.split_at(first);
+    let (prev_first, prev_rest) = prev.split_at(first);
+    // The left (`a`) and upper-left (`c`) bytes of `row_rest` / `prev_rest`.
+    let left = row.get(..row_rest.len()).unwrap_or(&[]);
+    let upper_left = prev.get(..prev_rest.len()).unwrap_or(&[]);
+    for ((o, &x), &b) in out_first.iter_mut().zip(row_first).zip(prev_first) {
+        *o = x.wrapping_sub(match filter {
+            2 | 4 => b,
+            3 => b / 2,
             _ => 0,
-        };
-        *o = x.wrapping_sub(predicted);
+        });
+    }
+    let rest = out_rest.iter_mut().zip(row_rest).zip(prev_rest);
+    match filter {
+        1 => {
+            for (((o, &x), _), &a) in rest.zip(left) {
+                *o = x.wrapping_sub(a);
+            }
+        }
+        2 => {
+            for ((o, &x), &b) in rest {
+                *o = x.wrapping_sub(b);
+            }
+        }
+        3 => {
+            for (((o, &x), &b), &a) in rest.zip(left) {
+                *o = x.wrapping_sub(((u16::from(a) + u16::from(b)) / 2) as u8);
+            }
+        }
+        4 => {
+            for ((((o, &x), &b), &a), &c) in rest.zip(left).zip(upper_left) {
+                *o = x.wrapping_sub(paeth(a, b, c));
+            }
+        }
+        _ => {
+            for ((o, &x), _) in rest {
+                *o = x;
+            }
+        }
     }
 }
 
-/// The PNG Paeth predictor of a byte from its left `a`, upper `b` and upper-left `c` bytes.
+/// The PNG Paeth predictor of a byte from its left `a`, upper `b` and upper-left `c` bytes
+/// (branch-free, so loops over it vectorize).
+#[inline]
 fn paeth(a: u8, b: u8, c: u8) -> u8 {
     let (ia, ib, ic) = (i16::from(a), i16::from(b), i16::from(c));
-    let p = ia + ib - ic;
-    let (pa, pb, pc) = ((p - ia).abs(), (p - ib).abs(), (p - ic).abs());
+    // |p - a|, |p - b|, |p - c| for p = a + b - c.
+    let (pa, pb, pc) = ((ib - ic).abs(), (ia - ic).abs(), (ia + ib - 2 * ic).abs());
+    let b_or_c = if pb <= pc { b } else { c };
     if pa <= pb && pa <= pc {
         a
-    } else if pb <= pc {
-        b
     } else {
-        c
+        b_or_c
     }
 }
 
