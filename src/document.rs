@@ -33,10 +33,11 @@ use crate::animation::Clip;
 use crate::json::{self, read_fields, FromJson, JsonError, Reader, ToJson, Writer};
 use crate::limits::{Limit, LimitError, MAX_DOCUMENT_BYTES, MAX_VERTICES};
 use crate::mask::{PixelRect, RgbaImage};
-use crate::mesh::MeshQuality;
+use crate::mesh::{MeshOptions, MeshQuality};
 use crate::outline::RegionKind;
 use crate::skeleton::Skeleton;
 use crate::skin::SkinMode;
+use crate::weights::WeightOptions;
 use base64::Engine as _;
 use std::collections::{BTreeMap, HashSet};
 use std::fmt;
@@ -360,6 +361,52 @@ impl RigDocument {
         Ok(json::to_string(self))
     }
 
+    /// The meshing options stored under `options.mesh` (JS names, see
+    /// [`MeshOptions`]'s JSON), or `None` when the document has none.
+    ///
+    /// # Errors
+    /// [`DocumentError::Invalid`] at `options.mesh` when it is not a mesh options object.
+    pub fn mesh_options(&self) -> Result<Option<MeshOptions>, DocumentError> {
+        self.stored_options("mesh")
+    }
+
+    /// The weighting options stored under `options.weights` (JS names, see
+    /// [`WeightOptions`]'s JSON), or `None` when the document has none.
+    ///
+    /// # Errors
+    /// [`DocumentError::Invalid`] at `options.weights` when it is not a weight options object.
+    pub fn weight_options(&self) -> Result<Option<WeightOptions>, DocumentError> {
+        self.stored_options("weights")
+    }
+
+    /// Stores `options` under `options.mesh`, every field written.
+    pub fn set_mesh_options(&mut self, options: &MeshOptions) {
+        self.store_options("mesh", options);
+    }
+
+    /// Stores `options` under `options.weights` (all but the allowed bones, which each
+    /// layer's `bones` holds).
+    pub fn set_weight_options(&mut self, options: &WeightOptions) {
+        self.store_options("weights", options);
+    }
+
+    fn stored_options<T: FromJson>(&self, key: &str) -> Result<Option<T>, DocumentError> {
+        self.options
+            .get(key)
+            .map(|v| {
+                json::from_str(&json::to_string(v))
+                    .map_err(|e| invalid(format!("options.{key}"), e.message()))
+            })
+            .transpose()
+    }
+
+    fn store_options<T: ToJson>(&mut self, key: &str, options: &T) {
+        // Our own compact JSON always reads back as a value.
+        if let Ok(v) = json::from_str::<json::Value>(&json::to_string(options)) {
+            self.options.insert(key.to_owned(), v);
+        }
+    }
+
     /// Checks everything a loaded document must satisfy; see `docs/FORMAT.md`.
     ///
     /// # Errors
@@ -371,6 +418,8 @@ impl RigDocument {
                 format!("expected \"{FORMAT}\", got \"{}\"", self.format),
             ));
         }
+        self.mesh_options()?;
+        self.weight_options()?;
         if self.version != VERSION {
             return Err(invalid(
                 "version",

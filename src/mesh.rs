@@ -1039,3 +1039,50 @@ fn measure(mesh: &mut Mesh, mask: &Mask, threshold: u8, options: &MeshOptions) {
         });
     }
 }
+
+/// Reads the JS and document names (`threshold`, `tolerance`, `minAngle`, `maxArea`,
+/// `spacing` (sets `maxArea`, [`MeshOptions::with_interior_spacing`]), `vertexBudget`,
+/// `minIslandArea`, `minHoleArea`, `keepHoles`, `minVertexSpacing`), every one optional
+/// (`null` is absent): the rest keep their defaults. Values are checked by [`build_mesh`].
+impl crate::json::FromJson for MeshOptions {
+    fn from_json(r: &mut crate::json::Reader<'_>) -> Result<Self, crate::json::JsonError> {
+        crate::json::read_fields!(r, "struct MeshOptions", {
+            threshold: "threshold", tolerance: "tolerance", min_angle: "minAngle",
+            max_area: "maxArea", spacing: "spacing", vertex_budget: "vertexBudget",
+            min_island_area: "minIslandArea", min_hole_area: "minHoleArea",
+            keep_holes: "keepHoles", min_vertex_spacing: "minVertexSpacing",
+        });
+        let mut o = MeshOptions::default();
+        o.threshold = threshold.flatten().or(o.threshold);
+        o.tolerance = tolerance.flatten().unwrap_or(o.tolerance);
+        o.min_angle_deg = min_angle.flatten().unwrap_or(o.min_angle_deg);
+        o.max_triangle_area = max_area.flatten().or(o.max_triangle_area);
+        if let Some(s) = spacing.flatten() {
+            o = o.with_interior_spacing(s);
+        }
+        o.vertex_budget = vertex_budget.flatten().unwrap_or(o.vertex_budget);
+        o.min_island_area = min_island_area.flatten().unwrap_or(o.min_island_area);
+        o.min_hole_area = min_hole_area.flatten().unwrap_or(o.min_hole_area);
+        o.keep_holes = keep_holes.flatten().unwrap_or(o.keep_holes);
+        o.min_vertex_spacing = min_vertex_spacing.flatten().unwrap_or(o.min_vertex_spacing);
+        Ok(o)
+    }
+}
+
+/// Writes every option by its JS name (`threshold` and `maxArea` only when set), so a
+/// document rebuilds with exactly these even if defaults change.
+impl crate::json::ToJson for MeshOptions {
+    fn to_json(&self, w: &mut crate::json::Writer) {
+        w.object(|o| {
+            o.field_opt("threshold", &self.threshold)
+                .field("tolerance", &self.tolerance)
+                .field("minAngle", &self.min_angle_deg)
+                .field_opt("maxArea", &self.max_triangle_area)
+                .field("vertexBudget", &self.vertex_budget)
+                .field("minIslandArea", &self.min_island_area)
+                .field("minHoleArea", &self.min_hole_area)
+                .field("keepHoles", &self.keep_holes)
+                .field("minVertexSpacing", &self.min_vertex_spacing);
+        });
+    }
+}

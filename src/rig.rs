@@ -120,6 +120,8 @@ pub struct Rig {
     unreachable: Vec<Vec<u32>>,
     rest: RestSkeleton,
     mesh_options: MeshOptions,
+    /// The options of the last weighting (also in the document's `options.weights`).
+    weight_options: Option<WeightOptions>,
     /// The propagation behind the last weighting, for moving one bone fast.
     caches: Caches,
 }
@@ -132,7 +134,6 @@ pub struct Rig {
 struct Caches {
     layers: Vec<Option<WeightCache>>,
     skeleton: Option<Skeleton>,
-    options: Option<WeightOptions>,
     weights: Vec<Option<WeightData>>,
 }
 
@@ -297,6 +298,7 @@ impl Rig {
             weights: None,
             quality: Some(QualityReport::from(&quality)),
         });
+        doc.set_mesh_options(options);
         let rest = RestSkeleton::from_skeleton(&doc.skeleton)?;
         Ok(Self {
             doc,
@@ -304,6 +306,7 @@ impl Rig {
             unreachable: vec![Vec::new()],
             rest,
             mesh_options: options.clone(),
+            weight_options: None,
             caches: Caches::default(),
         })
     }
@@ -333,12 +336,26 @@ impl Rig {
         }
         let rest = RestSkeleton::from_skeleton(&doc.skeleton)?;
         let n = doc.layers.len();
+        // The options the rig was built with, so remeshing, adding a layer and moving a
+        // bone after loading go on as before saving.
+        let mesh_options = doc.mesh_options()?.unwrap_or_default();
+        let weight_options = doc.weight_options()?;
+        // Written back in their own form, so a document that went through another JSON
+        // writer (`1.0` printed as `1`) saves the same bytes as the original.
+        let mut doc = doc;
+        if doc.options.contains_key("mesh") {
+            doc.set_mesh_options(&mesh_options);
+        }
+        if let Some(w) = &weight_options {
+            doc.set_weight_options(w);
+        }
         Ok(Self {
             doc,
             pixels,
             unreachable: vec![Vec::new(); n],
             rest,
-            mesh_options: MeshOptions::default(),
+            mesh_options,
+            weight_options,
             caches: Caches::default(),
         })
     }
@@ -408,6 +425,7 @@ impl Rig {
             }
         }
         self.mesh_options = options.clone();
+        self.doc.set_mesh_options(options);
         Ok(())
     }
 
@@ -488,9 +506,10 @@ impl Rig {
         }
         let mut caches = Caches {
             skeleton: Some(self.doc.skeleton.clone()),
-            options: Some(options.clone()),
             ..Caches::default()
         };
+        self.weight_options = Some(options.clone());
+        self.doc.set_weight_options(options);
         for (i, (w, cache)) in results.into_iter().enumerate() {
             let data = weight_data(&w);
             caches.weights.push(Some(data.clone()));
@@ -560,7 +579,7 @@ impl Rig {
             }
             return Ok(());
         }
-        let options = self.caches.options.clone().unwrap_or_default();
+        let options = self.weight_options.clone().unwrap_or_default();
         let mut next = self.clone();
         next.set_skeleton(skeleton)?;
         if weighted {

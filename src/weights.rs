@@ -2579,3 +2579,80 @@ fn rebalance(weights: &Weights, v: usize, edit: &Edit<'_>) -> Option<Vec<(u16, f
     sort_desc(&mut list);
     Some(list)
 }
+
+/// JSON names of [`Metric`]'s and [`WeightMode`]'s variants, in their order.
+const METRICS: &[&str] = &["chamfer", "manhattan", "straightLine"];
+const MODES: &[&str] = &["geodesic", "smoothed"];
+
+/// Reads the JS and document names (`smoothness`, `influences`, `epsilon`, `metric`
+/// (`"chamfer"`, `"manhattan"`, `"straightLine"`), `mode` (`"geodesic"`, `"smoothed"`),
+/// `smoothing`), every one optional (`null` is absent): the rest keep their defaults.
+/// Allowed bones are per layer and not read here. Values are checked by [`compute_weights`].
+impl crate::json::FromJson for WeightOptions {
+    fn from_json(r: &mut crate::json::Reader<'_>) -> Result<Self, crate::json::JsonError> {
+        crate::json::read_fields!(r, "struct WeightOptions", {
+            smoothness: "smoothness", influences: "influences", epsilon: "epsilon",
+            metric: "metric", mode: "mode", smoothing: "smoothing",
+        });
+        let mut o = WeightOptions::default();
+        o.smoothness = smoothness.flatten().unwrap_or(o.smoothness);
+        o.max_influences = influences.flatten().unwrap_or(o.max_influences);
+        o.epsilon = epsilon.flatten().unwrap_or(o.epsilon);
+        if let Some(MetricName(m)) = metric.flatten() {
+            o.metric = m;
+        }
+        if let Some(ModeName(m)) = mode.flatten() {
+            o.mode = m;
+        }
+        o.smoothing = smoothing.flatten().unwrap_or(o.smoothing);
+        Ok(o)
+    }
+}
+
+/// Writes every option but the allowed bones by its JS name.
+impl crate::json::ToJson for WeightOptions {
+    fn to_json(&self, w: &mut crate::json::Writer) {
+        let metric = match self.metric {
+            Metric::Chamfer => "chamfer",
+            Metric::Manhattan => "manhattan",
+            Metric::StraightLine => "straightLine",
+        };
+        let mode = match self.mode {
+            WeightMode::Geodesic => "geodesic",
+            WeightMode::Smoothed => "smoothed",
+        };
+        w.object(|o| {
+            o.field("smoothness", &self.smoothness)
+                .field("influences", &self.max_influences)
+                .field("epsilon", &self.epsilon)
+                .field("metric", metric)
+                .field("mode", mode)
+                .field("smoothing", &self.smoothing);
+        });
+    }
+}
+
+/// A [`Metric`] read by its JSON name.
+struct MetricName(Metric);
+
+impl crate::json::FromJson for MetricName {
+    fn from_json(r: &mut crate::json::Reader<'_>) -> Result<Self, crate::json::JsonError> {
+        Ok(MetricName(match r.variant("enum Metric", METRICS)? {
+            0 => Metric::Chamfer,
+            1 => Metric::Manhattan,
+            _ => Metric::StraightLine,
+        }))
+    }
+}
+
+/// A [`WeightMode`] read by its JSON name.
+struct ModeName(WeightMode);
+
+impl crate::json::FromJson for ModeName {
+    fn from_json(r: &mut crate::json::Reader<'_>) -> Result<Self, crate::json::JsonError> {
+        Ok(ModeName(match r.variant("enum WeightMode", MODES)? {
+            0 => WeightMode::Geodesic,
+            _ => WeightMode::Smoothed,
+        }))
+    }
+}

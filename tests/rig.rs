@@ -253,3 +253,43 @@ both_targets! {
         assert_eq!(rig.document(), &before);
     }
 }
+
+both_targets! {
+    fn a_loaded_rig_goes_on_with_the_options_it_was_built_with() {
+        // Options away from every default, so losing them on load would show.
+        let mesh_options = MeshOptions::default().with_tolerance(1.5).with_min_angle_deg(22.0).with_interior_spacing(9.0);
+        let weight_options = WeightOptions::default().with_smoothness(40.0).with_max_influences(3).with_epsilon(1e-3);
+        let mut rig = Rig::from_png(T_REX, &mesh_options).unwrap();
+        rig.set_skeleton(Skeleton::from_json(T_REX_BONES).unwrap()).unwrap();
+        rig.compute_weights(&weight_options).unwrap();
+        let saved = rig.to_json().unwrap();
+        // Stored as the document's other option maps are: keys in order.
+        assert!(saved.contains(r#""options":{"mesh":{"keepHoles":true,"maxArea":35.07"#), "{}", &saved[saved.len().saturating_sub(400)..]);
+        assert!(saved.contains(r#""minAngle":22.0,"minHoleArea":16,"minIslandArea":16,"minVertexSpacing":2.0,"tolerance":1.5,"vertexBudget":20000}"#));
+        assert!(saved.ends_with(r#""weights":{"epsilon":0.001,"influences":3,"metric":"chamfer","mode":"geodesic","smoothing":1.0,"smoothness":40.0}}}"#));
+        let mut loaded = Rig::from_json(&saved).unwrap();
+        assert_eq!(loaded.mesh_options(), &mesh_options);
+        assert_eq!(Rig::from_json(&saved).unwrap().to_json().unwrap(), saved);
+
+        // Moving a bone re-weights with the saved options, as a full weighting with them does.
+        let tail = loaded.skeleton().index_of("tail").unwrap();
+        let bone = loaded.skeleton().bones()[tail].clone();
+        let (head, end) = (bone.head + Vec2::new(3.0, 5.0), bone.tail + Vec2::new(3.0, 5.0));
+        loaded.move_bone("tail", head, end).unwrap();
+        let mut full = Rig::from_png(T_REX, &mesh_options).unwrap();
+        full.set_skeleton(loaded.skeleton().clone()).unwrap();
+        full.compute_weights(&weight_options).unwrap();
+        let weights = loaded.document().layers[0].weights.as_ref().unwrap();
+        assert_eq!(weights.influences, 3);
+        assert_eq!(Some(weights), full.document().layers[0].weights.as_ref());
+
+        // A layer added after loading is meshed with the saved mesh options.
+        let added = loaded.add_layer_png("again", T_REX).unwrap();
+        assert_eq!(loaded.document().layers[added].mesh, full.document().layers[0].mesh);
+
+        // Stored options of the wrong shape are refused with their path.
+        let bad = saved.replace(r#""smoothness":40.0"#, r#""smoothness":"soft""#);
+        let err = Rig::from_json(&bad).unwrap_err().to_string();
+        assert!(err.contains("options.weights") && err.contains("invalid type: string \"soft\""), "{err}");
+    }
+}

@@ -13,7 +13,7 @@ use crate::mesh::MeshOptions;
 use crate::rig::{Rig as CoreRig, RigError};
 use crate::skeleton::{Skeleton, SkeletonError};
 use crate::skin::{IkOptions, Pose, SkinMode};
-use crate::weights::{WeightMode, WeightOptions};
+use crate::weights::WeightOptions;
 use js_sys::{Float32Array, Uint16Array, Uint32Array};
 use wasm_bindgen::prelude::*;
 
@@ -160,80 +160,6 @@ fn options<T: FromJson + Default>(name: &str, value: &JsValue) -> Result<T, JsVa
     json::from_str(&text).map_err(|e| js_error("BAD_OPTION", &format!("bad {name}: {e}")))
 }
 
-#[derive(Default)]
-struct JsMeshOptions {
-    threshold: Option<u8>,
-    tolerance: Option<f64>,
-    min_angle: Option<f64>,
-    max_area: Option<f64>,
-    spacing: Option<f64>,
-    vertex_budget: Option<usize>,
-    min_island_area: Option<u64>,
-    min_hole_area: Option<u64>,
-    keep_holes: Option<bool>,
-    min_vertex_spacing: Option<f64>,
-}
-
-impl FromJson for JsMeshOptions {
-    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
-        read_fields!(r, "struct JsMeshOptions", {
-            threshold: "threshold", tolerance: "tolerance", min_angle: "minAngle",
-            max_area: "maxArea", spacing: "spacing", vertex_budget: "vertexBudget",
-            min_island_area: "minIslandArea", min_hole_area: "minHoleArea",
-            keep_holes: "keepHoles", min_vertex_spacing: "minVertexSpacing",
-        });
-        Ok(Self {
-            threshold: threshold.flatten(),
-            tolerance: tolerance.flatten(),
-            min_angle: min_angle.flatten(),
-            max_area: max_area.flatten(),
-            spacing: spacing.flatten(),
-            vertex_budget: vertex_budget.flatten(),
-            min_island_area: min_island_area.flatten(),
-            min_hole_area: min_hole_area.flatten(),
-            keep_holes: keep_holes.flatten(),
-            min_vertex_spacing: min_vertex_spacing.flatten(),
-        })
-    }
-}
-
-impl JsMeshOptions {
-    fn build(self) -> MeshOptions {
-        let mut o = MeshOptions::default();
-        if let Some(v) = self.threshold {
-            o = o.with_threshold(v);
-        }
-        if let Some(v) = self.tolerance {
-            o = o.with_tolerance(v);
-        }
-        if let Some(v) = self.min_angle {
-            o = o.with_min_angle_deg(v);
-        }
-        if let Some(v) = self.max_area {
-            o = o.with_max_triangle_area(v);
-        }
-        if let Some(v) = self.spacing {
-            o = o.with_interior_spacing(v);
-        }
-        if let Some(v) = self.vertex_budget {
-            o = o.with_vertex_budget(v);
-        }
-        if let Some(v) = self.min_island_area {
-            o = o.with_min_island_area(v);
-        }
-        if let Some(v) = self.min_hole_area {
-            o = o.with_min_hole_area(v);
-        }
-        if let Some(v) = self.keep_holes {
-            o = o.with_keep_holes(v);
-        }
-        if let Some(v) = self.min_vertex_spacing {
-            o = o.with_min_vertex_spacing(v);
-        }
-        o
-    }
-}
-
 struct JsIkRequest {
     bones: Vec<String>,
     target: [f32; 2],
@@ -321,20 +247,6 @@ js_enum!(
     "enum JsFalloff",
     [Constant = "constant", Linear = "linear", Smooth = "smooth"]
 );
-js_enum!(
-    JsMetric,
-    "enum JsMetric",
-    [
-        Chamfer = "chamfer",
-        Manhattan = "manhattan",
-        StraightLine = "straightLine"
-    ]
-);
-js_enum!(
-    JsWeightMode,
-    "enum JsWeightMode",
-    [Geodesic = "geodesic", Smoothed = "smoothed"]
-);
 
 #[derive(Clone, Copy)]
 enum JsBrushOp {
@@ -349,84 +261,6 @@ enum JsFalloff {
     Constant,
     Linear,
     Smooth,
-}
-
-#[derive(Default)]
-struct JsWeightOptions {
-    smoothness: Option<f32>,
-    influences: Option<usize>,
-    epsilon: Option<f32>,
-    metric: Option<JsMetric>,
-    mode: Option<JsWeightMode>,
-    smoothing: Option<f32>,
-}
-
-impl FromJson for JsWeightOptions {
-    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
-        read_fields!(r, "struct JsWeightOptions", {
-            smoothness: "smoothness", influences: "influences", epsilon: "epsilon",
-            metric: "metric", mode: "mode", smoothing: "smoothing",
-        });
-        Ok(Self {
-            smoothness: smoothness.flatten(),
-            influences: influences.flatten(),
-            epsilon: epsilon.flatten(),
-            metric: metric.flatten(),
-            mode: mode.flatten(),
-            smoothing: smoothing.flatten(),
-        })
-    }
-}
-
-#[derive(Clone, Copy)]
-enum JsMetric {
-    Chamfer,
-    Manhattan,
-    StraightLine,
-}
-
-impl From<JsMetric> for Metric {
-    fn from(m: JsMetric) -> Self {
-        match m {
-            JsMetric::Chamfer => Metric::Chamfer,
-            JsMetric::Manhattan => Metric::Manhattan,
-            JsMetric::StraightLine => Metric::StraightLine,
-        }
-    }
-}
-
-#[derive(Clone, Copy)]
-enum JsWeightMode {
-    Geodesic,
-    Smoothed,
-}
-
-impl JsWeightOptions {
-    fn build(self) -> WeightOptions {
-        let mut o = WeightOptions::default();
-        if let Some(v) = self.smoothness {
-            o = o.with_smoothness(v);
-        }
-        if let Some(v) = self.influences {
-            o = o.with_max_influences(v);
-        }
-        if let Some(v) = self.epsilon {
-            o = o.with_epsilon(v);
-        }
-        if let Some(v) = self.metric {
-            o = o.with_metric(v.into());
-        }
-        if let Some(v) = self.mode {
-            o = o.with_mode(match v {
-                JsWeightMode::Geodesic => WeightMode::Geodesic,
-                JsWeightMode::Smoothed => WeightMode::Smoothed,
-            });
-        }
-        if let Some(v) = self.smoothing {
-            o = o.with_smoothing(v);
-        }
-        o
-    }
 }
 
 /// Reads `suggestSkeleton`'s options object field by field, so `NaN`, negative numbers,
@@ -516,7 +350,7 @@ impl Rig {
         mesh_options: &JsValue,
     ) -> Result<Rig, JsValue> {
         let (width, height) = (dimension("width", width)?, dimension("height", height)?);
-        let opts = options::<JsMeshOptions>("meshOptions", mesh_options)?.build();
+        let opts = options::<MeshOptions>("meshOptions", mesh_options)?;
         let rgba = bytes("rgba", rgba)?;
         let core = CoreRig::from_rgba(width, height, rgba, &opts).map_err(|e| rig_error(&e))?;
         Ok(Rig { core })
@@ -531,7 +365,7 @@ impl Rig {
         #[wasm_bindgen(js_name = meshOptions, unchecked_param_type = "MeshOptions")]
         mesh_options: &JsValue,
     ) -> Result<Rig, JsValue> {
-        let opts = options::<JsMeshOptions>("meshOptions", mesh_options)?.build();
+        let opts = options::<MeshOptions>("meshOptions", mesh_options)?;
         let png = bytes("png", png)?;
         let core = CoreRig::from_png(&png, &opts).map_err(|e| rig_error(&e))?;
         Ok(Rig { core })
@@ -589,7 +423,7 @@ impl Rig {
         &mut self,
         #[wasm_bindgen(unchecked_param_type = "MeshOptions")] mesh_options: &JsValue,
     ) -> Result<(), JsValue> {
-        let opts = options::<JsMeshOptions>("meshOptions", mesh_options)?.build();
+        let opts = options::<MeshOptions>("meshOptions", mesh_options)?;
         self.core.remesh(&opts).map_err(|e| rig_error(&e))
     }
 
@@ -639,7 +473,7 @@ impl Rig {
         &mut self,
         #[wasm_bindgen(unchecked_param_type = "WeightOptions")] weight_options: &JsValue,
     ) -> Result<(), JsValue> {
-        let opts = options::<JsWeightOptions>("weightOptions", weight_options)?.build();
+        let opts = options::<WeightOptions>("weightOptions", weight_options)?;
         self.core.compute_weights(&opts).map_err(|e| rig_error(&e))
     }
 

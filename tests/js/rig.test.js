@@ -137,6 +137,12 @@ test("saved rig documents validate against docs/rig.schema.json", async () => {
   rig.setClip({ name: "wag", duration: 1, bones: { tail: { rotate: [{ time: 0, value: 0, interpolation: { bezier: [0.25, 0.1, 0.25, 1] } }] } }, drawOrder: [{ time: 0, order: ["sprite"] }] });
   const doc = JSON.parse(rig.save());
   assert.ok(validate(doc), JSON.stringify(validate.errors));
+  // The options the rig was built with are in it, and checked too.
+  assert.equal(doc.options.weights.smoothness, 16);
+  assert.equal(doc.options.mesh.minAngle, 25);
+  doc.options.weights.smoothnes = 3;
+  assert.equal(validate(doc), false);
+  delete doc.options.weights.smoothnes;
   // The schema has teeth: a renamed field fails it.
   doc.layers[0].mesh.verts = doc.layers[0].mesh.vertices;
   delete doc.layers[0].mesh.vertices;
