@@ -188,14 +188,25 @@ fn document(seed: u64, lim: f32) -> RigDocument {
         SkinMode::DualComplex
     };
     if g.below(2) == 0 {
+        // As a rig stores them: every field, in its own number form.
+        doc.set_mesh_options(
+            &sprite_rig::MeshOptions::default()
+                .with_tolerance(f64::from_bits(g.next() >> 2) % 1e6)
+                .with_min_angle_deg(g.below(35) as f64),
+        );
+    }
+    if g.below(3) == 0 {
+        doc.set_weight_options(
+            &sprite_rig::WeightOptions::default()
+                .with_smoothness(1.0 + g.below(100) as f32 / 3.0)
+                .with_max_influences(1 + g.below(8) as usize),
+        );
+    }
+    if g.below(4) == 0 {
+        // Options other tools keep in the document stay as they are.
         doc.options.insert(
-            "mesh".into(),
-            sprite_rig::json::from_str(&format!(
-                r#"{{"tolerance": {}, "minAngle": {}}}"#,
-                f64::from_bits(g.next() >> 2) % 1e6,
-                g.below(35)
-            ))
-            .unwrap(),
+            "myTool".into(),
+            sprite_rig::json::from_str(r#"{"x": 1, "y": [2.5, null]}"#).unwrap(),
         );
     }
     doc
@@ -242,6 +253,14 @@ proptest! {
         // Through the rig too.
         let rig = Rig::from_json(&saved).unwrap();
         prop_assert_eq!(rig.to_json().unwrap(), saved);
+        // Partial stored options written by another program (integers for floats) are read
+        // with their defaults and written back whole, once: then saving is a fixed point.
+        let mut partial = doc.clone();
+        partial.options.insert("mesh".into(), sprite_rig::json::from_str(r#"{"minAngle": 20, "keepHoles": false}"#).unwrap());
+        let rig = Rig::from_json(&partial.to_json().unwrap()).unwrap();
+        prop_assert_eq!(rig.mesh_options(), &sprite_rig::MeshOptions::default().with_min_angle_deg(20.0).with_keep_holes(false));
+        let resaved = rig.to_json().unwrap();
+        prop_assert_eq!(Rig::from_json(&resaved).unwrap().to_json().unwrap(), resaved);
     }
 }
 
