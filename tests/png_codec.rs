@@ -171,4 +171,36 @@ both_targets! {
         let png_bytes = encode_png(&image).unwrap();
         assert!(png_bytes.len() < (w * h * 4 / 2) as usize, "{} bytes", png_bytes.len());
     }
+
+    fn crc32_stand_in_matches_the_definition_streamed_and_combined() {
+        // vendor/crc32fast replaces crates.io's crc32fast (docs/SIZE.md): the bit-by-bit
+        // definition, every split of a stream, and zlib-style combination must agree.
+        fn reference(buf: &[u8]) -> u32 {
+            let mut c = !0u32;
+            for &b in buf {
+                c ^= u32::from(b);
+                for _ in 0..8 {
+                    c = if c & 1 != 0 { (c >> 1) ^ 0xEDB8_8320 } else { c >> 1 };
+                }
+            }
+            !c
+        }
+        let data = bytes(5000, 77);
+        for len in [0, 1, 7, 8, 9, 15, 16, 17, 63, 64, 1000, 4999, 5000] {
+            assert_eq!(crc32fast::hash(&data[..len]), reference(&data[..len]), "{len}");
+        }
+        for split in [0, 1, 8, 333, 4096, 5000] {
+            let (a, b) = data.split_at(split);
+            let mut h = crc32fast::Hasher::new();
+            h.update(a);
+            let mut tail = crc32fast::Hasher::new();
+            tail.update(b);
+            let mut streamed = h.clone();
+            streamed.update(b);
+            h.combine(&tail);
+            assert_eq!(h.finalize(), reference(&data), "combined at {split}");
+            assert_eq!(streamed.finalize(), reference(&data), "streamed at {split}");
+        }
+        assert_eq!(crc32fast::hash(b"123456789"), 0xCBF4_3926);
+    }
 }
