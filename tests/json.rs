@@ -131,4 +131,98 @@ both_targets! {
         let map: BTreeMap<String, Vec<u8>> = json::from_str(r#"{"b": [1], "a": []}"#).unwrap();
         assert_eq!(json::to_string(&map), r#"{"a":[],"b":[1]}"#);
     }
+
+    fn numbers_read_to_the_nearest_float_as_the_standard_library_does() {
+        // The reader must agree with `str::parse` bit for bit on every kind of input,
+        // including `f32` and `f64` halfway cases (a table-free parser tried in its place
+        // passed this, saved 3.5 KB gzipped and was dropped: docs/SIZE.md).
+        fn check(text: &str) {
+            let std64: f64 = text.parse().unwrap();
+            match json::from_str::<f64>(text) {
+                Ok(v) => assert_eq!(v.to_bits(), std64.to_bits(), "f64 {text}"),
+                Err(e) => assert!(std64.is_infinite() && e.message() == "number out of range", "f64 {text}: {e}"),
+            }
+            let std32: f32 = text.parse().unwrap();
+            match json::from_str::<f32>(text) {
+                Ok(v) => assert_eq!(v.to_bits(), std32.to_bits(), "f32 {text}"),
+                Err(e) => assert!(std32.is_infinite() && e.message() == "number out of range", "f32 {text}: {e}"),
+            }
+        }
+        let mut bits = Bits(0x0123_4567_89ab_cdef);
+        // Random digit strings, points and exponents.
+        for _ in 0..20_000 {
+            let x = bits.next();
+            let digits = 1 + (x % 25) as usize;
+            let mut text = String::new();
+            if x & (1 << 40) != 0 {
+                text.push('-');
+            }
+            let y = bits.next();
+            let mut body: String = (0..digits).map(|k| char::from(b'0' + ((y >> (k % 16 * 4)) as u8 ^ k as u8) % 10)).collect();
+            if body.len() > 1 && body.starts_with('0') {
+                body.replace_range(0..1, "1");
+            }
+            text.push_str(&body);
+            if x & (1 << 41) != 0 {
+                text.push_str(".5");
+                text.push_str(&body);
+            }
+            if x & (1 << 42) != 0 {
+                text.push_str(&format!("e{}", (x >> 48) as i64 % 700 - 350));
+            }
+            check(&text);
+        }
+        // Every float's own shortest text and long expansions of it.
+        for _ in 0..5_000 {
+            let x = bits.next();
+            let d = f64::from_bits(x >> 1);
+            if d.is_finite() {
+                check(&format!("{d:e}"));
+                check(&format!("{d:.20e}"));
+            }
+            let f = f32::from_bits((x >> 33) as u32);
+            if f.is_finite() {
+                check(&format!("{f:e}"));
+                check(&format!("{:.12e}", f64::from(f)));
+            }
+        }
+        // Exact halfway points M * 2^E (M odd, one bit wider than the mantissa), and a hair
+        // either side of them.
+        for (width, lo_e, hi_e) in [(54u32, -20i32, 60i32), (25, -40, 90)] {
+            for _ in 0..3_000 {
+                let x = bits.next();
+                let m = ((x % (1 << (width - 1))) | (1 << (width - 1)) | 1) as u128;
+                let e = lo_e + (x >> 56) as i32 % (hi_e - lo_e);
+                let text = if e >= 0 {
+                    (m << e).to_string()
+                } else {
+                    // M * 5^-E / 10^-E.
+                    let digits = (m * 5u128.pow((-e) as u32)).to_string();
+                    let k = (-e) as usize;
+                    let padded = format!("{digits:0>width$}", width = k + 1);
+                    format!("{}.{}", &padded[..padded.len() - k], &padded[padded.len() - k..])
+                };
+                check(&text);
+                let exponent = text.find('.').map_or(0, |p| text.len() - 1 - p) as i32;
+                let mantissa = text.replace('.', "").trim_start_matches('0').to_owned();
+                check(&format!("{mantissa}0000000000000000000001e{}", -exponent - 22));
+                let below = (mantissa.parse::<u128>().unwrap() - 1).to_string();
+                check(&format!("{below}99999999999999999999e{}", -exponent - 20));
+                // The halfway point cut to 16 digits, and one unit above in the last: short
+                // enough for the fast path, close enough that one f64 rounding lands on it.
+                if mantissa.len() > 16 {
+                    let cut: u64 = mantissa[..16].parse().unwrap();
+                    let shift = mantissa.len() as i32 - 16 - exponent;
+                    check(&format!("{cut}e{shift}"));
+                    check(&format!("{}e{shift}", cut + 1));
+                }
+            }
+        }
+        for text in ["0", "-0", "0.0", "1e-400", "-1e-400", "1e400", "2.4703282292062327e-324", "2.4703282292062328e-324",
+            "4.9406564584124654e-324", "2.2250738585072011e-308", "1.7976931348623157e308", "1.7976931348623158e308",
+            "1.7976931348623159e308", "7.038531e-26", "1.00000005960464477539062499", "1.000000059604644775390625",
+            "3.4028235677973366e38", "3.4028235677973367e38", "1.4012984643e-45", "7.006492321624085e-46", "0.000000000000000000000000000000000000000001"] {
+            check(text);
+        }
+    }
 }
