@@ -41,7 +41,8 @@ use crate::skin::{
     skin, Influences, Pose, PoseError, RestSkeleton, SkinError, SkinMatrices, SkinMode,
 };
 use crate::weights::{
-    compute_weights_cached, Brush, BrushOp, WeightCache, WeightError, WeightOptions, Weights,
+    compute_weights_cached, recompute_with_locks, Brush, BrushOp, WeightCache, WeightError,
+    WeightOptions, Weights,
 };
 use glam::Vec2;
 use std::fmt;
@@ -122,6 +123,8 @@ pub struct Rig {
     mesh_options: MeshOptions,
     /// The options of the last weighting (also in the document's `options.weights`).
     weight_options: Option<WeightOptions>,
+    /// Bones whose weights re-weighting keeps ([`Rig::set_locked_bones`]).
+    locked: Vec<String>,
     /// The propagation behind the last weighting, for moving one bone fast.
     caches: Caches,
 }
@@ -307,6 +310,7 @@ impl Rig {
             rest,
             mesh_options: options.clone(),
             weight_options: None,
+            locked: Vec::new(),
             caches: Caches::default(),
         })
     }
@@ -356,6 +360,7 @@ impl Rig {
             rest,
             mesh_options,
             weight_options,
+            locked: Vec::new(),
             caches: Caches::default(),
         })
     }
@@ -457,6 +462,7 @@ impl Rig {
             }
         }
         self.rest = RestSkeleton::from_skeleton(&skeleton)?;
+        self.locked.retain(|name| skeleton.index_of(name).is_some());
         self.doc.skeleton = skeleton;
         for layer in &mut self.doc.layers {
             layer.weights = None;
@@ -473,28 +479,17 @@ impl Rig {
     /// [`RigError::Weights`] (no bones, bad options) or [`RigError::Image`]; the rig is then
     /// unchanged.
     pub fn compute_weights(&mut self, options: &WeightOptions) -> Result<(), RigError> {
+        if !self.locked.is_empty() {
+            let locked = self.locked.clone();
+            return self.compute_weights_with_locks(options, &locked);
+        }
         let threshold = self
             .mesh_options
             .threshold
             .unwrap_or(crate::DEFAULT_THRESHOLD);
         let mut results = Vec::with_capacity(self.doc.layers.len());
         for (i, layer) in self.doc.layers.iter().enumerate() {
-            let Some(image) = self.layer_image(layer) else {
-                return Err(RigError::NotFound(format!(
-                    "layer {i} (\"{}\") has no pixels to weight",
-                    layer.name
-                )));
-            };
-            let mask = layer_mask(image, Part::of(layer), threshold)?;
-            let mut layer_options = options.clone();
-            if let Some(names) = &layer.bones {
-                let allowed = names
-                    .iter()
-                    .filter_map(|n| self.doc.skeleton.index_of(n))
-                    .filter_map(|i| u16::try_from(i).ok())
-                    .collect();
-                layer_options = layer_options.with_allowed_bones(Some(allowed));
-            }
+            let (mask, layer_options) = self.weighting_inputs(i, layer, threshold, options)?;
             let (weights, cache) = compute_weights_cached(
                 &mask,
                 &self.doc.skeleton,
@@ -525,6 +520,133 @@ impl Rig {
         Ok(())
     }
 
+    /// The mask and options (with the layer's allowed bones) that weight layer `i`.
+    fn weighting_inputs(
+        &self,
+        i: usize,
+        layer: &Layer,
+        threshold: u8,
+        options: &WeightOptions,
+    ) -> Result<(Mask, WeightOptions), RigError> {
+        let Some(image) = self.layer_image(layer) else {
+            return Err(RigError::NotFound(format!(
+                "layer {i} (\"{}\") has no pixels to weight",
+                layer.name
+            )));
+        };
+        let mask = layer_mask(image, Part::of(layer), threshold)?;
+        let mut layer_options = options.clone();
+        if let Some(names) = &layer.bones {
+            let allowed = names
+                .iter()
+                .filter_map(|n| self.doc.skeleton.index_of(n))
+                .filter_map(|i| u16::try_from(i).ok())
+                .collect();
+            layer_options = layer_options.with_allowed_bones(Some(allowed));
+        }
+        Ok((mask, layer_options))
+    }
+
+    /// Locks the weights of the bones named in `names` (replacing the last set): from now
+    /// on [`Rig::compute_weights`] and [`Rig::move_bone`] keep their current weights at every
+    /// vertex (painted ones included) and share the rest among the other bones
+    /// ([`crate::weights::recompute_with_locks`]); brush strokes leave them alone when
+    /// passed the same names. Locks are editing state, not saved in the document; a
+    /// [`Rig::set_skeleton`] without a locked bone drops its lock.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] for a name the skeleton lacks; the locks are then unchanged.
+    pub fn set_locked_bones(&mut self, names: Vec<String>) -> Result<(), RigError> {
+        if let Some(name) = names
+            .iter()
+            .find(|n| self.doc.skeleton.index_of(n).is_none())
+        {
+            return Err(RigError::NotFound(format!("no bone named \"{name}\"")));
+        }
+        self.locked = names;
+        Ok(())
+    }
+
+    /// The bones whose weights re-weighting keeps ([`Rig::set_locked_bones`]).
+    #[must_use]
+    pub fn locked_bones(&self) -> &[String] {
+        &self.locked
+    }
+
+    /// [`Rig::compute_weights`] keeping the weights of the bones in `locked` (non-empty,
+    /// names checked by [`Rig::set_locked_bones`]): a layer without weights yet is weighted
+    /// in full; a layer whose weights have another number of influences than `options` is
+    /// refused (lock mismatch).
+    fn compute_weights_with_locks(
+        &mut self,
+        options: &WeightOptions,
+        locked: &[String],
+    ) -> Result<(), RigError> {
+        let locked = locked
+            .iter()
+            .map(|name| {
+                self.doc
+                    .skeleton
+                    .index_of(name)
+                    .and_then(|i| u16::try_from(i).ok())
+                    .ok_or_else(|| RigError::NotFound(format!("no bone named \"{name}\"")))
+            })
+            .collect::<Result<Vec<u16>, RigError>>()?;
+        let threshold = self
+            .mesh_options
+            .threshold
+            .unwrap_or(crate::DEFAULT_THRESHOLD);
+        let bone_count = self.doc.skeleton.len();
+        let mut results = Vec::with_capacity(self.doc.layers.len());
+        for (i, layer) in self.doc.layers.iter().enumerate() {
+            let (mask, layer_options) = self.weighting_inputs(i, layer, threshold, options)?;
+            let (vertices, triangles) = (positions(&layer.mesh), triangles(&layer.mesh));
+            let weights = match &layer.weights {
+                Some(data) => {
+                    let previous = Weights::from_parts(
+                        usize::try_from(data.influences).unwrap_or(0),
+                        bone_count,
+                        data.bones.clone(),
+                        data.values.clone(),
+                    )?;
+                    recompute_with_locks(
+                        &mask,
+                        &self.doc.skeleton,
+                        &vertices,
+                        &triangles,
+                        &layer_options,
+                        &previous,
+                        &locked,
+                    )?
+                }
+                None => {
+                    compute_weights_cached(
+                        &mask,
+                        &self.doc.skeleton,
+                        &vertices,
+                        &triangles,
+                        &layer_options,
+                    )?
+                    .0
+                }
+            };
+            results.push(weights);
+        }
+        for (i, w) in results.iter().enumerate() {
+            if let Some(layer) = self.doc.layers.get_mut(i) {
+                layer.weights = Some(weight_data(w));
+            }
+            if let Some(u) = self.unreachable.get_mut(i) {
+                *u = w.unreachable_vertices().to_vec();
+            }
+        }
+        // The caches describe automatic weights only: moving a bone re-weights in full.
+        self.caches = Caches::default();
+        self.weight_options = Some(options.clone());
+        self.doc.set_weight_options(options);
+        Ok(())
+    }
+
     /// Moves bone `name` to `head`-`tail` (image pixels) and re-weights. Right after
     /// [`Rig::compute_weights`] (geodesic mode, one smoothness for all bones) only what the
     /// bone changes is recomputed: its own distance field and the pixels and vertices where
@@ -548,7 +670,8 @@ impl Rig {
         }
         let skeleton = Skeleton::new(bones)?;
         let weighted = self.doc.layers.iter().any(|l| l.weights.is_some());
-        let fresh = self.caches.skeleton.as_ref() == Some(&self.doc.skeleton)
+        let fresh = self.locked.is_empty()
+            && self.caches.skeleton.as_ref() == Some(&self.doc.skeleton)
             && self.caches.layers.len() == self.doc.layers.len()
             && self.caches.layers.iter().all(Option::is_some)
             && self
@@ -583,6 +706,12 @@ impl Rig {
         let mut next = self.clone();
         next.set_skeleton(skeleton)?;
         if weighted {
+            if !self.locked.is_empty() {
+                // The bones keep their indices: the current weights are what locks keep.
+                for (layer, old) in next.doc.layers.iter_mut().zip(&self.doc.layers) {
+                    layer.weights.clone_from(&old.weights);
+                }
+            }
             next.compute_weights(&options)?;
         }
         *self = next;

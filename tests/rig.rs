@@ -293,3 +293,59 @@ both_targets! {
         assert!(err.contains("options.weights") && err.contains("invalid type: string \"soft\""), "{err}");
     }
 }
+
+both_targets! {
+    fn locked_bones_keep_their_painted_weights_when_the_others_are_recomputed() {
+        let mut rig = rigged();
+        let tail = rig.skeleton().index_of("tail").unwrap() as u16;
+        let centre = rig.skeleton().bones()[tail as usize].tail;
+        let brush = sprite_rig::weights::Brush { centre, radius: 12.0, strength: 0.6, falloff: Default::default() };
+        assert!(rig.paint_weights(0, "tail", sprite_rig::weights::BrushOp::Add, &brush, &[]).unwrap() > 0);
+        let painted = rig.document().layers[0].weights.clone().unwrap();
+        let weight_of = |w: &sprite_rig::document::WeightData, v: usize, b: u16| -> f32 {
+            let k = w.influences as usize;
+            (0..k).filter(|&j| w.bones[v * k + j] == b).map(|j| w.values[v * k + j]).sum()
+        };
+        // Painting changed the tail's weights somewhere: a plain recompute undoes that ...
+        let mut plain = rig.clone();
+        plain.compute_weights(&WeightOptions::default()).unwrap();
+        let automatic = plain.document().layers[0].weights.clone().unwrap();
+        let n = painted.bones.len() / painted.influences as usize;
+        let changed: Vec<usize> = (0..n).filter(|&v| (weight_of(&painted, v, tail) - weight_of(&automatic, v, tail)).abs() > 1e-3).collect();
+        assert!(!changed.is_empty());
+        // ... and a recompute with the tail locked keeps it, vertex by vertex.
+        rig.set_locked_bones(vec!["tail".to_owned()]).unwrap();
+        assert_eq!(rig.locked_bones(), ["tail"]);
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        let kept = rig.document().layers[0].weights.clone().unwrap();
+        for v in 0..n {
+            let (before, after) = (weight_of(&painted, v, tail), weight_of(&kept, v, tail));
+            assert!((before - after).abs() < 1e-6, "vertex {v}: {before} -> {after}");
+            let k = kept.influences as usize;
+            let sum: f32 = kept.values[v * k..(v + 1) * k].iter().sum();
+            assert!((sum - 1.0).abs() < 1e-5, "vertex {v} sums to {sum}");
+        }
+        // The unlocked bones were recomputed: away from the tail they are the automatic ones.
+        let far = (0..n).find(|&v| weight_of(&painted, v, tail) == 0.0 && weight_of(&automatic, v, tail) == 0.0).unwrap();
+        let k = kept.influences as usize;
+        assert_eq!(&kept.values[far * k..(far + 1) * k], &automatic.values[far * k..(far + 1) * k]);
+        // Moving another bone re-weights the rest and keeps the tail's weights too.
+        let neck = rig.skeleton().bones()[rig.skeleton().index_of("neck").unwrap()].clone();
+        rig.move_bone("neck", neck.head + Vec2::new(2.0, 1.0), neck.tail + Vec2::new(2.0, 1.0)).unwrap();
+        let moved = rig.document().layers[0].weights.clone().unwrap();
+        assert_ne!(moved, kept);
+        for v in 0..n {
+            assert!((weight_of(&painted, v, tail) - weight_of(&moved, v, tail)).abs() < 1e-6, "vertex {v} after the move");
+        }
+        // Bad requests change nothing.
+        let before = rig.document().clone();
+        assert!(matches!(rig.set_locked_bones(vec!["wing".to_owned()]), Err(RigError::NotFound(_))));
+        assert_eq!(rig.locked_bones(), ["tail"]);
+        assert!(matches!(rig.compute_weights(&WeightOptions::default().with_max_influences(3)), Err(RigError::Weights(_))));
+        assert_eq!(rig.document(), &before);
+        // No locked bones: a plain recompute.
+        rig.set_locked_bones(Vec::new()).unwrap();
+        rig.move_bone("neck", neck.head, neck.tail).unwrap();
+        assert_eq!(rig.document().layers[0].weights.as_ref(), Some(&automatic));
+    }
+}

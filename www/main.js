@@ -179,8 +179,16 @@ function textureFor(doc, name, i) {
     .catch((error) => update({ error }));
 }
 
+/** Hands the rig the locked bones that still exist: re-weighting keeps their (painted)
+ * weights. */
+function syncLocks(rig) {
+  const names = new Set(rig.skeleton().bones.map((b) => b.name));
+  rig.lockedBones = state.locked.filter((b) => names.has(b));
+}
+
 /** Recomputes weights when there are bones (automatic after every bone change). */
 function reweight(rig) {
+  syncLocks(rig);
   if (rig.skeleton().bones.length) rig.computeWeights(state.weightOptions);
 }
 
@@ -480,6 +488,7 @@ installTools(overlay, {
         const t0 = performance.now();
         const bone = skeleton.bones.find((b) => b.name === name);
         // moveBone re-weights only what the bone changes when it can (same result).
+        syncLocks(state.rig);
         if (state.rig.skeleton().bones.length && state.weights) state.rig.moveBone(name, bone.head, bone.tail);
         else {
           state.rig.setSkeleton(skeleton);
@@ -792,6 +801,7 @@ $("skinning").addEventListener("change", (e) => attempt(() => {
 $("weight-mode").addEventListener("change", (e) => {
   const weightOptions = { ...state.weightOptions, mode: e.target.value };
   attempt(() => {
+    syncLocks(state.rig);
     state.rig.computeWeights(weightOptions);
     update({ weightOptions });
     refreshRig(state.rig);

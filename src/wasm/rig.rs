@@ -465,9 +465,11 @@ impl Rig {
         js_sys::JSON::parse(&skeleton.to_json())
     }
 
-    /// Computes every layer's weights by geodesic distance.
+    /// Computes every layer's weights by geodesic distance; the bones in `lockedBones`
+    /// keep their current weights and the others share the rest.
     ///
-    /// Throws `BAD_OPTION` (bad options, or no bones); the rig is then unchanged.
+    /// Throws `BAD_OPTION` (bad options, no bones, or weights with another number of
+    /// influences than a lock can keep); the rig is then unchanged.
     #[wasm_bindgen(js_name = computeWeights)]
     pub fn compute_weights(
         &mut self,
@@ -475,6 +477,32 @@ impl Rig {
     ) -> Result<(), JsValue> {
         let opts = options::<WeightOptions>("weightOptions", weight_options)?;
         self.core.compute_weights(&opts).map_err(|e| rig_error(&e))
+    }
+
+    /// The bones whose weights `computeWeights` and `moveBone` keep (painted ones included),
+    /// the others sharing the rest. Editing state: not saved in the document.
+    #[wasm_bindgen(getter, js_name = lockedBones)]
+    pub fn locked_bones(&self) -> Vec<String> {
+        self.core.locked_bones().to_vec()
+    }
+
+    /// Locks the weights of these bones (`[]` unlocks all).
+    ///
+    /// Throws `NOT_FOUND` for an unknown bone, `BAD_ARGUMENT` for anything but an array of
+    /// names; the locks are then unchanged.
+    #[wasm_bindgen(setter, js_name = lockedBones)]
+    pub fn set_locked_bones(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "string[]")] names: &JsValue,
+    ) -> Result<(), JsValue> {
+        let names: Vec<String> =
+            json::from_str(&json_text("lockedBones", names)?).map_err(|e| {
+                js_error(
+                    "BAD_ARGUMENT",
+                    &format!("lockedBones must be an array of bone names: {e}"),
+                )
+            })?;
+        self.core.set_locked_bones(names).map_err(|e| rig_error(&e))
     }
 
     /// Paints a layer's (default 0) weights with a brush stroke: set, add, subtract or

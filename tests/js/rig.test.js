@@ -198,3 +198,31 @@ test("a Rust panic reaches JS as an Error with code INTERNAL and its message", (
   assertCode(() => __panicForTests("deliberate"), "INTERNAL", /internal error \(please report\): panicked at .*deliberate/s);
   assert.match(version(), /^\d/);
 });
+
+test("locked bones keep their painted weights when the rest is recomputed or a bone moves", () => {
+  const rig = rigged();
+  const t = rig.skeleton().bones.findIndex((b) => b.name === "tail");
+  // Where the tail shares its vertices with the body.
+  assert.ok(rig.paintWeights({ bone: "tail", op: "add", x: 200, y: 150, radius: 20, strength: 0.5 }) > 0);
+  const tailWeights = (w) => {
+    const k = w.influences, out = new Float32Array(w.bones.length / k);
+    for (let i = 0; i < w.bones.length; i++) if (w.bones[i] === t) out[Math.floor(i / k)] += w.values[i];
+    return out;
+  };
+  const painted = tailWeights(rig.weights());
+  assert.deepEqual(rig.lockedBones, []);
+  rig.lockedBones = ["tail"];
+  assert.deepEqual(rig.lockedBones, ["tail"]);
+  rig.computeWeights();
+  const neck = rig.skeleton().bones.find((b) => b.name === "neck");
+  rig.moveBone("neck", [neck.head[0] + 2, neck.head[1]], [neck.tail[0] + 2, neck.tail[1]]);
+  const kept = tailWeights(rig.weights());
+  for (let v = 0; v < painted.length; v++) assert.ok(Math.abs(painted[v] - kept[v]) < 1e-6, `vertex ${v}`);
+  // Without the lock a recompute undoes the painting.
+  rig.lockedBones = [];
+  rig.computeWeights();
+  assert.ok(tailWeights(rig.weights()).some((w, v) => Math.abs(w - painted[v]) > 1e-3));
+  assertCode(() => { rig.lockedBones = ["wing"]; }, "NOT_FOUND", /wing/);
+  assertCode(() => { rig.lockedBones = "tail"; }, "BAD_ARGUMENT");
+  assert.deepEqual(rig.lockedBones, []);
+});
