@@ -376,6 +376,54 @@ describe("editor page in Chromium", () => {
     await page.check("input[name=mode][value=pose]");
   });
 
+  test("a locked bone keeps its painted weights when another bone is moved and the rig re-weights", async () => {
+    await page.check("input[name=mode][value=weights]");
+    await page.click("button[data-bone=leg_l]");
+    await page.selectOption("#brush-op", "set");
+    await page.$eval("#brush-strength", (input) => {
+      input.value = "1";
+      input.dispatchEvent(new Event("input"));
+    });
+    await page.$eval("#brush-radius", (input) => {
+      input.value = "20";
+      input.dispatchEvent(new Event("input"));
+    });
+    const before = await page.evaluate(() => globalThis.editor.state.rig.save());
+    // Paint the leg's weight onto the tail, far from the leg, then lock the leg.
+    await dragImage(page, [170, 150], [174, 146], 1);
+    const legWeights = () => page.evaluate(() => {
+      const { weights, skeleton } = globalThis.editor.state;
+      const leg = skeleton.bones.findIndex((bone) => bone.name === "leg_l");
+      const k = weights.influences;
+      const out = [];
+      for (let v = 0; v < weights.values.length / k; v++) {
+        let w = 0;
+        for (let j = 0; j < k; j++) if (weights.bones[v * k + j] === leg) w += weights.values[v * k + j];
+        out.push(w);
+      }
+      return out;
+    });
+    const painted = await legWeights();
+    assert.ok(painted.filter((w) => w > 0.6).length > 0, "the stroke painted nothing");
+    await page.check("#brush-lock");
+    assert.deepEqual(await page.evaluate(() => globalThis.editor.state.locked), ["leg_l"]);
+    // Moving the arm re-weights the rig; the leg's painted weights stay where they are.
+    await page.check("input[name=mode][value=bones]");
+    await dragImage(page, [42, 142], [38, 156]);
+    assert.deepEqual(await page.evaluate(() => globalThis.editor.state.rig.lockedBones), ["leg_l"]);
+    const after = await legWeights();
+    const worst = Math.max(...after.map((w, v) => Math.abs(w - painted[v])));
+    assert.ok(worst < 1e-5, `the locked leg's weights moved by ${worst}`);
+    // Undo takes back the move and the stroke; unlock for the next tests.
+    await page.click("#undo");
+    await page.click("#undo");
+    assert.equal(await page.evaluate(() => globalThis.editor.state.rig.save()), before);
+    await page.check("input[name=mode][value=weights]");
+    await page.uncheck("#brush-lock");
+    await page.selectOption("#brush-op", "add");
+    await page.check("input[name=mode][value=pose]");
+  });
+
   test("bones mode: dragging a bone's tail moves it, re-weights, and undoes as one step", async () => {
     await page.check("input[name=mode][value=bones]");
     const before = await page.evaluate(() => ({ json: globalThis.editor.state.rig.save(), weights: Array.from(globalThis.editor.state.weights.values), count: globalThis.editor.state.skeleton.bones.length }));
