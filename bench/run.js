@@ -53,7 +53,7 @@ const setupAndBuildSeconds = scriptStarted === null ? null : (Date.now() - scrip
 // Native criterion benches (mesh, weights, the auto-rig against the reference BFS), their
 // medians read back from criterion's own estimates (only those written by this run).
 const cargoBench = ["bench", "--bench", "mesh", "--bench", "weights"];
-part("native bench build (cargo bench --no-run)", () => execFileSync("cargo", [...cargoBench, "--no-run"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
+part("native bench build (cargo bench --no-run)", () => execFileSync("cargo", [...cargoBench, "--bench", "ratios", "--no-run"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
 const criterionStarted = Date.now();
 part("native criterion benches", () => execFileSync("cargo", [...cargoBench, "--", "--noplot"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
 const criterionDir = join(repo, "target/criterion/");
@@ -69,6 +69,14 @@ for (const group of readdirSync(criterionDir).filter((g) => g !== "report")) {
   }
 }
 
+// The native ratios the targets use, timed interleaved round by round (benches/ratios.rs):
+// criterion times each benchmark in its own window, so load between windows skews a ratio.
+const nativeRatios = part("native interleaved ratios (benches/ratios.rs)", () => {
+  const out = join(dir, "ratios.json");
+  execFileSync("cargo", ["bench", "--bench", "ratios"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"], env: { ...process.env, SPRITE_RIG_RATIOS_JSON: out } });
+  return JSON.parse(readFileSync(out, "utf8"));
+});
+
 const skin = part("skinning (bench/skin.js)", () => run("skin.js"));
 const mesh = part("meshing (bench/mesh.js)", () => run("mesh.js"));
 const weights = part("weights (bench/weights.js)", () => run("weights.js"));
@@ -80,7 +88,7 @@ const machine = { cpu: cpus()[0]?.model ?? "unknown", cores: cpus().length, memo
 const runSeconds = (performance.now() - runStarted) / 1000;
 const nativeBuildSeconds = parts[0].seconds;
 const wallTime = { parts, runJsSeconds: runSeconds, runJsWithoutNativeBuildSeconds: runSeconds - nativeBuildSeconds, setupAndBuildSeconds, npmRunBenchSeconds: setupAndBuildSeconds === null ? null : setupAndBuildSeconds + runSeconds };
-const results = { machine, wallTime, wasm, ...skin, ...mesh, ...weights, ...scene, ...editor, criterionMedianMs: criterion };
+const results = { machine, wallTime, wasm, ...skin, ...mesh, ...weights, ...scene, ...editor, nativeRatios, criterionMedianMs: criterion };
 writeFileSync(new URL("results.json", here), `${JSON.stringify(results, null, 2)}\n`);
 
 const f = (x, d = 2) => (x === null || x === undefined ? "—" : x.toFixed(d));
@@ -98,18 +106,18 @@ function targets() {
   const rexRig = weights.weightsPerSprite.find((r) => r.sprite === "t-rex");
   const fasterRigs = weights.weightsPerSprite.filter((r) => r.autoRigVsReference < 1).length;
   const within8 = weights.weightsPerSprite.filter((r) => r.ratioToPass <= 8).length;
-  const native = (a, b, fn) => (criterion[a] && criterion[b] ? fn(criterion[a], criterion[b]) : ["not run", "—"]);
+  const nr = nativeRatios.medianRatio;
   return [
     ["SIMD skinning at most 2.5x the memory-copy floor (100k vertices)", `${f(big.simdVsFloor)}x`, yes(big.simdVsFloor <= 2.5), "each vertex reads 4 bone indices and 4 weights and gathers 4 matrices; the floor only streams the bytes"],
     ["SIMD skinning at least 4x faster than plain JS (100k vertices)", `${f(big.plainJsVsSimd)}x`, yes(big.plainJsVsSimd >= 4), ""],
     ["weights for 32 bones at most 8x one bone's full pass (1024², t-rex, wasm)", `${f(w32.ratioToPass, 1)}x`, yes(w32.ratioToPass <= 8), LIMITS_8X],
-    ["the same natively (criterion: 1024², 32 short bones spread over the t-rex, no mesh)", ...native("weights/one_bone_full_pass/1024", "weights/32_bones/1024", (pass, all) => [`${f(all / pass, 1)}x`, yes(all / pass <= 8)]), `${LIMITS_8X}; natively the one-bone pass gains more over wasm than the weighting does (about 1.8x against 1.25x), so the ratio is higher than in wasm`],
+    ["the same natively (1024², 32 short bones spread over the t-rex, no mesh; interleaved rounds)", `${f(nr.bones32VsOnePass, 1)}x`, yes(nr.bones32VsOnePass <= 8), `${LIMITS_8X}; natively the one-bone pass gains more over wasm than the weighting does (about 1.8x against 1.25x), so the ratio is higher than in wasm`],
     ["the same, each of the 8 sprites at 1024² with its own skeleton padded to 32 bones (wasm)", `${within8} of 8 (${f(Math.min(...weights.weightsPerSprite.map((r) => r.ratioToPass)), 1)}x to ${f(Math.max(...weights.weightsPerSprite.map((r) => r.ratioToPass)), 1)}x)`, yes(within8 === 8), LIMITS_8X],
     ["re-weight after moving one of 32 bones at most 1/10 of the full weighting (1024²)", f(w32.moveVsFull, 3), yes(w32.moveVsFull <= 0.1), "the bone's region and its neighbours' refill are re-propagated"],
     ["wasm at most 250 KB gzipped", `${Math.round(wasm.gzipBytes / 1000)} KB`, yes(wasm.gzipBytes <= 250_000), "settings cannot get there (the whole crate at opt-level z makes skinning 33x slower; every dependency at z saves 4 KB); serde is gone (its own JSON reader and writer, 439 -> 397 KB) and so is the stored crc32 table (-> 381 KB); what is left is the product's code, measured by throwaway stubs (docs/SIZE.md): export and auto-bones are 60 KB gzipped (a second wasm loaded on demand would leave about 321 KB), and the rest is mesh, weights, skin, document, render, PNG decoding and spade"],
-    ["weights for 64 bones at most 1.6x the 32-bone time (native, same 1024² mask)", ...native("bone_count_1024/32", "bone_count_1024/64", (a, b) => [`${f(b / a)}x`, yes(b / a <= 1.6)]), ""],
+    ["weights for 64 bones at most 1.6x the 32-bone time (native, same 1024² mask, interleaved rounds)", `${f(nr.bones64VsBones32)}x`, yes(nr.bones64VsBones32 <= 1.6), ""],
     ["weights for 64 bones at most 1.6x the 32-bone time (wasm, t-rex 1024², timed in the same rounds)", `${f(w32.moreBonesVsAll)}x`, yes(w32.moreBonesVsAll <= 1.6), ""],
-    ["full auto-rig (mesh + 32-bone weights) of 1024² faster than the reference BFS per bone alone (native)", ...native("auto_rig_1024/full_auto_rig", "auto_rig_1024/reference_bfs_per_bone", (rig, ref) => [`${f(rig, 0)} ms vs ${f(ref, 0)} ms (${f(rig / ref)}x)`, yes(rig < ref)]), "the 4-neighbour BFS pass is very cheap per pixel, while the all-bones weighting settles about 4 labels per pixel with a 32-step stencil (2% accurate instead of 41%)"],
+    ["full auto-rig (mesh + 32-bone weights) of 1024² faster than the reference BFS per bone alone (native, interleaved rounds)", `${f(nativeRatios.medianMs.autoRig, 0)} ms vs ${f(nativeRatios.medianMs.reference, 0)} ms (${f(nr.autoRigVsReference)}x)`, yes(nr.autoRigVsReference < 1), "the 4-neighbour BFS pass is very cheap per pixel, while the all-bones weighting settles about 4 labels per pixel with a 32-step stencil (2% accurate instead of 41%)"],
     ["the same in wasm, t-rex at 1024² (default mesh options)", `${f(rexRig.meshMs + rexRig.weightsMs, 0)} ms vs ${f(rexRig.referenceMs, 0)} ms (${f(rexRig.autoRigVsReference)}x)`, yes(rexRig.autoRigVsReference < 1), "as above"],
     ["the same in wasm, each of the 8 sprites at 1024²", `${fasterRigs} of 8 faster`, yes(fasterRigs === 8), "as above"],
   ];
@@ -201,6 +209,15 @@ const md = [
   "## Editor frame rate (headless Chromium, WebGL2 through SwiftShader: software rendering, no GPU)",
   "",
   `${editor.editor.vertices} vertices (t-rex at 512 px, its skeleton and looping clip): median frame ${f(editor.editor.medianFrameMs, 1)} ms (${f(editor.editor.fps, 0)} fps), 95th percentile ${f(editor.editor.p95FrameMs, 1)} ms; with the wireframe ${f(editor.editor.wireframeMedianFrameMs, 1)} ms. The page's own work per frame (sample the clip, skin in wasm, posed bones) is ${f(editor.editor.skinWorkMedianMs, 2)} ms; the rest is SwiftShader rasterizing on the CPU. Baseline in the same page: ${editor.editor.baselineVertices} vertices, ${f(editor.editor.baselineMedianFrameMs, 1)} ms.`,
+  "",
+  `## Native ratios, interleaved (benches/ratios.rs: ${nativeRatios.rounds} rounds, medians; the targets above use these)`,
+  "",
+  `1024² t-rex, ${nativeRatios.vertices} vertices, smoothness 64 px. Each round times every figure once, alternating forward and backward; a ratio is the median of the rounds' ratios.`,
+  "",
+  "| figure | ms |",
+  "| --- | --- |",
+  ...Object.entries(nativeRatios.medianMs).map(([name, ms]) => `| ${name} | ${f(ms, 2)} |`),
+  ...Object.entries(nativeRatios.medianRatio).map(([name, r]) => `| ${name} | ${f(r, 3)}x |`),
   "",
   "## Native criterion benches (medians, ms)",
   "",
