@@ -347,8 +347,31 @@ impl RigDocument {
             path: json_path_at(json, e.line(), e.column()),
             message: e.to_string(),
         })?;
+        let mut doc = doc;
         doc.validate()?;
+        doc.renormalize_weights();
         Ok(doc)
+    }
+
+    /// Scales each vertex's weights to sum to 1 where a document gave a sum off by more
+    /// than 1e-6 (validation accepts 0.999 to 1.001, for weights written with a few
+    /// digits by hand or by another tool): otherwise the rest pose would scale such a
+    /// vertex towards the origin by up to 0.1%, 4 px at 4096 px. Weights this library
+    /// wrote sum to 1 within a few f32 steps and are left alone, so save, load, save stays
+    /// byte-identical.
+    fn renormalize_weights(&mut self) {
+        for layer in &mut self.layers {
+            let Some(w) = layer.weights.as_mut() else {
+                continue;
+            };
+            let k = (w.influences as usize).max(1);
+            for values in w.values.chunks_exact_mut(k) {
+                let sum: f32 = values.iter().sum();
+                if (sum - 1.0).abs() > 1e-6 && sum > 0.0 {
+                    values.iter_mut().for_each(|v| *v /= sum);
+                }
+            }
+        }
     }
 
     /// Writes the document as compact JSON; byte-identical for equal documents.

@@ -100,6 +100,30 @@ impl Rng {
 }
 
 both_targets! {
+    fn weights_summing_nearly_to_one_are_renormalized_on_load_so_the_rest_pose_stays_put() {
+        // Vertex 0 of the body layer sums to 0.9996: accepted (within 0.001), and before
+        // this was renormalized the rest pose pulled the vertex 0.04% towards the origin.
+        let mut doc = sample();
+        if let Some(w) = doc.layers[0].weights.as_mut() {
+            w.values[0] = 0.7496;
+        }
+        let saved = doc.to_json().unwrap();
+        let loaded = RigDocument::from_json(&saved).unwrap();
+        let values = &loaded.layers[0].weights.as_ref().unwrap().values;
+        assert!((values[0] + values[1] - 1.0).abs() <= 1e-6, "{values:?}");
+        assert!((values[0] / values[1] - 0.7496 / 0.25).abs() < 1e-5, "{values:?}");
+        // The other vertices, already summing to 1, keep their exact values.
+        assert_eq!(values[2..], doc.layers[0].weights.as_ref().unwrap().values[2..]);
+        let again = loaded.to_json().unwrap();
+        assert_eq!(RigDocument::from_json(&again).unwrap().to_json().unwrap(), again);
+
+        let rig = sprite_rig::rig::Rig::from_json(&saved).unwrap();
+        let posed = rig.skin(&sprite_rig::skin::Pose::default()).unwrap();
+        for (a, b) in doc.layers[0].mesh.vertices.iter().zip(&posed[0]) {
+            assert!((a - b).abs() <= 1e-5 * a.abs().max(1.0), "rest pose moved {a} to {b}");
+        }
+    }
+
     fn save_load_save_is_byte_identical() {
         let doc = sample();
         let saved = doc.to_json().unwrap();

@@ -70,7 +70,10 @@ fn run(data: &[u8]) -> Result<()> {
         rgba.resize((w * h * 4) as usize, 255);
     }
     if std::env::var_os("FUZZ_DEBUG").is_some() {
-        eprintln!("{w}x{h} {o:?}\n{bones:?}\n{wo:?}\nalpha: {:?}", rgba.iter().skip(3).step_by(4).collect::<Vec<_>>());
+        eprintln!(
+            "{w}x{h} {o:?}\n{bones:?}\n{wo:?}\nalpha: {:?}",
+            rgba.iter().skip(3).step_by(4).collect::<Vec<_>>()
+        );
     }
     let Ok(mut rig) = Rig::from_rgba(w, h, rgba, &o) else {
         return Ok(());

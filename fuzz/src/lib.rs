@@ -1,9 +1,11 @@
-//! Shared pieces of the fuzz targets: a fixed small sprite rig and the invariants every
-//! target checks on what the library returns.
+//! The fuzz targets' bodies (each target in `fuzz_targets/` calls one), a fixed small
+//! sprite rig and the invariants every target checks on what the library returns. The
+//! stable-toolchain test `tests/mutations.rs` runs the same bodies on mutated seeds, so
+//! `npm test` checks what the fuzzer checks without nightly.
 
 use sprite_rig::animation::{Clip, Wrap};
 use sprite_rig::rig::Rig;
-use sprite_rig::skin::Pose;
+use sprite_rig::skin::{BoneTransform, Pose};
 use sprite_rig::{MeshOptions, RgbaImage, Skeleton, WeightOptions};
 use std::sync::OnceLock;
 
@@ -159,4 +161,102 @@ pub fn check_clip(rig: &Rig, name: &str, time: f32) {
             }
         }
     }
+}
+
+/// The `document` target: Rig document JSON → load → pose and skin → save (save, load, save byte-identical). Panics when an invariant breaks.
+pub fn document(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let Ok(rig) = Rig::from_json(text) else {
+        return;
+    };
+    check_round_trip(&rig);
+    let mut pose = Pose::default();
+    for (i, bone) in rig.skeleton().bones().iter().enumerate() {
+        let t = BoneTransform {
+            rotate: 15.0 * (i as f32 + 1.0),
+            translate: [1.0, -2.0],
+            ..Default::default()
+        };
+        pose.bones.insert(bone.name.clone(), t);
+    }
+    check_skinning(&rig, &pose);
+    for clip in &rig.document().clips {
+        check_clip(&rig, &clip.name, 0.3);
+    }
+    let _ = rig.posed_bones(&pose);
+}
+
+/// The `skeleton_weights` target: Skeleton JSON → weights on a fixed sprite (the cat fixture at 64x64). Panics when an invariant breaks.
+pub fn skeleton_weights(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let Ok(skeleton) = Skeleton::from_json(text) else {
+        return;
+    };
+    // Round trip of the skeleton JSON itself.
+    let again = Skeleton::from_json(&skeleton.to_json()).expect("a skeleton's JSON parses");
+    assert_eq!(again.to_json(), skeleton.to_json());
+    let mut rig = small_cat().clone();
+    let before = rig.to_json().expect("saves");
+    if rig.set_skeleton(skeleton).is_err() {
+        assert_eq!(rig.to_json().expect("saves"), before);
+        return;
+    }
+    let with_skeleton = rig.to_json().expect("saves");
+    if rig.compute_weights(&WeightOptions::default()).is_err() {
+        assert_eq!(rig.to_json().expect("saves"), with_skeleton);
+        return;
+    }
+    check_weights(&rig);
+    check_round_trip(&rig);
+}
+
+/// The `pose_clip` target: Pose JSON and clip JSON (separated by a NUL byte) → sampling and skinning on a fixed rig (the cat fixture at 64x64 with its skeleton and weights). Panics when an invariant breaks.
+pub fn pose_clip(data: &[u8]) {
+    let (pose_bytes, clip_bytes) = match data.iter().position(|&b| b == 0) {
+        Some(i) => (&data[..i], &data[i + 1..]),
+        None => (data, &[][..]),
+    };
+    let base = small_cat_rigged();
+    if let Ok(pose) = std::str::from_utf8(pose_bytes)
+        .map_err(|_| ())
+        .and_then(|t| Pose::from_json(t).map_err(|_| ()))
+    {
+        check_skinning(base, &pose);
+        let _ = base.posed_bones(&pose);
+        let _ = base.skin_layer(&pose, 0);
+    }
+    let Ok(text) = std::str::from_utf8(clip_bytes) else {
+        return;
+    };
+    let Ok(clip) = Clip::from_json(text) else {
+        return;
+    };
+    let name = clip.name.clone();
+    let t = clip.duration * 0.37;
+    for wrap in [Wrap::Loop, Wrap::Clamp] {
+        let pose = clip.sample(t, wrap);
+        assert!(
+            pose.validate().is_ok(),
+            "a valid clip sampled to a non-finite pose"
+        );
+    }
+    let mut rig = base.clone();
+    let before = rig.to_json().expect("saves");
+    if rig.set_clip(clip).is_err() {
+        assert_eq!(
+            rig.to_json().expect("saves"),
+            before,
+            "a failed set_clip changed the rig"
+        );
+        return;
+    }
+    check_clip(&rig, &name, t);
+    if let Ok(pose) = rig.sample_clip(&name, t, Wrap::Loop) {
+        check_skinning(&rig, &pose);
+    }
+    check_round_trip(&rig);
 }

@@ -1,0 +1,317 @@
+//! The fuzz targets' bodies (`fuzz/src/lib.rs`) on mutated seeds, on the stable toolchain:
+//! cargo-fuzz needs nightly, so `npm test` runs the same invariants on a few thousand
+//! fixed-seed mutants of a rig document, a skeleton, and poses and clips. Mutations are
+//! structural (a JSON value replaced by one of another type or an extreme number, a key or
+//! element removed, a string swapped for another name from the same document, ...) and
+//! textual (bytes replaced, spans deleted, duplicated or cut, JSON tokens inserted), so they
+//! reach both the validation behind a well-formed document and the reader's error paths.
+//! Each case must end in a result, never a panic: a panic fails the test with the case's
+//! number and input.
+
+#[path = "../fuzz/src/lib.rs"]
+#[allow(dead_code)]
+mod fuzz;
+
+use sprite_rig::json::{self, Number, Value};
+use std::collections::BTreeMap;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// splitmix64: small, fixed-seed.
+struct Gen(u64);
+
+impl Gen {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+
+    fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
+        &items[self.below(items.len())]
+    }
+}
+
+/// Numbers that sit on the edges validation must catch: signs, zero, huge, tiny,
+/// beyond f32, integers past u16/u32 and the limits.
+const NUMBERS: [f64; 16] = [
+    0.0,
+    -0.0,
+    -1.0,
+    1.0,
+    0.5,
+    1e-45,
+    -1e-30,
+    1e30,
+    3.5e38,
+    1e300,
+    65535.0,
+    65536.0,
+    4294967296.0,
+    1e7,
+    123456789.0,
+    -2147483649.0,
+];
+
+/// JSON text inserted by the textual mutations.
+const TOKENS: [&str; 22] = [
+    "{",
+    "}",
+    "[",
+    "]",
+    ",",
+    ":",
+    "\"",
+    "\\",
+    "-",
+    "0",
+    "1e999",
+    "-1e999",
+    "null",
+    "true",
+    "\"\\u0000\"",
+    "\"\\ud800\"",
+    "\"name\"",
+    "\"parent\"",
+    "[[[[[[[[",
+    "1.",
+    "01",
+    "\u{e9}",
+];
+
+/// Every string in `v` (bone names, clip names, ...), for swaps.
+fn strings(v: &Value, out: &mut Vec<String>) {
+    match v {
+        Value::String(s) if s.len() < 40 => out.push(s.clone()),
+        Value::Array(a) => a.iter().for_each(|x| strings(x, out)),
+        Value::Object(o) => {
+            out.extend(o.keys().cloned());
+            o.values().for_each(|x| strings(x, out));
+        }
+        _ => {}
+    }
+}
+
+/// The elements of `a` a mutation may pick: all of a short array, the first two and the
+/// last of a long one (mesh vertices, weights), so that most mutations land on the
+/// document's structure, not in its bulk numbers.
+fn visited(a: &mut [Value]) -> impl Iterator<Item = &mut Value> {
+    let n = a.len();
+    a.iter_mut()
+        .enumerate()
+        .filter(move |&(i, _)| n <= 8 || i < 2 || i + 1 == n)
+        .map(|(_, x)| x)
+}
+
+fn count(v: &Value) -> usize {
+    1 + match v {
+        Value::Array(a) if a.len() > 8 => {
+            a.iter().take(2).map(count).sum::<usize>() + a.last().map_or(0, count)
+        }
+        Value::Array(a) => a.iter().map(count).sum(),
+        Value::Object(o) => o.values().map(count).sum(),
+        _ => 0,
+    }
+}
+
+/// Calls `f` on the `n`-th node of `v` in pre-order; whether there was one.
+fn with_node(v: &mut Value, n: &mut usize, f: &mut dyn FnMut(&mut Value)) -> bool {
+    if *n == 0 {
+        f(v);
+        return true;
+    }
+    *n -= 1;
+    match v {
+        Value::Array(a) => visited(a).any(|x| with_node(x, n, f)),
+        Value::Object(o) => o.values_mut().any(|x| with_node(x, n, f)),
+        _ => false,
+    }
+}
+
+fn random_scalar(g: &mut Gen, names: &[String]) -> Value {
+    match g.below(6) {
+        0 => Value::Null,
+        1 => Value::Bool(g.below(2) == 0),
+        2 => Value::Number(Number::Float(*g.pick(&NUMBERS))),
+        3 => Value::Number(Number::PosInt(g.next() >> g.below(64))),
+        4 => Value::String(g.pick(names).clone()),
+        _ => Value::String(String::new()),
+    }
+}
+
+/// One structural change to `doc`.
+fn mutate_value(g: &mut Gen, doc: &mut Value, names: &[String]) {
+    let mut n = g.below(count(doc));
+    with_node(doc, &mut n, &mut |node| mutate_node(g, node, names));
+}
+
+fn mutate_node(g: &mut Gen, node: &mut Value, names: &[String]) {
+    match g.below(8) {
+        0 | 1 => *node = random_scalar(g, names),
+        2 => match node {
+            Value::Array(a) if !a.is_empty() => {
+                let i = g.below(a.len());
+                a.remove(i);
+            }
+            Value::Object(o) if !o.is_empty() => {
+                let key = o.keys().nth(g.below(o.len())).cloned().unwrap_or_default();
+                o.remove(&key);
+            }
+            _ => *node = Value::Array(Vec::new()),
+        },
+        3 => match node {
+            Value::Array(a) if !a.is_empty() => {
+                let x = a[g.below(a.len())].clone();
+                let at = g.below(a.len() + 1);
+                for _ in 0..=g.below(3) {
+                    a.insert(at, x.clone());
+                }
+            }
+            Value::Object(o) => {
+                o.insert(g.pick(names).clone(), random_scalar(g, names));
+            }
+            _ => *node = Value::Object(BTreeMap::new()),
+        },
+        4 => *node = Value::Array(vec![node.clone()]),
+        5 => {
+            if let Value::Number(x) = node {
+                let f = x.as_f64();
+                *node = Value::Number(Number::Float(match g.below(4) {
+                    0 => -f,
+                    1 => f * 1e6,
+                    2 => f + 0.5,
+                    _ => f * 1e-6,
+                }));
+            } else {
+                *node = random_scalar(g, names);
+            }
+        }
+        6 => {
+            if let Value::Object(o) = node {
+                // Rename a key: the value stays, under another name from the document.
+                if let Some(key) = o.keys().nth(g.below(o.len().max(1))).cloned() {
+                    if let Some(v) = o.remove(&key) {
+                        o.insert(g.pick(names).clone(), v);
+                    }
+                }
+            }
+        }
+        _ => *node = Value::Object(BTreeMap::new()),
+    }
+}
+
+/// One to three textual changes to `text`.
+fn mutate_bytes(g: &mut Gen, text: &[u8]) -> Vec<u8> {
+    let mut b = text.to_vec();
+    for _ in 0..=g.below(3) {
+        let at = g.below(b.len() + 1);
+        let len = 1 + g.below(16);
+        let end = (at + len).min(b.len());
+        match g.below(5) {
+            0 => {
+                if at < b.len() {
+                    b[at] = *g.pick(b"{}[],:\"\\-+.eE0123456789ntfu \x00\xff");
+                }
+            }
+            1 => {
+                b.drain(at..end);
+            }
+            2 => {
+                let span = b[at..end].to_vec();
+                b.splice(at..at, span);
+            }
+            3 => {
+                let t = g.pick(&TOKENS).as_bytes().to_vec();
+                b.splice(at..at, t);
+            }
+            _ => b.truncate(at),
+        }
+    }
+    b
+}
+
+/// Runs `target` on `cases` mutants of `seed` (times `SPRITE_RIG_MUTATIONS`, default 1, for
+/// a longer hunt: `SPRITE_RIG_MUTATIONS=100 cargo test --release --test mutations`), half
+/// structural, half textual; `seed` itself first.
+fn run(name: &str, seed: &str, cases: usize, rng: u64, target: fn(&[u8])) {
+    let scale: usize = std::env::var("SPRITE_RIG_MUTATIONS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let cases = cases.saturating_mul(scale);
+    let value: Value = json::from_str(seed).expect("the seed parses");
+    let mut names = Vec::new();
+    strings(&value, &mut names);
+    names.extend(["".to_string(), "x".repeat(300), "a\u{0}b".to_string()]);
+    let mut g = Gen(rng);
+    let only: Option<usize> = std::env::var("SPRITE_RIG_MUTATION_CASE")
+        .ok()
+        .and_then(|s| s.parse().ok());
+    for case in 0..=cases {
+        let input: Vec<u8> = if case == 0 {
+            seed.as_bytes().to_vec()
+        } else if case % 2 == 0 {
+            let mut v = value.clone();
+            for _ in 0..=g.below(2) {
+                mutate_value(&mut g, &mut v, &names);
+            }
+            json::to_string(&v).into_bytes()
+        } else {
+            mutate_bytes(&mut g, seed.as_bytes())
+        };
+        if only.is_some_and(|c| c != case) {
+            continue;
+        }
+        if catch_unwind(AssertUnwindSafe(|| target(&input))).is_err() {
+            // The whole input, for a regression test; the message shows its start.
+            let path = std::env::temp_dir().join(format!("sprite-rig-mutation-{name}-{case}.json"));
+            let _ = std::fs::write(&path, &input);
+            let shown = String::from_utf8_lossy(&input);
+            let cut: String = shown.chars().take(300).collect();
+            panic!(
+                "{name}: case {case} panicked; input in {}:\n{cut}",
+                path.display()
+            );
+        }
+    }
+}
+
+#[test]
+fn mutated_rig_documents_load_or_fail_cleanly() {
+    let seed = fuzz::small_cat_rigged().to_json().unwrap();
+    run("document", &seed, 6000, 0x00d0_c001, fuzz::document);
+}
+
+#[test]
+fn mutated_skeletons_weight_or_fail_cleanly() {
+    let seed = fuzz::small_cat_skeleton().to_json();
+    run(
+        "skeleton_weights",
+        &seed,
+        1000,
+        0x05ce_1e70,
+        fuzz::skeleton_weights,
+    );
+}
+
+#[test]
+fn mutated_poses_and_clips_sample_or_fail_cleanly() {
+    // The target reads a pose, a NUL byte, then a clip: mutate each half on its own.
+    let pose = r#"{"bones": {"body": {"translate": [4, -3], "scale": [1.5, 0.5]}, "tail": {"rotate": -45}}}"#;
+    let clip = r#"{"name": "step", "duration": 2, "bones": {"tail": {"rotate": [{"time": 0, "value": -20}, {"time": 0.5, "value": 20, "interpolation": {"bezier": [0.25, 0.1, 0.25, 1]}}], "translate": [{"time": 0, "value": [0, 0], "interpolation": "stepped"}, {"time": 1, "value": [3, -2]}], "scale": [{"time": 0.5, "value": [1.2, 0.8]}]}}, "drawOrder": [{"time": 0, "order": ["sprite"]}]}"#;
+    run("pose", pose, 1000, 0x905e, |data| {
+        let mut input = data.to_vec();
+        input.push(0);
+        fuzz::pose_clip(&input);
+    });
+    run("clip", clip, 4000, 0xc119, |data| {
+        let mut input = vec![0u8];
+        input.extend_from_slice(data);
+        fuzz::pose_clip(&input);
+    });
+}
