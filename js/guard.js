@@ -1,8 +1,14 @@
 // Turns a Rust panic (a wasm trap, `RuntimeError: unreachable`) into an `Error` with code
-// `INTERNAL` and the panic's message, for every export. Panics are bugs: no input should
+// `INTERNAL` and the panic's message, for every export, and gives the glue's own TypeErrors
+// (an argument that cannot be converted) the code `BAD_ARGUMENT`. Panics are bugs: no input should
 // reach one. After one, the wasm instance may be inconsistent; reload the module.
 
 function translate(raw, error) {
+  // The generated glue converts numbers and strings itself (`x >>> 0`, TextEncoder) and
+  // throws a TypeError for a value that cannot be one (a Symbol, a BigInt, an object
+  // without a primitive value): still a TypeError, now with the code every other bad
+  // argument has.
+  if (error instanceof TypeError && error.code === undefined) return Object.assign(error, { code: "BAD_ARGUMENT" });
   if (!(error instanceof WebAssembly.RuntimeError)) return error;
   const message = raw.takePanicMessage() ?? error.message;
   return Object.assign(new Error(`internal error (please report): ${message}`), { code: "INTERNAL", cause: error });
@@ -18,7 +24,8 @@ function guardFunction(raw, fn) {
   };
 }
 
-/** Wraps the methods, accessors and static methods of the generated classes in place. */
+/** Wraps the methods, accessors and static methods of the generated classes in place, and
+ * `new Class(...)` through a proxy (`instanceof`, statics and the prototype are the class's). */
 function guardClass(raw, Class) {
   for (const target of [Class.prototype, Class]) {
     for (const name of Object.getOwnPropertyNames(target)) {
@@ -31,7 +38,15 @@ function guardClass(raw, Class) {
       }
     }
   }
-  return Class;
+  return new Proxy(Class, {
+    construct(target, args, newTarget) {
+      try {
+        return Reflect.construct(target, args, newTarget);
+      } catch (error) {
+        throw translate(raw, error);
+      }
+    },
+  });
 }
 
 /** The public API of the generated bindings, guarded. */

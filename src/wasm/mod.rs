@@ -97,6 +97,39 @@ pub(crate) fn threshold(value: Option<f64>) -> Result<u8, JsValue> {
     }
 }
 
+/// A string argument; `BAD_ARGUMENT` for anything else. Every string parameter of the
+/// bindings is taken as a `JsValue` and read here, never as `&str` or `String`: the glue
+/// wasm-bindgen generates for those copies the argument without checking it is a string,
+/// and a number or an object there (no `length`) reallocates a block never allocated and
+/// corrupts wasm memory (`memory access out of bounds` from then on; wasm-bindgen 0.2.130).
+pub(crate) fn string_arg(name: &str, value: &JsValue) -> Result<String, JsValue> {
+    value
+        .as_string()
+        .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{name} must be a string")))
+}
+
+/// As [`string_arg`], with `undefined` and `null` read as none.
+pub(crate) fn optional_string_arg(name: &str, value: &JsValue) -> Result<Option<String>, JsValue> {
+    if value.is_undefined() || value.is_null() {
+        Ok(None)
+    } else {
+        string_arg(name, value).map(Some)
+    }
+}
+
+/// `BAD_ARGUMENT` unless `out` really is a `Float32Array`. wasm-bindgen passes an imported
+/// type such as `Float32Array` unchecked, and calling its methods on anything else (an
+/// object whose `length` getter throws, a proxy) would throw through the method: the
+/// exception skips the end of the Rust call that holds the rig borrowed, and every later
+/// call on the rig then fails with "recursive use of an object".
+pub(crate) fn check_float32_array(out: &JsValue) -> Result<(), JsValue> {
+    if out.is_instance_of::<js_sys::Float32Array>() {
+        Ok(())
+    } else {
+        Err(js_error("BAD_ARGUMENT", "out must be a Float32Array"))
+    }
+}
+
 /// Copies a `Uint8Array` or `Uint8ClampedArray` into wasm memory.
 pub(crate) fn bytes(name: &str, value: &JsValue) -> Result<Vec<u8>, JsValue> {
     if let Some(a) = value.dyn_ref::<Uint8Array>() {
@@ -135,9 +168,10 @@ pub fn take_panic_message() -> Option<String> {
 /// Panics on purpose, so tests can check that a panic reaches JS as an `INTERNAL` error.
 #[doc(hidden)]
 #[wasm_bindgen(js_name = __panicForTests)]
-pub fn panic_for_tests(message: &str) {
+pub fn panic_for_tests(#[wasm_bindgen(unchecked_param_type = "string")] message: JsValue) {
+    let message = message.as_string().unwrap_or_default();
     // A deliberate panic: the only one in the crate, reachable only from this test hook.
-    std::panic::panic_any(message.to_owned());
+    std::panic::panic_any(message);
 }
 
 /// The crate version, for checking which build is loaded.

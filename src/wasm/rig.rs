@@ -3,7 +3,9 @@
 //! by the same code as the command line so the messages match. Every method validates
 //! first; after a thrown error the object is unchanged and still usable.
 
-use super::{bytes, dimension, js_error, mask_error};
+use super::{
+    bytes, check_float32_array, dimension, js_error, mask_error, optional_string_arg, string_arg,
+};
 use crate::animation::{Clip, Wrap};
 use crate::autobones::{SuggestError, SuggestOptions};
 use crate::distance::Metric;
@@ -274,9 +276,13 @@ fn suggest_options(value: &JsValue) -> Result<SuggestOptions, JsValue> {
     if !value.is_object() || js_sys::Array::is_array(value) {
         return Err(bad("suggestSkeleton options must be an object".into()));
     }
+    // Only calls that catch what a proxy or a getter throws: an exception that escaped
+    // through this method would leave the rig borrowed, and every later call would fail.
     let object: &js_sys::Object = value.unchecked_ref();
-    for key in js_sys::Object::keys(object).iter() {
-        let name = key.as_string().unwrap_or_default();
+    for key in js_sys::Reflect::own_keys(object)?.iter() {
+        let Some(name) = key.as_string() else {
+            continue; // a symbol key
+        };
         let field = js_sys::Reflect::get(value, &key)?;
         if field.is_undefined() {
             continue;
@@ -558,7 +564,7 @@ impl Rig {
     #[wasm_bindgen(js_name = moveBone)]
     pub fn move_bone(
         &mut self,
-        name: &str,
+        #[wasm_bindgen(unchecked_param_type = "string")] name: JsValue,
         #[wasm_bindgen(unchecked_param_type = "[number, number]")] head: &JsValue,
         #[wasm_bindgen(unchecked_param_type = "[number, number]")] tail: &JsValue,
     ) -> Result<(), JsValue> {
@@ -567,9 +573,10 @@ impl Rig {
                 .map(glam::Vec2::from)
                 .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{what} must be [x, y]")))
         };
+        let name = string_arg("name", &name)?;
         let (head, tail) = (point("head", head)?, point("tail", tail)?);
         self.core
-            .move_bone(name, head, tail)
+            .move_bone(&name, head, tail)
             .map_err(|e| rig_error(&e))
     }
 
@@ -634,15 +641,17 @@ impl Rig {
     #[wasm_bindgen(js_name = distanceField, unchecked_return_type = "DistanceFieldData")]
     pub fn distance_field(
         &self,
-        name: &str,
-        layer: Option<f64>,
-        metric: Option<String>,
+        #[wasm_bindgen(unchecked_param_type = "string")] name: JsValue,
+        #[wasm_bindgen(unchecked_optional_param_type = "number | null")] layer: Option<f64>,
+        #[wasm_bindgen(unchecked_optional_param_type = "string | null")] metric: Option<JsValue>,
     ) -> Result<JsValue, JsValue> {
-        let metric = metric_argument(metric.as_deref())?;
+        let name = string_arg("name", &name)?;
+        let metric = metric.unwrap_or(JsValue::UNDEFINED);
+        let metric = metric_argument(optional_string_arg("metric", &metric)?.as_deref())?;
         let i = layer_index(layer)?;
         let field = self
             .core
-            .distance_field(i, name, metric)
+            .distance_field(i, &name, metric)
             .map_err(|e| rig_error(&e))?;
         let out = js_sys::Object::new();
         set(&out, "width", &JsValue::from(field.width()))?;
@@ -728,24 +737,30 @@ impl Rig {
     #[wasm_bindgen(js_name = skinClip)]
     pub fn skin_clip(
         &self,
-        name: &str,
+        #[wasm_bindgen(unchecked_param_type = "string")] name: JsValue,
         time: f32,
         layer: Option<f64>,
         out: Option<Float32Array>,
     ) -> Result<Float32Array, JsValue> {
+        let name = string_arg("name", &name)?;
         let pose = self
             .core
-            .sample_clip(name, time, Wrap::Loop)
+            .sample_clip(&name, time, Wrap::Loop)
             .map_err(|e| rig_error(&e))?;
         self.skin_pose(&pose, layer, out)
     }
 
     /// The pose of clip `name` at `time` seconds (looping), as pose JSON.
     #[wasm_bindgen(js_name = sampleClip, unchecked_return_type = "PoseJson")]
-    pub fn sample_clip(&self, name: &str, time: f32) -> Result<JsValue, JsValue> {
+    pub fn sample_clip(
+        &self,
+        #[wasm_bindgen(unchecked_param_type = "string")] name: JsValue,
+        time: f32,
+    ) -> Result<JsValue, JsValue> {
+        let name = string_arg("name", &name)?;
         let pose = self
             .core
-            .sample_clip(name, time, Wrap::Loop)
+            .sample_clip(&name, time, Wrap::Loop)
             .map_err(|e| rig_error(&e))?;
         js_sys::JSON::parse(&json::to_string(&pose))
     }
@@ -804,8 +819,12 @@ impl Rig {
     ///
     /// Throws `BAD_DOCUMENT` (a layer without an embedded image), `BAD_IMAGE` or `LIMIT`.
     #[wasm_bindgen(js_name = exportSpine, unchecked_return_type = "SpineExport")]
-    pub fn export_spine(&self, name: Option<String>) -> Result<JsValue, JsValue> {
-        let exported = crate::export::spine::to_spine(self.core.document(), &export_options(name))
+    pub fn export_spine(
+        &self,
+        #[wasm_bindgen(unchecked_optional_param_type = "string | null")] name: JsValue,
+    ) -> Result<JsValue, JsValue> {
+        let options = export_options(optional_string_arg("name", &name)?);
+        let exported = crate::export::spine::to_spine(self.core.document(), &options)
             .map_err(|e| export_error(&e))?;
         let out = js_sys::Object::new();
         set(&out, "json", &JsValue::from_str(&exported.json))?;
@@ -823,18 +842,24 @@ impl Rig {
     ///
     /// Throws as `exportSpine`.
     #[wasm_bindgen(js_name = exportGltf)]
-    pub fn export_gltf(&self, name: Option<String>) -> Result<String, JsValue> {
-        crate::export::gltf::to_gltf(self.core.document(), &export_options(name))
-            .map_err(|e| export_error(&e))
+    pub fn export_gltf(
+        &self,
+        #[wasm_bindgen(unchecked_optional_param_type = "string | null")] name: JsValue,
+    ) -> Result<String, JsValue> {
+        let options = export_options(optional_string_arg("name", &name)?);
+        crate::export::gltf::to_gltf(self.core.document(), &options).map_err(|e| export_error(&e))
     }
 
     /// Exports the rig as binary glTF 2.0 (`.glb` bytes).
     ///
     /// Throws as `exportSpine`.
     #[wasm_bindgen(js_name = exportGlb)]
-    pub fn export_glb(&self, name: Option<String>) -> Result<Vec<u8>, JsValue> {
-        crate::export::gltf::to_glb(self.core.document(), &export_options(name))
-            .map_err(|e| export_error(&e))
+    pub fn export_glb(
+        &self,
+        #[wasm_bindgen(unchecked_optional_param_type = "string | null")] name: JsValue,
+    ) -> Result<Vec<u8>, JsValue> {
+        let options = export_options(optional_string_arg("name", &name)?);
+        crate::export::gltf::to_glb(self.core.document(), &options).map_err(|e| export_error(&e))
     }
 
     /// Names of the layers, in list order.
@@ -866,12 +891,13 @@ impl Rig {
     #[wasm_bindgen(js_name = addLayerPng)]
     pub fn add_layer_png(
         &mut self,
-        name: &str,
+        #[wasm_bindgen(unchecked_param_type = "string")] name: JsValue,
         #[wasm_bindgen(unchecked_param_type = "Uint8Array")] png: &JsValue,
     ) -> Result<usize, JsValue> {
+        let name = string_arg("name", &name)?;
         let png = bytes("png", png)?;
         self.core
-            .add_layer_png(name, &png)
+            .add_layer_png(&name, &png)
             .map_err(|e| rig_error(&e))
     }
 
@@ -961,8 +987,17 @@ impl Rig {
     ///
     /// Throws `BAD_OPTION` for any other value.
     #[wasm_bindgen(setter)]
-    pub fn set_skinning(&mut self, mode: &str) -> Result<(), JsValue> {
-        let mode = match mode {
+    pub fn set_skinning(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "string")] mode: JsValue,
+    ) -> Result<(), JsValue> {
+        let Some(mode) = mode.as_string() else {
+            return Err(js_error(
+                "BAD_OPTION",
+                "skinning must be \"linear\" or \"dualComplex\", got a value that is not a string",
+            ));
+        };
+        let mode = match mode.as_str() {
             "linear" => SkinMode::Linear,
             "dualComplex" => SkinMode::DualComplex,
             other => {
@@ -997,6 +1032,7 @@ impl Rig {
         let i = layer_index(layer)?;
         let expected = self.layer(i)?.mesh.vertices.len();
         if let Some(o) = &out {
+            check_float32_array(o)?;
             if o.length() as usize != expected {
                 return Err(js_error(
                     "BAD_ARGUMENT",
@@ -1012,16 +1048,18 @@ impl Rig {
 }
 
 /// `[x, y]`: a JS array of exactly two numbers (any number, NaN included: the callee
-/// checks finiteness), or `None`.
+/// checks finiteness), or `None`. Read through `Reflect`, which catches what a proxy's trap
+/// throws (see [`super::check_float32_array`]).
 fn point(v: &JsValue) -> Option<[f32; 2]> {
     if !js_sys::Array::is_array(v) {
         return None;
     }
-    let a = js_sys::Array::from(v);
-    if a.length() != 2 {
+    let len = js_sys::Reflect::get(v, &JsValue::from_str("length")).ok()?;
+    if len.as_f64() != Some(2.0) {
         return None;
     }
-    Some([a.get(0).as_f64()? as f32, a.get(1).as_f64()? as f32])
+    let at = |i: u32| js_sys::Reflect::get_u32(v, i).ok()?.as_f64();
+    Some([at(0)? as f32, at(1)? as f32])
 }
 
 fn set(object: &js_sys::Object, key: &str, value: &JsValue) -> Result<(), JsValue> {

@@ -3,7 +3,7 @@
 //! allocation on the JS side, or into its own output buffer that JS reads through a view of
 //! wasm memory with no copy at all (`skinToView`).
 
-use super::{js_error, whole_number};
+use super::{js_error, optional_string_arg, whole_number};
 use crate::skin::{Influences, SkinError, SkinLayout, SkinMatrices, SkinMode};
 use glam::{Affine2, Mat2, Vec2};
 use js_sys::{Float32Array, Uint16Array, WebAssembly};
@@ -20,7 +20,14 @@ fn floats(name: &str, value: &JsValue) -> Result<Vec<f32>, JsValue> {
         .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{name} must be a Float32Array")))
 }
 
-fn mode(value: Option<String>) -> Result<SkinMode, JsValue> {
+/// The skinning mode argument (a `JsValue`: see [`optional_string_arg`]); none is linear.
+fn mode(value: &JsValue) -> Result<SkinMode, JsValue> {
+    let value = optional_string_arg("mode", value).map_err(|_| {
+        js_error(
+            "BAD_OPTION",
+            "skinning mode must be \"linear\" or \"dualComplex\", got a value that is not a string",
+        )
+    })?;
     match value.as_deref() {
         None | Some("linear") => Ok(SkinMode::Linear),
         Some("dualComplex") => Ok(SkinMode::DualComplex),
@@ -100,9 +107,9 @@ impl Skinner {
         #[wasm_bindgen(unchecked_param_type = "Float32Array")] transforms: &JsValue,
         out: &Float32Array,
         #[wasm_bindgen(js_name = mode, unchecked_optional_param_type = "\"linear\" | \"dualComplex\"")]
-        mode_name: Option<String>,
+        mode_name: JsValue,
     ) -> Result<(), JsValue> {
-        let mode = mode(mode_name)?;
+        let mode = mode(&mode_name)?;
         self.check_out(out)?;
         let matrices = self.matrices(transforms)?;
         // Every check that can fail is above: `transforms` has a matrix for each of
@@ -146,9 +153,9 @@ impl Skinner {
         &mut self,
         #[wasm_bindgen(unchecked_param_type = "Float32Array")] transforms: &JsValue,
         #[wasm_bindgen(js_name = mode, unchecked_optional_param_type = "\"linear\" | \"dualComplex\"")]
-        mode_name: Option<String>,
+        mode_name: JsValue,
     ) -> Result<Float32Array, JsValue> {
-        let mode = mode(mode_name)?;
+        let mode = mode(&mode_name)?;
         let matrices = self.matrices(transforms)?;
         self.layout
             .skin(mode, &matrices, &mut self.out)
@@ -184,6 +191,7 @@ impl Skinner {
     }
 
     fn check_out(&self, out: &Float32Array) -> Result<(), JsValue> {
+        super::check_float32_array(out)?;
         if out.length() as usize != self.out.len() {
             return Err(js_error(
                 "BAD_ARGUMENT",
