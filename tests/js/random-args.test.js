@@ -149,6 +149,29 @@ function rigged() {
   return rig;
 }
 
+/** After a change: every layer's weights are finite, in 0..1 and sum to 1 (0 for a vertex
+ * no bone reaches), and save, load, save gives the same text. */
+function checkRig(rig, what) {
+  for (let layer = 0; layer < rig.layerCount; layer++) {
+    const w = rig.weights(layer);
+    if (!w) continue;
+    const k = w.influences;
+    assert.equal(w.values.length, k * (rig.mesh(layer).positions.length / 2), `${what}: weights per vertex`);
+    for (let v = 0; v < w.values.length; v += k) {
+      let sum = 0;
+      for (let j = v; j < v + k; j++) {
+        assert.ok(w.values[j] >= 0 && w.values[j] <= 1 + 1e-6, `${what}: weight ${w.values[j]}`);
+        sum += w.values[j];
+      }
+      assert.ok(sum === 0 || Math.abs(sum - 1) < 1e-4, `${what}: layer ${layer} vertex ${v / k} sums to ${sum}`);
+    }
+  }
+  const saved = rig.save();
+  const again = Rig.fromJSON(saved);
+  assert.equal(again.save(), saved, `${what}: save, load, save differs`);
+  again.free();
+}
+
 const state = (rig) => JSON.stringify([rig.save(), rig.layerNames, rig.lockedBones, rig.skinning, Array.from(rig.drawOrder())]);
 
 test("random arguments to every entry point give a result or a coded error, and a failure changes nothing", () => {
@@ -168,7 +191,10 @@ test("random arguments to every entry point give a result or a coded error, and 
     try {
       call(rig, args);
       tally.ok++;
-      if (changes) before = state(rig);
+      if (changes) {
+        before = state(rig);
+        checkRig(rig, `call ${i} (${name})`);
+      }
     } catch (e) {
       tally.failed++;
       if (!(e instanceof UserError)) {
