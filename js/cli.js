@@ -400,7 +400,9 @@ export async function main(argv, io) {
       return 1;
     }
     if (error instanceof InputError || error?.code?.startsWith?.("ERR_PARSE_ARGS")) {
-      io.stderr.write(`sprite-rig: ${error.message}\n`);
+      // One line, also for node's parseArgs messages that span several.
+      const line = error.message.split("\n").map((l) => l.trim()).filter(Boolean).join(" ");
+      io.stderr.write(`sprite-rig: ${line}\n`);
       return 1;
     }
     io.stderr.write(`sprite-rig: internal error: ${error?.stack ?? error}\n`);

@@ -172,6 +172,8 @@ describe("sprite-rig bad input: exit 1, one line, no partial output", () => {
     assertBadInput(run(["dance"], dir), /unknown command "dance"/, dir, []);
     assertBadInput(run(["rig", fixturesDir + "cat.png", "--tolerance", "lots", "--out", join(dir, "o.json")]), /--tolerance needs a number, got "lots"/, dir);
     assertBadInput(run(["rig", fixturesDir + "cat.png", "--bogus"], dir), /Unknown option '--bogus'/, dir);
+    // node's own message for a flag missing its value spans three lines: printed as one.
+    assertBadInput(run(["rig", fixturesDir + "cat.png", "--threshold", "--min-angle"], dir), /Option '--threshold' argument is ambiguous\. Did you forget .* use '--threshold=-XYZ'\.$/, dir);
     assert.equal(existsSync(join(dir, "o.json")), false);
   });
 });
