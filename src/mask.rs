@@ -157,6 +157,7 @@ impl RgbaImage {
     pub fn from_png(bytes: &[u8]) -> Result<Self, MaskError> {
         let (width, height) = png_header_size(bytes)?;
         let pixels = checked_pixels(width, height)?;
+        check_palettes(bytes)?;
         // Room for a 16-bit RGBA decode of the largest image plus the RGBA8 copy.
         let max_bytes = usize::try_from(pixels.saturating_mul(8 + 4).saturating_add(1 << 20))
             .unwrap_or(usize::MAX);
@@ -300,6 +301,31 @@ fn png_header_size(bytes: &[u8]) -> Result<(u32, u32), MaskError> {
     }
     let be = |s: &[u8]| u32::from_be_bytes([s[0], s[1], s[2], s[3]]);
     Ok((be(&header[8..12]), be(&header[12..16])))
+}
+
+/// Refuses a `PLTE` chunk that is not 1 to 256 RGB triples. `png` 0.18.1 checks only that
+/// its length is 3 to 768 and then panics expanding one whose length is not a multiple of
+/// 3 (image-rs/image-png#694, found here by `tests/mutations.rs`); the PNG standard allows
+/// only whole triples. Walks the chunk headers only; a file cut short is left for the
+/// decoder to report.
+fn check_palettes(bytes: &[u8]) -> Result<(), MaskError> {
+    let mut at = 8usize;
+    while let Some(header) = bytes.get(at..at.saturating_add(8)) {
+        let len = u32::from_be_bytes([header[0], header[1], header[2], header[3]]);
+        if &header[4..8] == b"PLTE" && (len == 0 || len % 3 != 0 || len > 768) {
+            return Err(MaskError::Png {
+                message: format!("PLTE chunk of {len} bytes is not 1 to 256 RGB entries"),
+            });
+        }
+        let Some(next) = usize::try_from(len)
+            .ok()
+            .and_then(|l| at.checked_add(12)?.checked_add(l))
+        else {
+            break;
+        };
+        at = next;
+    }
+    Ok(())
 }
 
 /// An alpha mask: the alpha channel of an image plus the threshold that makes a pixel opaque.

@@ -5,6 +5,8 @@
 //! element removed, a string swapped for another name from the same document, ...) and
 //! textual (bytes replaced, spans deleted, duplicated or cut, JSON tokens inserted), so they
 //! reach both the validation behind a well-formed document and the reader's error paths.
+//! PNG files are mutated chunk by chunk with their CRCs put right (header fields, image
+//! data, chunks dropped, repeated or added), so the decoder goes past its checksum checks.
 //! Each case must end in a result, never a panic: a panic fails the test with the case's
 //! number and input.
 
@@ -314,4 +316,144 @@ fn mutated_poses_and_clips_sample_or_fail_cleanly() {
         input.extend_from_slice(data);
         fuzz::pose_clip(&input);
     });
+}
+
+/// CRC-32 of PNG chunks (ISO 3309, bit by bit: the test does not trust the crate's).
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 {
+                (crc >> 1) ^ 0xedb8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}
+
+/// The chunks of a PNG after its signature: (type, data).
+fn chunks(png: &[u8]) -> Vec<([u8; 4], Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut i = 8;
+    while i + 12 <= png.len() {
+        let len = u32::from_be_bytes(png[i..i + 4].try_into().unwrap()) as usize;
+        let kind: [u8; 4] = png[i + 4..i + 8].try_into().unwrap();
+        let data = png[i + 8..(i + 8 + len).min(png.len())].to_vec();
+        i += 12 + len;
+        out.push((kind, data));
+    }
+    out
+}
+
+fn write_png(chunks: &[([u8; 4], Vec<u8>)]) -> Vec<u8> {
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    for (kind, data) in chunks {
+        png.extend_from_slice(&(data.len() as u32).to_be_bytes());
+        let start = png.len();
+        png.extend_from_slice(kind);
+        png.extend_from_slice(data);
+        let crc = crc32(&png[start..]);
+        png.extend_from_slice(&crc.to_be_bytes());
+    }
+    png
+}
+
+/// One to three chunk-level changes, CRCs recomputed.
+fn mutate_png(g: &mut Gen, seed: &[([u8; 4], Vec<u8>)]) -> Vec<u8> {
+    let mut c = seed.to_vec();
+    for _ in 0..=g.below(3) {
+        let i = g.below(c.len());
+        match g.below(8) {
+            0 | 1 => {
+                // A header field: width, height, bit depth, colour type, interlace.
+                if let Some((_, ihdr)) = c.iter_mut().find(|(k, d)| k == b"IHDR" && d.len() >= 13) {
+                    match g.below(5) {
+                        0 => ihdr[0..4].copy_from_slice(&[0, 0, 0, *g.pick(&[0, 1, 64, 255])]),
+                        1 => ihdr[4..8].copy_from_slice(
+                            &(*g.pick(&[0u32, 1, 63, 65, 1 << 20, u32::MAX])).to_be_bytes(),
+                        ),
+                        2 => ihdr[8] = *g.pick(&[1, 2, 4, 8, 16, 3, 0]),
+                        3 => ihdr[9] = *g.pick(&[0, 2, 3, 4, 6, 1, 7]),
+                        _ => ihdr[12] = *g.pick(&[0, 1, 2]),
+                    }
+                }
+            }
+            2 | 3 => {
+                // Bytes of a chunk's data (mostly the compressed image).
+                let data = &mut c[i].1;
+                if !data.is_empty() {
+                    for _ in 0..=g.below(4) {
+                        let j = g.below(data.len());
+                        data[j] = g.next() as u8;
+                    }
+                }
+            }
+            4 => {
+                c.remove(i);
+            }
+            5 => {
+                let chunk = c[i].clone();
+                c.insert(g.below(c.len() + 1), chunk);
+            }
+            6 => {
+                let data = c[i].1.clone();
+                let cut = g.below(data.len() + 1);
+                c[i].1.truncate(cut);
+            }
+            _ => {
+                // A chunk the seed does not have, somewhere.
+                let (kind, data): ([u8; 4], Vec<u8>) = match g.below(5) {
+                    0 => (
+                        *b"PLTE",
+                        (0..3 * (1 + g.below(300)))
+                            .map(|_| g.next() as u8)
+                            .collect(),
+                    ),
+                    1 => (
+                        *b"tRNS",
+                        (0..g.below(300)).map(|_| g.next() as u8).collect(),
+                    ),
+                    2 => (*b"gAMA", 45455u32.to_be_bytes().to_vec()),
+                    3 => (*b"acTL", [0, 0, 0, 2, 0, 0, 0, 0].to_vec()),
+                    _ => (*b"IDAT", (0..g.below(64)).map(|_| g.next() as u8).collect()),
+                };
+                c.insert(g.below(c.len() + 1), (kind, data));
+            }
+        }
+    }
+    write_png(&c)
+}
+
+#[test]
+fn mutated_pngs_decode_and_mesh_or_fail_cleanly() {
+    let doc = fuzz::small_cat().document();
+    let seed = doc.images[0].png_bytes().unwrap().unwrap();
+    let parsed = chunks(&seed);
+    assert_eq!(
+        write_png(&parsed),
+        seed,
+        "the chunk writer reproduces the seed"
+    );
+    let scale: usize = std::env::var("SPRITE_RIG_MUTATIONS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let mut g = Gen(0x0009_0e57);
+    for case in 0..=1500usize.saturating_mul(scale) {
+        let input = if case == 0 {
+            seed.clone()
+        } else if case % 4 == 0 {
+            mutate_bytes(&mut g, &seed)
+        } else {
+            mutate_png(&mut g, &parsed)
+        };
+        if catch_unwind(AssertUnwindSafe(|| fuzz::png_mesh(&input))).is_err() {
+            let path = std::env::temp_dir().join(format!("sprite-rig-mutation-png-{case}.png"));
+            let _ = std::fs::write(&path, &input);
+            panic!("png: case {case} panicked; input in {}", path.display());
+        }
+    }
 }

@@ -172,6 +172,29 @@ both_targets! {
         assert!(png_bytes.len() < (w * h * 4 / 2) as usize, "{} bytes", png_bytes.len());
     }
 
+    fn a_palette_that_is_not_whole_rgb_entries_is_refused_not_a_panic() {
+        // png 0.18.1 panics expanding a PLTE whose length is not a multiple of 3
+        // (image-rs/image-png#694); RgbaImage::from_png refuses it first.
+        let png = make_png(4, 4, png::ColorType::Indexed, png::BitDepth::Eight, None, 7);
+        let plte = png.windows(4).position(|w| w == b"PLTE").unwrap() - 4;
+        let len = u32::from_be_bytes(png[plte..plte + 4].try_into().unwrap()) as usize;
+        for new_len in [4usize, 5, 305, 0, 771] {
+            let mut data: Vec<u8> = png[plte + 8..plte + 8 + len].to_vec();
+            data.resize(new_len, 7);
+            let mut chunk = (new_len as u32).to_be_bytes().to_vec();
+            chunk.extend_from_slice(b"PLTE");
+            chunk.extend_from_slice(&data);
+            chunk.extend_from_slice(&crc32fast::hash(&chunk[4..]).to_be_bytes());
+            let mut bad = png[..plte].to_vec();
+            bad.extend_from_slice(&chunk);
+            bad.extend_from_slice(&png[plte + 12 + len..]);
+            let err = RgbaImage::from_png(&bad).unwrap_err().to_string();
+            assert!(err.contains("PLTE chunk of"), "{new_len}: {err}");
+        }
+        // Whole entries still decode.
+        assert!(RgbaImage::from_png(&png).is_ok());
+    }
+
     fn crc32_stand_in_matches_the_definition_streamed_and_combined() {
         // vendor/crc32fast replaces crates.io's crc32fast (docs/SIZE.md): the bit-by-bit
         // definition, every split of a stream, and zlib-style combination must agree.
