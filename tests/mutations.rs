@@ -10,6 +10,9 @@
 //! Each case must end in a result, never a panic: a panic fails the test with the case's
 //! number and input.
 
+// Native only: a case is caught with `catch_unwind`, which wasm32 (panic = abort) lacks.
+#![cfg(not(target_arch = "wasm32"))]
+
 #[path = "../fuzz/src/lib.rs"]
 #[allow(dead_code)]
 mod fuzz;
@@ -454,6 +457,36 @@ fn mutated_pngs_decode_and_mesh_or_fail_cleanly() {
             let path = std::env::temp_dir().join(format!("sprite-rig-mutation-png-{case}.png"));
             let _ = std::fs::write(&path, &input);
             panic!("png: case {case} panicked; input in {}", path.display());
+        }
+    }
+}
+
+#[test]
+fn random_images_options_and_bones_mesh_and_weight_or_fail_cleanly() {
+    // The `rgba_mesh_weights` target reads its size, mesh options, bones, weight options and
+    // pixels from the bytes: random bytes, some runs of a repeated byte (flat images).
+    let scale: usize = std::env::var("SPRITE_RIG_MUTATIONS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let mut g = Gen(0x0a55_e55e);
+    for case in 0..600usize.saturating_mul(scale) {
+        let len = g.below(6000);
+        let input: Vec<u8> = if case % 5 == 0 {
+            let b = g.next() as u8;
+            (0..len)
+                .map(|i| if i < 64 { g.next() as u8 } else { b })
+                .collect()
+        } else {
+            (0..len).map(|_| g.next() as u8).collect()
+        };
+        if catch_unwind(AssertUnwindSafe(|| fuzz::rgba_mesh_weights(&input))).is_err() {
+            let path = std::env::temp_dir().join(format!("sprite-rig-mutation-rgba-{case}.bin"));
+            let _ = std::fs::write(&path, &input);
+            panic!(
+                "rgba_mesh_weights: case {case} panicked; input in {}",
+                path.display()
+            );
         }
     }
 }
