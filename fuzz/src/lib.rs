@@ -189,6 +189,37 @@ pub fn document(data: &[u8]) {
         check_clip(&rig, &clip.name, 0.3);
     }
     let _ = rig.posed_bones(&pose);
+    check_exports(&rig);
+}
+
+/// Exports a loaded rig to Spine and glTF: either a typed error or files whose JSON reads
+/// back (the GLB's JSON chunk too), and a small render of the rest pose.
+pub fn check_exports(rig: &Rig) {
+    use sprite_rig::export::{gltf, spine, ExportOptions};
+    use sprite_rig::json::Value;
+    let options = ExportOptions::default();
+    let doc = rig.document();
+    if let Ok(out) = spine::to_spine(doc, &options) {
+        sprite_rig::json::from_str::<Value>(&out.json).expect("Spine JSON reads back");
+        assert!(
+            RgbaImage::from_png(&out.png).is_ok(),
+            "the Spine atlas page decodes"
+        );
+    }
+    if let Ok(text) = gltf::to_gltf(doc, &options) {
+        sprite_rig::json::from_str::<Value>(&text).expect("glTF JSON reads back");
+    }
+    if let Ok(glb) = gltf::to_glb(doc, &options) {
+        assert_eq!(glb.get(0..4), Some(&b"glTF"[..]), "GLB magic");
+        let json_len = glb
+            .get(12..16)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+            .expect("GLB JSON chunk header");
+        let json = glb.get(20..20 + json_len).expect("GLB JSON chunk");
+        let text = std::str::from_utf8(json).expect("GLB JSON is UTF-8");
+        sprite_rig::json::from_str::<Value>(text.trim_end()).expect("GLB JSON reads back");
+    }
+    let _ = rig.render_pose(&Pose::default(), 0.25);
 }
 
 /// The `skeleton_weights` target: Skeleton JSON → weights on a fixed sprite (the cat fixture at 64x64). Panics when an invariant breaks.
