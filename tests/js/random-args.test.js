@@ -104,6 +104,10 @@ function nearValid(g, kind) {
   }
 }
 
+const skinner = new Skinner(new Float32Array([0, 0, 4, 0, 0, 4]), 2, new Uint16Array([0, 1, 0, 1, 1, 0]), new Float32Array([0.5, 0.5, 1, 0, 0.25, 0.75]), 2);
+/** Two bones' affine transforms, now and then with a NaN or a huge entry. */
+const transforms = (g) => Float32Array.from({ length: 12 }, (_, i) => (g.below(20) === 0 ? g.pick([NaN, 1e30, -Infinity]) : [1, 0, 0, 1, 0, 0][i % 6] + (g.below(100) - 50) / 100));
+
 /** [name, whether it may change the rig, the call on an argument list, valid arguments]. */
 const CALLS = [
   ["remesh", true, (r, a) => r.remesh(...a), (g) => [nearValid(g, "meshOptions")]],
@@ -138,6 +142,10 @@ const CALLS = [
   ["maskFromPng", false, (r, a) => maskFromPng(...a), () => [catPng, 128]],
   ["decodePng", false, (r, a) => decodePng(...a), () => [catPng]],
   ["Skinner", false, (r, a) => new Skinner(...a).free(), () => [new Float32Array([0, 0, 4, 0, 0, 4]), 1, new Uint16Array(3), new Float32Array([1, 1, 1]), 1]],
+  // A three-vertex, two-bone skinner; transforms are 6 floats per bone.
+  ["Skinner.skin", false, (r, a) => skinner.skin(...a), (g) => [transforms(g), new Float32Array(6), g.pick(["linear", "dualComplex", undefined])]],
+  ["Skinner.skinToView", false, (r, a) => skinner.skinToView(...a), (g) => [transforms(g), g.pick(["linear", "dualComplex", undefined])]],
+  ["Skinner.skinScalar", false, (r, a) => skinner.skinScalar(...a), (g) => [transforms(g), new Float32Array(6)]],
 ];
 
 /** The cat with its skeleton, weights and a clip. */
