@@ -614,37 +614,62 @@ impl<'a> Reader<'a> {
         expected: &str,
         item: &mut dyn FnMut(&mut Self) -> Result<(), JsonError>,
     ) -> Result<(), JsonError> {
-        if self.peek() != Some(b'[') {
-            return Err(self.invalid_type(expected));
-        }
-        self.pos += 1;
-        self.enter()?;
-        if self.peek() == Some(b']') {
-            self.pos += 1;
-            self.depth -= 1;
+        if self.open(b'[', b']', expected)? {
             return Ok(());
         }
         loop {
             item(self)?;
-            match self.peek() {
-                Some(b',') => {
-                    self.pos += 1;
-                    if self.peek() == Some(b']') {
-                        self.pos += 1;
-                        return Err(self.error("trailing comma"));
-                    }
-                }
-                Some(b']') => {
-                    self.pos += 1;
-                    self.depth -= 1;
-                    return Ok(());
-                }
-                Some(_) => {
-                    self.pos += 1;
-                    return Err(self.error("expected `,` or `]`"));
-                }
-                None => return Err(self.eof("a list")),
+            if self.next_or_close(b']', "a list")? {
+                return Ok(());
             }
+        }
+    }
+
+    /// Steps into an array or object that must start here with `open`; whether it was
+    /// empty (then also closed by `close`, and left).
+    #[inline]
+    fn open(&mut self, open: u8, close: u8, expected: &str) -> Result<bool, JsonError> {
+        if self.peek() != Some(open) {
+            return Err(self.invalid_type(expected));
+        }
+        self.pos += 1;
+        self.enter()?;
+        if self.peek() == Some(close) {
+            self.pos += 1;
+            self.depth -= 1;
+            return Ok(true);
+        }
+        Ok(false)
+    }
+
+    /// After an element or a field's value: a comma (then more must follow) or `close`
+    /// (then the container is left); whether it closed. `what` names the container for the
+    /// end-of-file message.
+    #[inline]
+    fn next_or_close(&mut self, close: u8, what: &str) -> Result<bool, JsonError> {
+        match self.peek() {
+            Some(b',') => {
+                self.pos += 1;
+                if self.peek() == Some(close) {
+                    self.pos += 1;
+                    return Err(self.error("trailing comma"));
+                }
+                Ok(false)
+            }
+            Some(c) if c == close => {
+                self.pos += 1;
+                self.depth -= 1;
+                Ok(true)
+            }
+            Some(_) => {
+                self.pos += 1;
+                Err(self.error(if close == b']' {
+                    "expected `,` or `]`"
+                } else {
+                    "expected `,` or `}`"
+                }))
+            }
+            None => Err(self.eof(what)),
         }
     }
 
@@ -668,14 +693,7 @@ impl<'a> Reader<'a> {
         expected: &str,
         field: &mut dyn FnMut(&mut Self, &str) -> Result<(), JsonError>,
     ) -> Result<(), JsonError> {
-        if self.peek() != Some(b'{') {
-            return Err(self.invalid_type(expected));
-        }
-        self.pos += 1;
-        self.enter()?;
-        if self.peek() == Some(b'}') {
-            self.pos += 1;
-            self.depth -= 1;
+        if self.open(b'{', b'}', expected)? {
             return Ok(());
         }
         loop {
@@ -698,24 +716,8 @@ impl<'a> Reader<'a> {
                 None => return Err(self.eof("an object")),
             }
             field(self, &key)?;
-            match self.peek() {
-                Some(b',') => {
-                    self.pos += 1;
-                    if self.peek() == Some(b'}') {
-                        self.pos += 1;
-                        return Err(self.error("trailing comma"));
-                    }
-                }
-                Some(b'}') => {
-                    self.pos += 1;
-                    self.depth -= 1;
-                    return Ok(());
-                }
-                Some(_) => {
-                    self.pos += 1;
-                    return Err(self.error("expected `,` or `}`"));
-                }
-                None => return Err(self.eof("an object")),
+            if self.next_or_close(b'}', "an object")? {
+                return Ok(());
             }
         }
     }
