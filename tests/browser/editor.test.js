@@ -9,6 +9,19 @@ import { dragImage, openEditor } from "./editor-page.js";
 import { Rig } from "../../js/node.js";
 import { decodeWithPngjs, nativeMaskStats, pngBytes, root } from "../js/helpers/fixtures.js";
 
+/** Weights mode, bone leg_l selected, brush "set to 1" at full strength, radius 20 px. */
+async function setBrushOnLeftLeg(page) {
+  await page.check("input[name=mode][value=weights]");
+  await page.click("button[data-bone=leg_l]");
+  await page.selectOption("#brush-op", "set");
+  for (const [id, value] of [["#brush-strength", "1"], ["#brush-radius", "20"]]) {
+    await page.$eval(id, (input, v) => {
+      input.value = v;
+      input.dispatchEvent(new Event("input"));
+    }, value);
+  }
+}
+
 describe("editor page in Chromium", () => {
   let editor;
   let page;
@@ -196,17 +209,7 @@ describe("editor page in Chromium", () => {
   });
 
   test("the weight brush paints the selected bone's weight, keeps sums at 1, and undoes as one step", async () => {
-    await page.check("input[name=mode][value=weights]");
-    await page.click("button[data-bone=leg_l]");
-    await page.selectOption("#brush-op", "set");
-    await page.$eval("#brush-strength", (input) => {
-      input.value = "1";
-      input.dispatchEvent(new Event("input"));
-    });
-    await page.$eval("#brush-radius", (input) => {
-      input.value = "20";
-      input.dispatchEvent(new Event("input"));
-    });
+    await setBrushOnLeftLeg(page);
     const before = await page.evaluate(() => globalThis.editor.state.rig.save());
     // A stroke on the tail, far from the leg (so the leg's weight there is about 0).
     await dragImage(page, [170, 150], [174, 146], 1);
@@ -377,17 +380,7 @@ describe("editor page in Chromium", () => {
   });
 
   test("a locked bone keeps its painted weights when another bone is moved and the rig re-weights", async () => {
-    await page.check("input[name=mode][value=weights]");
-    await page.click("button[data-bone=leg_l]");
-    await page.selectOption("#brush-op", "set");
-    await page.$eval("#brush-strength", (input) => {
-      input.value = "1";
-      input.dispatchEvent(new Event("input"));
-    });
-    await page.$eval("#brush-radius", (input) => {
-      input.value = "20";
-      input.dispatchEvent(new Event("input"));
-    });
+    await setBrushOnLeftLeg(page);
     const before = await page.evaluate(() => globalThis.editor.state.rig.save());
     // Paint the leg's weight onto the tail, far from the leg, then lock the leg.
     await dragImage(page, [170, 150], [174, 146], 1);
