@@ -905,35 +905,18 @@ impl ToJson for usize {
     }
 }
 
-impl FromJson for f32 {
-    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
-        r.f32()
-    }
+/// `FromJson` for types the reader reads with one method of its own.
+macro_rules! from_json_by {
+    ($($t:ty => $method:ident),* $(,)?) => {$(
+        impl FromJson for $t {
+            fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+                r.$method()
+            }
+        }
+    )*};
 }
 
-impl FromJson for f64 {
-    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
-        r.f64()
-    }
-}
-
-impl FromJson for bool {
-    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
-        r.bool()
-    }
-}
-
-impl FromJson for String {
-    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
-        r.string()
-    }
-}
-
-impl FromJson for Value {
-    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
-        r.value()
-    }
-}
+from_json_by!(f32 => f32, f64 => f64, bool => bool, String => string, Value => value);
 
 impl<T: FromJson> FromJson for Option<T> {
     fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
