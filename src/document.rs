@@ -343,11 +343,10 @@ impl RigDocument {
                 max: MAX_DOCUMENT_BYTES,
             }));
         }
-        let doc: RigDocument = json::from_str(json).map_err(|e| DocumentError::Json {
+        let mut doc: RigDocument = json::from_str(json).map_err(|e| DocumentError::Json {
             path: json_path_at(json, e.line(), e.column()),
             message: e.to_string(),
         })?;
-        let mut doc = doc;
         doc.validate()?;
         doc.renormalize_weights();
         Ok(doc)
