@@ -46,7 +46,7 @@ export interface MaskInfo {
 /** A decoded image: straight-alpha RGBA8, row-major from the top-left pixel. */
 export interface DecodedImage { width: number; height: number; rgba: Uint8Array }
 /** Stable error codes carried by the `code` property of thrown errors. */
-export type ErrorCode = "BAD_ARGUMENT" | "BAD_IMAGE" | "BAD_OPTION" | "LIMIT";
+export type ErrorCode = "BAD_ARGUMENT" | "BAD_IMAGE" | "BAD_OPTION" | "BAD_SKELETON" | "BAD_POSE" | "BAD_DOCUMENT" | "NOT_FOUND" | "LIMIT" | "INTERNAL";
 "#;
 
 /// Makes a JS `Error` with a `code` property.

@@ -267,3 +267,15 @@ test("a proxy or getter that throws inside a call leaves the rig usable", () => 
     rig.skinning = "linear";
   }
 });
+
+test("the .d.ts ErrorCode type names every code the bindings and the guard throw", () => {
+  const read = (path) => readFileSync(new URL(`../../${path}`, import.meta.url), "utf8");
+  const thrown = new Set();
+  for (const file of ["src/wasm/mod.rs", "src/wasm/rig.rs", "src/wasm/skin.rs", "src/wasm/image.rs", "js/guard.js"]) {
+    for (const [, code] of read(file).matchAll(/"((?:BAD|NOT|LIMIT|INTERNAL)[A-Z_]*)"/g)) thrown.add(code);
+  }
+  const union = read("pkg/sprite_rig.d.ts").match(/export type ErrorCode = ([^;]+);/)[1];
+  const declared = new Set([...union.matchAll(/"([A-Z_]+)"/g)].map((m) => m[1]));
+  assert.deepEqual([...thrown].sort(), [...declared].sort());
+  for (const code of CODES) assert.ok(declared.has(code), code);
+});
