@@ -233,7 +233,28 @@ impl fmt::Debug for RgbaImage {
 }
 
 fn png_error(e: png::DecodingError) -> MaskError {
-    png_message(&e.to_string())
+    png_message(&chunk_names(&e.to_string()))
+}
+
+/// `png` names chunks in its messages by their `Debug` form, `ChunkType { type: IHDR,
+/// critical: true, private: false, reserved: false, safecopy: false }`: shown as `IHDR`.
+fn chunk_names(message: &str) -> String {
+    const START: &str = "ChunkType { type: ";
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(at) = rest.find(START) {
+        out.push_str(&rest[..at]);
+        let after = &rest[at + START.len()..];
+        let Some(end) = after.find(" }") else {
+            out.push_str(&rest[at..]);
+            return out;
+        };
+        let inner = &after[..end];
+        out.push_str(inner.split(',').next().unwrap_or(inner));
+        rest = &after[end + 2..];
+    }
+    out.push_str(rest);
+    out
 }
 
 fn png_message(message: &str) -> MaskError {

@@ -195,6 +195,15 @@ both_targets! {
         assert!(RgbaImage::from_png(&png).is_ok());
     }
 
+    fn png_messages_name_chunks_by_their_type() {
+        // png's message for an IHDR of the wrong length names the chunk by its Debug form.
+        let png = make_png(2, 2, png::ColorType::Rgba, png::BitDepth::Eight, None, 3);
+        let mut bad = png.clone();
+        bad[8..12].copy_from_slice(&14u32.to_be_bytes());
+        let err = RgbaImage::from_png(&bad).unwrap_err().to_string();
+        assert!(err.ends_with("Chunk length wrong: IHDR"), "{err}");
+    }
+
     fn crc32_stand_in_matches_the_definition_streamed_and_combined() {
         // vendor/crc32fast replaces crates.io's crc32fast (docs/SIZE.md): the bit-by-bit
         // definition, every split of a stream, and zlib-style combination must agree.
