@@ -238,23 +238,30 @@ fn png_error(e: png::DecodingError) -> MaskError {
 
 /// `png` names chunks in its messages by their `Debug` form, `ChunkType { type: IHDR,
 /// critical: true, private: false, reserved: false, safecopy: false }`: shown as `IHDR`.
+/// Searched byte by byte: `str::find` with a string pattern links core's two-way searcher,
+/// 2 KB of gzipped wasm for an error message.
 fn chunk_names(message: &str) -> String {
-    const START: &str = "ChunkType { type: ";
-    let mut out = String::with_capacity(message.len());
-    let mut rest = message;
-    while let Some(at) = rest.find(START) {
-        out.push_str(&rest[..at]);
+    const START: &[u8] = b"ChunkType { type: ";
+    let find = |hay: &[u8], needle: &[u8]| hay.windows(needle.len()).position(|w| w == needle);
+    let bytes = message.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut rest = bytes;
+    while let Some(at) = find(rest, START) {
+        out.extend_from_slice(&rest[..at]);
         let after = &rest[at + START.len()..];
-        let Some(end) = after.find(" }") else {
-            out.push_str(&rest[at..]);
-            return out;
+        let Some(end) = find(after, b" }") else {
+            out.extend_from_slice(&rest[at..]);
+            rest = &[];
+            break;
         };
         let inner = &after[..end];
-        out.push_str(inner.split(',').next().unwrap_or(inner));
+        let name_end = inner.iter().position(|&b| b == b',').unwrap_or(inner.len());
+        out.extend_from_slice(&inner[..name_end]);
         rest = &after[end + 2..];
     }
-    out.push_str(rest);
-    out
+    out.extend_from_slice(rest);
+    // Only ASCII runs were cut out of valid UTF-8, at ASCII bytes: still valid.
+    String::from_utf8(out).unwrap_or_else(|_| message.to_owned())
 }
 
 fn png_message(message: &str) -> MaskError {
