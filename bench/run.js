@@ -82,13 +82,14 @@ const mesh = part("meshing (bench/mesh.js)", () => run("mesh.js"));
 const weights = part("weights (bench/weights.js)", () => run("weights.js"));
 const scene = part("4096² scene and peak memory (bench/scene4096.js)", () => run("scene4096.js"));
 const editor = part("editor frame rate (bench/editor-fps.js)", () => run("editor-fps.js"));
+const batch = part("batch rigging on the command line (bench/batch.js)", () => run("batch.js"));
 const wasmPath = new URL("../pkg/sprite_rig_bg.wasm", here);
 const wasm = { rawBytes: statSync(wasmPath).size, gzipBytes: gzipSync(readFileSync(wasmPath), { level: 9 }).length };
 const machine = { cpu: cpus()[0]?.model ?? "unknown", cores: cpus().length, memoryGiB: Math.round(totalmem() / 2 ** 30), node: process.version, date: new Date().toISOString() };
 const runSeconds = (performance.now() - runStarted) / 1000;
 const nativeBuildSeconds = parts[0].seconds;
 const wallTime = { parts, runJsSeconds: runSeconds, runJsWithoutNativeBuildSeconds: runSeconds - nativeBuildSeconds, setupAndBuildSeconds, npmRunBenchSeconds: setupAndBuildSeconds === null ? null : setupAndBuildSeconds + runSeconds };
-const results = { machine, wallTime, wasm, ...skin, ...mesh, ...weights, ...scene, ...editor, nativeRatios, criterionMedianMs: criterion };
+const results = { machine, wallTime, wasm, ...skin, ...mesh, ...weights, ...scene, ...editor, ...batch, nativeRatios, criterionMedianMs: criterion };
 writeFileSync(new URL("results.json", here), `${JSON.stringify(results, null, 2)}\n`);
 
 const f = (x, d = 2) => (x === null || x === undefined ? "—" : x.toFixed(d));
@@ -209,6 +210,16 @@ const md = [
   "## Editor frame rate (headless Chromium, WebGL2 through SwiftShader: software rendering, no GPU)",
   "",
   `${editor.editor.vertices} vertices (t-rex at 512 px, its skeleton and looping clip): median frame ${f(editor.editor.medianFrameMs, 1)} ms (${f(editor.editor.fps, 0)} fps), 95th percentile ${f(editor.editor.p95FrameMs, 1)} ms; with the wireframe ${f(editor.editor.wireframeMedianFrameMs, 1)} ms. The page's own work per frame (sample the clip, skin in wasm, posed bones) is ${f(editor.editor.skinWorkMedianMs, 2)} ms; the rest is SwiftShader rasterizing on the CPU. Baseline in the same page: ${editor.editor.baselineVertices} vertices, ${f(editor.editor.baselineMedianFrameMs, 1)} ms.`,
+  "",
+  "## Batch rigging (command line)",
+  "",
+  `\`sprite-rig rig --auto-bones\` over ${batch.batch.sprites} sprites (the 8 fixtures, 12 copies each, ${batch.batch.size}), the whole process timed, ${batch.batch.rounds} alternating rounds, medians; both wrote the same bytes. ${batch.batch.cores} cores.`,
+  "",
+  "| run | s | sprites/s |",
+  "| --- | --- | --- |",
+  `| one image at a time (\`--jobs 1\`) | ${f(batch.batch.jobs1Seconds, 2)} | ${f(batch.batch.sprites / batch.batch.jobs1Seconds, 0)} |`,
+  `| default (\`--jobs ${batch.batch.defaultJobs}\`: a worker thread per core, at most 4) | ${f(batch.batch.defaultSeconds, 2)} | ${f(batch.batch.spritesPerSecond, 0)} |`,
+  `| speed-up | ${f(batch.batch.speedup, 2)}x | |`,
   "",
   `## Native ratios, interleaved (benches/ratios.rs: ${nativeRatios.rounds} rounds, medians; the targets above use these)`,
   "",

@@ -1,7 +1,9 @@
 // The command line's logic, separate from process handling so tests can drive it.
 import { existsSync, mkdirSync, readFileSync, renameSync, statSync, unlinkSync, writeFileSync } from "node:fs";
 import { basename, dirname, extname, join, resolve } from "node:path";
+import { availableParallelism } from "node:os";
 import { parseArgs } from "node:util";
+import { threadId, Worker } from "node:worker_threads";
 import * as core from "./node.js";
 
 const USAGE = `usage:
@@ -9,7 +11,7 @@ const USAGE = `usage:
                  [--out DIR|FILE] [--preview]
                  [--threshold N] [--tolerance PX] [--min-angle DEG] [--max-area PX2] [--spacing PX]
                  [--vertex-budget N] [--min-island-area PX] [--min-hole-area PX] [--no-holes]
-                 [--smoothness PX] [--influences K] [--weights geodesic|smoothed] [--quiet] [--json]
+                 [--smoothness PX] [--influences K] [--weights geodesic|smoothed] [--jobs N] [--quiet] [--json]
   sprite-rig pose RIG.json (--pose pose.json | --clip NAME --time T) [--out skinned.json] [--png out.png] [--json]
   sprite-rig info RIG.json [--json]
   sprite-rig export RIG.json --format spine|gltf|glb --out DIR [--json]`;
@@ -46,6 +48,7 @@ const RIG_OPTIONS = {
   smoothness: { type: "string" },
   influences: { type: "string" },
   weights: { type: "string" },
+  jobs: { type: "string", short: "j" },
 };
 
 const POSE_OPTIONS = { ...COMMON, pose: { type: "string" }, clip: { type: "string" }, time: { type: "string" }, out: { type: "string", short: "o" }, png: { type: "string" }, scale: { type: "string" } };
@@ -95,7 +98,8 @@ function readInput(file) {
   try {
     return readFileSync(file);
   } catch (error) {
-    throw new InputError(file, error.code === "ENOENT" ? "no such file" : error.code === "EISDIR" ? "is a directory" : error.message);
+    const reasons = { ENOENT: "no such file", EISDIR: "is a directory", ENOTDIR: "no such file (part of the path is a file, not a folder)", EACCES: "permission denied", EPERM: "permission denied" };
+    throw new InputError(file, reasons[error.code] ?? error.message);
   }
 }
 
@@ -109,19 +113,44 @@ function readJson(file) {
   return text;
 }
 
-/** Writes all files or none: each goes to a temporary name first, then all are renamed. */
+/** Why the file system refused to write: a short reason for the one error line. */
+const WRITE_ERRORS = {
+  ENOTDIR: "part of the path is a file, not a folder",
+  EISDIR: "is a folder",
+  EACCES: "permission denied",
+  EPERM: "permission denied",
+  EROFS: "read-only file system",
+  ENOSPC: "no space left on the device",
+  EDQUOT: "disk quota exceeded",
+  ENAMETOOLONG: "file name too long",
+  EEXIST: "part of the path is a file, not a folder",
+};
+
+/**
+ * Writes all files or none: each goes to a temporary name first, then all are renamed. A
+ * refusal of the file system (a bad --out, permissions, a full disk) is bad input: one line
+ * naming the file and why, and no file left behind.
+ */
 function writeAll(files) {
   const temps = [];
+  let current = null;
   try {
     for (const [path, data] of files) {
+      current = path;
       mkdirSync(dirname(path), { recursive: true });
-      const temp = `${path}.tmp-${process.pid}`;
-      writeFileSync(temp, data);
+      const temp = `${path}.tmp-${process.pid}-${threadId}`;
       temps.push([temp, path]);
+      writeFileSync(temp, data);
     }
-    for (const [temp, path] of temps) renameSync(temp, path);
+    for (const [temp, path] of temps) {
+      current = path;
+      renameSync(temp, path);
+    }
   } catch (error) {
     for (const [temp] of temps) if (existsSync(temp)) unlinkSync(temp);
+    if (typeof error?.code === "string" && typeof error?.syscall === "string") {
+      throw new InputError(current, `cannot write: ${WRITE_ERRORS[error.code] ?? error.message}`);
+    }
     throw error;
   }
 }
@@ -156,12 +185,118 @@ function outputPath(image, out, count) {
   return isDir ? join(out, `${stem}.rig.json`) : out;
 }
 
-function rigCommand(positionals, values, io) {
+/** The --jobs flag: how many images are rigged at once (default: the cores, at most 4 and at most the images). */
+function jobsFlag(values, count) {
+  if (values.jobs === undefined) return Math.max(1, Math.min(availableParallelism(), 4, count));
+  const n = Number(values.jobs);
+  if (values.jobs.trim() === "" || !Number.isInteger(n) || n < 1 || n > 256) {
+    throw new InputError(null, `--jobs needs a whole number from 1 to 256, got "${values.jobs}"`);
+  }
+  return Math.min(n, count);
+}
+
+/**
+ * Rigs one image as `plan` says (plain data: it also crosses to the worker threads of
+ * --jobs) and writes its files; `stage(k, what)` reports stage k of 3. Returns the image's
+ * result line; a problem with the input is a result with `ok: false`, anything else throws.
+ */
+export function rigImage(plan, image, stage) {
+  stage(0, "meshing");
+  try {
+    const png = readInput(image);
+    const rig = wrap(image, () => core.Rig.fromPng(new Uint8Array(png.buffer, png.byteOffset, png.length), plan.mesh));
+    try {
+      if (plan.skeleton) {
+        stage(1, "weighting");
+        wrap(image, () => rig.setSkeleton(plan.skeleton));
+        wrap(image, () => rig.computeWeights(plan.weights));
+      } else if (plan.autoBones) {
+        stage(1, "suggesting bones and weighting");
+        wrap(image, () => rig.setSkeleton(rig.suggestSkeleton(plan.suggest)));
+        wrap(image, () => rig.computeWeights(plan.weights));
+      }
+      stage(2, "writing");
+      const out = resolve(outputPath(image, plan.out, plan.count));
+      const files = [[out, rig.save()]];
+      if (plan.preview) {
+        const preview = out.replace(/\.json$/, "") + ".preview.png";
+        files.push([preview, wrap(image, () => rig.renderPreview())]);
+      }
+      writeAll(files);
+      const q = rig.quality();
+      return { image, ok: true, out: files.map(([p]) => p), vertices: q.vertexCount, triangles: q.triangleCount, minAngle: q.minAngle, bones: rig.skeleton().bones.length };
+    } finally {
+      rig.free();
+    }
+  } catch (error) {
+    if (!(error instanceof InputError)) throw error;
+    return { image, ok: false, error: error.message };
+  }
+}
+
+/**
+ * Rigs `images` on `jobs` worker threads (js/cli-worker.js), each taking the next image when
+ * it is done; resolves to the results in the order of `images`. An internal error in any
+ * image stops them all and rejects with that error. Exported for the tests.
+ */
+export function rigInWorkers(plan, images, jobs, stage) {
+  const results = new Array(images.length);
+  return new Promise((resolveAll, rejectAll) => {
+    let next = 0;
+    let live = 0;
+    let failed = false;
+    const workers = [];
+    const fail = (error) => {
+      if (failed) return;
+      failed = true;
+      for (const w of workers) w.terminate();
+      rejectAll(error);
+    };
+    const give = (worker) => {
+      if (failed) return;
+      if (next < images.length) {
+        const i = next++;
+        worker.postMessage({ i, image: images[i] });
+        return;
+      }
+      worker.done = true;
+      worker.terminate();
+      if (--live === 0) resolveAll(results);
+    };
+    for (let j = 0; j < jobs; j++) {
+      const worker = new Worker(new URL("./cli-worker.js", import.meta.url), { workerData: plan });
+      worker.done = false;
+      workers.push(worker);
+      live++;
+      worker.on("message", (m) => {
+        if (m.stage !== undefined) {
+          stage(m.i, m.stage, m.what);
+        } else if (m.internal) {
+          const error = new Error(m.message);
+          error.stack = m.stack;
+          fail(error);
+        } else {
+          results[m.i] = m.result;
+          stage(m.i, 3, "done");
+          give(worker);
+        }
+      });
+      worker.on("error", fail);
+      worker.on("exit", (code) => {
+        if (!worker.done) fail(new Error(`a worker thread stopped (exit code ${code}) before its image was rigged`));
+      });
+      give(worker);
+    }
+  });
+}
+
+async function rigCommand(positionals, values, io) {
   if (positionals.length === 0) throw new InputError(null, "rig needs at least one image");
   if (values.bones && values["auto-bones"]) throw new UsageError("give --bones or --auto-bones, not both");
   const mesh = meshOptions(values);
   const weights = weightOptions(values);
   const suggest = suggestOptions(values);
+  const jobs = jobsFlag(values, positionals.length);
   if (values["auto-bones"]) {
     // Checked once up front so bad suggestion options fail before any image is read.
     const probe = core.Rig.fromRgba(new Uint8Array([0, 0, 0, 255]), 1, 1);
@@ -185,42 +320,31 @@ function rigCommand(positionals, values, io) {
       probe.free();
     }
   }
-  const results = [];
-  positionals.forEach((image, i) => {
-    // Three stages per image: decode and mesh, weights, write.
-    const stage = (k, what) => progress(io, values.quiet, (i + k / 3) / positionals.length, `${i + 1}/${positionals.length} ${basename(image)}: ${what}`);
-    stage(0, "meshing");
-    try {
-      const png = readInput(image);
-      const rig = wrap(image, () => core.Rig.fromPng(new Uint8Array(png.buffer, png.byteOffset, png.length), mesh));
-      try {
-        if (skeleton) {
-          stage(1, "weighting");
-          wrap(image, () => rig.setSkeleton(skeleton));
-          wrap(image, () => rig.computeWeights(weights));
-        } else if (values["auto-bones"]) {
-          stage(1, "suggesting bones and weighting");
-          wrap(image, () => rig.setSkeleton(rig.suggestSkeleton(suggest)));
-          wrap(image, () => rig.computeWeights(weights));
-        }
-        stage(2, "writing");
-        const out = resolve(outputPath(image, values.out, positionals.length));
-        const files = [[out, rig.save()]];
-        if (values.preview) {
-          const preview = out.replace(/\.json$/, "") + ".preview.png";
-          files.push([preview, wrap(image, () => rig.renderPreview())]);
-        }
-        writeAll(files);
-        const q = rig.quality();
-        results.push({ image, ok: true, out: files.map(([p]) => p), vertices: q.vertexCount, triangles: q.triangleCount, minAngle: q.minAngle, bones: rig.skeleton().bones.length });
-      } finally {
-        rig.free();
-      }
-    } catch (error) {
-      if (!(error instanceof InputError)) throw error;
-      results.push({ image, ok: false, error: error.message });
-    }
-  });
+  // Two different images must not write the same file: the later would silently replace the
+  // earlier (and with --jobs, which one wins would depend on timing).
+  const writers = new Map();
+  for (const image of positionals) {
+    const out = resolve(outputPath(image, values.out, positionals.length));
+    const other = writers.get(out);
+    if (other !== undefined && resolve(other) !== resolve(image)) throw new InputError(null, `${other} and ${image} would both write ${out}`);
+    writers.set(out, image);
+  }
+  const plan = { mesh, weights, suggest, skeleton, autoBones: values["auto-bones"], out: values.out, preview: values.preview, count: positionals.length };
+  // Three stages per image: decode and mesh, weights, write.
+  const stages = new Array(positionals.length).fill(0);
+  const stage = (i, k, what) => {
+    stages[i] = k;
+    const fraction = stages.reduce((a, b) => a + b, 0) / (3 * positionals.length);
+    progress(io, values.quiet, fraction, `${i + 1}/${positionals.length} ${basename(positionals[i])}: ${what}`);
+  };
+  const results =
+    jobs > 1
+      ? await rigInWorkers(plan, positionals, jobs, stage)
+      : positionals.map((image, i) => {
+          const result = rigImage(plan, image, (k, what) => stage(i, k, what));
+          stage(i, 3, "done");
+          return result;
+        });
   progress(io, values.quiet, null, "");
   const failed = results.filter((r) => !r.ok);
   if (values.json) {
@@ -393,7 +517,7 @@ export async function main(argv, io) {
       io.stdout.write(`${USAGE}\n`);
       return 0;
     }
-    return run(positionals, values, io);
+    return await run(positionals, values, io);
   } catch (error) {
     if (error instanceof UsageError) {
       io.stderr.write(`sprite-rig: ${error.message} (see sprite-rig --help)\n`);

@@ -35,7 +35,7 @@ test("random argument lists exit 0 or 1 with clear lines and no partial output",
   write("clip.rig.json", JSON.stringify(doc));
   write("bad.rig.json", JSON.stringify({ ...doc, width: -1 }));
   const files = [...readdirSync(inputs).map((f) => join(inputs, f)), inputs, join(inputs, "missing.png")];
-  const flags = ["--bones", "--auto-bones", "--bone-count", "--out", "--preview", "--threshold", "--tolerance", "--min-angle", "--vertex-budget", "--no-holes", "--smoothness", "--influences", "--weights", "--quiet", "--pose", "--clip", "--time", "--png", "--format", "--bogus"];
+  const flags = ["--bones", "--auto-bones", "--bone-count", "--out", "--preview", "--threshold", "--tolerance", "--min-angle", "--vertex-budget", "--no-holes", "--smoothness", "--influences", "--weights", "--quiet", "--pose", "--clip", "--time", "--png", "--format", "--jobs", "--bogus"];
   const values = ["0", "-1", "1", "2.5", "NaN", "1e9", "abc", "", "smoothed", "spine", "gltf", "glb", "wag", "tail", "8"];
 
   let s = 20261214;
@@ -53,7 +53,7 @@ test("random argument lists exit 0 or 1 with clear lines and no partial output",
       if (c < 2) args.push(pick(flags), pick(values));
       else if (c < 4) args.push(pick(flags), pick(files));
       else if (c < 5) args.push(pick(flags));
-      else if (c < 7) args.push("--out", pick([out, join(out, "x.json"), `${join(out, "sub")}/`, join(out, "a/b/x.json")]));
+      else if (c < 7) args.push("--out", pick([out, join(out, "x.json"), `${join(out, "sub")}/`, join(out, "a/b/x.json"), join(inputs, "empty.png", "x.json")]));
       else args.push("--png", join(out, "p.png"));
     }
     const r = run(args);

@@ -2,7 +2,7 @@
 // and each bad input named in the issue gives exit code 1, one clear line, and no output file.
 import assert from "node:assert/strict";
 import { spawnSync } from "node:child_process";
-import { existsSync, mkdtempSync, readdirSync, readFileSync, writeFileSync } from "node:fs";
+import { existsSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { describe, test } from "node:test";
@@ -119,6 +119,84 @@ describe("sprite-rig rig / info / pose", () => {
     assert.deepEqual(readdirSync(join(dir, "out")).sort(), ["cat.rig.json", "crab.rig.json"]);
     assert.match(r.stderr, /missing\.png: no such file/);
     assert.match(r.stderr, /2 of 3 rigged; failed: .*missing\.png/);
+  });
+});
+
+describe("sprite-rig rig --jobs: images rigged in parallel worker threads", () => {
+  /** Every file under `dir`, path relative to it -> bytes. */
+  const files = (dir) => Object.fromEntries(readdirSync(dir).sort().map((f) => [f, readFileSync(join(dir, f)).toString("base64")]));
+
+  test("--jobs 1, 3 and the default write the same bytes and print the same lines, in input order", () => {
+    const images = spriteNames.map((n) => fixturesDir + n);
+    const outs = {};
+    for (const jobs of [["--jobs", "1"], ["--jobs", "3"], []]) {
+      const dir = tmp();
+      const r = run(["rig", ...images, "--auto-bones", "--preview", "--out", `${dir}/`, ...jobs]);
+      assert.equal(r.code, 0, r.stderr);
+      assert.equal(r.stderr, "");
+      outs[jobs.join(" ") || "default"] = { files: files(dir), stdout: r.stdout.replaceAll(dir, "$OUT") };
+    }
+    const [first, ...rest] = Object.values(outs);
+    assert.equal(Object.keys(first.files).length, 16);
+    assert.deepEqual(first.stdout.split("\n").filter(Boolean).map((l) => l.split(":")[0].split(",")[0]), spriteNames.map((n) => `$OUT/${n.replace(".png", ".rig.json")}`));
+    for (const other of rest) assert.deepEqual(other, first);
+  });
+
+  test("a bad image among good ones: the same results and lines as one at a time", () => {
+    const dir = tmp();
+    writeFileSync(join(dir, "text.png"), "hello");
+    const results = [1, 2].map((jobs) => {
+      const out = join(dir, `out${jobs}`);
+      const r = run(["rig", fixturesDir + "cat.png", join(dir, "text.png"), fixturesDir + "crab.png", "--out", `${out}/`, "--jobs", String(jobs), "--json"]);
+      assert.equal(r.code, 1);
+      return { json: JSON.parse(r.stdout.replaceAll(out, "$OUT")), written: readdirSync(out).sort() };
+    });
+    assert.deepEqual(results[0], results[1]);
+    assert.deepEqual(results[0].written, ["cat.rig.json", "crab.rig.json"]);
+    assert.deepEqual(results[0].json.results.map((r) => r.ok), [true, false, true]);
+    assert.match(results[0].json.results[1].error, /text\.png: not a readable PNG/);
+  });
+
+  test("a bad --jobs, and two images that would write the same file, are refused before any work", () => {
+    const dir = tmp();
+    for (const bad of ["0", "1.5", "many", "", "257"]) {
+      assertBadInput(run(["rig", fixturesDir + "cat.png", "--jobs", bad, "--out", join(dir, "o.json")]), /--jobs needs a whole number from 1 to 256, got "/, dir);
+    }
+    const other = join(dir, "other");
+    mkdirSync(other);
+    writeFileSync(join(other, "cat.png"), readFileSync(fixturesDir + "cat.png"));
+    assertBadInput(run(["rig", fixturesDir + "cat.png", join(other, "cat.png"), "--out", `${dir}/out/`]), /cat\.png and .*other\/cat\.png would both write .*out\/cat\.rig\.json$/, dir, ["other"]);
+    // The same image twice writes the same bytes twice: allowed.
+    assert.equal(run(["rig", fixturesDir + "cat.png", fixturesDir + "cat.png", "--out", `${dir}/out/`, "--quiet"]).code, 0);
+  });
+
+  test("an internal error in a worker stops the batch and reaches the caller, with its stack", async () => {
+    const { rigInWorkers } = await import("../../js/cli.js");
+    // `out: 42` is no path: outputPath throws a TypeError in the worker, which is no input error.
+    const plan = { mesh: {}, weights: {}, suggest: {}, skeleton: null, autoBones: false, out: 42, preview: false, count: 2 };
+    await assert.rejects(rigInWorkers(plan, [fixturesDir + "cat.png", fixturesDir + "crab.png"], 2, () => {}), (error) => {
+      assert.match(error.stack, /^TypeError/);
+      assert.match(error.stack, /at outputPath .*\n.*at rigImage .*\n.*cli-worker\.js/);
+      return true;
+    });
+  });
+});
+
+describe("sprite-rig: a file system that refuses to write is bad input, not an internal error", () => {
+  test("rig, export and pose with --out under a file: exit 1, one line naming the file, nothing written", () => {
+    const dir = tmp();
+    const file = join(dir, "file");
+    writeFileSync(file, "");
+    const rigDoc = join(dir, "cat.rig.json");
+    assert.equal(run(["rig", fixturesDir + "cat.png", "--out", rigDoc, "--quiet"]).code, 0);
+    writeFileSync(join(dir, "pose.json"), JSON.stringify({ bones: {} }));
+    const inputs = ["file", "cat.rig.json", "pose.json"];
+    for (const jobs of ["1", "2"]) {
+      assertBadInput(run(["rig", fixturesDir + "cat.png", "--out", `${file}/x/`, "--jobs", jobs]), /file\/x\/cat\.rig\.json: cannot write: part of the path is a file, not a folder$/, dir, inputs);
+    }
+    assertBadInput(run(["export", rigDoc, "--format", "spine", "--out", join(file, "e")]), /file\/e\/cat\.json: cannot write: part of the path is a file, not a folder$/, dir, inputs);
+    assertBadInput(run(["pose", rigDoc, "--pose", join(dir, "pose.json"), "--png", join(dir, "p.png"), "--out", join(file, "p.json")]), /cannot write: part of the path is a file, not a folder$/, dir, inputs);
+    assertBadInput(run(["info", join(file, "x.rig.json")]), /file\/x\.rig\.json: no such file \(part of the path is a file, not a folder\)$/, dir, inputs);
   });
 });
 
