@@ -332,10 +332,11 @@ async function rigCommand(positionals, values, io) {
   const plan = { mesh, weights, suggest, skeleton, autoBones: values["auto-bones"], out: values.out, preview: values.preview, count: positionals.length };
   // Three stages per image: decode and mesh, weights, write.
   const stages = new Array(positionals.length).fill(0);
+  let stagesDone = 0;
   const stage = (i, k, what) => {
+    stagesDone += k - stages[i];
     stages[i] = k;
-    const fraction = stages.reduce((a, b) => a + b, 0) / (3 * positionals.length);
-    progress(io, values.quiet, fraction, `${i + 1}/${positionals.length} ${basename(positionals[i])}: ${what}`);
+    progress(io, values.quiet, stagesDone / (3 * positionals.length), `${i + 1}/${positionals.length} ${basename(positionals[i])}: ${what}`);
   };
   const results =
     jobs > 1
