@@ -84,7 +84,9 @@ const scene = part("4096² scene and peak memory (bench/scene4096.js)", () => ru
 const editor = part("editor frame rate (bench/editor-fps.js)", () => run("editor-fps.js"));
 const batch = part("batch rigging on the command line (bench/batch.js)", () => run("batch.js"));
 const wasmPath = new URL("../pkg/sprite_rig_bg.wasm", here);
-const wasm = { rawBytes: statSync(wasmPath).size, gzipBytes: gzipSync(readFileSync(wasmPath), { level: 9 }).length };
+const runtimePath = new URL("../pkg/runtime/sprite_rig_runtime_bg.wasm", here);
+const sizes = (path) => ({ rawBytes: statSync(path).size, gzipBytes: gzipSync(readFileSync(path), { level: 9 }).length });
+const wasm = { ...sizes(wasmPath), runtime: sizes(runtimePath) };
 const machine = { cpu: cpus()[0]?.model ?? "unknown", cores: cpus().length, memoryGiB: Math.round(totalmem() / 2 ** 30), node: process.version, date: new Date().toISOString() };
 const runSeconds = (performance.now() - runStarted) / 1000;
 const nativeBuildSeconds = parts[0].seconds;
@@ -115,7 +117,7 @@ function targets() {
     ["the same natively (1024², 32 short bones spread over the t-rex, no mesh; interleaved rounds)", `${f(nr.bones32VsOnePass, 1)}x`, yes(nr.bones32VsOnePass <= 8), `${LIMITS_8X}; natively the one-bone pass gains more over wasm than the weighting does (about 1.8x against 1.25x), so the ratio is higher than in wasm`],
     ["the same, each of the 8 sprites at 1024² with its own skeleton padded to 32 bones (wasm)", `${within8} of 8 (${f(Math.min(...weights.weightsPerSprite.map((r) => r.ratioToPass)), 1)}x to ${f(Math.max(...weights.weightsPerSprite.map((r) => r.ratioToPass)), 1)}x)`, yes(within8 === 8), LIMITS_8X],
     ["re-weight after moving one of 32 bones at most 1/10 of the full weighting (1024²)", f(w32.moveVsFull, 3), yes(w32.moveVsFull <= 0.1), "the bone's region and its neighbours' refill are re-propagated"],
-    ["wasm at most 250 KB gzipped", `${Math.round(wasm.gzipBytes / 1000)} KB`, yes(wasm.gzipBytes <= 250_000), "settings cannot get there without slowing the product (the crate at opt-level s is 346 KB with meshing and auto-bones 35% slower, at z 322 KB with meshing and skinning about twice as slow; every dependency at z saves 4 KB; lower inlining thresholds save 18 KB for 6-17% slower weights, loading and export); serde is gone (its own JSON reader and writer, 439 -> 397 KB) and so is the stored crc32 table (-> 381 KB; the locked-bones feature and the binding fixes since added 6 KB; node's zlib at level 9 reads about 2 KB more than gzip -9); what is left is the product's code, measured by throwaway stubs (docs/SIZE.md): export and auto-bones are 60 KB gzipped (a second wasm loaded on demand would leave about 321 KB), and the rest is mesh, weights, skin, document, render, PNG decoding and spade"],
+    ["wasm at most 250 KB gzipped", `${Math.round(wasm.gzipBytes / 1000)} KB`, yes(wasm.gzipBytes <= 250_000), `settings cannot get there without slowing the product (the crate at opt-level s is 346 KB with meshing and auto-bones 35% slower, at z 322 KB with meshing and skinning about twice as slow; every dependency at z saves 4 KB; lower inlining thresholds save 18 KB for 6-17% slower weights, loading and export); serde is gone (its own JSON reader and writer, 439 -> 397 KB) and so is the stored crc32 table (-> 381 KB; the locked-bones feature and the binding fixes since added 6 KB; node's zlib at level 9 reads about 2 KB more than gzip -9); what is left is the product's code, measured by throwaway stubs (docs/SIZE.md): export and auto-bones are 60 KB gzipped (a second wasm loaded on demand would leave about 321 KB), and the rest is mesh, weights, skin, document, render, PNG decoding and spade. The playback runtime (\`sprite-rig/runtime\`: rig documents, clips, IK, skinning and PNG decoding, without meshing, weights, auto-bones, rendering or export) is ${Math.round(wasm.runtime.gzipBytes / 1000)} KB`],
     ["weights for 64 bones at most 1.6x the 32-bone time (native, same 1024² mask, interleaved rounds)", `${f(nr.bones64VsBones32)}x`, yes(nr.bones64VsBones32 <= 1.6), ""],
     ["weights for 64 bones at most 1.6x the 32-bone time (wasm, t-rex 1024², timed in the same rounds)", `${f(w32.moreBonesVsAll)}x`, yes(w32.moreBonesVsAll <= 1.6), ""],
     ["full auto-rig (mesh + 32-bone weights) of 1024² faster than the reference BFS per bone alone (native, interleaved rounds)", `${f(nativeRatios.medianMs.autoRig, 0)} ms vs ${f(nativeRatios.medianMs.reference, 0)} ms (${f(nr.autoRigVsReference)}x)`, yes(nr.autoRigVsReference < 1), "the 4-neighbour BFS pass is very cheap per pixel, while the all-bones weighting settles about 4 labels per pixel with a 32-step stencil (2% accurate instead of 41%)"],
@@ -135,7 +137,7 @@ const md = [
   `Written by \`npm run bench\` on ${machine.cpu} (${machine.cores} cores, ${machine.memoryGiB} GiB), node ${machine.node}, ${machine.date.slice(0, 10)}.`,
   "Times are medians unless said otherwise; ratios are against baselines timed in the same process. The machine is shared with other work, so absolute times are noisy; the ratios matter.",
   "",
-  `wasm: ${wasm.rawBytes} bytes, ${wasm.gzipBytes} gzipped (gzip -9).`,
+  `wasm: ${wasm.rawBytes} bytes, ${wasm.gzipBytes} gzipped (gzip -9). The playback runtime's (\`sprite-rig/runtime\`, \`pkg/runtime/\`): ${wasm.runtime.rawBytes} bytes, ${wasm.runtime.gzipBytes} gzipped.`,
   "",
   "## Targets (issue 9)",
   "",

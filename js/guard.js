@@ -49,15 +49,12 @@ function guardClass(raw, Class) {
   });
 }
 
-/** The public API of the generated bindings, guarded. */
+/** The public API of the generated bindings, guarded: the classes and functions `raw` has (the
+ * playback runtime's bindings have no `maskFromRgba` or `maskFromPng`). */
 export function guardedApi(raw) {
-  return {
-    Rig: guardClass(raw, raw.Rig),
-    Skinner: guardClass(raw, raw.Skinner),
-    maskFromRgba: guardFunction(raw, raw.maskFromRgba),
-    maskFromPng: guardFunction(raw, raw.maskFromPng),
-    decodePng: guardFunction(raw, raw.decodePng),
-    version: guardFunction(raw, raw.version),
-    __panicForTests: guardFunction(raw, raw.__panicForTests),
-  };
+  const api = { Rig: guardClass(raw, raw.Rig), Skinner: guardClass(raw, raw.Skinner) };
+  for (const name of ["maskFromRgba", "maskFromPng", "decodePng", "version", "__panicForTests"]) {
+    if (typeof raw[name] === "function") api[name] = guardFunction(raw, raw[name]);
+  }
+  return api;
 }

@@ -1,32 +1,45 @@
 #!/usr/bin/env bash
-# Builds the wasm package into pkg/: cargo (release, wasm32) -> wasm-bindgen --target web
-# -> wasm-opt -Oz (one-caller inlining limited), stripping the producers and target-features
-# sections (docs/SIZE.md).
+# Builds the wasm packages: cargo (release, wasm32) -> wasm-bindgen --target web -> wasm-opt -Oz
+# (one-caller inlining limited), stripping the producers and target-features sections
+# (docs/SIZE.md). Two builds of the same crate:
+#   pkg/                          everything (the `authoring` feature, default): `sprite-rig`
+#   pkg/runtime/sprite_rig_runtime*  playback only (--no-default-features): `sprite-rig/runtime`
+# each with its own cargo target directory, so switching features never rebuilds the other.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-cargo build --lib --target wasm32-unknown-unknown --release
-wasm-bindgen --target web --out-dir pkg target/wasm32-unknown-unknown/release/sprite_rig.wasm
-# The features Rust's wasm32 target enables by default, so wasm-opt accepts and keeps them.
-# --one-caller-inline-max-function-size=20: a function with one caller is inlined into it only
-# when it is at most 20 bytes (default: any size). 3.6 KB less gzipped (2.0 KB more raw), and no
-# slower: the export shims stay smaller (docs/SIZE.md).
-node_modules/.bin/wasm-opt -Oz --one-caller-inline-max-function-size=20 \
-  --strip-producers --strip-target-features \
-  --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext \
-  --enable-mutable-globals --enable-reference-types --enable-multivalue \
-  pkg/sprite_rig_bg.wasm -o pkg/sprite_rig_bg.wasm
-# Nothing but code and data may remain: refuse a .wasm with any custom section (name, producers,
-# target_features, debug info).
-node -e '
-const b = require("fs").readFileSync("pkg/sprite_rig_bg.wasm");
+# wasm_package CARGO_TARGET_DIR OUT_DIR OUT_NAME [cargo flags...]
+wasm_package() {
+  local target=$1 out=$2 name=$3
+  shift 3
+  cargo build --lib --target wasm32-unknown-unknown --release --target-dir "$target" "$@"
+  wasm-bindgen --target web --out-dir "$out" --out-name "$name" "$target/wasm32-unknown-unknown/release/sprite_rig.wasm"
+  local wasm="$out/${name}_bg.wasm"
+  # The features Rust's wasm32 target enables by default, so wasm-opt accepts and keeps them.
+  # --one-caller-inline-max-function-size=20: a function with one caller is inlined into it only
+  # when it is at most 20 bytes (default: any size). 3.6 KB less gzipped (2.0 KB more raw), and no
+  # slower: the export shims stay smaller (docs/SIZE.md).
+  node_modules/.bin/wasm-opt -Oz --one-caller-inline-max-function-size=20 \
+    --strip-producers --strip-target-features \
+    --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext \
+    --enable-mutable-globals --enable-reference-types --enable-multivalue \
+    "$wasm" -o "$wasm"
+  # Nothing but code and data may remain: refuse a .wasm with any custom section (name, producers,
+  # target_features, debug info).
+  node -e '
+const b = require("fs").readFileSync(process.argv[1]);
 let i = 8;
 const leb = () => { let r = 0, s = 0, x; do { x = b[i++]; r += (x & 0x7f) * 2 ** s; s += 7; } while (x & 0x80); return r; };
 while (i < b.length) {
   const id = b[i++], size = leb(), end = i + size;
-  if (id === 0) { const n = leb(); console.error(`build: custom section "${b.subarray(i, i + n)}" left in pkg/sprite_rig_bg.wasm`); process.exit(1); }
+  if (id === 0) { const n = leb(); console.error(`build: custom section "${b.subarray(i, i + n)}" left in ${process.argv[1]}`); process.exit(1); }
   i = end;
-}'
-raw=$(wc -c < pkg/sprite_rig_bg.wasm)
-gz=$(gzip -9 -c pkg/sprite_rig_bg.wasm | wc -c)
-printf 'build: pkg/sprite_rig_bg.wasm %d bytes, %d gzipped\n' "$raw" "$gz"
+}' "$wasm"
+  local raw gz
+  raw=$(wc -c < "$wasm")
+  gz=$(gzip -9 -c "$wasm" | wc -c)
+  printf 'build: %s %d bytes, %d gzipped\n' "$wasm" "$raw" "$gz"
+}
+
+wasm_package target pkg sprite_rig
+wasm_package target/runtime pkg/runtime sprite_rig_runtime --no-default-features

@@ -12,9 +12,10 @@ bash scripts/setup.sh --browser
 step "cargo fmt --check"
 cargo fmt --check
 
-step "cargo clippy (native, all targets; wasm32 library and binding layer)"
+step "cargo clippy (native, all targets; wasm32 library and binding layer, also without the authoring feature)"
 cargo clippy --all-targets -- -D warnings
 cargo clippy --target wasm32-unknown-unknown --lib --tests -- -D warnings
+cargo clippy --target wasm32-unknown-unknown --lib --no-default-features --target-dir target/runtime -- -D warnings
 
 step "cargo test (native)"
 cargo test
@@ -22,7 +23,7 @@ cargo test
 step "cargo test --target wasm32-unknown-unknown (wasm-bindgen-test in node)"
 cargo test --target wasm32-unknown-unknown
 
-step "build the wasm package"
+step "build the wasm packages (pkg/, and the playback runtime in pkg/runtime/)"
 bash scripts/build.sh
 
 step "node tests (tests/js)"

@@ -1,5 +1,9 @@
 //! Image and mask exports.
 
+// Without the `authoring` feature (the playback runtime) the authoring methods are not
+// compiled, and the helpers and imports only they use are unused.
+#![cfg_attr(not(feature = "authoring"), allow(unused_imports, dead_code))]
+
 use super::{bytes, dimension, mask_error, threshold};
 use crate::mask::{Mask, PixelRect, RgbaImage};
 use js_sys::{Reflect, Uint8Array};
@@ -32,6 +36,7 @@ fn mask_info(mask: &Mask) -> Result<JsValue, JsValue> {
     Ok(out.into())
 }
 
+#[cfg(feature = "authoring")]
 /// Summarizes the alpha mask of an RGBA8 buffer (`Uint8Array` or the `Uint8ClampedArray`
 /// of `ImageData`) of `4 * width * height` bytes: a pixel is opaque when its alpha is at
 /// or above `threshold` (default 128).
@@ -52,6 +57,7 @@ pub fn mask_from_rgba(
     mask_info(&mask)
 }
 
+#[cfg(feature = "authoring")]
 /// Decodes PNG bytes and summarizes their alpha mask; see `maskFromRgba`.
 ///
 /// Throws an `Error` with `code` `BAD_ARGUMENT`, `BAD_IMAGE`, `BAD_OPTION` or `LIMIT`.

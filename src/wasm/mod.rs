@@ -22,7 +22,9 @@ mod image;
 mod rig;
 mod skin;
 
-pub use image::{decode_png, mask_from_png, mask_from_rgba};
+pub use image::decode_png;
+#[cfg(feature = "authoring")]
+pub use image::{mask_from_png, mask_from_rgba};
 pub use rig::Rig;
 pub use skin::Skinner;
 

@@ -3,6 +3,10 @@
 //! by the same code as the command line so the messages match. Every method validates
 //! first; after a thrown error the object is unchanged and still usable.
 
+// Without the `authoring` feature (the playback runtime) the authoring methods are not
+// compiled, and the helpers and imports only they use are unused.
+#![cfg_attr(not(feature = "authoring"), allow(unused_imports, dead_code))]
+
 use super::{
     bytes, check_float32_array, dimension, js_error, mask_error, optional_string_arg, string_arg,
 };
@@ -343,6 +347,7 @@ fn layer_index(layer: Option<f64>) -> Result<usize, JsValue> {
 
 #[wasm_bindgen]
 impl Rig {
+    #[cfg(feature = "authoring")]
     /// Meshes straight-alpha RGBA8 pixels (`Uint8Array`, or `ImageData.data`) of
     /// `width x height` into a one-layer rig.
     ///
@@ -362,6 +367,7 @@ impl Rig {
         Ok(Rig { core })
     }
 
+    #[cfg(feature = "authoring")]
     /// Meshes PNG bytes into a one-layer rig; the PNG is embedded in the rig document.
     ///
     /// Throws `BAD_ARGUMENT`, `BAD_IMAGE`, `BAD_OPTION` or `LIMIT`.
@@ -422,6 +428,7 @@ impl Rig {
         self.core.document().layers.len()
     }
 
+    #[cfg(feature = "authoring")]
     /// Re-meshes every layer; weights are dropped and must be computed again.
     ///
     /// Throws `BAD_OPTION` or `LIMIT`; the rig is then unchanged.
@@ -452,6 +459,7 @@ impl Rig {
         js_sys::JSON::parse(&self.core.skeleton().to_json())
     }
 
+    #[cfg(feature = "authoring")]
     /// A skeleton suggested from the first layer's shape, as skeleton JSON (the rig is
     /// not changed; pass it to `setSkeleton`). Bones are named `root`, `branchK.J`, and
     /// `islandN.`-prefixed for further islands.
@@ -471,6 +479,7 @@ impl Rig {
         js_sys::JSON::parse(&skeleton.to_json())
     }
 
+    #[cfg(feature = "authoring")]
     /// Computes every layer's weights by geodesic distance; the bones in `lockedBones`
     /// keep their current weights and the others share the rest.
     ///
@@ -492,6 +501,7 @@ impl Rig {
         self.core.locked_bones().to_vec()
     }
 
+    #[cfg(feature = "authoring")]
     /// Locks the weights of these bones (`[]` unlocks all).
     ///
     /// Throws `NOT_FOUND` for an unknown bone, `BAD_ARGUMENT` for anything but an array of
@@ -511,6 +521,7 @@ impl Rig {
         self.core.set_locked_bones(names).map_err(|e| rig_error(&e))
     }
 
+    #[cfg(feature = "authoring")]
     /// Paints a layer's (default 0) weights with a brush stroke: set, add, subtract or
     /// smooth one bone's weight around a point, every vertex's sum kept at 1, locked bones
     /// untouched. Returns how many vertices changed.
@@ -555,6 +566,7 @@ impl Rig {
             .map_err(|e| rig_error(&e))
     }
 
+    #[cfg(feature = "authoring")]
     /// Moves bone `name` to `head`-`tail` (`[x, y]` image pixels) and re-weights: right
     /// after `computeWeights` (geodesic, one smoothness) only what the bone changes is
     /// recomputed, so this can follow a drag; otherwise a full weighting. Same result.
@@ -633,6 +645,7 @@ impl Rig {
         }
     }
 
+    #[cfg(feature = "authoring")]
     /// The geodesic distance field of bone `name` over a layer's mask (default layer 0), by
     /// `metric` (default `"chamfer"`; `"manhattan"` is the 4-neighbour reference pass,
     /// `"straightLine"` ignores the shape).
@@ -785,6 +798,7 @@ impl Rig {
         self.core.set_clip(clip).map_err(|e| rig_error(&e))
     }
 
+    #[cfg(feature = "authoring")]
     /// Renders the rig under `pose` (pose JSON, object or text) to PNG bytes at `scale`
     /// (default 1) times the canvas size, with the core's software rasterizer.
     ///
@@ -804,6 +818,7 @@ impl Rig {
         crate::render::encode_png(&image).map_err(|e| rig_error(&RigError::Render(e)))
     }
 
+    #[cfg(feature = "authoring")]
     /// A PNG contact sheet at rest: the sprite with its wireframe and bones, then one heat
     /// map tile per bone (in skeleton order).
     ///
@@ -813,6 +828,7 @@ impl Rig {
         self.core.render_preview().map_err(|e| rig_error(&e))
     }
 
+    #[cfg(feature = "authoring")]
     /// Exports the rig as Spine 4.x JSON with its atlas and atlas page:
     /// `{json, atlas, png}` (`png` a `Uint8Array`). `name` (default `"skeleton"`) is the base
     /// file name the atlas gives its page (`NAME.png`). See docs/FORMAT.md, "Exports".
@@ -837,6 +853,7 @@ impl Rig {
         Ok(out.into())
     }
 
+    #[cfg(feature = "authoring")]
     /// Exports the rig as a glTF 2.0 `.gltf` JSON text with the buffer and images embedded
     /// as `data:` URIs. `name` (default `"skeleton"`) names the scene and skin.
     ///
@@ -850,6 +867,7 @@ impl Rig {
         crate::export::gltf::to_gltf(self.core.document(), &options).map_err(|e| export_error(&e))
     }
 
+    #[cfg(feature = "authoring")]
     /// Exports the rig as binary glTF 2.0 (`.glb` bytes).
     ///
     /// Throws as `exportSpine`.
@@ -885,6 +903,7 @@ impl Rig {
             .collect()
     }
 
+    #[cfg(feature = "authoring")]
     /// Adds a layer meshed from another PNG (placed at the canvas origin); returns its index.
     ///
     /// Throws `BAD_ARGUMENT` (name empty or taken), `BAD_IMAGE`, `LIMIT` or `BAD_OPTION`.
@@ -901,6 +920,7 @@ impl Rig {
             .map_err(|e| rig_error(&e))
     }
 
+    #[cfg(feature = "authoring")]
     /// Splits a layer (default 0) into one layer per island; returns how many it became.
     /// Weights of the new layers are dropped.
     ///
@@ -911,6 +931,7 @@ impl Rig {
         self.core.split_islands(i).map_err(|e| rig_error(&e))
     }
 
+    #[cfg(feature = "authoring")]
     /// Sets the bones allowed to influence a layer (`null` for all); its weights are dropped.
     ///
     /// Throws `NOT_FOUND` for an unknown layer or bone.

@@ -1,5 +1,6 @@
 // The packed npm package in a page built by Vite (no plugin): a user's app imports
-// "sprite-rig", Vite bundles it with its wasm, and the built page rigs a sprite in Chromium.
+// "sprite-rig" and "sprite-rig/runtime", Vite bundles both with their wasm, and the built page
+// rigs a sprite and plays it back in Chromium.
 import assert from "node:assert/strict";
 import { chromiumPath } from "./editor-page.js";
 import { copyFileSync, writeFileSync } from "node:fs";
@@ -20,11 +21,14 @@ before(async () => {
   writeFileSync(
     join(project, "main.js"),
     `import { Rig, maskFromPng } from "sprite-rig";
+import { Rig as Player } from "sprite-rig/runtime";
 import spriteUrl from "./horse.png?url";
 const png = new Uint8Array(await (await fetch(spriteUrl)).arrayBuffer());
 const rig = Rig.fromPng(png);
 document.body.dataset.opaque = String(maskFromPng(png).opaqueCount);
 document.body.dataset.triangles = String(rig.mesh().indices.length / 3);
+// The playback runtime, bundled beside the full package: it loads the rig and saves it unchanged.
+document.body.dataset.runtimeSame = String(Player.fromJSON(rig.save()).save() === rig.save());
 document.body.dataset.ready = "true";`,
   );
   await build({ root: project, logLevel: "warn", build: { outDir: join(project, "dist"), target: "es2022" } });
@@ -37,7 +41,7 @@ after(async () => {
   await server?.close();
 });
 
-test("a Vite-built page using the packed package rigs a sprite", async () => {
+test("a Vite-built page using the packed package rigs a sprite and loads it in the runtime", async () => {
   const page = await browser.newPage();
   const errors = [];
   page.on("console", (m) => m.type() === "error" && errors.push(m.text()));
@@ -52,5 +56,6 @@ test("a Vite-built page using the packed package rigs a sprite", async () => {
   const data = await page.evaluate(() => ({ ...document.body.dataset }));
   assert.equal(Number(data.opaque), nativeMaskStats(128)["horse.png"].opaqueCount);
   assert.ok(Number(data.triangles) > 100, `triangles ${data.triangles}`);
+  assert.equal(data.runtimeSame, "true");
   assert.deepEqual(errors, []);
 });

@@ -17,7 +17,7 @@ describe("npm package", () => {
   });
 
   test("the tarball holds the bindings, wasm, entries, bin and docs, and no sources or tests", () => {
-    for (const needed of ["package.json", "README.md", "LICENSE", "js/node.js", "js/browser.js", "js/cli.js", "bin/sprite-rig.js", "pkg/sprite_rig.js", "pkg/sprite_rig.d.ts", "pkg/sprite_rig_bg.wasm"]) {
+    for (const needed of ["package.json", "README.md", "LICENSE", "js/node.js", "js/browser.js", "js/cli.js", "bin/sprite-rig.js", "pkg/sprite_rig.js", "pkg/sprite_rig.d.ts", "pkg/sprite_rig_bg.wasm", "js/cli-worker.js", "js/runtime-node.js", "js/runtime-browser.js", "pkg/runtime/sprite_rig_runtime.js", "pkg/runtime/sprite_rig_runtime.d.ts", "pkg/runtime/sprite_rig_runtime_bg.wasm"]) {
       assert.ok(files.includes(needed), `${needed} is packed`);
     }
     for (const f of files) assert.ok(!/^(src|tests|www|target|scripts|bench)\//.test(f) && !f.endsWith(".rs"), `${f} should not be packed`);
@@ -38,6 +38,17 @@ const fs = require("node:fs");
 console.log(maskFromPng(fs.readFileSync(${JSON.stringify(fixturesDir + "cat.png")})).opaqueCount);`);
     const count = Number(execFileSync(process.execPath, ["cjs.cjs"], { cwd: project, encoding: "utf8" }).trim());
     assert.ok(count > 10_000, `count ${count}`);
+  });
+
+  test("sprite-rig/runtime plays a rig the full package made", () => {
+    const script = `import { readFileSync } from "node:fs";
+import { Rig as Full } from "sprite-rig";
+import { Rig } from "sprite-rig/runtime";
+const made = Full.fromPng(readFileSync(${JSON.stringify(fixturesDir + "cat.png")}));
+const rig = Rig.fromJSON(made.save());
+console.log(rig.save() === made.save() && typeof Rig.fromPng === "undefined" ? "ok" : "differs");`;
+    writeFileSync(join(project, "runtime.mjs"), script);
+    assert.equal(execFileSync(process.execPath, ["runtime.mjs"], { cwd: project, encoding: "utf8" }).trim(), "ok");
   });
 
   test("the installed bin runs", () => {
