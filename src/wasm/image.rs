@@ -36,12 +36,12 @@ fn mask_info(mask: &Mask) -> Result<JsValue, JsValue> {
     Ok(out.into())
 }
 
-#[cfg(feature = "authoring")]
 /// Summarizes the alpha mask of an RGBA8 buffer (`Uint8Array` or the `Uint8ClampedArray`
 /// of `ImageData`) of `4 * width * height` bytes: a pixel is opaque when its alpha is at
 /// or above `threshold` (default 128).
 ///
 /// Throws an `Error` with `code` `BAD_ARGUMENT`, `BAD_IMAGE`, `BAD_OPTION` or `LIMIT`.
+#[cfg(feature = "authoring")]
 #[wasm_bindgen(js_name = maskFromRgba, unchecked_return_type = "MaskInfo")]
 pub fn mask_from_rgba(
     #[wasm_bindgen(unchecked_param_type = "Uint8Array | Uint8ClampedArray")] rgba: &JsValue,
@@ -57,10 +57,10 @@ pub fn mask_from_rgba(
     mask_info(&mask)
 }
 
-#[cfg(feature = "authoring")]
 /// Decodes PNG bytes and summarizes their alpha mask; see `maskFromRgba`.
 ///
 /// Throws an `Error` with `code` `BAD_ARGUMENT`, `BAD_IMAGE`, `BAD_OPTION` or `LIMIT`.
+#[cfg(feature = "authoring")]
 #[wasm_bindgen(js_name = maskFromPng, unchecked_return_type = "MaskInfo")]
 pub fn mask_from_png(
     #[wasm_bindgen(unchecked_param_type = "Uint8Array")] png: &JsValue,

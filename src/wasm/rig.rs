@@ -347,11 +347,11 @@ fn layer_index(layer: Option<f64>) -> Result<usize, JsValue> {
 
 #[wasm_bindgen]
 impl Rig {
-    #[cfg(feature = "authoring")]
     /// Meshes straight-alpha RGBA8 pixels (`Uint8Array`, or `ImageData.data`) of
     /// `width x height` into a one-layer rig.
     ///
     /// Throws `BAD_ARGUMENT`, `BAD_IMAGE`, `BAD_OPTION` or `LIMIT`.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = fromRgba)]
     pub fn from_rgba(
         #[wasm_bindgen(unchecked_param_type = "Uint8Array | Uint8ClampedArray")] rgba: &JsValue,
@@ -367,10 +367,10 @@ impl Rig {
         Ok(Rig { core })
     }
 
-    #[cfg(feature = "authoring")]
     /// Meshes PNG bytes into a one-layer rig; the PNG is embedded in the rig document.
     ///
     /// Throws `BAD_ARGUMENT`, `BAD_IMAGE`, `BAD_OPTION` or `LIMIT`.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = fromPng)]
     pub fn from_png(
         #[wasm_bindgen(unchecked_param_type = "Uint8Array")] png: &JsValue,
@@ -428,10 +428,10 @@ impl Rig {
         self.core.document().layers.len()
     }
 
-    #[cfg(feature = "authoring")]
     /// Re-meshes every layer; weights are dropped and must be computed again.
     ///
     /// Throws `BAD_OPTION` or `LIMIT`; the rig is then unchanged.
+    #[cfg(feature = "authoring")]
     pub fn remesh(
         &mut self,
         #[wasm_bindgen(unchecked_param_type = "MeshOptions")] mesh_options: &JsValue,
@@ -459,13 +459,13 @@ impl Rig {
         js_sys::JSON::parse(&self.core.skeleton().to_json())
     }
 
-    #[cfg(feature = "authoring")]
     /// A skeleton suggested from the first layer's shape, as skeleton JSON (the rig is
     /// not changed; pass it to `setSkeleton`). Bones are named `root`, `branchK.J`, and
     /// `islandN.`-prefixed for further islands.
     ///
     /// Throws `BAD_ARGUMENT` (bad options: wrong type, NaN, negative, out of range, unknown
     /// name), `BAD_IMAGE` (no island large enough), `LIMIT` or `NOT_FOUND`.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = suggestSkeleton, unchecked_return_type = "SkeletonJson")]
     pub fn suggest_skeleton(
         &self,
@@ -479,12 +479,12 @@ impl Rig {
         js_sys::JSON::parse(&skeleton.to_json())
     }
 
-    #[cfg(feature = "authoring")]
     /// Computes every layer's weights by geodesic distance; the bones in `lockedBones`
     /// keep their current weights and the others share the rest.
     ///
     /// Throws `BAD_OPTION` (bad options, no bones, or weights with another number of
     /// influences than a lock can keep); the rig is then unchanged.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = computeWeights)]
     pub fn compute_weights(
         &mut self,
@@ -501,11 +501,11 @@ impl Rig {
         self.core.locked_bones().to_vec()
     }
 
-    #[cfg(feature = "authoring")]
     /// Locks the weights of these bones (`[]` unlocks all).
     ///
     /// Throws `NOT_FOUND` for an unknown bone, `BAD_ARGUMENT` for anything but an array of
     /// names; the locks are then unchanged.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(setter, js_name = lockedBones)]
     pub fn set_locked_bones(
         &mut self,
@@ -521,7 +521,6 @@ impl Rig {
         self.core.set_locked_bones(names).map_err(|e| rig_error(&e))
     }
 
-    #[cfg(feature = "authoring")]
     /// Paints a layer's (default 0) weights with a brush stroke: set, add, subtract or
     /// smooth one bone's weight around a point, every vertex's sum kept at 1, locked bones
     /// untouched. Returns how many vertices changed.
@@ -529,6 +528,7 @@ impl Rig {
     /// Throws `BAD_ARGUMENT` (a stroke that is not a `BrushStroke`), `BAD_OPTION` (radius,
     /// strength or value out of range), `NOT_FOUND` (bone, layer, or no weights yet); the
     /// rig is then unchanged.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = paintWeights)]
     pub fn paint_weights(
         &mut self,
@@ -566,13 +566,13 @@ impl Rig {
             .map_err(|e| rig_error(&e))
     }
 
-    #[cfg(feature = "authoring")]
     /// Moves bone `name` to `head`-`tail` (`[x, y]` image pixels) and re-weights: right
     /// after `computeWeights` (geodesic, one smoothness) only what the bone changes is
     /// recomputed, so this can follow a drag; otherwise a full weighting. Same result.
     ///
     /// Throws `NOT_FOUND` (bone), `BAD_SKELETON` (non-finite points), `BAD_ARGUMENT`
     /// (not two numbers each); the rig is then unchanged.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = moveBone)]
     pub fn move_bone(
         &mut self,
@@ -645,12 +645,12 @@ impl Rig {
         }
     }
 
-    #[cfg(feature = "authoring")]
     /// The geodesic distance field of bone `name` over a layer's mask (default layer 0), by
     /// `metric` (default `"chamfer"`; `"manhattan"` is the 4-neighbour reference pass,
     /// `"straightLine"` ignores the shape).
     ///
     /// Throws `NOT_FOUND` for an unknown bone or layer, `BAD_ARGUMENT` for an unknown metric.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = distanceField, unchecked_return_type = "DistanceFieldData")]
     pub fn distance_field(
         &self,
@@ -798,11 +798,11 @@ impl Rig {
         self.core.set_clip(clip).map_err(|e| rig_error(&e))
     }
 
-    #[cfg(feature = "authoring")]
     /// Renders the rig under `pose` (pose JSON, object or text) to PNG bytes at `scale`
     /// (default 1) times the canvas size, with the core's software rasterizer.
     ///
     /// Throws `BAD_POSE`, `LIMIT` or `BAD_ARGUMENT`.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = renderPose)]
     pub fn render_pose(
         &self,
@@ -818,22 +818,22 @@ impl Rig {
         crate::render::encode_png(&image).map_err(|e| rig_error(&RigError::Render(e)))
     }
 
-    #[cfg(feature = "authoring")]
     /// A PNG contact sheet at rest: the sprite with its wireframe and bones, then one heat
     /// map tile per bone (in skeleton order).
     ///
     /// Throws `LIMIT` when the sheet would be too large.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = renderPreview)]
     pub fn render_preview(&self) -> Result<Vec<u8>, JsValue> {
         self.core.render_preview().map_err(|e| rig_error(&e))
     }
 
-    #[cfg(feature = "authoring")]
     /// Exports the rig as Spine 4.x JSON with its atlas and atlas page:
     /// `{json, atlas, png}` (`png` a `Uint8Array`). `name` (default `"skeleton"`) is the base
     /// file name the atlas gives its page (`NAME.png`). See docs/FORMAT.md, "Exports".
     ///
     /// Throws `BAD_DOCUMENT` (a layer without an embedded image), `BAD_IMAGE` or `LIMIT`.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = exportSpine, unchecked_return_type = "SpineExport")]
     pub fn export_spine(
         &self,
@@ -853,11 +853,11 @@ impl Rig {
         Ok(out.into())
     }
 
-    #[cfg(feature = "authoring")]
     /// Exports the rig as a glTF 2.0 `.gltf` JSON text with the buffer and images embedded
     /// as `data:` URIs. `name` (default `"skeleton"`) names the scene and skin.
     ///
     /// Throws as `exportSpine`.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = exportGltf)]
     pub fn export_gltf(
         &self,
@@ -867,10 +867,10 @@ impl Rig {
         crate::export::gltf::to_gltf(self.core.document(), &options).map_err(|e| export_error(&e))
     }
 
-    #[cfg(feature = "authoring")]
     /// Exports the rig as binary glTF 2.0 (`.glb` bytes).
     ///
     /// Throws as `exportSpine`.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = exportGlb)]
     pub fn export_glb(
         &self,
@@ -903,10 +903,10 @@ impl Rig {
             .collect()
     }
 
-    #[cfg(feature = "authoring")]
     /// Adds a layer meshed from another PNG (placed at the canvas origin); returns its index.
     ///
     /// Throws `BAD_ARGUMENT` (name empty or taken), `BAD_IMAGE`, `LIMIT` or `BAD_OPTION`.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = addLayerPng)]
     pub fn add_layer_png(
         &mut self,
@@ -920,21 +920,21 @@ impl Rig {
             .map_err(|e| rig_error(&e))
     }
 
-    #[cfg(feature = "authoring")]
     /// Splits a layer (default 0) into one layer per island; returns how many it became.
     /// Weights of the new layers are dropped.
     ///
     /// Throws `NOT_FOUND` or `BAD_OPTION`.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = splitIslands)]
     pub fn split_islands(&mut self, layer: Option<f64>) -> Result<usize, JsValue> {
         let i = layer_index(layer)?;
         self.core.split_islands(i).map_err(|e| rig_error(&e))
     }
 
-    #[cfg(feature = "authoring")]
     /// Sets the bones allowed to influence a layer (`null` for all); its weights are dropped.
     ///
     /// Throws `NOT_FOUND` for an unknown layer or bone.
+    #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = setLayerBones)]
     pub fn set_layer_bones(
         &mut self,
