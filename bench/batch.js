@@ -7,6 +7,7 @@ import { execFileSync } from "node:child_process";
 import { copyFileSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { availableParallelism, tmpdir } from "node:os";
 import { join } from "node:path";
+import { defaultJobs } from "../js/cli.js";
 import { SPRITES } from "./lib/scenes.js";
 
 const args = process.argv.slice(2);
@@ -25,7 +26,8 @@ for (const name of SPRITES) {
     images.push(file);
   }
 }
-const defaultJobs = Math.max(1, Math.min(availableParallelism(), 4, images.length));
+// The command line's own rule, so the label says what the default run used.
+const defaultJobCount = defaultJobs(images.length);
 const median = (xs) => [...xs].sort((a, b) => a - b)[xs.length >> 1];
 
 /** Seconds for one batch run writing into `out` (emptied first). */
@@ -50,7 +52,7 @@ const result = {
     sprites: images.length,
     size: "256² (the fixtures' own size)",
     cores: availableParallelism(),
-    defaultJobs,
+    defaultJobs: defaultJobCount,
     rounds,
     jobs1Seconds: median(one),
     defaultSeconds: median(many),
@@ -58,6 +60,6 @@ const result = {
     spritesPerSecond: images.length / median(many),
   },
 };
-console.log(`${images.length} sprites, --auto-bones: --jobs 1 ${result.batch.jobs1Seconds.toFixed(2)} s, default (${defaultJobs} jobs) ${result.batch.defaultSeconds.toFixed(2)} s, ${ratio.toFixed(2)}x faster, ${result.batch.spritesPerSecond.toFixed(0)} sprites/s`);
+console.log(`${images.length} sprites, --auto-bones: --jobs 1 ${result.batch.jobs1Seconds.toFixed(2)} s, default (${defaultJobCount} jobs) ${result.batch.defaultSeconds.toFixed(2)} s, ${ratio.toFixed(2)}x faster, ${result.batch.spritesPerSecond.toFixed(0)} sprites/s`);
 if (jsonOut) writeFileSync(jsonOut, JSON.stringify(result, null, 2));
 rmSync(dir, { recursive: true, force: true });

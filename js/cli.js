@@ -185,9 +185,14 @@ function outputPath(image, out, count) {
   return isDir ? join(out, `${stem}.rig.json`) : out;
 }
 
-/** The --jobs flag: how many images are rigged at once (default: the cores, at most 4 and at most the images). */
+/** How many images `rig` works on at once without --jobs: one per core, at most 4 and at most the images. */
+export function defaultJobs(count) {
+  return Math.max(1, Math.min(availableParallelism(), 4, count));
+}
+
+/** The --jobs flag: how many images are rigged at once (default: `defaultJobs`). */
 function jobsFlag(values, count) {
-  if (values.jobs === undefined) return Math.max(1, Math.min(availableParallelism(), 4, count));
+  if (values.jobs === undefined) return defaultJobs(count);
   const n = Number(values.jobs);
   if (values.jobs.trim() === "" || !Number.isInteger(n) || n < 1 || n > 256) {
     throw new InputError(null, `--jobs needs a whole number from 1 to 256, got "${values.jobs}"`);
