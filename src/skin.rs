@@ -27,9 +27,9 @@
 //! blending runs on explicit 128-bit SIMD (`core::arch::wasm32`); elsewhere it runs the
 //! scalar loop. Both give the same positions bit for bit: the SIMD loop multiplies and adds
 //! in the scalar loop's order, with no fused multiply-add (only a position that comes out
-//! exactly zero may differ in the sign of that zero). A [`SkinLayout`] built once for many
-//! poses runs the fastest kernel (with 4 influences, bone offsets checked once instead of
-//! once per influence).
+//! exactly zero may differ in the sign of that zero). A [`Skinner`] built once for many
+//! poses runs the fastest kernel (with 4 influences, each vertex's data and the addresses of
+//! its matrices in one record, checked once instead of once per influence).
 //!
 //! ```
 //! use glam::{Affine2, Vec2};
@@ -333,10 +333,8 @@ impl DualBone {
     }
 }
 
-/// Rest positions and influences held together for skinning many poses (a long-lived
-/// skinner such as the JS `Skinner`): checked once when built, and laid out once for the SIMD
-/// kernel (with 4 influences per vertex and bones below 2048, bone indices become byte offsets
-/// into the matrix table, checked against it once per call instead of once per influence).
+/// Rest positions and influences held together for skinning many poses, checked once when
+/// built. [`Skinner`] adds the pose and the fastest kernel.
 ///
 /// [`SkinLayout::skin`] gives exactly the positions [`skin`] gives for the same rest positions
 /// and influences.
@@ -362,9 +360,6 @@ pub struct SkinLayout {
     bones: Vec<u16>,
     values: Vec<f32>,
     bone_count: usize,
-    /// The bones as byte offsets for the `k = 4` SIMD kernel, when they fit.
-    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-    offsets: Option<simd::BoneOffsets>,
 }
 
 impl SkinLayout {
@@ -381,12 +376,6 @@ impl SkinLayout {
             bones: influences.bones.to_vec(),
             values: influences.values.to_vec(),
             bone_count: influences.bone_count,
-            #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-            offsets: if influences.k == 4 {
-                simd::BoneOffsets::new(influences.bones)
-            } else {
-                None
-            },
         })
     }
 
@@ -479,20 +468,6 @@ impl SkinLayout {
             },
             other => other,
         })?;
-        #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-        if let (SkinMode::Linear, Some(offsets)) = (mode, &self.offsets) {
-            let done = simd::linear4(
-                &self.rest,
-                offsets,
-                &self.values,
-                &matrices.padded,
-                first_vertex,
-                out,
-            );
-            if done.is_ok() {
-                return Ok(());
-            }
-        }
         match mode {
             SkinMode::Linear => linear(rest, &range, matrices, out),
             SkinMode::DualComplex => dual_complex(rest, &range, matrices, out),
@@ -510,6 +485,137 @@ impl SkinLayout {
         out: &mut [f32],
     ) -> Result<(), SkinError> {
         skin_linear_scalar(&self.rest, &self.influences(), matrices, out)
+    }
+}
+
+/// A [`SkinLayout`] that keeps the pose it skins: set the bones' matrices once per pose
+/// ([`Skinner::set_pose`]), then skin the whole mesh or a range of it. For a long-lived
+/// skinner such as the JS `Skinner`; the same positions as [`SkinLayout::skin`] with the same
+/// matrices, bit for bit.
+///
+/// With 4 influences per vertex on the SIMD build it also keeps a matrix table of its own at a
+/// fixed place in memory, and each vertex's weights, rest position and the addresses of its
+/// four matrices side by side, so the kernel reads one stream and computes no address from a
+/// bone index. That is why it is not `Clone`: build another one from [`Skinner::layout`].
+///
+/// ```
+/// use glam::{Affine2, Vec2};
+/// use sprite_rig::skin::{Influences, SkinMatrices, SkinMode, Skinner};
+/// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+/// let influences = Influences::new(1, &[0, 1], &[1.0, 1.0], 2)?;
+/// let mut skinner = Skinner::new(&[5.0, 0.0, 20.0, 0.0], &influences)?;
+/// let shift = Affine2::from_translation(Vec2::new(0.0, 3.0));
+/// skinner.set_pose(SkinMatrices::new(&[Affine2::IDENTITY, shift])?);
+/// let mut out = [0.0; 4];
+/// skinner.skin(SkinMode::Linear, &mut out)?;
+/// assert_eq!(out, [5.0, 0.0, 20.0, 3.0]);
+/// # Ok(())
+/// # }
+/// ```
+#[derive(Debug)]
+pub struct Skinner {
+    layout: SkinLayout,
+    /// The pose set last; every bone at identity before any.
+    matrices: SkinMatrices,
+    /// The `k = 4` SIMD kernel's records and matrix table (when it can run: 4 influences per
+    /// vertex, addresses that fit), holding `matrices` whenever it has enough bones.
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    fixed: Option<simd::Fixed4>,
+    /// Whether `fixed`'s table holds `matrices` (false when the pose has too few bones).
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    fixed_ready: bool,
+}
+
+impl Skinner {
+    /// A skinner of `rest` (flat `[x, y, ...]` image pixels, 2 floats per vertex of
+    /// `influences`), every bone the influences name at identity until [`Skinner::set_pose`].
+    ///
+    /// # Errors
+    /// [`SkinError::PositionLength`] when `rest` does not have 2 floats per vertex.
+    pub fn new(rest: &[f32], influences: &Influences<'_>) -> Result<Self, SkinError> {
+        let layout = SkinLayout::new(rest, influences)?;
+        // Identity for every bone a vertex names (indices are `u16`, so at most 65,536).
+        let named = influences.bones.iter().map(|&b| usize::from(b) + 1).max();
+        let matrices = SkinMatrices::new(&vec![Affine2::IDENTITY; named.unwrap_or(0)])?;
+        #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+        let fixed = (influences.k == 4)
+            .then(|| simd::Fixed4::new(rest, influences.bones, influences.values))
+            .flatten();
+        let mut skinner = Self {
+            layout,
+            matrices,
+            #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+            fixed,
+            #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+            fixed_ready: false,
+        };
+        skinner.load_table();
+        Ok(skinner)
+    }
+
+    /// The rest positions and influences.
+    #[must_use]
+    pub fn layout(&self) -> &SkinLayout {
+        &self.layout
+    }
+
+    /// Number of vertices.
+    #[must_use]
+    pub fn vertex_count(&self) -> usize {
+        self.layout.vertex_count()
+    }
+
+    /// The pose set last.
+    #[must_use]
+    pub fn pose(&self) -> &SkinMatrices {
+        &self.matrices
+    }
+
+    /// Sets the pose every later skinning call uses.
+    pub fn set_pose(&mut self, matrices: SkinMatrices) {
+        self.matrices = matrices;
+        self.load_table();
+    }
+
+    fn load_table(&mut self) {
+        #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+        {
+            self.fixed_ready = self
+                .fixed
+                .as_mut()
+                .is_some_and(|f| f.set_matrices(&self.matrices.padded));
+        }
+    }
+
+    /// Skins every vertex into `out` (2 floats per vertex) with `mode` under the pose set
+    /// last.
+    ///
+    /// # Errors
+    /// As [`SkinLayout::skin`]; on error `out` is untouched.
+    pub fn skin(&self, mode: SkinMode, out: &mut [f32]) -> Result<(), SkinError> {
+        check_positions(self.layout.rest.len(), out.len())?;
+        self.skin_range(mode, 0, out)
+    }
+
+    /// Skins the vertices `first_vertex..first_vertex + out.len() / 2` into `out` under the
+    /// pose set last.
+    ///
+    /// # Errors
+    /// As [`SkinLayout::skin_range`]; on error `out` is untouched.
+    pub fn skin_range(
+        &self,
+        mode: SkinMode,
+        first_vertex: usize,
+        out: &mut [f32],
+    ) -> Result<(), SkinError> {
+        #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+        if let (SkinMode::Linear, Some(fixed), true) = (mode, &self.fixed, self.fixed_ready) {
+            if fixed.linear(first_vertex, out).is_ok() {
+                return Ok(());
+            }
+        }
+        self.layout
+            .skin_range(mode, &self.matrices, first_vertex, out)
     }
 }
 
@@ -614,6 +720,10 @@ fn linear_scalar(
     let vertices = rest.chunks_exact(2).zip(out.chunks_exact_mut(2));
     let per_vertex = influences.rows();
     for ((p, o), (bones, values)) in vertices.zip(per_vertex) {
+        if values.iter().all(|&w| w == 0.0) {
+            o.copy_from_slice(p);
+            continue;
+        }
         let mut m = [0.0f32; 6];
         for (&bone, &w) in bones.iter().zip(values) {
             if let Some(b) = matrices.padded.get(usize::from(bone)) {

@@ -5,7 +5,7 @@
 use glam::{Affine2, Vec2};
 use sprite_rig::both_targets;
 use sprite_rig::skin::{
-    skin, skin_linear_scalar, Influences, SkinError, SkinLayout, SkinMatrices, SkinMode,
+    skin, skin_linear_scalar, Influences, SkinError, SkinLayout, SkinMatrices, SkinMode, Skinner,
 };
 use std::f32::consts::{FRAC_PI_2, PI};
 
@@ -261,8 +261,9 @@ both_targets! {
         assert_eq!(first_bit_difference(&fast, &scalar), None);
     }
 
-    fn layout_with_bones_past_2048_skins_as_the_scalar_path() {
-        // Bone 2048 and up has no 16-bit byte offset: the layout keeps plain indices.
+    fn layout_and_skinner_with_bones_past_2048_skin_as_the_scalar_path() {
+        // Bone 2048 and up had no 16-bit byte offset in an earlier layout; the skinner's
+        // records hold full addresses.
         let (mut transforms, rest, mut bones, values) = random_scene(0x5eed, 8, 300, 4);
         let far = Affine2::from_angle_translation(1.0, Vec2::new(30.0, -40.0));
         transforms.resize(3000, Affine2::IDENTITY);
@@ -276,6 +277,116 @@ both_targets! {
         layout.skin(SkinMode::Linear, &matrices, &mut fast).unwrap();
         skin_linear_scalar(&rest, &influences, &matrices, &mut scalar).unwrap();
         assert_eq!(first_bit_difference(&fast, &scalar), None);
+        let mut skinner = Skinner::new(&rest, &influences).unwrap();
+        skinner.set_pose(matrices);
+        let mut kept = vec![0.0; rest.len()];
+        skinner.skin(SkinMode::Linear, &mut kept).unwrap();
+        assert_eq!(first_bit_difference(&kept, &scalar), None);
+    }
+
+    fn skinner_skins_bitwise_as_the_layout_for_every_k_whole_and_in_ranges() {
+        for k in 1..=8 {
+            let (transforms, rest, bones, values) = random_scene(0x2545_f491 + k as u32, 24, 1001, k);
+            let influences = Influences::new(k, &bones, &values, 24).unwrap();
+            let layout = SkinLayout::new(&rest, &influences).unwrap();
+            let mut skinner = Skinner::new(&rest, &influences).unwrap();
+            assert_eq!(skinner.vertex_count(), 1001);
+            assert_eq!(skinner.layout().rest(), &rest[..]);
+            // Two poses in turn: the second must replace the first everywhere.
+            let other: Vec<Affine2> = transforms.iter().rev().copied().collect();
+            for pose in [&transforms, &other] {
+                let matrices = SkinMatrices::new(pose).unwrap();
+                skinner.set_pose(matrices.clone());
+                assert_eq!(skinner.pose().transforms(), &pose[..]);
+                for mode in [SkinMode::Linear, SkinMode::DualComplex] {
+                    let n = rest.len();
+                    let (mut kept, mut laid, mut scalar) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                    skinner.skin(mode, &mut kept).unwrap();
+                    layout.skin(mode, &matrices, &mut laid).unwrap();
+                    assert_eq!(first_bit_difference(&kept, &laid), None, "k = {k}, {mode:?}");
+                    if mode == SkinMode::Linear {
+                        layout.skin_linear_scalar(&matrices, &mut scalar).unwrap();
+                        assert_eq!(first_bit_difference(&kept, &scalar), None, "k = {k}: scalar");
+                    }
+                    let mut pieces = vec![0.0; n];
+                    for (i, part) in pieces.chunks_mut(2 * 250).enumerate() {
+                        skinner.skin_range(mode, 250 * i, part).unwrap();
+                    }
+                    assert_eq!(first_bit_difference(&kept, &pieces), None, "k = {k}, {mode:?}: ranges");
+                }
+            }
+        }
+    }
+
+    fn skinner_starts_at_identity_and_refuses_bad_calls_leaving_output_untouched() {
+        // Vertex 0 has all its weight on bones 0..4, vertex 1 none at all (it stays put).
+        let influences = Influences::new(4, &[0, 1, 2, 3, 3, 2, 1, 0], &[0.25, 0.25, 0.25, 0.25, 0.0, 0.0, 0.0, 0.0], 6).unwrap();
+        let mut skinner = Skinner::new(&[1.0, 2.0, 3.0, 4.0], &influences).unwrap();
+        assert_eq!(skinner.pose().len(), 4, "identity for the bones the influences name");
+        let mut out = [7.0; 4];
+        skinner.skin(SkinMode::Linear, &mut out).unwrap();
+        assert_eq!(out, [1.0, 2.0, 3.0, 4.0]);
+        let shift = SkinMatrices::new(&[Affine2::from_translation(Vec2::new(10.0, 20.0)); 4]).unwrap();
+        skinner.set_pose(shift.clone());
+        for mode in [SkinMode::Linear, SkinMode::DualComplex] {
+            let mut out = [7.0; 5];
+            let err = skinner.skin(mode, &mut out).unwrap_err();
+            assert_eq!(err, SkinError::PositionLength { expected: 4, actual: 5 });
+            assert_eq!(out, [7.0; 5]);
+            let mut out = [7.0; 4];
+            let err = skinner.skin_range(mode, 1, &mut out).unwrap_err();
+            assert_eq!(err, SkinError::PositionLength { expected: 2, actual: 4 });
+            let err = skinner.skin_range(mode, usize::MAX, &mut out).unwrap_err();
+            assert_eq!(err, SkinError::PositionLength { expected: 0, actual: 4 });
+            assert_eq!(out, [7.0; 4]);
+        }
+        // A pose without bone 3: every mode refuses, the output stays.
+        skinner.set_pose(SkinMatrices::new(&[Affine2::IDENTITY; 3]).unwrap());
+        for mode in [SkinMode::Linear, SkinMode::DualComplex] {
+            let mut out = [7.0; 4];
+            let err = skinner.skin(mode, &mut out).unwrap_err();
+            assert_eq!(err, SkinError::BoneOutOfRange { vertex: 0, bone: 3, bones: 3 });
+            assert_eq!(out, [7.0; 4]);
+        }
+        // A whole pose again: the fast path is back and moves vertex 0 only.
+        skinner.set_pose(shift);
+        skinner.skin(SkinMode::Linear, &mut out).unwrap();
+        assert_eq!(out, [11.0, 22.0, 3.0, 4.0]);
+    }
+
+    fn a_vertex_without_weight_stays_where_it_is_in_every_path() {
+        // Regression: linear blending moved such a vertex to the origin (a zero matrix),
+        // though `skin` documents that it stays; dual-complex kept it.
+        for k in [1, 3, 4, 8] {
+            let (transforms, mut rest, bones, mut values) = random_scene(0x7777 + k as u32, 8, 40, k);
+            for v in [0, 17, 39] {
+                values[v * k..(v + 1) * k].fill(0.0);
+            }
+            rest[0] = -0.0;
+            let matrices = SkinMatrices::new(&transforms).unwrap();
+            let influences = Influences::new(k, &bones, &values, 8).unwrap();
+            let layout = SkinLayout::new(&rest, &influences).unwrap();
+            let mut skinner = Skinner::new(&rest, &influences).unwrap();
+            skinner.set_pose(matrices.clone());
+            let n = rest.len();
+            for mode in [SkinMode::Linear, SkinMode::DualComplex] {
+                let mut outs = vec![vec![0.0; n]; 3];
+                skin(mode, &rest, &influences, &matrices, &mut outs[0]).unwrap();
+                layout.skin(mode, &matrices, &mut outs[1]).unwrap();
+                skinner.skin(mode, &mut outs[2]).unwrap();
+                if mode == SkinMode::Linear {
+                    let mut scalar = vec![0.0; n];
+                    skin_linear_scalar(&rest, &influences, &matrices, &mut scalar).unwrap();
+                    outs.push(scalar);
+                }
+                for (i, out) in outs.iter().enumerate() {
+                    for v in [0, 17, 39] {
+                        assert_eq!(out[2 * v..2 * v + 2], rest[2 * v..2 * v + 2], "k = {k}, {mode:?}, path {i}, vertex {v}");
+                    }
+                    assert!(out[2..].iter().zip(&rest[2..]).any(|(a, b)| (a - b).abs() > 1.0), "the others move");
+                }
+            }
+        }
     }
 
     fn layout_refuses_bad_sizes_and_missing_bones_and_leaves_output_untouched() {

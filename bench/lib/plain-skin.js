@@ -9,9 +9,11 @@ export function skinLinearPlainJs(rest, k, bones, values, transforms, out) {
   const n = rest.length >> 1;
   for (let v = 0; v < n; v++) {
     let a = 0, b = 0, c = 0, d = 0, e = 0, f = 0;
+    let weighted = false;
     const base = v * k;
     for (let j = 0; j < k; j++) {
       const w = values[base + j];
+      weighted ||= w !== 0;
       const m = bones[base + j] * 6;
       a += w * transforms[m];
       b += w * transforms[m + 1];
@@ -22,6 +24,12 @@ export function skinLinearPlainJs(rest, k, bones, values, transforms, out) {
     }
     const x = rest[2 * v];
     const y = rest[2 * v + 1];
+    if (!weighted) {
+      // No weight at all: the vertex stays where it is (as the wasm kernels do).
+      out[2 * v] = x;
+      out[2 * v + 1] = y;
+      continue;
+    }
     out[2 * v] = a * x + c * y + e;
     out[2 * v + 1] = b * x + d * y + f;
   }

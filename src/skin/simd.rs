@@ -8,57 +8,25 @@
 //!   `k = 4` unrolled, with one 128-bit load of the four weights, a 64-bit load of the position
 //!   and a 64-bit store of the result (about 15% less time per vertex than four splatting
 //!   weight loads and two scalar stores);
-//! - [`linear4`]: `k = 4` over [`BoneOffsets`], byte offsets into the matrix table computed
-//!   and range-checked once (when a long-lived skinner is built), so the per-vertex loop has no
-//!   bounds check and no index scaling either: 25-30% less time per vertex than the `k = 4`
-//!   loop of [`linear`] had before (10k and 100k vertices, 4 influences, 32 bones, node 20 on
-//!   x86-64), 10-20% less than it has now.
+//! - [`Fixed4::linear`]: `k = 4` for a long-lived skinner, which owns a matrix table at a fixed
+//!   address and stores each vertex as one record (weights, the addresses of its four matrices
+//!   in that table, rest position), checked once when built: the per-vertex loop reads one
+//!   stream, has no bounds check and computes no address from a bone index. 5-6% less time per
+//!   vertex than the previous layout (bone byte offsets in their own array, added to the
+//!   table's address per influence) at 100k vertices, 2% at 10k (4 influences, 32 bones, node
+//!   20 on x86-64); 25-30% less than the bounds-checked loop of [`linear`] had before either.
 #![allow(unsafe_code)]
 
 use core::arch::wasm32::{
-    f32x4, f32x4_add, f32x4_extract_lane, f32x4_mul, f32x4_splat, i32x4_shuffle, v128, v128_load,
-    v128_load64_splat, v128_store64_lane,
+    f32x4, f32x4_add, f32x4_extract_lane, f32x4_mul, f32x4_splat, i32x4_shuffle,
+    u32x4_extract_lane, v128, v128_load, v128_load64_splat, v128_store64_lane,
 };
 
 /// Bytes of one padded matrix `[f32; 8]`.
 const MATRIX_BYTES: usize = 32;
 
-/// Four bone indices per vertex stored as byte offsets (`bone * 32`) into a table of padded
-/// matrices, with the table length every offset needs. Built once; immutable after.
-#[derive(Debug, Clone)]
-pub(super) struct BoneOffsets {
-    /// `bone * MATRIX_BYTES` for each influence, 4 per vertex.
-    offsets: Vec<u16>,
-    /// One more than the largest bone index (0 when there are no vertices): a matrix table at
-    /// least this long has a whole matrix at every offset.
-    rows_needed: usize,
-}
-
-impl BoneOffsets {
-    /// The offsets of `bones` (4 per vertex), or `None` when `bones` is not a whole number of
-    /// vertices or a bone's byte offset does not fit a `u16` (bone 2048 and up).
-    pub(super) fn new(bones: &[u16]) -> Option<Self> {
-        if !bones.len().is_multiple_of(4) {
-            return None;
-        }
-        let mut offsets = Vec::with_capacity(bones.len());
-        let mut rows_needed = 0;
-        for &bone in bones {
-            let offset = usize::from(bone) * MATRIX_BYTES;
-            offsets.push(u16::try_from(offset).ok()?);
-            rows_needed = rows_needed.max(usize::from(bone) + 1);
-        }
-        Some(Self {
-            offsets,
-            rows_needed,
-        })
-    }
-
-    /// Number of vertices.
-    pub(super) fn vertex_count(&self) -> usize {
-        self.offsets.len() / 4
-    }
-}
+/// The identity as a padded matrix.
+const IDENTITY: [f32; 8] = [1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
 
 /// The two 4-lane halves of a padded matrix `[m00, m10, m01, m11, tx, ty, 0, 0]`.
 #[inline(always)]
@@ -98,6 +66,10 @@ pub(super) fn linear(
     if k == 4 {
         // The common case, unrolled.
         for ((p, o), (b, w)) in quads(rest, out, bones, values) {
+            if *w == [0.0; 4] {
+                *o = *p;
+                continue;
+            }
             let (Some(m0), Some(m1), Some(m2), Some(m3)) = (
                 padded.get(usize::from(b[0])),
                 padded.get(usize::from(b[1])),
@@ -114,6 +86,10 @@ pub(super) fn linear(
     let vertices = rest.chunks_exact(2).zip(out.chunks_exact_mut(2));
     let per_vertex = bones.chunks_exact(k).zip(values.chunks_exact(k));
     for ((p, o), (bones, values)) in vertices.zip(per_vertex) {
+        if values.iter().all(|&w| w == 0.0) {
+            o.copy_from_slice(p);
+            continue;
+        }
         let mut linear = f32x4_splat(0.0);
         let mut translation = f32x4_splat(0.0);
         for (&bone, &w) in bones.iter().zip(values) {
@@ -129,8 +105,8 @@ pub(super) fn linear(
     }
 }
 
-/// Per vertex with four influences: its rest position, its output pair, its four bones (or
-/// offsets) and its four weights, as arrays (as many vertices as every slice has whole).
+/// Per vertex with four influences: its rest position, its output pair, its four bones
+/// and its four weights, as arrays (as many vertices as every slice has whole).
 #[allow(clippy::type_complexity)]
 fn quads<'a>(
     rest: &'a [f32],
@@ -201,11 +177,10 @@ fn apply_pair(linear: v128, translation: v128, p: &[f32; 2], o: &mut [f32; 2]) {
     unsafe { v128_store64_lane::<0>(sum, o.as_mut_ptr().cast::<u64>()) };
 }
 
-/// Why [`linear4`] did not run; nothing was written. The caller then takes [`linear`].
+/// Why [`Fixed4::linear`] did not run; nothing was written. The caller then takes [`linear`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum KernelError {
-    /// An array length does not fit the offsets, the vertex range runs past the last vertex,
-    /// or the matrix table lacks a bone the offsets name.
+    /// The vertex range runs past the last vertex, or the output has an odd length.
     Mismatch,
 }
 
@@ -213,7 +188,7 @@ impl std::fmt::Display for KernelError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             KernelError::Mismatch => {
-                write!(f, "arrays do not fit the bone offsets or the vertex range")
+                write!(f, "the output does not fit the vertex range")
             }
         }
     }
@@ -221,58 +196,127 @@ impl std::fmt::Display for KernelError {
 
 impl std::error::Error for KernelError {}
 
-/// `out[v] = (Σ w·M_bone) · rest[v]` for the vertices `first..first + out.len() / 2` of
-/// `bones` (`k = 4`), as [`linear`] computes it. `rest` and `values` are those of every
-/// vertex (2 and 4 floats per vertex of `bones`).
-///
-/// # Errors
-/// [`KernelError::Mismatch`] when an array length does not fit `bones`, the range runs past the last
-/// vertex, or `padded` has fewer matrices than `bones` names.
-pub(super) fn linear4(
-    rest: &[f32],
-    bones: &BoneOffsets,
-    values: &[f32],
-    padded: &[[f32; 8]],
-    first: usize,
-    out: &mut [f32],
-) -> Result<(), KernelError> {
-    let n = bones.vertex_count();
-    let count = out.len() / 2;
-    let end = first.checked_add(count).ok_or(KernelError::Mismatch)?;
-    if padded.len() < bones.rows_needed
-        || rest.len() != 2 * n
-        || values.len() != 4 * n
-        || !out.len().is_multiple_of(2)
-        || end > n
-    {
-        return Err(KernelError::Mismatch);
+/// One vertex with four influences as [`Fixed4`] stores it: its weights, the wasm addresses
+/// of its four bones' matrices in the table, and its rest position, so the kernel reads one
+/// stream through one pointer (loads at constant offsets) and turns no index into an address.
+/// In this order the weights' 16-byte load starts a record (records are 40 bytes); with the
+/// rest position first, 100k vertices took 3-7% longer.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+struct Vertex4 {
+    weights: [f32; 4],
+    /// `table address + bone * 32` for each influence.
+    matrices: [u32; 4],
+    rest: [f32; 2],
+}
+
+/// The `k = 4` kernel's own data: the vertex records and a matrix table at a fixed address
+/// the records point into. Not `Clone`: a copy's records would point into this table.
+#[derive(Debug)]
+pub(super) struct Fixed4 {
+    vertices: Vec<Vertex4>,
+    /// One padded matrix per bone the vertices name, then the identity (a `Box<[_]>`: it never
+    /// grows, so it never moves); [`Fixed4::set_matrices`] writes a pose into it in place.
+    table: Box<[[f32; 8]]>,
+}
+
+impl Fixed4 {
+    /// The records of `rest` (2 floats per vertex), `bones` and `values` (4 per vertex), or
+    /// `None` when the lengths do not fit or an address does not fit a `u32`.
+    pub(super) fn new(rest: &[f32], bones: &[u16], values: &[f32]) -> Option<Self> {
+        let n = rest.len() / 2;
+        if rest.len() != 2 * n || bones.len() != 4 * n || values.len() != 4 * n {
+            return None;
+        }
+        let rows = bones.iter().map(|&b| usize::from(b) + 1).max().unwrap_or(0);
+        // One matrix per bone named, then the identity (row `rows`), which vertices without
+        // weight take with weight 1 so they stay where they are.
+        let mut table: Box<[[f32; 8]]> = vec![[0.0; 8]; rows + 1].into_boxed_slice();
+        *table.last_mut()? = IDENTITY;
+        let base = table.as_ptr().addr();
+        let address = |row: usize| u32::try_from(base + row * MATRIX_BYTES).ok();
+        let mut vertices = Vec::with_capacity(n);
+        for ((p, b), w) in rest
+            .as_chunks::<2>()
+            .0
+            .iter()
+            .zip(bones.as_chunks::<4>().0)
+            .zip(values.as_chunks::<4>().0)
+        {
+            let (weights, rows) = if *w == [0.0; 4] {
+                ([1.0, 0.0, 0.0, 0.0], [rows; 4])
+            } else {
+                (*w, b.map(usize::from))
+            };
+            vertices.push(Vertex4 {
+                weights,
+                matrices: [
+                    address(rows[0])?,
+                    address(rows[1])?,
+                    address(rows[2])?,
+                    address(rows[3])?,
+                ],
+                rest: *p,
+            });
+        }
+        Some(Self { vertices, table })
     }
-    let (Some(rest), Some(offsets), Some(values)) = (
-        rest.get(2 * first..2 * end),
-        bones.offsets.get(4 * first..4 * end),
-        values.get(4 * first..4 * end),
-    ) else {
-        return Err(KernelError::Mismatch);
-    };
-    let table = padded.as_ptr().cast::<u8>();
-    for ((p, o), (b, w)) in quads(rest, out, offsets, values) {
-        let matrix = |slot: u16| -> (v128, v128) {
-            // SAFETY: every offset is `bone * 32` for a bone below `rows_needed` (checked in
-            // `BoneOffsets::new`, and the offsets never change after), and `padded` has at
-            // least `rows_needed` matrices of 32 bytes (checked above), so the 32 bytes at the
-            // offset are one whole `[f32; 8]` inside `padded`; the two 16-byte loads read
-            // bytes 0..16 and 16..32 of it. `v128_load` has no alignment requirement.
-            unsafe {
-                let m = table.add(usize::from(slot));
-                (
-                    v128_load(m.cast::<v128>()),
-                    v128_load(m.add(16).cast::<v128>()),
-                )
+
+    /// Writes the first matrices of `padded` (one per bone the vertices name) into the table,
+    /// or returns `false` (table unchanged) when `padded` has too few.
+    pub(super) fn set_matrices(&mut self, padded: &[[f32; 8]]) -> bool {
+        let rows = self.table.len().saturating_sub(1);
+        match (padded.get(..rows), self.table.get_mut(..rows)) {
+            (Some(pose), Some(table)) => {
+                table.copy_from_slice(pose);
+                true
             }
-        };
-        let matrices = [matrix(b[0]), matrix(b[1]), matrix(b[2]), matrix(b[3])];
-        let (linear, translation) = blend4(matrices, w);
-        apply_pair(linear, translation, p, o);
+            _ => false,
+        }
     }
-    Ok(())
+
+    /// `out[v] = (Σ w·M_bone) · rest[v]` for the vertices `first..first + out.len() / 2`
+    /// under the matrices last set, as [`linear`] computes it.
+    ///
+    /// # Errors
+    /// [`KernelError::Mismatch`] when the range runs past the last vertex or `out` has an odd
+    /// length; nothing is written.
+    pub(super) fn linear(&self, first: usize, out: &mut [f32]) -> Result<(), KernelError> {
+        let count = out.len() / 2;
+        let vertices = first
+            .checked_add(count)
+            .and_then(|end| self.vertices.get(first..end))
+            .filter(|_| out.len().is_multiple_of(2))
+            .ok_or(KernelError::Mismatch)?;
+        let table = self.table.as_ptr().cast::<u8>();
+        for (v, o) in vertices.iter().zip(out.as_chunks_mut::<2>().0) {
+            // SAFETY: `v.matrices` is 16 readable bytes, exactly what the load reads; no
+            // alignment needed.
+            let addresses = unsafe { v128_load(v.matrices.as_ptr().cast::<v128>()) };
+            let matrix = |address: u32| -> (v128, v128) {
+                // SAFETY: every address is `table + row * 32` for a row below the table's
+                // length (computed in `Fixed4::new` from this very table, which is a
+                // `Box<[_]>` that is never replaced, grown or moved, and `Fixed4` is not
+                // `Clone`), so the 32 bytes there are one whole `[f32; 8]` of the table;
+                // `with_addr` keeps the table's provenance. The two 16-byte loads read bytes
+                // 0..16 and 16..32 of it; `v128_load` has no alignment requirement.
+                unsafe {
+                    let m = table.with_addr(address as usize);
+                    (
+                        v128_load(m.cast::<v128>()),
+                        v128_load(m.add(16).cast::<v128>()),
+                    )
+                }
+            };
+            let matrices = [
+                matrix(u32x4_extract_lane::<0>(addresses)),
+                matrix(u32x4_extract_lane::<1>(addresses)),
+                matrix(u32x4_extract_lane::<2>(addresses)),
+                matrix(u32x4_extract_lane::<3>(addresses)),
+            ];
+            let (linear, translation) = blend4(matrices, &v.weights);
+            apply_pair(linear, translation, &v.rest, o);
+        }
+        Ok(())
+    }
 }

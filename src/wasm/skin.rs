@@ -1,10 +1,10 @@
 //! Skinning exports: a `Skinner` holds rest positions and influences in wasm memory once (a
-//! [`SkinLayout`]), then skins a pose per frame into a caller's `Float32Array` with no
+//! core [`crate::skin::Skinner`]), then skins a pose per frame into a caller's `Float32Array` with no
 //! allocation on the JS side, or into its own output buffer that JS reads through a view of
 //! wasm memory with no copy at all (`skinToView`).
 
 use super::{js_error, optional_string_arg, whole_number};
-use crate::skin::{Influences, SkinError, SkinLayout, SkinMatrices, SkinMode};
+use crate::skin::{Influences, SkinError, SkinMatrices, SkinMode};
 use glam::{Affine2, Mat2, Vec2};
 use js_sys::{Float32Array, Uint16Array, WebAssembly};
 use wasm_bindgen::prelude::*;
@@ -41,7 +41,7 @@ fn mode(value: &JsValue) -> Result<SkinMode, JsValue> {
 /// Skins one mesh: rest positions and per-vertex influences are set once, poses per frame.
 #[wasm_bindgen]
 pub struct Skinner {
-    layout: SkinLayout,
+    skinner: crate::skin::Skinner,
     bone_count: usize,
     /// What `skinToView` and `skinScalar` wrote last (`outputView` is a view of it).
     out: Vec<f32>,
@@ -79,10 +79,10 @@ impl Skinner {
         let values = floats("values", values)?;
         let checked =
             Influences::new(k, &bones, &values, bone_count).map_err(|e| skin_error(&e))?;
-        let layout = SkinLayout::new(&rest, &checked).map_err(|e| skin_error(&e))?;
+        let skinner = crate::skin::Skinner::new(&rest, &checked).map_err(|e| skin_error(&e))?;
         let chunk = vec![0.0; rest.len().min(2 * CHUNK_VERTICES)];
         Ok(Skinner {
-            layout,
+            skinner,
             bone_count,
             out: rest,
             chunk,
@@ -93,7 +93,7 @@ impl Skinner {
     #[wasm_bindgen(getter, js_name = vertexCount)]
     #[must_use]
     pub fn vertex_count(&self) -> usize {
-        self.layout.vertex_count()
+        self.skinner.vertex_count()
     }
 
     /// Skins with one transform per bone, 6 floats each `[a, b, c, d, e, f]` as in canvas
@@ -112,11 +112,12 @@ impl Skinner {
         let mode = mode(&mode_name)?;
         self.check_out(out)?;
         let matrices = self.matrices(transforms)?;
+        self.skinner.set_pose(matrices);
         // Every check that can fail is above: `transforms` has a matrix for each of
         // `boneCount` bones, every finite, and the layout names no bone past `boneCount`; so
         // no chunk fails after an earlier one was copied to `out`. (Were one to, its error
         // would still be thrown.)
-        let n = self.layout.vertex_count();
+        let n = self.skinner.vertex_count();
         let per_chunk = (self.chunk.len() / 2).max(1);
         let mut view: Option<Float32Array> = None;
         for first in (0..n).step_by(per_chunk) {
@@ -124,8 +125,8 @@ impl Skinner {
             let Some(part) = self.chunk.get_mut(..2 * count) else {
                 break;
             };
-            self.layout
-                .skin_range(mode, &matrices, first, part)
+            self.skinner
+                .skin_range(mode, first, part)
                 .map_err(|e| skin_error(&e))?;
             // Made after the first chunk: the first dual-complex use allocates, which may grow
             // wasm memory and detach an earlier view. Nothing allocates after it.
@@ -157,8 +158,9 @@ impl Skinner {
     ) -> Result<Float32Array, JsValue> {
         let mode = mode(&mode_name)?;
         let matrices = self.matrices(transforms)?;
-        self.layout
-            .skin(mode, &matrices, &mut self.out)
+        self.skinner.set_pose(matrices);
+        self.skinner
+            .skin(mode, &mut self.out)
             .map_err(|e| skin_error(&e))?;
         Ok(self.output_view())
     }
@@ -183,7 +185,8 @@ impl Skinner {
     ) -> Result<(), JsValue> {
         self.check_out(out)?;
         let matrices = self.matrices(transforms)?;
-        self.layout
+        self.skinner
+            .layout()
             .skin_linear_scalar(&matrices, &mut self.out)
             .map_err(|e| skin_error(&e))?;
         out.copy_from(&self.out);

@@ -122,3 +122,29 @@ test("skinToView and outputView: the latest pose, kept on errors, invalid once m
   for (const b of big) b.free();
   skinner.free();
 });
+
+test("a vertex without weight stays where it is, in every kernel and mode", () => {
+  // Regression: linear blending moved it to the origin (a zero matrix); the Rust docs and
+  // dual-complex skinning keep it. Vertices 0, 500 and 2999 of 3000 get no weight.
+  for (const k of [4, 2]) {
+    const scene = randomScene({ vertices: 3000, bones: 16, k, seed: 99 + k });
+    for (const v of [0, 500, 2999]) scene.values.fill(0, v * k, (v + 1) * k);
+    const skinner = new Skinner(scene.rest, k, scene.bones, scene.values, scene.boneCount);
+    const outs = { plain: new Float32Array(6000), scalar: new Float32Array(6000) };
+    skinLinearPlainJs(scene.rest, k, scene.bones, scene.values, scene.transforms, outs.plain);
+    skinner.skinScalar(scene.transforms, outs.scalar);
+    for (const mode of ["linear", "dualComplex"]) {
+      outs[mode] = new Float32Array(6000);
+      skinner.skin(scene.transforms, outs[mode], mode);
+      outs[`${mode} view`] = skinner.skinToView(scene.transforms, mode).slice();
+    }
+    for (const [name, out] of Object.entries(outs)) {
+      for (const v of [0, 500, 2999]) {
+        assert.deepEqual([out[2 * v], out[2 * v + 1]], [scene.rest[2 * v], scene.rest[2 * v + 1]], `k = ${k}, ${name}, vertex ${v}`);
+      }
+      assert.ok(maxDiff(out, scene.rest) > 1, `${name}: the others move`);
+    }
+    assert.ok(sameBits(outs.linear, outs.scalar), `k = ${k}: SIMD and scalar differ`);
+    skinner.free();
+  }
+});
