@@ -111,7 +111,7 @@ function targets() {
   const within8 = weights.weightsPerSprite.filter((r) => r.ratioToPass <= 8).length;
   const nr = nativeRatios.medianRatio;
   return [
-    ["SIMD skinning at most 2.5x the memory-copy floor (100k vertices)", `${f(big.simdVsFloor)}x`, yes(big.simdVsFloor <= 2.5), "each vertex reads 4 bone indices and 4 weights and gathers 4 matrices; the floor only streams the bytes. V8's machine code for the kernel (node --print-wasm-code) is 56 instructions a vertex: 14 loads, 9 multiplies, 8 adds, 6 shuffles, 12 to turn the 4 bone offsets into addresses, 5 of loop counting and interrupt check, about 11 cycles: the kernel is bound by its instructions, the floor by cache bandwidth. Two vertices a step ran slower (V8 spills registers), a fixed matrix table 6.5% faster (not kept, docs/SIZE.md). The ratio moves with the machine: this code measured 2.0-2.55x on the machine of the fourth session and 2.6-3.1x on that of the sixth and seventh, where `bench/skin-ab.js` timed it as fast as the fourth session's build (0.99x) and the floor ran faster"],
+    ["SIMD skinning at most 2.5x the memory-copy floor (100k vertices)", `${f(big.simdVsFloor)}x into a JS array (${f(big.simdToViewVsFloor)}x through \`skinToView\`, no copy out)`, yes(big.simdVsFloor <= 2.5), "each vertex reads 4 weights and 4 matrix addresses and gathers 4 matrices; the floor only streams the bytes. Since the eighth session a skinner keeps its own matrix table and each vertex as one 40-byte record (weights, the matrices' addresses, rest position): V8's machine code for the kernel (node --print-wasm-code) is now 48.5 instructions a vertex (56 before; 5-6% less time): 15 loads and a store, 9 multiplies, 8 adds, 6 shuffles, 7 address and pointer additions (LLVM leaves the records' field offsets as adds that V8 cannot fold into the loads), 3 of loop counting and interrupt check. The 23 vector operations share 3 execution ports, at least 7.7 cycles, against about 9 measured: the kernel is bound by its arithmetic, the floor by cache bandwidth. Tried and dropped (docs/SIZE.md): two vertices a step (V8 spills registers), weights stored pre-splatted (88-byte records: 20% slower at 10k, 40% at 100k), the position stored as [x, x, y, y] (48-byte records: 1.5% faster at 10k, 10% slower at 100k), 32-byte records with 16-bit offsets (4% slower). The ratio moves with the machine: this code measured 2.0-2.55x on the machine of the fourth session and 2.6-3.1x on that of the sixth to eighth, where the floor ran faster"],
     ["SIMD skinning at least 4x faster than plain JS (100k vertices)", `${f(big.plainJsVsSimd)}x`, yes(big.plainJsVsSimd >= 4), ""],
     ["weights for 32 bones at most 8x one bone's full pass (1024², t-rex, wasm)", `${f(w32.ratioToPass, 1)}x`, yes(w32.ratioToPass <= 8), LIMITS_8X],
     ["the same natively (1024², 32 short bones spread over the t-rex, no mesh; interleaved rounds)", `${f(nr.bones32VsOnePass, 1)}x`, yes(nr.bones32VsOnePass <= 8), `${LIMITS_8X}; natively the one-bone pass gains more over wasm than the weighting does (about 1.8x against 1.25x), so the ratio is higher than in wasm`],
@@ -165,11 +165,13 @@ const md = [
   "",
   "## Skinning (wasm in node, 4 influences, 32 bones)",
   "",
-  "| vertices | memcpy floor ns/v | plain JS ns/v | wasm scalar ns/v | wasm SIMD ns/v | dual-complex ns/v | SIMD / floor | scalar / floor | plain JS / floor | plain JS / SIMD |",
-  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+  "SIMD: `Skinner.skin` into a JS `Float32Array` (the kernel, then a copy out per 2048-vertex chunk); to view: `Skinner.skinToView`, the same kernel into the skinner's own buffer, read through a view of wasm memory.",
+  "",
+  "| vertices | memcpy floor ns/v | plain JS ns/v | wasm scalar ns/v | wasm SIMD ns/v | SIMD to view ns/v | dual-complex ns/v | SIMD / floor | to view / floor | scalar / floor | plain JS / floor | plain JS / SIMD |",
+  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
   ...skin.skinning.map((r) => {
     const n = r.nsPerVertex;
-    return `| ${r.vertices} | ${f(n.memcpyFloor)} | ${f(n.plainJs)} | ${f(n.wasmScalar)} | ${f(n.wasmSimd)} | ${f(n.wasmDualComplex)} | ${f(r.simdVsFloor)} | ${f(r.scalarVsFloor)} | ${f(r.plainJsVsFloor)} | ${f(r.plainJsVsSimd)} |`;
+    return `| ${r.vertices} | ${f(n.memcpyFloor)} | ${f(n.plainJs)} | ${f(n.wasmScalar)} | ${f(n.wasmSimd)} | ${f(n.wasmSimdToView)} | ${f(n.wasmDualComplex)} | ${f(r.simdVsFloor)} | ${f(r.simdToViewVsFloor)} | ${f(r.scalarVsFloor)} | ${f(r.plainJsVsFloor)} | ${f(r.plainJsVsSimd)} |`;
   }),
   "",
   `Elbow area kept (90-degree bend): linear blend ${f(skin.elbowAreaKept.linear, 3)}, dual-complex ${f(skin.elbowAreaKept.dualComplex, 3)}.`,

@@ -37,14 +37,17 @@ for (const vertices of [10_000, 100_000]) {
   const plain = time(() => skinLinearPlainJs(scene.rest, scene.k, scene.bones, scene.values, scene.transforms, out), { inner });
   const scalar = time(() => skinner.skinScalar(scene.transforms, out), { inner });
   const simd = time(() => skinner.skin(scene.transforms, out, "linear"), { inner });
+  // The same kernel with no copy to a JS array: what a WebGL app uploads from.
+  const view = time(() => skinner.skinToView(scene.transforms, "linear"), { inner });
   const dual = time(() => skinner.skin(scene.transforms, out, "dualComplex"), { inner });
   const ns = (ms) => (ms * 1e6) / vertices;
   const row = {
     vertices,
     influences: 4,
     bones: 32,
-    nsPerVertex: { memcpyFloor: ns(floor), plainJs: ns(plain), wasmScalar: ns(scalar), wasmSimd: ns(simd), wasmDualComplex: ns(dual) },
+    nsPerVertex: { memcpyFloor: ns(floor), plainJs: ns(plain), wasmScalar: ns(scalar), wasmSimd: ns(simd), wasmSimdToView: ns(view), wasmDualComplex: ns(dual) },
     simdVsFloor: simd / floor,
+    simdToViewVsFloor: view / floor,
     scalarVsFloor: scalar / floor,
     plainJsVsFloor: plain / floor,
     plainJsVsSimd: plain / simd,
@@ -94,11 +97,11 @@ function elbowArea() {
 const elbow = elbowArea();
 
 const fmt = (x) => x.toFixed(2);
-console.log("| vertices | floor ns/v | plain JS ns/v | wasm scalar ns/v | wasm SIMD ns/v | dual-complex ns/v | SIMD / floor | plain JS / SIMD |");
-console.log("| --- | --- | --- | --- | --- | --- | --- | --- |");
+console.log("| vertices | floor ns/v | plain JS ns/v | wasm scalar ns/v | wasm SIMD ns/v | SIMD to view ns/v | dual-complex ns/v | SIMD / floor | to view / floor | plain JS / SIMD |");
+console.log("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
 for (const r of results) {
   const n = r.nsPerVertex;
-  console.log(`| ${r.vertices} | ${fmt(n.memcpyFloor)} | ${fmt(n.plainJs)} | ${fmt(n.wasmScalar)} | ${fmt(n.wasmSimd)} | ${fmt(n.wasmDualComplex)} | ${fmt(r.simdVsFloor)} | ${fmt(r.plainJsVsSimd)} |`);
+  console.log(`| ${r.vertices} | ${fmt(n.memcpyFloor)} | ${fmt(n.plainJs)} | ${fmt(n.wasmScalar)} | ${fmt(n.wasmSimd)} | ${fmt(n.wasmSimdToView)} | ${fmt(n.wasmDualComplex)} | ${fmt(r.simdVsFloor)} | ${fmt(r.simdToViewVsFloor)} | ${fmt(r.plainJsVsSimd)} |`);
 }
 console.log(`\nElbow area kept (90-degree bend, 20 px blend): linear blend ${elbow.linear.toFixed(3)}, dual-complex ${elbow.dualComplex.toFixed(3)}`);
 const jsonAt = process.argv.indexOf("--json");
