@@ -745,51 +745,71 @@ fn dual_complex(
     out: &mut [f32],
 ) {
     let dual = matrices.dual();
-    let vertices = rest.chunks_exact(2).zip(out.chunks_exact_mut(2));
-    let per_vertex = influences.rows();
-    for ((p, o), (bones, values)) in vertices.zip(per_vertex) {
-        // The dominant bone sets the sign of every other rotation (q and -q are the same motion).
-        let dominant = bones
+    let vertices = rest
+        .as_chunks::<2>()
+        .0
+        .iter()
+        .zip(out.as_chunks_mut::<2>().0);
+    if influences.k == 4 {
+        // The common case with arrays of 4, so the per-influence loops unroll.
+        let per_vertex = influences
+            .bones
+            .as_chunks::<4>()
+            .0
             .iter()
-            .zip(values)
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .and_then(|(&b, _)| dual.get(usize::from(b)));
-        let Some(dominant) = dominant else {
-            o.copy_from_slice(p);
+            .zip(influences.values.as_chunks::<4>().0);
+        for ((p, o), (bones, values)) in vertices.zip(per_vertex) {
+            *o = dual_vertex(*p, bones, values, dual);
+        }
+        return;
+    }
+    for ((p, o), (bones, values)) in vertices.zip(influences.rows()) {
+        *o = dual_vertex(*p, bones, values, dual);
+    }
+}
+
+/// One vertex's dual-complex position (see the module docs); a vertex without weight, or
+/// whose bones all lack data, stays at `p`.
+#[inline(always)]
+fn dual_vertex(p: [f32; 2], bones: &[u16], values: &[f32], dual: &[DualBone]) -> [f32; 2] {
+    // The dominant bone sets the sign of every other rotation (q and -q are the same motion).
+    let dominant = bones
+        .iter()
+        .zip(values)
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .and_then(|(&b, _)| dual.get(usize::from(b)));
+    let Some(dominant) = dominant else {
+        return p;
+    };
+    let mut q = [0.0f32; 4];
+    let mut stretch = Mat2::ZERO;
+    let mut total = 0.0f32;
+    for (&bone, &w) in bones.iter().zip(values) {
+        let Some(b) = dual.get(usize::from(bone)) else {
             continue;
         };
-        let mut q = [0.0f32; 4];
-        let mut stretch = Mat2::ZERO;
-        let mut total = 0.0f32;
-        for (&bone, &w) in bones.iter().zip(values) {
-            let Some(b) = dual.get(usize::from(bone)) else {
-                continue;
-            };
-            let sign = if b.q[0] * dominant.q[0] + b.q[1] * dominant.q[1] < 0.0 {
-                -w
-            } else {
-                w
-            };
-            for (acc, &e) in q.iter_mut().zip(b.q.iter()) {
-                *acc += sign * e;
-            }
-            stretch += b.stretch * w;
-            total += w;
+        // `-w` when the rotations point apart, computed without a branch: neighbouring
+        // vertices' signs need not agree, and a mispredicted branch per influence cost more
+        // than the rest of the blend.
+        let apart = b.q[0] * dominant.q[0] + b.q[1] * dominant.q[1] < 0.0;
+        let sign = f32::from_bits(w.to_bits() ^ (u32::from(apart) << 31));
+        for (acc, &e) in q.iter_mut().zip(b.q.iter()) {
+            *acc += sign * e;
         }
-        let norm = (q[0] * q[0] + q[1] * q[1]).sqrt();
-        if total <= 0.0 || norm <= f32::EPSILON {
-            o.copy_from_slice(p);
-            continue;
-        }
-        let [rw, rz, dx, dy] = q.map(|e| e / norm);
-        let stretch = stretch * (1.0 / total);
-        // Rotation by r (angle 2·atan2(rz, rw)), translation t = 2 d r*.
-        let (cos, sin) = (rw * rw - rz * rz, 2.0 * rw * rz);
-        let t = Vec2::new(dx * rw - dy * rz, dy * rw + dx * rz) * 2.0;
-        let s = stretch * Vec2::new(p[0], p[1]);
-        o[0] = cos * s.x - sin * s.y + t.x;
-        o[1] = sin * s.x + cos * s.y + t.y;
+        stretch += b.stretch * w;
+        total += w;
     }
+    let norm = (q[0] * q[0] + q[1] * q[1]).sqrt();
+    if total <= 0.0 || norm <= f32::EPSILON {
+        return p;
+    }
+    let [rw, rz, dx, dy] = q.map(|e| e / norm);
+    let stretch = stretch * (1.0 / total);
+    // Rotation by r (angle 2·atan2(rz, rw)), translation t = 2 d r*.
+    let (cos, sin) = (rw * rw - rz * rz, 2.0 * rw * rz);
+    let t = Vec2::new(dx * rw - dy * rz, dy * rw + dx * rz) * 2.0;
+    let s = stretch * Vec2::new(p[0], p[1]);
+    [cos * s.x - sin * s.y + t.x, sin * s.x + cos * s.y + t.y]
 }
 
 /// JSON names of [`SkinMode`]'s variants, in order.
