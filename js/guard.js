@@ -1,6 +1,7 @@
 // Turns a Rust panic (a wasm trap, `RuntimeError: unreachable`) into an `Error` with code
 // `INTERNAL` and the panic's message, for every export, and gives the glue's own TypeErrors
-// (an argument that cannot be converted) the code `BAD_ARGUMENT`. Panics are bugs: no input should
+// (an argument that cannot be converted) the code `BAD_ARGUMENT`, and a call on a freed object
+// the code `FREED`. Panics are bugs: no input should
 // reach one. After one, the wasm instance may be inconsistent; reload the module.
 
 function translate(raw, error) {
@@ -9,6 +10,10 @@ function translate(raw, error) {
   // without a primitive value): still a TypeError, now with the code every other bad
   // argument has.
   if (error instanceof TypeError && error.code === undefined) return Object.assign(error, { code: "BAD_ARGUMENT" });
+  // The glue's check on every method of a freed object (after `free()` or `using`).
+  if (error instanceof Error && error.code === undefined && error.message === "null pointer passed to rust") {
+    return Object.assign(new Error("this object was freed (free() or the end of a using block): it cannot be used any more"), { code: "FREED", cause: error });
+  }
   if (!(error instanceof WebAssembly.RuntimeError)) return error;
   const message = raw.takePanicMessage() ?? error.message;
   return Object.assign(new Error(`internal error (please report): ${message}`), { code: "INTERNAL", cause: error });

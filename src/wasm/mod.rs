@@ -48,7 +48,7 @@ export interface MaskInfo {
 /** A decoded image: straight-alpha RGBA8, row-major from the top-left pixel. */
 export interface DecodedImage { width: number; height: number; rgba: Uint8Array }
 /** Stable error codes carried by the `code` property of thrown errors. */
-export type ErrorCode = "BAD_ARGUMENT" | "BAD_IMAGE" | "BAD_OPTION" | "BAD_SKELETON" | "BAD_POSE" | "BAD_DOCUMENT" | "NOT_FOUND" | "LIMIT" | "INTERNAL";
+export type ErrorCode = "BAD_ARGUMENT" | "BAD_IMAGE" | "BAD_OPTION" | "BAD_SKELETON" | "BAD_POSE" | "BAD_DOCUMENT" | "NOT_FOUND" | "LIMIT" | "FREED" | "INTERNAL";
 "#;
 
 /// Makes a JS `Error` with a `code` property.
@@ -119,25 +119,103 @@ pub(crate) fn optional_string_arg(name: &str, value: &JsValue) -> Result<Option<
     }
 }
 
-/// `BAD_ARGUMENT` unless `out` really is a `Float32Array`. wasm-bindgen passes an imported
-/// type such as `Float32Array` unchecked, and calling its methods on anything else (an
-/// object whose `length` getter throws, a proxy) would throw through the method: the
-/// exception skips the end of the Rust call that holds the rig borrowed, and every later
-/// call on the rig then fails with "recursive use of an object".
+/// The typed-array kinds the bindings take.
+#[derive(Clone, Copy)]
+pub(crate) enum TypedKind {
+    /// `Float32Array`.
+    F32,
+    /// `Uint16Array`.
+    U16,
+    /// `Uint8Array`.
+    U8,
+    /// `Uint8ClampedArray`.
+    U8Clamped,
+}
+
+thread_local! {
+    /// The intrinsic prototype of each [`TypedKind`], taken from a fresh array once.
+    static PROTOTYPES: [JsValue; 4] = [
+        js_sys::Object::get_prototype_of(&js_sys::Float32Array::new_with_length(0)).into(),
+        js_sys::Object::get_prototype_of(&js_sys::Uint16Array::new_with_length(0)).into(),
+        js_sys::Object::get_prototype_of(&Uint8Array::new_with_length(0)).into(),
+        js_sys::Object::get_prototype_of(&Uint8ClampedArray::new_with_length(0)).into(),
+    ];
+}
+
+/// The members of a typed array the glue and `js_sys` call.
+const TYPED_MEMBERS: [&str; 6] = [
+    "length",
+    "set",
+    "subarray",
+    "buffer",
+    "byteOffset",
+    "byteLength",
+];
+
+/// Whether `value` is a genuine typed array of `kind`: a view (not a proxy of one), whose
+/// prototype is the intrinsic one, with none of the members the glue calls shadowed by an
+/// own property. wasm-bindgen passes an imported type such as `Float32Array` unchecked, and
+/// its methods are looked up on the object: were one to throw (a proxy's trap, an own
+/// throwing `length` getter, a prototype of the user's), the exception would skip the end of
+/// the Rust call that holds the rig or skinner borrowed, and every later call on it would
+/// fail with "recursive use of an object". None of these checks can throw.
+pub(crate) fn is_typed_array(value: &JsValue, kind: TypedKind) -> bool {
+    if !js_sys::ArrayBuffer::is_view(value) {
+        return false;
+    }
+    let Some(object) = value.dyn_ref::<js_sys::Object>() else {
+        return false;
+    };
+    let prototype = PROTOTYPES.with(|p| p[kind as usize].clone());
+    if JsValue::from(js_sys::Object::get_prototype_of(value)) != prototype {
+        return false;
+    }
+    TYPED_MEMBERS.iter().all(|name| {
+        js_sys::Object::get_own_property_descriptor(object, &JsValue::from_str(name)).is_undefined()
+    })
+}
+
+/// `BAD_ARGUMENT` unless `out` is a genuine `Float32Array` ([`is_typed_array`]).
 pub(crate) fn check_float32_array(out: &JsValue) -> Result<(), JsValue> {
-    if out.is_instance_of::<js_sys::Float32Array>() {
+    if is_typed_array(out, TypedKind::F32) {
         Ok(())
     } else {
         Err(js_error("BAD_ARGUMENT", "out must be a Float32Array"))
     }
 }
 
-/// Copies a `Uint8Array` or `Uint8ClampedArray` into wasm memory.
+/// Copies a genuine `Float32Array` ([`is_typed_array`]) into wasm memory; `BAD_ARGUMENT`
+/// naming `name` for anything else.
+pub(crate) fn floats(name: &str, value: &JsValue) -> Result<Vec<f32>, JsValue> {
+    if is_typed_array(value, TypedKind::F32) {
+        Ok(value.unchecked_ref::<js_sys::Float32Array>().to_vec())
+    } else {
+        Err(js_error(
+            "BAD_ARGUMENT",
+            &format!("{name} must be a Float32Array"),
+        ))
+    }
+}
+
+/// Copies a genuine `Uint16Array` ([`is_typed_array`]) into wasm memory; `BAD_ARGUMENT`
+/// naming `name` for anything else.
+pub(crate) fn u16s(name: &str, value: &JsValue) -> Result<Vec<u16>, JsValue> {
+    if is_typed_array(value, TypedKind::U16) {
+        Ok(value.unchecked_ref::<js_sys::Uint16Array>().to_vec())
+    } else {
+        Err(js_error(
+            "BAD_ARGUMENT",
+            &format!("{name} must be a Uint16Array"),
+        ))
+    }
+}
+
+/// Copies a genuine `Uint8Array` or `Uint8ClampedArray` ([`is_typed_array`]) into wasm memory.
 pub(crate) fn bytes(name: &str, value: &JsValue) -> Result<Vec<u8>, JsValue> {
-    if let Some(a) = value.dyn_ref::<Uint8Array>() {
-        Ok(a.to_vec())
-    } else if let Some(a) = value.dyn_ref::<Uint8ClampedArray>() {
-        Ok(a.to_vec())
+    if is_typed_array(value, TypedKind::U8) {
+        Ok(value.unchecked_ref::<Uint8Array>().to_vec())
+    } else if is_typed_array(value, TypedKind::U8Clamped) {
+        Ok(value.unchecked_ref::<Uint8ClampedArray>().to_vec())
     } else {
         Err(js_error(
             "BAD_ARGUMENT",

@@ -1054,6 +1054,12 @@ impl Rig {
         let expected = self.layer(i)?.mesh.vertices.len();
         if let Some(o) = &out {
             check_float32_array(o)?;
+        }
+        let layer_positions = self.core.skin_layer(pose, i).map_err(|e| rig_error(&e))?;
+        // The length after skinning, which allocates and may grow wasm memory: that detaches
+        // `out` if it is a view of it (a detached array has length 0), and nothing below
+        // allocates before the copy.
+        if let Some(o) = &out {
             if o.length() as usize != expected {
                 return Err(js_error(
                     "BAD_ARGUMENT",
@@ -1061,7 +1067,6 @@ impl Rig {
                 ));
             }
         }
-        let layer_positions = self.core.skin_layer(pose, i).map_err(|e| rig_error(&e))?;
         let out = out.unwrap_or_else(|| Float32Array::new_with_length(expected as u32));
         out.copy_from(&layer_positions);
         Ok(out)

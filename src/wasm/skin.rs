@@ -3,21 +3,14 @@
 //! allocation on the JS side, or into its own output buffer that JS reads through a view of
 //! wasm memory with no copy at all (`skinToView`).
 
-use super::{js_error, optional_string_arg, whole_number};
+use super::{floats, js_error, optional_string_arg, u16s, whole_number};
 use crate::skin::{Influences, SkinError, SkinMatrices, SkinMode};
 use glam::{Affine2, Mat2, Vec2};
-use js_sys::{Float32Array, Uint16Array, WebAssembly};
+use js_sys::{Float32Array, WebAssembly};
 use wasm_bindgen::prelude::*;
 
 fn skin_error(e: &SkinError) -> JsValue {
     js_error("BAD_ARGUMENT", &e.to_string())
-}
-
-fn floats(name: &str, value: &JsValue) -> Result<Vec<f32>, JsValue> {
-    value
-        .dyn_ref::<Float32Array>()
-        .map(Float32Array::to_vec)
-        .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{name} must be a Float32Array")))
 }
 
 /// The skinning mode argument (a `JsValue`: see [`optional_string_arg`]); none is linear.
@@ -72,10 +65,7 @@ impl Skinner {
         let k = whole_number("influences", influences, 8.0)? as usize;
         let bone_count = whole_number("boneCount", bone_count, 65_536.0)? as usize;
         let rest = floats("rest", rest)?;
-        let bones = bones
-            .dyn_ref::<Uint16Array>()
-            .map(Uint16Array::to_vec)
-            .ok_or_else(|| js_error("BAD_ARGUMENT", "bones must be a Uint16Array"))?;
+        let bones = u16s("bones", bones)?;
         let values = floats("values", values)?;
         let checked =
             Influences::new(k, &bones, &values, bone_count).map_err(|e| skin_error(&e))?;
@@ -110,16 +100,19 @@ impl Skinner {
         mode_name: JsValue,
     ) -> Result<(), JsValue> {
         let mode = mode(&mode_name)?;
-        self.check_out(out)?;
+        super::check_float32_array(out)?;
         let matrices = self.matrices(transforms)?;
         self.skinner.set_pose(matrices);
-        // Every check that can fail is above: `transforms` has a matrix for each of
-        // `boneCount` bones, every finite, and the layout names no bone past `boneCount`; so
-        // no chunk fails after an earlier one was copied to `out`. (Were one to, its error
-        // would still be thrown.)
+        // Every check that can fail is above or at the first chunk: `transforms` has a matrix
+        // for each of `boneCount` bones, every finite, and the layout names no bone past
+        // `boneCount`; so no chunk fails after an earlier one was copied to `out`. (Were one
+        // to, its error would still be thrown.)
         let n = self.skinner.vertex_count();
         let per_chunk = (self.chunk.len() / 2).max(1);
         let mut view: Option<Float32Array> = None;
+        if n == 0 {
+            self.check_out(out)?;
+        }
         for first in (0..n).step_by(per_chunk) {
             let count = per_chunk.min(n - first);
             let Some(part) = self.chunk.get_mut(..2 * count) else {
@@ -128,9 +121,17 @@ impl Skinner {
             self.skinner
                 .skin_range(mode, first, part)
                 .map_err(|e| skin_error(&e))?;
-            // Made after the first chunk: the first dual-complex use allocates, which may grow
-            // wasm memory and detach an earlier view. Nothing allocates after it.
-            let whole = view.get_or_insert_with(|| memory_view(&self.chunk));
+            // After the first chunk, since that may allocate (the first dual-complex use of
+            // a pose) and grow wasm memory, which detaches every view of it: `out` itself may
+            // be one (`outputView()`), and a detached array has length 0. Nothing allocates
+            // after this, so neither `out` nor the chunk's view can be detached below.
+            let whole = match &view {
+                Some(whole) => whole,
+                None => {
+                    self.check_out(out)?;
+                    view.insert(memory_view(&self.chunk))
+                }
+            };
             let offset = (2 * first) as u32;
             if count == per_chunk {
                 out.set(whole, offset);
@@ -183,8 +184,11 @@ impl Skinner {
         #[wasm_bindgen(unchecked_param_type = "Float32Array")] transforms: &JsValue,
         out: &Float32Array,
     ) -> Result<(), JsValue> {
-        self.check_out(out)?;
+        super::check_float32_array(out)?;
         let matrices = self.matrices(transforms)?;
+        // Its length checked after the allocations above, which may grow wasm memory and
+        // detach `out` if it is a view of it (see `skin`).
+        self.check_out(out)?;
         self.skinner
             .layout()
             .skin_linear_scalar(&matrices, &mut self.out)

@@ -272,7 +272,7 @@ test("the .d.ts ErrorCode type names every code the bindings and the guard throw
   const read = (path) => readFileSync(new URL(`../../${path}`, import.meta.url), "utf8");
   const thrown = new Set();
   for (const file of ["src/wasm/mod.rs", "src/wasm/rig.rs", "src/wasm/skin.rs", "src/wasm/image.rs", "js/guard.js"]) {
-    for (const [, code] of read(file).matchAll(/"((?:BAD|NOT|LIMIT|INTERNAL)[A-Z_]*)"/g)) thrown.add(code);
+    for (const [, code] of read(file).matchAll(/"((?:BAD|NOT|LIMIT|FREED|INTERNAL)[A-Z_]*)"/g)) thrown.add(code);
   }
   const union = read("pkg/sprite_rig.d.ts").match(/export type ErrorCode = ([^;]+);/)[1];
   const declared = new Set([...union.matchAll(/"([A-Z_]+)"/g)].map((m) => m[1]));

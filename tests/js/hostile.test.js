@@ -1,0 +1,122 @@
+// Typed arrays that are not what they claim (a Proxy of one, an own throwing `length`, a
+// prototype of the caller's), a view of wasm memory that a call detaches, and calls on freed
+// objects: each call throws an Error with a code, and the object stays usable. Before the
+// fix, an exception thrown inside the glue skipped the end of the Rust call that held the
+// object borrowed, and every later call failed with an uncoded "recursive use of an object".
+import assert from "node:assert/strict";
+import { readFileSync } from "node:fs";
+import { test } from "node:test";
+import { Rig, Skinner } from "sprite-rig";
+import { pngBytes } from "./helpers/fixtures.js";
+
+const skeleton = JSON.parse(readFileSync(new URL("../skeletons/cat.json", import.meta.url), "utf8"));
+
+function rigged() {
+  const rig = Rig.fromPng(pngBytes("cat.png"));
+  rig.setSkeleton(skeleton);
+  rig.computeWeights();
+  rig.setClip({ name: "c", duration: 1, bones: {} });
+  return rig;
+}
+
+/** Typed arrays of `Kind` holding `values` that lie about themselves. */
+function liars(Kind, values) {
+  const own = new Kind(values);
+  Object.defineProperty(own, "length", { get() { throw new Error("own length"); } });
+  const ownSet = new Kind(values);
+  Object.defineProperty(ownSet, "set", { value() { throw new Error("own set"); } });
+  const proto = new Kind(values);
+  Object.setPrototypeOf(proto, Object.create(Kind.prototype, { length: { get() { throw new Error("proto length"); } } }));
+  return { proxy: new Proxy(new Kind(values), {}), trap: new Proxy(new Kind(values), { get() { throw new Error("trap"); } }), own, ownSet, proto };
+}
+
+function throwsCoded(fn, code, label) {
+  assert.throws(fn, (e) => e instanceof Error && e.code === code, label);
+}
+
+test("a rig refuses lying typed arrays with BAD_ARGUMENT and stays usable", () => {
+  const rig = rigged();
+  const n = rig.mesh().positions.length;
+  const before = rig.save();
+  for (const [name, out] of Object.entries(liars(Float32Array, n))) {
+    throwsCoded(() => rig.skin({ bones: {} }, 0, out), "BAD_ARGUMENT", `skin, ${name}`);
+    throwsCoded(() => rig.skinClip("c", 0, 0, out), "BAD_ARGUMENT", `skinClip, ${name}`);
+  }
+  for (const [name, png] of Object.entries(liars(Uint8Array, pngBytes("crab.png")))) {
+    throwsCoded(() => rig.addLayerPng("x", png), "BAD_ARGUMENT", `addLayerPng, ${name}`);
+    throwsCoded(() => Rig.fromPng(png), "BAD_ARGUMENT", `fromPng, ${name}`);
+  }
+  assert.equal(rig.save(), before, "nothing changed");
+  rig.setSkeleton(skeleton);
+  rig.computeWeights();
+  rig.lockedBones = [];
+  rig.addLayerPng("crab", pngBytes("crab.png"));
+  assert.equal(rig.skin({ bones: {} }, 0, new Float32Array(n)).length, n);
+  rig.free();
+});
+
+test("a skinner refuses lying typed arrays with BAD_ARGUMENT and stays usable", () => {
+  const identity = new Float32Array([1, 0, 0, 1, 0, 0]);
+  const skinner = new Skinner(new Float32Array([3, 4]), 1, new Uint16Array([0]), new Float32Array([1]), 1);
+  for (const [name, out] of Object.entries(liars(Float32Array, 2))) {
+    throwsCoded(() => skinner.skin(identity, out), "BAD_ARGUMENT", `skin out, ${name}`);
+    throwsCoded(() => skinner.skinScalar(identity, out), "BAD_ARGUMENT", `skinScalar out, ${name}`);
+  }
+  for (const [name, transforms] of Object.entries(liars(Float32Array, [1, 0, 0, 1, 0, 0]))) {
+    throwsCoded(() => skinner.skinToView(transforms), "BAD_ARGUMENT", `skinToView transforms, ${name}`);
+    throwsCoded(() => new Skinner(transforms, 1, new Uint16Array([0]), new Float32Array([1]), 1), "BAD_ARGUMENT", `new Skinner rest, ${name}`);
+  }
+  for (const [name, bones] of Object.entries(liars(Uint16Array, [0]))) {
+    throwsCoded(() => new Skinner(new Float32Array(2), 1, bones, new Float32Array([1]), 1), "BAD_ARGUMENT", `new Skinner bones, ${name}`);
+  }
+  const out = new Float32Array(2);
+  skinner.skin(new Float32Array([1, 0, 0, 1, 10, 20]), out);
+  assert.deepEqual([...out], [13, 24]);
+  assert.deepEqual([...skinner.skinToView(identity)], [3, 4]);
+  skinner.free();
+});
+
+test("skinning into a view of wasm memory that the call detaches is a coded error, not a stuck skinner", () => {
+  // 65,536 bones: the call's own allocations grow wasm memory, which detaches `out`.
+  const boneCount = 65536;
+  const skinner = new Skinner(new Float32Array(8).fill(1), 1, new Uint16Array(4), new Float32Array(4).fill(1), boneCount);
+  const transforms = new Float32Array(6 * boneCount);
+  for (let b = 0; b < boneCount; b++) transforms.set([1, 0, 0, 1, 2, 3], 6 * b);
+  for (const mode of ["linear", "dualComplex"]) {
+    const view = skinner.outputView();
+    try {
+      skinner.skin(transforms, view, mode);
+    } catch (e) {
+      assert.equal(e.code, "BAD_ARGUMENT", `${mode}: ${e.message}`);
+    }
+    const fresh = new Float32Array(8);
+    skinner.skin(transforms, fresh, mode);
+    assert.deepEqual([...fresh], [3, 4, 3, 4, 3, 4, 3, 4], mode);
+    assert.equal(skinner.vertexCount, 4);
+  }
+  const rig = rigged();
+  const n = rig.mesh().positions.length;
+  const copy = new Skinner(new Float32Array(n), 1, new Uint16Array(n / 2), new Float32Array(n / 2).fill(1), 1);
+  const view = copy.outputView();
+  try {
+    rig.skin({ bones: {} }, 0, view);
+  } catch (e) {
+    assert.equal(e.code, "BAD_ARGUMENT", e.message);
+  }
+  assert.equal(rig.skin({ bones: {} }).length, n, "the rig still answers");
+  copy.free();
+  rig.free();
+  skinner.free();
+});
+
+test("calls on a freed rig or skinner throw FREED", () => {
+  const rig = Rig.fromRgba(new Uint8Array(16 * 16 * 4).fill(255), 16, 16);
+  rig.free();
+  throwsCoded(() => rig.save(), "FREED", "save");
+  throwsCoded(() => rig.width, "FREED", "width");
+  throwsCoded(() => rig.mesh(), "FREED", "mesh");
+  const skinner = new Skinner(new Float32Array(2), 1, new Uint16Array(1), new Float32Array([1]), 1);
+  skinner.free();
+  throwsCoded(() => skinner.skinToView(new Float32Array(6)), "FREED", "skinToView");
+  throwsCoded(() => skinner.vertexCount, "FREED", "vertexCount");
+});
