@@ -302,7 +302,29 @@ fn bracket<T: Copy>(keys: &[Key<T>], t: f32) -> Option<(T, T, f32)> {
 }
 
 fn lerp2(a: [f32; 2], b: [f32; 2], f: f32) -> [f32; 2] {
-    [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f]
+    [lerp(a[0], b[0], f, false), lerp(a[1], b[1], f, false)]
+}
+
+/// `a + (b - a) * f` (with the difference taken the short way round a circle of 360 when
+/// `shortest`): exactly `a` at `f = 0`, so a stepped key holds its value, and computed in
+/// `f64` when `b - a` overflows `f32` (keys near `±f32::MAX`), where it would give an
+/// infinity, or NaN for a stepped key.
+fn lerp(a: f32, b: f32, f: f32, shortest: bool) -> f32 {
+    if f == 0.0 {
+        return a;
+    }
+    let d = b - a;
+    if d.is_finite() {
+        let d = if shortest { short_angle(d) } else { d };
+        return a + d * f;
+    }
+    let d = f64::from(b) - f64::from(a);
+    let d = if shortest {
+        (d + 180.0).rem_euclid(360.0) - 180.0
+    } else {
+        d
+    };
+    (f64::from(a) + d * f64::from(f)) as f32
 }
 
 impl BoneTrack {
@@ -311,12 +333,7 @@ impl BoneTrack {
     pub fn sample(&self, t: f32) -> BoneTransform {
         let mut out = BoneTransform::IDENTITY;
         if let Some((a, b, f)) = bracket(&self.rotate, t) {
-            let delta = if self.shortest_rotation {
-                short_angle(b - a)
-            } else {
-                b - a
-            };
-            out.rotate = a + delta * f;
+            out.rotate = lerp(a, b, f, self.shortest_rotation);
         }
         if let Some((a, b, f)) = bracket(&self.translate, t) {
             out.translate = lerp2(a, b, f);

@@ -673,11 +673,7 @@ impl RigDocument {
             }
         }
         let bone_count = self.skeleton.len();
-        if let Some(j) = w
-            .bones
-            .iter()
-            .position(|&b| usize::from(b) >= bone_count.max(1))
-        {
+        if let Some(j) = w.bones.iter().position(|&b| usize::from(b) >= bone_count) {
             return Err(invalid(
                 format!("layers[{i}].weights.bones[{j}]"),
                 format!("bone index out of range ({bone_count} bones)"),

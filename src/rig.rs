@@ -782,8 +782,8 @@ impl Rig {
     /// (infinite where the bone cannot reach), for heat maps and checks.
     ///
     /// # Errors
-    /// [`RigError::NotFound`] for a missing layer, bone or layer image; distance errors as
-    /// [`RigError::Weights`].
+    /// [`RigError::NotFound`] for a missing layer, bone or layer image, and for distance
+    /// errors (a mask with no opaque pixel), with the distance error's message.
     pub fn distance_field(
         &self,
         layer: usize,
@@ -888,7 +888,8 @@ impl Rig {
     /// Splits layer `layer` into one layer per island of its image (named `name.1`,
     /// `name.2`, ... in raster order of each island's first pixel), each meshed on its own
     /// with the rig's mesh options, keeping the layer's region, draw order, visibility and
-    /// allowed bones. Weights are dropped. Returns the number of layers it became (1 when
+    /// allowed bones; in clips' draw-order keys the parts take the layer's place, in order.
+    /// Weights are dropped. Returns the number of layers it became (1 when
     /// the layer has one island, and then nothing changes).
     ///
     /// # Errors
@@ -926,6 +927,27 @@ impl Rig {
             });
         }
         let n = parts.len();
+        // Clips' draw-order keys name layers: the split layer's place goes to its parts, in
+        // order, so every key stays valid (and the document savable).
+        let old_name = l.name.clone();
+        let new_names: Vec<String> = parts.iter().map(|p| p.name.clone()).collect();
+        for clip in &mut self.doc.clips {
+            for key in &mut clip.draw_order {
+                if key.order.contains(&old_name) {
+                    key.order = key
+                        .order
+                        .iter()
+                        .flat_map(|name| {
+                            if *name == old_name {
+                                new_names.clone()
+                            } else {
+                                vec![name.clone()]
+                            }
+                        })
+                        .collect();
+                }
+            }
+        }
         self.doc.layers.splice(layer..=layer, parts);
         self.unreachable
             .splice(layer..=layer, std::iter::repeat_with(Vec::new).take(n));
@@ -1099,8 +1121,9 @@ impl Rig {
     /// Adds a clip, replacing one of the same name.
     ///
     /// # Errors
-    /// [`RigError::NotFound`] when it animates a bone or layer the rig lacks, or the clip's
-    /// own validation error (as [`RigError::Document`]); the rig is then unchanged.
+    /// [`RigError::Document`] when it animates a bone or layer the rig lacks (the path and
+    /// name in the message) or the document would be invalid with it otherwise; the rig is
+    /// then unchanged.
     pub fn set_clip(&mut self, clip: Clip) -> Result<(), RigError> {
         let mut candidate = self.doc.clone();
         candidate.clips.retain(|c| c.name != clip.name);

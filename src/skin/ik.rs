@@ -27,6 +27,8 @@ pub enum IkError {
     },
     /// The chain is empty.
     EmptyChain,
+    /// A bone is listed twice in the chain.
+    RepeatedBone(usize),
     /// The target, mix or a numeric option is NaN or infinite, or mix is outside 0..=1.
     BadNumber(&'static str),
 }
@@ -40,6 +42,7 @@ impl fmt::Display for IkError {
                 write!(f, "two-bone IK needs a parent and its child, but bone {child} is not a child of bone {parent}")
             }
             IkError::EmptyChain => write!(f, "IK chain has no bones"),
+            IkError::RepeatedBone(i) => write!(f, "IK chain lists bone {i} more than once"),
             IkError::BadNumber(what) => write!(f, "IK {what} is not a finite number in range"),
         }
     }
@@ -288,8 +291,8 @@ pub fn two_bone_ik(
 /// within [`IkOptions::tolerance`].
 ///
 /// # Errors
-/// [`IkError`] for an empty chain, bad indices, a pose that does not fit or non-finite
-/// numbers; `pose` is then unchanged.
+/// [`IkError`] for an empty chain, bad or repeated indices, a pose that does not fit or
+/// non-finite numbers; `pose` is then unchanged.
 pub fn chain_ik(
     rest: &RestSkeleton,
     pose: &mut [BoneTransform],
@@ -304,6 +307,16 @@ pub fn chain_ik(
     if let Some(&bad) = chain.iter().find(|&&b| b >= rest.len()) {
         return Err(IkError::BoneOutOfRange(bad));
     }
+    if let Some(&bone) = chain
+        .iter()
+        .enumerate()
+        .find(|&(i, b)| chain.get(..i).is_some_and(|seen| seen.contains(b)))
+        .map(|(_, b)| b)
+    {
+        return Err(IkError::RepeatedBone(bone));
+    }
+    // Checked here too, so that a pose of the wrong length is refused with no pass to run.
+    rest.world_pose(pose)?;
     let before = pose.to_vec();
     let mut solved = pose.to_vec();
     for _ in 0..options.max_iterations {
