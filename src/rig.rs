@@ -474,6 +474,8 @@ impl Rig {
     }
 
     /// Computes every layer's weights from the geodesic distance to each bone it allows.
+    /// Allowed bones given in `options` apply to the layers without a list of their own, and
+    /// become that list (saved with the layer), so later re-weighting keeps them.
     ///
     /// # Errors
     /// [`RigError::Weights`] (no bones, bad options) or [`RigError::Image`]; the rig is then
@@ -503,8 +505,7 @@ impl Rig {
             skeleton: Some(self.doc.skeleton.clone()),
             ..Caches::default()
         };
-        self.weight_options = Some(options.clone());
-        self.doc.set_weight_options(options);
+        self.remember_weight_options(options);
         for (i, (w, cache)) in results.into_iter().enumerate() {
             let data = weight_data(&w);
             caches.weights.push(Some(data.clone()));
@@ -642,9 +643,30 @@ impl Rig {
         }
         // The caches describe automatic weights only: moving a bone re-weights in full.
         self.caches = Caches::default();
-        self.weight_options = Some(options.clone());
-        self.doc.set_weight_options(options);
+        self.remember_weight_options(options);
         Ok(())
+    }
+
+    /// Keeps `options` for later re-weighting, in the rig and in the document. Allowed bones
+    /// given in the options become the allowed-bone list of each layer that has none (the
+    /// layers were just weighted with them), and are not kept in the options: the document
+    /// saves allowed bones per layer only, so a loaded rig re-weights as this one does.
+    fn remember_weight_options(&mut self, options: &WeightOptions) {
+        if let Some(allowed) = &options.allowed_bones {
+            let names: Vec<String> = allowed
+                .iter()
+                .filter_map(|&b| self.doc.skeleton.bone(usize::from(b)))
+                .map(|b| b.name.clone())
+                .collect();
+            for layer in &mut self.doc.layers {
+                if layer.bones.is_none() {
+                    layer.bones = Some(names.clone());
+                }
+            }
+        }
+        let stored = options.clone().with_allowed_bones(None);
+        self.doc.set_weight_options(&stored);
+        self.weight_options = Some(stored);
     }
 
     /// Moves bone `name` to `head`-`tail` (image pixels) and re-weights. Right after

@@ -3,10 +3,10 @@
 
 use glam::Vec2;
 use sprite_rig::animation::{Clip, Wrap};
-use sprite_rig::both_targets;
 use sprite_rig::mesh::MeshOptions;
 use sprite_rig::rig::Rig;
 use sprite_rig::skin::{chain_ik, BoneTransform, IkError, IkOptions, Pose, RestBone, RestSkeleton};
+use sprite_rig::{both_targets, Skeleton, WeightOptions};
 
 /// 40x16 image with two separate opaque 12x12 squares.
 fn two_islands() -> Vec<u8> {
@@ -105,5 +105,31 @@ both_targets! {
         assert_eq!(r, Err(IkError::RepeatedBone(0)));
         assert_eq!(pose, vec![BoneTransform::IDENTITY; 2], "the pose is unchanged");
         let _ = Pose::default();
+    }
+
+    fn allowed_bones_given_to_compute_weights_survive_save_and_load() {
+        // Before: the options' allowed bones were honoured once but saved nowhere, so a
+        // loaded rig re-weighted with every bone after a move.
+        let rgba: Vec<u8> = (0..64 * 16).flat_map(|_| [200, 100, 50, 255]).collect();
+        let mut rig = Rig::from_rgba(64, 16, rgba, &MeshOptions::default()).unwrap();
+        rig.set_skeleton(
+            Skeleton::from_json(
+                r#"{"bones": [{"name": "a", "head": [2, 8], "tail": [32, 8]},
+                              {"name": "b", "parent": "a", "head": [32, 8], "tail": [62, 8]}]}"#,
+            )
+            .unwrap(),
+        )
+        .unwrap();
+        rig.compute_weights(&WeightOptions::default().with_allowed_bones(Some(vec![0])))
+            .unwrap();
+        assert_eq!(rig.document().layers[0].bones, Some(vec!["a".to_owned()]));
+        let mut loaded = Rig::from_json(&rig.to_json().unwrap()).unwrap();
+        let (head, tail) = (Vec2::new(32.0, 8.0), Vec2::new(60.0, 8.0));
+        rig.move_bone("b", head, tail).unwrap();
+        loaded.move_bone("b", head, tail).unwrap();
+        let w = rig.document().layers[0].weights.clone().unwrap();
+        assert_eq!(Some(&w), loaded.document().layers[0].weights.as_ref());
+        assert!(w.values.chunks(w.influences as usize).zip(w.bones.chunks(w.influences as usize))
+            .all(|(v, b)| v.iter().zip(b).all(|(&v, &b)| v == 0.0 || b == 0)), "only bone a weighs");
     }
 }
