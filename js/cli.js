@@ -126,6 +126,33 @@ const WRITE_ERRORS = {
   EEXIST: "part of the path is a file, not a folder",
 };
 
+let scratchCount = 0;
+
+/**
+ * A name in `dir` for a file of this run: as short whatever the destination's name (which may
+ * itself be as long as the file system allows), and unique across processes, worker threads
+ * (--jobs) and the files of one thread.
+ */
+function scratchName(dir, suffix) {
+  return join(dir, `.sprite-rig-${process.pid}-${threadId}-${scratchCount++}.${suffix}`);
+}
+
+/** Writes `data` to a new scratch file next to `path` and returns its name; never replaces a file. */
+function writeTemp(path, data) {
+  for (;;) {
+    const temp = scratchName(dirname(path), "tmp");
+    try {
+      writeFileSync(temp, data, { flag: "wx" });
+      return temp;
+    } catch (error) {
+      // A file left by an earlier run that had the same process id: take the next name.
+      if (error?.code === "EEXIST") continue;
+      if (existsSync(temp)) unlinkSync(temp);
+      throw error;
+    }
+  }
+}
+
 /**
  * Writes all files or none: each goes to a temporary name first, then all are renamed. A
  * refusal of the file system (a bad --out, permissions, a full disk) is bad input: one line
@@ -138,9 +165,7 @@ function writeAll(files) {
     for (const [path, data] of files) {
       current = path;
       mkdirSync(dirname(path), { recursive: true });
-      const temp = `${path}.tmp-${process.pid}-${threadId}`;
-      temps.push([temp, path]);
-      writeFileSync(temp, data);
+      temps.push([writeTemp(path, data), path]);
     }
     for (const [temp, path] of temps) {
       current = path;

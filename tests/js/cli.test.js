@@ -200,6 +200,24 @@ describe("sprite-rig: a file system that refuses to write is bad input, not an i
   });
 });
 
+describe("sprite-rig: output file names up to the file system's limit", () => {
+  test("a 250-byte name is written, also by parallel workers, and no temporary file is left", () => {
+    const dir = tmp();
+    const long = "b".repeat(245);
+    const r = run(["rig", fixturesDir + "cat.png", "--out", join(dir, `${long}.json`), "--quiet"]);
+    assert.equal(r.code, 0, r.stderr);
+    assert.deepEqual(readdirSync(dir), [`${long}.json`]);
+    // Two images whose stems give 249-byte rig documents, rigged on two worker threads.
+    const images = join(dir, "in");
+    mkdirSync(images);
+    for (const c of ["c", "d"]) writeFileSync(join(images, `${c.repeat(240)}.png`), readFileSync(fixturesDir + "cat.png"));
+    const out = join(dir, "out");
+    const rj = run(["rig", join(images, `${"c".repeat(240)}.png`), join(images, `${"d".repeat(240)}.png`), "--out", `${out}/`, "--jobs", "2", "--quiet"]);
+    assert.equal(rj.code, 0, rj.stderr);
+    assert.deepEqual(readdirSync(out).sort(), [`${"c".repeat(240)}.rig.json`, `${"d".repeat(240)}.rig.json`]);
+  });
+});
+
 describe("sprite-rig bad input: exit 1, one line, no partial output", () => {
   const png = readFileSync(fixturesDir + "t-rex.png");
 
