@@ -1,5 +1,5 @@
 // The command line's logic, separate from process handling so tests can drive it.
-import { existsSync, mkdirSync, readFileSync, renameSync, statSync, unlinkSync, writeFileSync } from "node:fs";
+import { existsSync, linkSync, lstatSync, mkdirSync, readFileSync, renameSync, statSync, unlinkSync, writeFileSync } from "node:fs";
 import { basename, dirname, extname, join, resolve } from "node:path";
 import { availableParallelism } from "node:os";
 import { parseArgs } from "node:util";
@@ -154,14 +154,58 @@ function writeTemp(path, data) {
 }
 
 /**
- * Writes all files or none: each goes to a temporary name first, then all are renamed. A
- * refusal of the file system (a bad --out, permissions, a full disk) is bad input: one line
- * naming the file and why, and no file left behind.
+ * Refuses a destination that cannot take a file before any file is put in place: a folder
+ * there (EISDIR), and from lstat a file where a folder of the path should be (ENOTDIR) or a
+ * name too long. A folder missing from the path is made later.
  */
-function writeAll(files) {
+function checkDestination(path) {
+  if (lstatSync(path, { throwIfNoEntry: false })?.isDirectory()) {
+    throw Object.assign(new Error(`EISDIR: ${path} is a folder`), { code: "EISDIR", syscall: "rename" });
+  }
+}
+
+/**
+ * Keeps the file at `path`, if there is one, under a scratch name next to it so that a failed
+ * command can put it back; returns that name, or null when there is none. A second hard link
+ * where the file system has them, so that `path` is never missing; else the file is moved
+ * aside (also a symbolic link, which link() follows on some systems).
+ */
+function keepOld(path) {
+  const stat = lstatSync(path, { throwIfNoEntry: false });
+  if (!stat) return null;
+  for (;;) {
+    const old = scratchName(dirname(path), "old");
+    if (lstatSync(old, { throwIfNoEntry: false })) continue;
+    if (!stat.isSymbolicLink()) {
+      try {
+        linkSync(path, old);
+        return old;
+      } catch (error) {
+        if (error?.code === "EEXIST") continue;
+      }
+    }
+    renameSync(path, old);
+    return old;
+  }
+}
+
+/**
+ * Writes all files or none: every destination is checked, each file goes to a temporary name
+ * next to it, then all are renamed into place, keeping the files they replace until the last
+ * is in place; when one fails, the ones already renamed are taken back and the old files put
+ * back. A refusal of the file system (a bad --out, permissions, a full disk) is bad input: one
+ * line naming the file and why, no new file left behind and the existing ones as they were.
+ * Exported for the tests.
+ */
+export function writeAll(files) {
   const temps = [];
+  const placed = [];
   let current = null;
   try {
+    for (const [path] of files) {
+      current = path;
+      checkDestination(path);
+    }
     for (const [path, data] of files) {
       current = path;
       mkdirSync(dirname(path), { recursive: true });
@@ -169,14 +213,37 @@ function writeAll(files) {
     }
     for (const [temp, path] of temps) {
       current = path;
+      const entry = { path, old: keepOld(path), renamed: false };
+      placed.push(entry);
       renameSync(temp, path);
+      entry.renamed = true;
     }
   } catch (error) {
+    for (const { path, old, renamed } of placed.reverse()) {
+      try {
+        if (old) {
+          renameSync(old, path);
+          // When the new file never got there, `old` may be a second link to the file at `path`.
+          if (lstatSync(old, { throwIfNoEntry: false })) unlinkSync(old);
+        } else if (renamed) {
+          unlinkSync(path);
+        }
+      } catch {
+        // Best effort: the error to report is the one that stopped the command.
+      }
+    }
     for (const [temp] of temps) if (existsSync(temp)) unlinkSync(temp);
     if (typeof error?.code === "string" && typeof error?.syscall === "string") {
       throw new InputError(current, `cannot write: ${WRITE_ERRORS[error.code] ?? error.message}`);
     }
     throw error;
+  }
+  for (const { old } of placed) {
+    try {
+      if (old) unlinkSync(old);
+    } catch {
+      // Every file is in place; a kept old one that cannot be removed does not undo that.
+    }
   }
 }
 

@@ -200,6 +200,81 @@ describe("sprite-rig: a file system that refuses to write is bad input, not an i
   });
 });
 
+describe("sprite-rig writes all of a command's files or none", () => {
+  /** A rig document, a pose and, at `busy`, a folder with a file in it, in a new folder. */
+  function setup(busy) {
+    const dir = tmp();
+    const rigDoc = join(dir, "cat.rig.json");
+    assert.equal(run(["rig", fixturesDir + "cat.png", "--out", rigDoc, "--quiet"]).code, 0);
+    writeFileSync(join(dir, "pose.json"), JSON.stringify({ bones: {} }));
+    mkdirSync(join(dir, busy), { recursive: true });
+    writeFileSync(join(dir, busy, "keep"), "mine");
+    return { dir, rigDoc };
+  }
+
+  test("pose --out and --png: the --png a folder, so no skinned.json either, and an existing one keeps its bytes", () => {
+    const { dir, rigDoc } = setup("busy.png");
+    const pose = ["pose", rigDoc, "--pose", join(dir, "pose.json"), "--out", join(dir, "skinned.json"), "--png", join(dir, "busy.png")];
+    assertBadInput(run(pose), /busy\.png: cannot write: is a folder$/, dir, ["cat.rig.json", "pose.json", "busy.png"]);
+    writeFileSync(join(dir, "skinned.json"), "old bytes");
+    assertBadInput(run(pose), /busy\.png: cannot write: is a folder$/, dir, ["cat.rig.json", "pose.json", "busy.png", "skinned.json"]);
+    assert.equal(readFileSync(join(dir, "skinned.json"), "utf8"), "old bytes");
+    assert.deepEqual(readdirSync(join(dir, "busy.png")), ["keep"]);
+  });
+
+  test("rig --preview and export --format spine: a later file a folder, so none of the earlier ones", () => {
+    const { dir } = setup("out/cat.rig.preview.png");
+    for (const jobs of ["1", "2"]) {
+      const r = run(["rig", fixturesDir + "cat.png", fixturesDir + "crab.png", "--out", `${dir}/out/`, "--preview", "--jobs", jobs]);
+      assert.equal(r.code, 1);
+      assert.match(r.stderr, /^sprite-rig: .*out\/cat\.rig\.preview\.png: cannot write: is a folder\n/);
+      assert.deepEqual(readdirSync(join(dir, "out")).sort(), ["cat.rig.preview.png", "crab.rig.json", "crab.rig.preview.png"]);
+    }
+    mkdirSync(join(dir, "spine", "cat.png"), { recursive: true });
+    writeFileSync(join(dir, "spine", "cat.json"), "old skeleton");
+    assertBadInput(run(["export", join(dir, "cat.rig.json"), "--format", "spine", "--out", join(dir, "spine")]), /spine\/cat\.png: cannot write: is a folder$/, join(dir, "spine"), ["cat.png", "cat.json"]);
+    assert.equal(readFileSync(join(dir, "spine", "cat.json"), "utf8"), "old skeleton");
+  });
+
+  test("a rename that fails after others succeeded puts the earlier files back, with and without hard links", async () => {
+    const { writeAll } = await import("../../js/cli.js");
+    const fs = (await import("node:fs")).default;
+    const { syncBuiltinESMExports } = await import("node:module");
+    const [realRename, realLink] = [fs.renameSync, fs.linkSync];
+    const refuse = (code, syscall) => Object.assign(new Error(`${code}: refused`), { code, syscall });
+    for (const hardLinks of [true, false]) {
+      const dir = tmp();
+      const [a, b, c] = ["a.json", "b.png", "c.atlas"].map((f) => join(dir, f));
+      const files = [[a, "new a"], [b, "new b"], [c, "new c"]];
+      // The file system refuses to put the new c.atlas in place (after a.json and b.png are).
+      fs.renameSync = (from, to) => {
+        if (to === c && from.endsWith(".tmp")) throw refuse("EACCES", "rename");
+        return realRename(from, to);
+      };
+      if (!hardLinks) fs.linkSync = () => { throw refuse("EPERM", "link"); };
+      syncBuiltinESMExports();
+      try {
+        assert.throws(() => writeAll(files), { message: `${c}: cannot write: permission denied` });
+        assert.deepEqual(readdirSync(dir), [], "no new file, no temporary one");
+        writeFileSync(a, "old a");
+        writeFileSync(c, "old c");
+        assert.throws(() => writeAll(files), { message: `${c}: cannot write: permission denied` });
+        assert.deepEqual(readdirSync(dir).sort(), ["a.json", "c.atlas"], "the old files, no new or kept one");
+        assert.deepEqual([a, c].map((f) => readFileSync(f, "utf8")), ["old a", "old c"]);
+        fs.renameSync = realRename;
+        syncBuiltinESMExports();
+        writeAll(files);
+        assert.deepEqual(readdirSync(dir).sort(), ["a.json", "b.png", "c.atlas"]);
+        assert.deepEqual([a, b, c].map((f) => readFileSync(f, "utf8")), ["new a", "new b", "new c"]);
+      } finally {
+        fs.renameSync = realRename;
+        fs.linkSync = realLink;
+        syncBuiltinESMExports();
+      }
+    }
+  });
+});
+
 describe("sprite-rig: output file names up to the file system's limit", () => {
   test("a 250-byte name is written, also by parallel workers, and no temporary file is left", () => {
     const dir = tmp();
