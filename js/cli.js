@@ -1,5 +1,5 @@
 // The command line's logic, separate from process handling so tests can drive it.
-import { existsSync, linkSync, lstatSync, mkdirSync, readFileSync, renameSync, statSync, unlinkSync, writeFileSync } from "node:fs";
+import { existsSync, linkSync, lstatSync, mkdirSync, readFileSync, realpathSync, renameSync, statSync, unlinkSync, writeFileSync } from "node:fs";
 import { basename, dirname, extname, join, resolve } from "node:path";
 import { availableParallelism } from "node:os";
 import { parseArgs } from "node:util";
@@ -247,6 +247,32 @@ export function writeAll(files) {
   }
 }
 
+/** The real path of `path` (symbolic links resolved) when it exists, else null. */
+function realPath(path) {
+  try {
+    return realpathSync(path);
+  } catch {
+    return null;
+  }
+}
+
+/**
+ * Refuses, before any work, an output that is one of the command's input files (the same real
+ * path): writing it would replace the input, e.g. `export t-rex.json --out .` with the Spine
+ * skeleton `t-rex.json`. An output that does not exist yet is no input.
+ */
+function refuseOverwritingInputs(inputs, outputs) {
+  const real = new Map();
+  for (const input of inputs) {
+    const r = realPath(input);
+    if (r !== null && !real.has(r)) real.set(r, input);
+  }
+  for (const out of outputs) {
+    const input = real.get(realPath(out));
+    if (input !== undefined) throw new InputError(null, `${out} would overwrite the input ${input}`);
+  }
+}
+
 /** Turns a core error (with a `code`) into an input error for `file`. */
 function wrap(file, fn) {
   try {
@@ -268,6 +294,11 @@ function progress(io, quiet, fraction, text) {
   const width = 24;
   const filled = Math.round(Math.min(1, Math.max(0, fraction)) * width);
   io.stderr.write(`\r\x1b[K[${"#".repeat(filled)}${".".repeat(width - filled)}] ${Math.round(fraction * 100)}% ${text}`);
+}
+
+/** The contact sheet of `rig --preview` next to the rig document `out`. */
+function previewPath(out) {
+  return out.replace(/\.json$/, "") + ".preview.png";
 }
 
 function outputPath(image, out, count) {
@@ -316,8 +347,7 @@ export function rigImage(plan, image, stage) {
       const out = resolve(outputPath(image, plan.out, plan.count));
       const files = [[out, rig.save()]];
       if (plan.preview) {
-        const preview = out.replace(/\.json$/, "") + ".preview.png";
-        files.push([preview, wrap(image, () => rig.renderPreview())]);
+        files.push([previewPath(out), wrap(image, () => rig.renderPreview())]);
       }
       writeAll(files);
       const q = rig.quality();
@@ -426,6 +456,8 @@ async function rigCommand(positionals, values, io) {
     if (other !== undefined && resolve(other) !== resolve(image)) throw new InputError(null, `${other} and ${image} would both write ${out}`);
     writers.set(out, image);
   }
+  const outputs = [...writers.keys()].flatMap((out) => (values.preview ? [out, previewPath(out)] : [out]));
+  refuseOverwritingInputs(values.bones ? [...positionals, values.bones] : positionals, outputs);
   const plan = { mesh, weights, suggest, skeleton, autoBones: values["auto-bones"], out: values.out, preview: values.preview, count: positionals.length };
   // Three stages per image: decode and mesh, weights, write.
   const stages = new Array(positionals.length).fill(0);
@@ -470,6 +502,9 @@ function poseCommand(positionals, values, io) {
   if (values.pose && values.clip) throw new InputError(null, "give --pose or --clip, not both");
   if (!values.pose && !values.clip) throw new InputError(null, "pose needs --pose FILE or --clip NAME --time T");
   if (!values.out && !values.png) throw new InputError(null, "pose needs --out FILE and/or --png FILE");
+  const out = values.out && resolve(values.out);
+  const png = values.png && resolve(values.png);
+  refuseOverwritingInputs(values.pose ? [file, values.pose] : [file], [out, png].filter(Boolean));
   const pose = values.pose ? readJson(values.pose) : null;
   const time = values.clip ? numberFlag(values, "time") ?? 0 : 0;
   const rig = loadRig(file);
@@ -478,8 +513,8 @@ function poseCommand(positionals, values, io) {
     const doc = rig.toJSON();
     const layers = doc.layers.map((layer, i) => ({ name: layer.name, vertices: Array.from(wrap(values.pose ?? file, () => rig.skin(sample, i)), shortestFloat32) }));
     const files = [];
-    if (values.out) files.push([resolve(values.out), `${JSON.stringify({ layers })}\n`]);
-    if (values.png) files.push([resolve(values.png), wrap(file, () => rig.renderPose(sample, numberFlag(values, "scale") ?? 1))]);
+    if (out) files.push([out, `${JSON.stringify({ layers })}\n`]);
+    if (png) files.push([png, wrap(file, () => rig.renderPose(sample, numberFlag(values, "scale") ?? 1))]);
     writeAll(files);
     if (values.json) io.stdout.write(`${JSON.stringify({ written: files.map(([p]) => p) })}\n`);
     else if (!values.quiet) io.stdout.write(`${files.map(([p]) => p).join(", ")}\n`);
@@ -505,17 +540,20 @@ function exportCommand(positionals, values, io) {
   const name = rigStem(file);
   const dir = resolve(values.out);
   if (existsSync(dir) && !statSync(dir).isDirectory()) throw new InputError(values.out, "is not a directory");
+  const outputs = (format === "spine" ? ["json", "atlas", "png"] : [format]).map((ext) => join(dir, `${name}.${ext}`));
+  refuseOverwritingInputs([file], outputs);
   const rig = loadRig(file);
   try {
-    const files = [];
+    let data;
     if (format === "spine") {
       const spine = wrap(file, () => rig.exportSpine(name));
-      files.push([join(dir, `${name}.json`), spine.json], [join(dir, `${name}.atlas`), spine.atlas], [join(dir, `${name}.png`), spine.png]);
+      data = [spine.json, spine.atlas, spine.png];
     } else if (format === "gltf") {
-      files.push([join(dir, `${name}.gltf`), wrap(file, () => rig.exportGltf(name))]);
+      data = [wrap(file, () => rig.exportGltf(name))];
     } else {
-      files.push([join(dir, `${name}.glb`), wrap(file, () => rig.exportGlb(name))]);
+      data = [wrap(file, () => rig.exportGlb(name))];
     }
+    const files = outputs.map((path, i) => [path, data[i]]);
     writeAll(files);
     if (values.json) io.stdout.write(`${JSON.stringify({ written: files.map(([p]) => p) })}\n`);
     else if (!values.quiet) io.stdout.write(`${files.map(([p]) => p).join(", ")}\n`);

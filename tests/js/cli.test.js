@@ -2,7 +2,7 @@
 // and each bad input named in the issue gives exit code 1, one clear line, and no output file.
 import assert from "node:assert/strict";
 import { spawnSync } from "node:child_process";
-import { existsSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, writeFileSync } from "node:fs";
+import { existsSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, symlinkSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { describe, test } from "node:test";
@@ -272,6 +272,55 @@ describe("sprite-rig writes all of a command's files or none", () => {
         syncBuiltinESMExports();
       }
     }
+  });
+});
+
+describe("sprite-rig never writes over one of its input files", () => {
+  /** Every entry of `dir` -> its bytes (a file) or its kind. */
+  const contents = (dir) => Object.fromEntries(readdirSync(dir, { withFileTypes: true }).map((e) => [e.name, e.isFile() ? readFileSync(join(dir, e.name), "base64") : e.isSymbolicLink() ? "link" : "folder"]));
+
+  /** Asserts the refusal for `output` and that everything in `dir` is as it was. */
+  function assertRefused(result, output, input, dir) {
+    const before = contents(dir);
+    const r = result();
+    assert.equal(r.code, 1, r.stderr);
+    assert.equal(r.stderr, `sprite-rig: ${output} would overwrite the input ${input}\n`);
+    assert.deepEqual(contents(dir), before, "everything as it was");
+  }
+
+  test("export: a rig document named t-rex.json exported to its own folder, also through a symbolic link", () => {
+    const dir = tmp();
+    assert.equal(run(["rig", fixturesDir + "t-rex.png", "--bones", skeleton, "--out", join(dir, "t-rex.json"), "--quiet"]).code, 0);
+    assertRefused(() => run(["export", "t-rex.json", "--format", "spine", "--out", "."], dir), join(dir, "t-rex.json"), "t-rex.json", dir);
+    assertRefused(() => run(["export", join(dir, "t-rex.json"), "--format", "spine", "--out", dir]), join(dir, "t-rex.json"), join(dir, "t-rex.json"), dir);
+    symlinkSync(dir, join(dir, "link"));
+    assertRefused(() => run(["export", join(dir, "t-rex.json"), "--format", "spine", "--out", join(dir, "link")]), join(dir, "link", "t-rex.json"), join(dir, "t-rex.json"), dir);
+    // Into another folder it is exported as before.
+    assert.equal(run(["export", join(dir, "t-rex.json"), "--format", "spine", "--out", join(dir, "spine"), "--quiet"]).code, 0);
+    assert.deepEqual(readdirSync(join(dir, "spine")).sort(), ["t-rex.atlas", "t-rex.json", "t-rex.png"]);
+  });
+
+  test("pose: --out onto the rig document, --png onto the pose; rig: --out onto the image or the skeleton, a preview onto an image", () => {
+    const dir = tmp();
+    const rigDoc = join(dir, "cat.rig.json");
+    assert.equal(run(["rig", fixturesDir + "cat.png", "--out", rigDoc, "--quiet"]).code, 0);
+    const pose = join(dir, "pose.json");
+    writeFileSync(pose, JSON.stringify({ bones: {} }));
+    assertRefused(() => run(["pose", rigDoc, "--pose", pose, "--out", rigDoc]), rigDoc, rigDoc, dir);
+    assertRefused(() => run(["pose", rigDoc, "--pose", pose, "--out", join(dir, "skinned.json"), "--png", pose]), pose, pose, dir);
+    const image = join(dir, "cat.png");
+    writeFileSync(image, readFileSync(fixturesDir + "cat.png"));
+    const bones = join(dir, "bones.json");
+    writeFileSync(bones, readFileSync(join(root, "tests/skeletons/cat.json")));
+    assertRefused(() => run(["rig", image, "--out", image]), image, image, dir);
+    assertRefused(() => run(["rig", image, "--bones", bones, "--out", bones]), bones, bones, dir);
+    const sheet = join(dir, "x.preview.png");
+    writeFileSync(sheet, readFileSync(fixturesDir + "cat.png"));
+    assertRefused(() => run(["rig", sheet, "--out", join(dir, "x.json"), "--preview"]), sheet, sheet, dir);
+    // In a batch: the contact sheet of crab.png would replace another image of the batch.
+    const other = join(dir, "crab.rig.preview.png");
+    writeFileSync(other, readFileSync(fixturesDir + "cat.png"));
+    assertRefused(() => run(["rig", fixturesDir + "crab.png", other, "--out", `${dir}/`, "--preview", "--jobs", "2"]), other, other, dir);
   });
 });
 
