@@ -306,9 +306,10 @@ fn lerp2(a: [f32; 2], b: [f32; 2], f: f32) -> [f32; 2] {
 }
 
 /// `a + (b - a) * f` (with the difference taken the short way round a circle of 360 when
-/// `shortest`): exactly `a` at `f = 0`, so a stepped key holds its value, and computed in
-/// `f64` when `b - a` overflows `f32` (keys near `±f32::MAX`), where it would give an
-/// infinity, or NaN for a stepped key.
+/// `shortest`): exactly `a` at `f = 0`, so a stepped key holds its value; when `b - a`
+/// overflows `f32` (keys near `±f32::MAX`), where it would give an infinity or, for a
+/// stepped key, NaN, the short way comes from each angle's remainder and the long one from
+/// `f64`.
 fn lerp(a: f32, b: f32, f: f32, shortest: bool) -> f32 {
     if f == 0.0 {
         return a;
@@ -318,13 +319,11 @@ fn lerp(a: f32, b: f32, f: f32, shortest: bool) -> f32 {
         let d = if shortest { short_angle(d) } else { d };
         return a + d * f;
     }
-    let d = f64::from(b) - f64::from(a);
-    let d = if shortest {
-        (d + 180.0).rem_euclid(360.0) - 180.0
-    } else {
-        d
-    };
-    (f64::from(a) + d * f64::from(f)) as f32
+    if shortest {
+        // `b - a` modulo 360 from each angle's own remainder (exact in f32).
+        return a + short_angle(b.rem_euclid(360.0) - a.rem_euclid(360.0)) * f;
+    }
+    (f64::from(a) + (f64::from(b) - f64::from(a)) * f64::from(f)) as f32
 }
 
 impl BoneTrack {
