@@ -14,6 +14,7 @@ wasm_package() {
   shift 3
   cargo build --lib --target wasm32-unknown-unknown --release --target-dir "$target" "$@"
   wasm-bindgen --target web --out-dir "$out" --out-name "$name" "$target/wasm32-unknown-unknown/release/sprite_rig.wasm"
+  node scripts/entry-dts.js "$out/$name.d.ts" "$out/index.d.ts"
   local wasm="$out/${name}_bg.wasm"
   # The features Rust's wasm32 target enables by default, so wasm-opt accepts and keeps them.
   # --one-caller-inline-max-function-size=20: a function with one caller is inlined into it only

@@ -357,7 +357,7 @@ impl Rig {
         #[wasm_bindgen(unchecked_param_type = "Uint8Array | Uint8ClampedArray")] rgba: &JsValue,
         width: f64,
         height: f64,
-        #[wasm_bindgen(js_name = meshOptions, unchecked_param_type = "MeshOptions")]
+        #[wasm_bindgen(js_name = meshOptions, unchecked_optional_param_type = "MeshOptions")]
         mesh_options: &JsValue,
     ) -> Result<Rig, JsValue> {
         let (width, height) = (dimension("width", width)?, dimension("height", height)?);
@@ -374,7 +374,7 @@ impl Rig {
     #[wasm_bindgen(js_name = fromPng)]
     pub fn from_png(
         #[wasm_bindgen(unchecked_param_type = "Uint8Array")] png: &JsValue,
-        #[wasm_bindgen(js_name = meshOptions, unchecked_param_type = "MeshOptions")]
+        #[wasm_bindgen(js_name = meshOptions, unchecked_optional_param_type = "MeshOptions")]
         mesh_options: &JsValue,
     ) -> Result<Rig, JsValue> {
         let opts = options::<MeshOptions>("meshOptions", mesh_options)?;
@@ -434,7 +434,8 @@ impl Rig {
     #[cfg(feature = "authoring")]
     pub fn remesh(
         &mut self,
-        #[wasm_bindgen(unchecked_param_type = "MeshOptions")] mesh_options: &JsValue,
+        #[wasm_bindgen(js_name = meshOptions, unchecked_optional_param_type = "MeshOptions")]
+        mesh_options: &JsValue,
     ) -> Result<(), JsValue> {
         let opts = options::<MeshOptions>("meshOptions", mesh_options)?;
         self.core.remesh(&opts).map_err(|e| rig_error(&e))
@@ -469,7 +470,7 @@ impl Rig {
     #[wasm_bindgen(js_name = suggestSkeleton, unchecked_return_type = "SkeletonJson")]
     pub fn suggest_skeleton(
         &self,
-        #[wasm_bindgen(unchecked_param_type = "SuggestOptions")] options: &JsValue,
+        #[wasm_bindgen(unchecked_optional_param_type = "SuggestOptions")] options: &JsValue,
     ) -> Result<JsValue, JsValue> {
         let opts = suggest_options(options)?;
         let skeleton = self
@@ -488,7 +489,8 @@ impl Rig {
     #[wasm_bindgen(js_name = computeWeights)]
     pub fn compute_weights(
         &mut self,
-        #[wasm_bindgen(unchecked_param_type = "WeightOptions")] weight_options: &JsValue,
+        #[wasm_bindgen(js_name = weightOptions, unchecked_optional_param_type = "WeightOptions")]
+        weight_options: &JsValue,
     ) -> Result<(), JsValue> {
         let opts = options::<WeightOptions>("weightOptions", weight_options)?;
         self.core.compute_weights(&opts).map_err(|e| rig_error(&e))

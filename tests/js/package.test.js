@@ -17,7 +17,7 @@ describe("npm package", () => {
   });
 
   test("the tarball holds the bindings, wasm, entries, bin and docs, and no sources or tests", () => {
-    for (const needed of ["package.json", "README.md", "LICENSE", "js/node.js", "js/browser.js", "js/cli.js", "bin/sprite-rig.js", "pkg/sprite_rig.js", "pkg/sprite_rig.d.ts", "pkg/sprite_rig_bg.wasm", "js/cli-worker.js", "js/runtime-node.js", "js/runtime-browser.js", "pkg/runtime/sprite_rig_runtime.js", "pkg/runtime/sprite_rig_runtime.d.ts", "pkg/runtime/sprite_rig_runtime_bg.wasm"]) {
+    for (const needed of ["package.json", "README.md", "LICENSE", "js/node.js", "js/browser.js", "js/cli.js", "bin/sprite-rig.js", "pkg/sprite_rig.js", "pkg/sprite_rig.d.ts", "pkg/index.d.ts", "pkg/runtime/index.d.ts", "pkg/sprite_rig_bg.wasm", "js/cli-worker.js", "js/runtime-node.js", "js/runtime-browser.js", "pkg/runtime/sprite_rig_runtime.js", "pkg/runtime/sprite_rig_runtime.d.ts", "pkg/runtime/sprite_rig_runtime_bg.wasm"]) {
       assert.ok(files.includes(needed), `${needed} is packed`);
     }
     for (const f of files) assert.ok(!/^(src|tests|www|target|scripts|bench)\//.test(f) && !f.endsWith(".rs"), `${f} should not be packed`);

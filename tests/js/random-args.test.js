@@ -279,3 +279,25 @@ test("the .d.ts ErrorCode type names every code the bindings and the guard throw
   assert.deepEqual([...thrown].sort(), [...declared].sort());
   for (const code of CODES) assert.ok(declared.has(code), code);
 });
+
+test("the entries' .d.ts declare exactly what they export, with every options argument optional", async () => {
+  // Regression: "types" pointed at the raw bindings' declarations, which also declare the
+  // init functions the entries call themselves (default, initSync, start, takePanicMessage),
+  // and declared the options of fromPng, fromRgba, remesh, computeWeights and
+  // suggestSkeleton as required.
+  const pkg = JSON.parse(readFileSync(new URL("../../package.json", import.meta.url), "utf8"));
+  const entries = [
+    [".", await import("sprite-rig")],
+    ["./runtime", await import("sprite-rig/runtime")],
+  ];
+  for (const [entry, module] of entries) {
+    const dts = readFileSync(new URL(`../../${pkg.exports[entry].types}`, import.meta.url), "utf8");
+    const declared = [...dts.matchAll(/^export (?:declare )?(?:default )?(?:function|class|const)\s+(\w+)/gm)].map((m) => m[1]);
+    assert.ok(!/^export default/m.test(dts), `${entry}: no default export`);
+    assert.deepEqual(declared.sort(), Object.keys(module).sort(), entry);
+  }
+  const full = readFileSync(new URL(`../../${pkg.exports["."].types}`, import.meta.url), "utf8");
+  for (const signature of ["static fromPng(png: Uint8Array, meshOptions?: MeshOptions)", "static fromRgba(rgba: Uint8Array | Uint8ClampedArray, width: number, height: number, meshOptions?: MeshOptions)", "remesh(meshOptions?: MeshOptions)", "computeWeights(weightOptions?: WeightOptions)", "suggestSkeleton(options?: SuggestOptions)"]) {
+    assert.ok(full.includes(signature), signature);
+  }
+});
