@@ -5,7 +5,10 @@ use glam::Vec2;
 use sprite_rig::animation::{Clip, Wrap};
 use sprite_rig::mesh::MeshOptions;
 use sprite_rig::rig::Rig;
-use sprite_rig::skin::{chain_ik, BoneTransform, IkError, IkOptions, Pose, RestBone, RestSkeleton};
+use sprite_rig::skin::{
+    chain_ik, end_effector, two_bone_ik, BoneTransform, IkError, IkOptions, Pose, RestBone,
+    RestSkeleton,
+};
 use sprite_rig::{both_targets, Skeleton, WeightOptions};
 
 /// 40x16 image with two separate opaque 12x12 squares.
@@ -131,5 +134,21 @@ both_targets! {
         assert_eq!(Some(&w), loaded.document().layers[0].weights.as_ref());
         assert!(w.values.chunks(w.influences as usize).zip(w.bones.chunks(w.influences as usize))
             .all(|(v, b)| v.iter().zip(b).all(|(&v, &b)| v == 0.0 || b == 0)), "only bone a weighs");
+    }
+
+    fn stretched_two_bone_ik_reaches_the_target_with_a_bent_child() {
+        // Before: the parent's stretch sheared the bent child, which ended about 10 px short.
+        for (bend, target) in [(45f32, Vec2::new(100.0, 0.0)), (80.0, Vec2::new(0.0, 60.0)), (-30.0, Vec2::new(-40.0, -40.0))] {
+            let a = bend.to_radians();
+            let rest = RestSkeleton::new(vec![
+                RestBone { parent: None, head: Vec2::ZERO, tail: Vec2::new(10.0, 0.0) },
+                RestBone { parent: Some(0), head: Vec2::new(10.0, 0.0), tail: Vec2::new(10.0 + 10.0 * a.cos(), 10.0 * a.sin()) },
+            ])
+            .unwrap();
+            let mut pose = vec![BoneTransform::IDENTITY; 2];
+            two_bone_ik(&rest, &mut pose, 0, 1, target, &IkOptions::default().with_stretch(true)).unwrap();
+            let end = end_effector(&rest, &pose, 1).unwrap();
+            assert!(end.distance(target) < 1e-2, "bend {bend}: end {end}, target {target}");
+        }
     }
 }

@@ -241,7 +241,8 @@ pub fn two_bone_ik(
     let (mut l1, mut l2) = ((elbow - shoulder).length(), (end - elbow).length());
     let to_target = target - shoulder;
     let mut d = to_target.length();
-    if options.stretch && d > l1 + l2 && l1 + l2 > 0.0 {
+    let stretched = options.stretch && d > l1 + l2 && l1 + l2 > 0.0;
+    if stretched {
         let k = d / (l1 + l2);
         // Scale the parent along its length; the child inherits it, and once the chain is
         // straight (as it is at full reach) that lengthens the child by the same factor.
@@ -280,6 +281,36 @@ pub fn two_bone_ik(
         child,
         wrap(angle(target - elbow) - angle(end - elbow)),
     );
+    if stretched {
+        // The parent's stretch is a scale along its own axis, which shears a child that is
+        // not on that axis: turning the child's local rotation by an angle turns it by
+        // another angle in the world, so the turn above falls short. The child's rotation
+        // turns it rigidly in its parent's frame, though: measure what is left there (the
+        // world directions through the inverse of the parent's linear part) and turn by
+        // that. One step is exact up to rounding; a second takes up the rounding.
+        for _ in 0..2 {
+            let world = rest.world_pose(&solved)?;
+            let Some(frame) = world.get(parent) else {
+                break;
+            };
+            if frame.matrix2.determinant().abs() <= f32::EPSILON {
+                break;
+            }
+            let to_local = frame.matrix2.inverse();
+            let elbow = head(&world, child);
+            let end = tail(&world, rest, child);
+            let left = wrap(angle(to_local * (target - elbow)) - angle(to_local * (end - elbow)));
+            // `turn` takes a world angle and flips it under a mirrored parent; this one is in
+            // the parent's frame already.
+            turn(
+                rest,
+                &world,
+                &mut solved,
+                child,
+                handedness(Some(frame)) * left,
+            );
+        }
+    }
     blend(&before, &mut solved, &[parent, child], options.mix);
     pose.copy_from_slice(&solved);
     Ok(())
