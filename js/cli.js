@@ -262,6 +262,15 @@ function realPath(path) {
  * skeleton `t-rex.json`. An output that does not exist yet is no input.
  */
 function refuseOverwritingInputs(inputs, outputs) {
+  // Nor may two outputs be one file (`pose --out a.png --png a.png`): the second would
+  // replace the first.
+  const seen = new Set();
+  for (const out of outputs) {
+    const key = realPath(dirname(resolve(out))) ?? dirname(resolve(out));
+    const full = `${key}/${basename(out)}`;
+    if (seen.has(full)) throw new InputError(null, `${out} is given for two outputs of one command`);
+    seen.add(full);
+  }
   const real = new Map();
   for (const input of inputs) {
     const r = realPath(input);

@@ -288,6 +288,20 @@ describe("sprite-rig never writes over one of its input files", () => {
     assert.deepEqual(contents(dir), before, "everything as it was");
   }
 
+  test("pose: the same file for --out and --png is refused, nothing written", () => {
+    // Regression: the PNG replaced the JSON and the command exited 0.
+    const dir = tmp();
+    const rigFile = join(dir, "t.json");
+    assert.equal(run(["rig", fixturesDir + "t-rex.png", "--bones", skeleton, "--out", rigFile, "--quiet"]).code, 0);
+    writeFileSync(join(dir, "pose.json"), JSON.stringify({ bones: {} }));
+    const before = contents(dir);
+    const out = join(dir, "both.png");
+    const r = run(["pose", rigFile, "--pose", join(dir, "pose.json"), "--out", out, "--png", join(dir, ".", "both.png")]);
+    assert.equal(r.code, 1, r.stderr);
+    assert.equal(r.stderr, `sprite-rig: ${join(dir, ".", "both.png")} is given for two outputs of one command\n`);
+    assert.deepEqual(contents(dir), before, "nothing written");
+  });
+
   test("export: a rig document named t-rex.json exported to its own folder, also through a symbolic link", () => {
     const dir = tmp();
     assert.equal(run(["rig", fixturesDir + "t-rex.png", "--bones", skeleton, "--out", join(dir, "t-rex.json"), "--quiet"]).code, 0);
