@@ -446,6 +446,30 @@ async function rigCommand(positionals, values, io) {
       probe.free();
     }
   }
+  {
+    // Checked once up front on a small square, so a bad mesh or weight flag is one line (not
+    // one per image, each blaming the image). Only option errors count here: what else the
+    // probe runs into is the probe's, not the images'.
+    const probe = core.Rig.fromRgba(new Uint8Array(16 * 16 * 4).fill(255), 16, 16);
+    const optionError = (error) => {
+      if (error?.code === "BAD_OPTION" || error?.code === "BAD_ARGUMENT") throw new InputError(null, error.message);
+    };
+    try {
+      try {
+        probe.remesh(mesh);
+      } catch (error) {
+        optionError(error);
+      }
+      probe.setSkeleton({ bones: [{ name: "probe", head: [2, 8], tail: [14, 8] }] });
+      try {
+        probe.computeWeights(weights);
+      } catch (error) {
+        optionError(error);
+      }
+    } finally {
+      probe.free();
+    }
+  }
   const skeleton = values.bones ? readJson(values.bones) : null;
   if (skeleton) {
     // Checked once up front so a bad skeleton names its own file.

@@ -288,6 +288,20 @@ describe("sprite-rig never writes over one of its input files", () => {
     assert.deepEqual(contents(dir), before, "everything as it was");
   }
 
+  test("rig: a bad mesh or weight flag with several images is one line, before any image", () => {
+    // Regression: each image failed on its own, one line per image blaming the image.
+    const dir = tmp();
+    for (const flags of [["--threshold", "0"], ["--influences", "99"], ["--smoothness", "-1"]]) {
+      for (const jobs of ["1", "2"]) {
+        const r = run(["rig", fixturesDir + "cat.png", fixturesDir + "crab.png", "--out", dir, "--jobs", jobs, ...flags]);
+        assert.equal(r.code, 1, r.stderr);
+        assert.equal(r.stderr.split("\n").filter(Boolean).length, 1, `${flags}: ${r.stderr}`);
+        assert.ok(!r.stderr.includes("cat.png") && !r.stderr.includes("crab.png"), r.stderr);
+        assert.deepEqual(readdirSync(dir), [], "nothing written");
+      }
+    }
+  });
+
   test("pose: the same file for --out and --png is refused, nothing written", () => {
     // Regression: the PNG replaced the JSON and the command exited 0.
     const dir = tmp();
