@@ -428,7 +428,9 @@ export function rigInWorkers(plan, images, jobs, stage) {
 
 async function rigCommand(positionals, values, io) {
   if (positionals.length === 0) throw new InputError(null, "rig needs at least one image");
-  if (values.bones && values["auto-bones"]) throw new UsageError("give --bones or --auto-bones, not both");
+  // `--bones ""` is a file name too (an empty one, which cannot be read), not "no skeleton".
+  const hasBones = values.bones !== undefined;
+  if (hasBones && values["auto-bones"]) throw new UsageError("give --bones or --auto-bones, not both");
   const mesh = meshOptions(values);
   const weights = weightOptions(values);
   const suggest = suggestOptions(values);
@@ -470,7 +472,7 @@ async function rigCommand(positionals, values, io) {
       probe.free();
     }
   }
-  const skeleton = values.bones ? readJson(values.bones) : null;
+  const skeleton = hasBones ? readJson(values.bones) : null;
   if (skeleton) {
     // Checked once up front so a bad skeleton names its own file.
     const probe = wrap(values.bones, () => core.Rig.fromRgba(new Uint8Array(4), 1, 1));
@@ -490,7 +492,7 @@ async function rigCommand(positionals, values, io) {
     writers.set(out, image);
   }
   const outputs = [...writers.keys()].flatMap((out) => (values.preview ? [out, previewPath(out)] : [out]));
-  refuseOverwritingInputs(values.bones ? [...positionals, values.bones] : positionals, outputs);
+  refuseOverwritingInputs(hasBones ? [...positionals, values.bones] : positionals, outputs);
   const plan = { mesh, weights, suggest, skeleton, autoBones: values["auto-bones"], out: values.out, preview: values.preview, count: positionals.length };
   // Three stages per image: decode and mesh, weights, write.
   const stages = new Array(positionals.length).fill(0);

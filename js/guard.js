@@ -51,6 +51,9 @@ function guardClass(raw, Class) {
         throw translate(raw, error);
       }
     },
+    apply(target) {
+      throw Object.assign(new TypeError(`${target.name} is a class: call it with new`), { code: "BAD_ARGUMENT" });
+    },
   });
 }
 

@@ -302,6 +302,17 @@ describe("sprite-rig never writes over one of its input files", () => {
     }
   });
 
+  test("rig: --bones with an empty name is an unreadable file, not no skeleton", () => {
+    // Regression: the empty string read as no --bones, and the rig was written without bones.
+    const dir = tmp();
+    for (const extra of [[], ["--auto-bones"]]) {
+      const r = run(["rig", fixturesDir + "cat.png", "--bones", "", "--out", join(dir, "cat.json"), ...extra]);
+      assert.equal(r.code, 1, r.stderr);
+      assert.equal(r.stderr.split("\n").filter(Boolean).length, 1, r.stderr);
+      assert.deepEqual(readdirSync(dir), []);
+    }
+  });
+
   test("pose: the same file for --out and --png is refused, nothing written", () => {
     // Regression: the PNG replaced the JSON and the command exited 0.
     const dir = tmp();

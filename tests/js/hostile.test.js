@@ -120,3 +120,9 @@ test("calls on a freed rig or skinner throw FREED", () => {
   throwsCoded(() => skinner.skinToView(new Float32Array(6)), "FREED", "skinToView");
   throwsCoded(() => skinner.vertexCount, "FREED", "vertexCount");
 });
+
+test("a class called without new throws BAD_ARGUMENT", () => {
+  // Regression: a bare TypeError without a code.
+  throwsCoded(() => Skinner(new Float32Array(2), 1, new Uint16Array(1), new Float32Array([1]), 1), "BAD_ARGUMENT", "Skinner()");
+  throwsCoded(() => Rig(), "BAD_ARGUMENT", "Rig()");
+});
