@@ -107,6 +107,9 @@ fn rig_error(e: &RigError) -> JsValue {
         RigError::Skeleton(SkeletonError::Limit(_)) => "LIMIT",
         RigError::Skeleton(_) => "BAD_SKELETON",
         RigError::Pose(_) => "BAD_POSE",
+        // A rig's influences were checked when set: a matrix that is not finite comes from
+        // the pose (finite numbers whose product overflows).
+        RigError::Skin(crate::skin::SkinError::NonFiniteMatrix { .. }) => "BAD_POSE",
         RigError::Skin(_) => "BAD_ARGUMENT",
         RigError::Document(crate::document::DocumentError::Limit(LimitError { .. })) => "LIMIT",
         RigError::Document(_) => "BAD_DOCUMENT",

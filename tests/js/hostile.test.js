@@ -126,3 +126,12 @@ test("a class called without new throws BAD_ARGUMENT", () => {
   throwsCoded(() => Skinner(new Float32Array(2), 1, new Uint16Array(1), new Float32Array([1]), 1), "BAD_ARGUMENT", "Skinner()");
   throwsCoded(() => Rig(), "BAD_ARGUMENT", "Rig()");
 });
+
+test("a finite pose whose transforms overflow is BAD_POSE, as documented", () => {
+  // Regression: BAD_ARGUMENT ("skinning transform ... is not finite").
+  const rig = rigged();
+  const bone = skeleton.bones[0].name;
+  throwsCoded(() => rig.skin({ bones: { [bone]: { scale: [3e38, 3e38] } } }), "BAD_POSE", "scale 3e38");
+  assert.equal(rig.skin({ bones: {} }).length, rig.mesh().positions.length, "the rig still answers");
+  rig.free();
+});
