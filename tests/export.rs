@@ -338,7 +338,96 @@ fn node_local(node: &Value) -> DAffine2 {
     )
 }
 
+/// A one-bone rig (bone `arm`) of a small opaque square with `clip` set.
+fn square_rig(clip: &str) -> Rig {
+    let pixels = sprite_rig::RgbaImage::from_rgba(8, 8, vec![255; 8 * 8 * 4]).unwrap();
+    let png = sprite_rig::render::encode_png(&pixels).unwrap();
+    let mut rig = Rig::from_png(&png, &MeshOptions::default()).unwrap();
+    let bones = r#"{"bones": [{"name": "arm", "head": [0, 4], "tail": [8, 4]}]}"#;
+    rig.set_skeleton(Skeleton::from_json(bones).unwrap())
+        .unwrap();
+    rig.compute_weights(&WeightOptions::default()).unwrap();
+    rig.set_clip(Clip::from_json(clip).unwrap()).unwrap();
+    rig
+}
+
+/// Clip `spin`: bone `arm` rotates linearly the long way through `keys` (time, degrees).
+fn spin_clip(duration: f32, keys: &[(f32, f64)]) -> String {
+    let keys: Vec<String> = keys
+        .iter()
+        .map(|(t, v)| format!(r#"{{"time": {t}, "value": {v:e}}}"#))
+        .collect();
+    format!(
+        r#"{{"name": "spin", "duration": {duration}, "bones": {{"arm": {{"rotate": [{}], "shortestRotation": false}}}}}}"#,
+        keys.join(", ")
+    )
+}
+
+/// The input times and rotation angles (degrees) of bone `name`'s rotation channel.
+fn gltf_rotation(glb: &[u8], name: &str) -> (Vec<f64>, Vec<f64>) {
+    let (json, bin) = glb_parts(glb);
+    let node = json["nodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|n| n["name"] == name)
+        .unwrap() as u64;
+    let animation = &json["animations"][0];
+    let channel = animation["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["target"]["node"].as_u64() == Some(node) && c["target"]["path"] == "rotation")
+        .unwrap();
+    let sampler = &animation["samplers"][channel["sampler"].as_u64().unwrap() as usize];
+    let (times, _) = accessor(&json, &bin, sampler["input"].as_u64().unwrap() as usize);
+    let (quats, _) = accessor(&json, &bin, sampler["output"].as_u64().unwrap() as usize);
+    (
+        times,
+        quats
+            .chunks_exact(4)
+            .map(|q| 2.0 * q[2].atan2(q[3]).to_degrees())
+            .collect(),
+    )
+}
+
 both_targets! {
+    fn a_rotation_too_far_for_90_degree_glb_steps_is_refused_not_a_panic_or_megabytes() {
+        // 1e12 degrees asked for 1.1e10 pieces (a failed allocation); 1e8 wrote a 22 MB GLB.
+        for turn in [1e12, 1e8, 1_474_561.0] {
+            let rig = square_rig(&spin_clip(1.0, &[(0.0, 0.0), (1.0, turn)]));
+            let expected = ExportError::RotationTooLarge { clip: "spin".into(), path: "bones.arm.rotate[0]".into() };
+            assert_eq!(gltf::to_glb(rig.document(), &ExportOptions::default()), Err(expected.clone()), "{turn}");
+            assert_eq!(gltf::to_gltf(rig.document(), &ExportOptions::default()), Err(expected.clone()), "{turn}");
+            assert_eq!(expected.to_string(), "clip \"spin\": bones.arm.rotate[0]: the rotation to the next key turns more than 1474560 degrees, more than an export cuts into 16384 steps of at most 90 degrees");
+            // Spine interpolates the numbers themselves: nothing to cut.
+            let s: Value = serde_json::from_str(&spine::to_spine(rig.document(), &ExportOptions::default()).unwrap().json).unwrap();
+            assert_eq!(s["animations"]["spin"]["bones"]["arm"]["rotate"].as_array().unwrap().len(), 2);
+        }
+        assert_eq!(sprite_rig::export::MAX_SEGMENT_PIECES * 90, 1_474_560);
+        // At the limit: exactly 16384 steps of 90 degrees.
+        let rig = square_rig(&spin_clip(1.0, &[(0.0, 0.0), (1.0, 1_474_560.0)]));
+        let (times, angles) = gltf_rotation(&gltf::to_glb(rig.document(), &ExportOptions::default()).unwrap(), "arm");
+        assert_eq!(times.len(), sprite_rig::export::MAX_SEGMENT_PIECES + 1);
+        for w in angles.windows(2) {
+            let step = ((w[1] - w[0] + 540.0).rem_euclid(360.0) - 180.0).abs();
+            assert!((step - 90.0).abs() < 1e-3, "{step}");
+        }
+    }
+
+    fn an_export_of_more_than_max_export_keys_is_refused() {
+        // 130 segments of 16378 glTF samples each: 2.1 million, over the 2 million.
+        let keys: Vec<(f32, f64)> = (0..=130).map(|i| (i as f32 * 0.01, f64::from(i) * 1_474_000.0)).collect();
+        let rig = square_rig(&spin_clip(2.0, &keys));
+        let err = gltf::to_glb(rig.document(), &ExportOptions::default()).unwrap_err();
+        assert_eq!(err, ExportError::TooManyKeys { clip: "spin".into() });
+        assert_eq!(err.to_string(), "export too large: more than 2000000 animation keys (reached in clip \"spin\")");
+        assert_eq!(sprite_rig::export::MAX_EXPORT_KEYS, 2_000_000);
+        // Spine needs a key per key (and the hold at the duration).
+        let s: Value = serde_json::from_str(&spine::to_spine(rig.document(), &ExportOptions::default()).unwrap().json).unwrap();
+        assert_eq!(s["animations"]["spin"]["bones"]["arm"]["rotate"].as_array().unwrap().len(), 132);
+    }
+
     fn spine_read_back_matches_skinning_at_rest_and_along_the_clip() {
         let rig = rigged();
         let worst = spine_deviation(&rig, &ExportOptions::default());

@@ -12,14 +12,15 @@
 //! - One animation per clip with `rotation`, `translation` and `scale` channels. A track whose
 //!   keys are all stepped becomes a `STEP` sampler; otherwise `LINEAR`, with a stepped key
 //!   held until 0.1 ms before the next one, linear rotations split into steps of at most 90
-//!   degrees (glTF interpolates quaternions the short way), and Bezier segments baked to
+//!   degrees (glTF interpolates quaternions the short way; at most
+//!   [`super::MAX_SEGMENT_PIECES`] steps between two keys), and Bezier segments baked to
 //!   linear samples, bisected until the straight line between samples is within the
 //!   [`ExportOptions`] tolerances of sprite-rig's curve (0.001 degree by default, well under
 //!   0.1 degree). Draw-order keys have no glTF equivalent and are left out.
 
 use super::{
     rotation_keys, scale_keys, translation_keys, Channel, ExportError, ExportKey, ExportOptions,
-    Model,
+    KeyBudget, Model, OutOfKeys, MAX_SEGMENT_PIECES,
 };
 use crate::animation::Interpolation;
 use crate::json::{ToJson, Writer};
@@ -38,8 +39,8 @@ const CLAMP_TO_EDGE: u32 = 33071;
 const MAX_ROTATION_STEP: f64 = 90.0;
 /// How long before the next key a stepped key's value is held in a linear sampler, seconds.
 const STEP_HOLD: f64 = 1e-4;
-/// Most halvings when baking one Bezier segment.
-const MAX_BAKE_DEPTH: u32 = 14;
+/// Most halvings when baking one Bezier segment (up to [`MAX_SEGMENT_PIECES`] pieces).
+const MAX_BAKE_DEPTH: u32 = MAX_SEGMENT_PIECES.trailing_zeros();
 
 /// Exports `doc` as a `.gltf` JSON text with every buffer and image inside (`data:` URI).
 ///
@@ -66,7 +67,9 @@ pub fn to_gltf(
 /// # Errors
 /// [`ExportError::Document`] for a document that does not validate,
 /// [`ExportError::NoImage`] / [`ExportError::NotEmbedded`] for a layer without embedded
-/// pixels, [`ExportError::TooLarge`] past glTF's 4 GiB.
+/// pixels, [`ExportError::TooLarge`] past glTF's 4 GiB, [`ExportError::RotationTooLarge`]
+/// for a rotation that turns too far between two keys, [`ExportError::TooManyKeys`] past
+/// [`super::MAX_EXPORT_KEYS`] samples.
 pub fn to_glb(
     doc: &crate::document::RigDocument,
     options: &ExportOptions,
@@ -633,6 +636,7 @@ fn build(
     }
     // Animations.
     let mut animations = Vec::new();
+    let mut budget = KeyBudget::new();
     for clip in &doc.clips {
         let mut samplers = Vec::new();
         let mut channels = Vec::new();
@@ -647,6 +651,22 @@ fn build(
             };
             let Some(bone) = model.bones.get(node) else {
                 continue;
+            };
+            let refused = |e: BakeError| match e {
+                BakeError::OutOfKeys => ExportError::TooManyKeys {
+                    clip: clip.name.clone(),
+                },
+                BakeError::Rotation { time } => ExportError::RotationTooLarge {
+                    clip: clip.name.clone(),
+                    path: format!(
+                        "bones.{name}.rotate[{}]",
+                        track
+                            .rotate
+                            .iter()
+                            .position(|k| k.time == time)
+                            .unwrap_or(0)
+                    ),
+                },
             };
             let mut add = |path, times: Vec<f32>, values: Vec<f32>, width: usize, mode| {
                 let kind = if width == 4 { "VEC4" } else { "VEC3" };
@@ -669,7 +689,9 @@ fn build(
                     &keys,
                     options.tolerance(Channel::Rotate),
                     Some(MAX_ROTATION_STEP),
-                );
+                    &mut budget,
+                )
+                .map_err(refused)?;
                 let mut previous = [0.0, 0.0, 0.0, 1.0];
                 let mut out = Vec::with_capacity(values.len() * 4);
                 for [v] in values {
@@ -685,8 +707,13 @@ fn build(
             }
             if !track.translate.is_empty() {
                 let keys = translation_keys(&track.translate, clip.duration);
-                let (times, values, mode) =
-                    bake(&keys, options.tolerance(Channel::Translate), None);
+                let (times, values, mode) = bake(
+                    &keys,
+                    options.tolerance(Channel::Translate),
+                    None,
+                    &mut budget,
+                )
+                .map_err(refused)?;
                 let out = values
                     .iter()
                     .flat_map(|[x, y]| [(bone.x + x) as f32, (bone.y + y) as f32, 0.0])
@@ -695,7 +722,9 @@ fn build(
             }
             if !track.scale.is_empty() {
                 let keys = scale_keys(&track.scale, clip.duration);
-                let (times, values, mode) = bake(&keys, options.tolerance(Channel::Scale), None);
+                let (times, values, mode) =
+                    bake(&keys, options.tolerance(Channel::Scale), None, &mut budget)
+                        .map_err(refused)?;
                 let out = values
                     .iter()
                     .flat_map(|[x, y]| [*x as f32, *y as f32, 1.0])
@@ -758,36 +787,76 @@ fn time32(t: f64) -> f64 {
     f64::from(t as f32)
 }
 
-/// Samples for one track: times, values and the glTF interpolation.
+/// Why a track could not be baked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum BakeError {
+    /// The export's [`KeyBudget`] ran out.
+    OutOfKeys,
+    /// The rotation segment from the key at `time` needs more than [`MAX_SEGMENT_PIECES`]
+    /// steps of at most the largest step.
+    Rotation { time: f32 },
+}
+
+impl From<OutOfKeys> for BakeError {
+    fn from(_: OutOfKeys) -> Self {
+        BakeError::OutOfKeys
+    }
+}
+
+/// A baked track: sample times, values and the glTF interpolation.
+type Baked<const N: usize> = (Vec<f32>, Vec<[f64; N]>, &'static str);
+
+/// Baked samples of one track: times and values.
+struct Samples<const N: usize> {
+    times: Vec<f64>,
+    values: Vec<[f64; N]>,
+}
+
+impl<const N: usize> Samples<N> {
+    /// Adds a sample after the last one, taking it from `budget`.
+    fn push(&mut self, t: f64, value: [f64; N], budget: &mut KeyBudget) -> Result<(), OutOfKeys> {
+        budget.take(1)?;
+        self.times.push(t);
+        self.values.push(value);
+        Ok(())
+    }
+}
+
+/// Samples for one track: times, values and the glTF interpolation, every sample taken
+/// from `budget`. With `max_step`, a linear segment is cut so neighbouring samples differ by
+/// at most that much in every value; one that would need more than [`MAX_SEGMENT_PIECES`]
+/// pieces for it is refused.
 fn bake<const N: usize>(
     keys: &[ExportKey<N>],
     tolerance: f64,
     max_step: Option<f64>,
-) -> (Vec<f32>, Vec<[f64; N]>, &'static str) {
+    budget: &mut KeyBudget,
+) -> Result<Baked<N>, BakeError> {
     let all_stepped = keys
         .iter()
         .take(keys.len().saturating_sub(1))
         .all(|k| k.interpolation == Interpolation::Stepped);
     if all_stepped {
-        return (
+        budget.take(keys.len())?;
+        return Ok((
             keys.iter().map(|k| k.time).collect(),
             keys.iter().map(|k| k.value).collect(),
             "STEP",
-        );
+        ));
     }
-    let mut times: Vec<f64> = Vec::new();
-    let mut values: Vec<[f64; N]> = Vec::new();
+    let mut out = Samples {
+        times: Vec::new(),
+        values: Vec::new(),
+    };
     for pair in keys.windows(2) {
         let [a, b] = pair else { continue };
         let (ta, tb) = (f64::from(a.time), f64::from(b.time));
-        times.push(ta);
-        values.push(a.value);
+        out.push(ta, a.value, budget)?;
         match a.interpolation {
             Interpolation::Stepped => {
                 let hold = time32(tb - STEP_HOLD.min((tb - ta) * 0.5));
                 if hold > ta && hold < tb {
-                    times.push(hold);
-                    values.push(a.value);
+                    out.push(hold, a.value, budget)?;
                 }
             }
             Interpolation::Linear => {
@@ -798,36 +867,33 @@ fn bake<const N: usize>(
                         .zip(&b.value)
                         .map(|(x, y)| (y - x).abs())
                         .fold(0.0, f64::max);
-                    let pieces = (delta / step).ceil().max(1.0) as u32;
+                    // Checked as a float: the count of a huge turn does not fit an integer.
+                    let pieces = (delta / step).ceil().max(1.0);
+                    if pieces > MAX_SEGMENT_PIECES as f64 {
+                        return Err(BakeError::Rotation { time: a.time });
+                    }
+                    let pieces = pieces as u32;
                     for k in 1..pieces {
                         let t = time32(ta + (tb - ta) * f64::from(k) / f64::from(pieces));
                         if t > ta && t < tb {
-                            times.push(t);
-                            values.push(a.exact(b, t));
+                            out.push(t, a.exact(b, t), budget)?;
                         }
                     }
                 }
             }
             Interpolation::Bezier(_) => {
-                bake_bezier(
-                    a,
-                    b,
-                    ta,
-                    tb,
-                    tolerance,
-                    max_step,
-                    0,
-                    &mut times,
-                    &mut values,
-                );
+                bake_bezier(a, b, ta, tb, tolerance, max_step, 0, &mut out, budget)?;
             }
         }
     }
     if let Some(last) = keys.last() {
-        times.push(f64::from(last.time));
-        values.push(last.value);
+        out.push(f64::from(last.time), last.value, budget)?;
     }
-    (times.iter().map(|&t| t as f32).collect(), values, "LINEAR")
+    Ok((
+        out.times.iter().map(|&t| t as f32).collect(),
+        out.values,
+        "LINEAR",
+    ))
 }
 
 /// Pushes the interior samples of `a`..`b` between times `t0` and `t1` (exclusive) so the
@@ -841,9 +907,9 @@ fn bake_bezier<const N: usize>(
     tolerance: f64,
     max_step: Option<f64>,
     depth: u32,
-    times: &mut Vec<f64>,
-    values: &mut Vec<[f64; N]>,
-) {
+    out: &mut Samples<N>,
+    budget: &mut KeyBudget,
+) -> Result<(), OutOfKeys> {
     let v0 = a.exact(b, t0);
     let v1 = a.exact(b, t1);
     let checks = 8;
@@ -858,10 +924,9 @@ fn bake_bezier<const N: usize>(
         .is_none_or(|step| v0.iter().zip(&v1).all(|(x, y)| (y - x).abs() <= step));
     let mid = time32(0.5 * (t0 + t1));
     if within || depth >= MAX_BAKE_DEPTH || mid <= t0 || mid >= t1 {
-        return;
+        return Ok(());
     }
-    bake_bezier(a, b, t0, mid, tolerance, max_step, depth + 1, times, values);
-    times.push(mid);
-    values.push(a.exact(b, mid));
-    bake_bezier(a, b, mid, t1, tolerance, max_step, depth + 1, times, values);
+    bake_bezier(a, b, t0, mid, tolerance, max_step, depth + 1, out, budget)?;
+    out.push(mid, a.exact(b, mid), budget)?;
+    bake_bezier(a, b, mid, t1, tolerance, max_step, depth + 1, out, budget)
 }

@@ -22,6 +22,10 @@
 //!   clip's duration (so the runtimes' clip length is the clip's), and Bezier segments are
 //!   split (Spine) or baked (glTF) until the runtime's result is within
 //!   [`ExportOptions`]' tolerances of sprite-rig's.
+//! - **Limits.** An export writes at most [`MAX_EXPORT_KEYS`] animation keys over all its
+//!   clips ([`ExportError::TooManyKeys`] past that), and glTF cuts a rotation between two
+//!   keys into at most [`MAX_SEGMENT_PIECES`] steps of 90 degrees
+//!   ([`ExportError::RotationTooLarge`] for one that turns further).
 //! - **Skinning** is linear blending in both formats; a rig set to dual-complex skinning is
 //!   exported with the same weights but moves as linear blending there.
 //!
@@ -76,7 +80,36 @@ pub enum ExportError {
     Image(String),
     /// The export would not fit its format (e.g. a glTF buffer over 4 GiB).
     TooLarge(String),
+    /// A rotation turns so far between two keys that glTF, which slerps the short way,
+    /// would need more than [`MAX_SEGMENT_PIECES`] linear samples of at most 90 degrees to
+    /// follow it (more than 1,474,560 degrees, 4096 turns, between the keys).
+    RotationTooLarge {
+        /// The clip's name.
+        clip: String,
+        /// The segment's first key in the clip, e.g. `bones.arm.rotate[2]`.
+        path: String,
+    },
+    /// The export would write more than [`MAX_EXPORT_KEYS`] animation keys (glTF samples or
+    /// Spine timeline keys, over all clips), as many Bezier segments split or baked into
+    /// many pieces can ask for.
+    TooManyKeys {
+        /// The clip being written when the limit was reached.
+        clip: String,
+    },
 }
+
+/// Most linear samples one rotation segment (two neighbouring keys) is cut into for glTF,
+/// and the most a Bezier segment is baked into: 2^14. A piece turns at most 90 degrees, so
+/// a segment may turn at most 1,474,560 degrees; past that the export is refused
+/// ([`ExportError::RotationTooLarge`]) rather than writing megabytes of samples for it.
+pub const MAX_SEGMENT_PIECES: usize = 1 << 14;
+
+/// Most animation keys one export writes over all its clips: glTF samples (about 20 bytes
+/// each) or Spine timeline keys (about 100 bytes of JSON each). Past that the export is
+/// refused ([`ExportError::TooManyKeys`]). A clip holds at most
+/// [`crate::limits::MAX_CLIP_KEYS`] keys of its own, and one key becomes a few when its
+/// segment is converted, so only extreme curves or rotations come near it.
+pub const MAX_EXPORT_KEYS: usize = 2_000_000;
 
 impl fmt::Display for ExportError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -91,6 +124,18 @@ impl fmt::Display for ExportError {
             ),
             ExportError::Image(e) => write!(f, "export image: {e}"),
             ExportError::TooLarge(e) => write!(f, "export too large: {e}"),
+            ExportError::RotationTooLarge { clip, path } => write!(
+                f,
+                "clip \"{clip}\": {path}: the rotation to the next key turns more than {} \
+                 degrees, more than an export cuts into {MAX_SEGMENT_PIECES} steps of at most \
+                 90 degrees",
+                MAX_SEGMENT_PIECES * 90
+            ),
+            ExportError::TooManyKeys { clip } => write!(
+                f,
+                "export too large: more than {MAX_EXPORT_KEYS} animation keys (reached in clip \
+                 \"{clip}\")"
+            ),
         }
     }
 }
@@ -178,6 +223,36 @@ impl ExportOptions {
         } else {
             1e-3
         }
+    }
+}
+
+/// What is left of [`MAX_EXPORT_KEYS`] while an export writes its clips.
+#[derive(Debug)]
+pub(crate) struct KeyBudget {
+    left: usize,
+}
+
+/// The export ran out of [`KeyBudget`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct OutOfKeys;
+
+impl KeyBudget {
+    pub(crate) fn new() -> Self {
+        Self {
+            left: MAX_EXPORT_KEYS,
+        }
+    }
+
+    /// A budget of `left` keys instead of [`MAX_EXPORT_KEYS`].
+    #[cfg(test)]
+    pub(crate) fn with_limit(left: usize) -> Self {
+        Self { left }
+    }
+
+    /// Takes `n` keys, or fails (taking nothing) when fewer are left.
+    pub(crate) fn take(&mut self, n: usize) -> Result<(), OutOfKeys> {
+        self.left = self.left.checked_sub(n).ok_or(OutOfKeys)?;
+        Ok(())
     }
 }
 

@@ -26,7 +26,7 @@
 
 use super::{
     keyed_draw_order, rotation_keys, scale_keys, translation_keys, Channel, ExportError, ExportKey,
-    ExportOptions, Model,
+    ExportOptions, KeyBudget, Model, OutOfKeys,
 };
 use crate::animation::Interpolation;
 use crate::json::{ToJson, Writer};
@@ -289,7 +289,8 @@ impl ToJson for Offset {
 /// # Errors
 /// [`ExportError::Document`] for a document that does not validate,
 /// [`ExportError::NoImage`] / [`ExportError::NotEmbedded`] for a layer without embedded
-/// pixels, [`ExportError::Image`] when the page cannot be built.
+/// pixels, [`ExportError::Image`] when the page cannot be built, [`ExportError::TooManyKeys`]
+/// past [`super::MAX_EXPORT_KEYS`] timeline keys.
 pub fn to_spine(
     doc: &crate::document::RigDocument,
     options: &ExportOptions,
@@ -368,8 +369,14 @@ pub fn to_spine(
     // Inserted one by one: collecting into a `BTreeMap` sorts first, with its own copy of
     // the standard library's sort (docs/SIZE.md).
     let mut animations = BTreeMap::new();
+    let mut budget = KeyBudget::new();
     for clip in &doc.clips {
-        animations.insert(clip.name.clone(), animation(&model, clip, options));
+        let exported = animation(&model, clip, options, &mut budget).map_err(|OutOfKeys| {
+            ExportError::TooManyKeys {
+                clip: clip.name.clone(),
+            }
+        })?;
+        animations.insert(clip.name.clone(), exported);
     }
     let out = SpineJson {
         skeleton: SkeletonInfo {
@@ -442,25 +449,27 @@ fn atlas_page(model: &Model<'_>) -> Result<Page, ExportError> {
     Ok((png, (width, height), regions))
 }
 
+/// One clip's timelines and draw-order keys, every key taken from `budget`.
 fn animation(
     model: &Model<'_>,
     clip: &crate::animation::Clip,
     options: &ExportOptions,
-) -> SpineAnimation {
+    budget: &mut KeyBudget,
+) -> Result<SpineAnimation, OutOfKeys> {
     let mut out = SpineAnimation::default();
     for (name, track) in &clip.bones {
         let mut timelines = Timelines::default();
         if !track.rotate.is_empty() {
             let keys = rotation_keys(track, clip.duration);
-            timelines.rotate = timeline(&keys, options.tolerance(Channel::Rotate));
+            timelines.rotate = timeline(&keys, options.tolerance(Channel::Rotate), budget)?;
         }
         if !track.translate.is_empty() {
             let keys = translation_keys(&track.translate, clip.duration);
-            timelines.translate = timeline(&keys, options.tolerance(Channel::Translate));
+            timelines.translate = timeline(&keys, options.tolerance(Channel::Translate), budget)?;
         }
         if !track.scale.is_empty() {
             let keys = scale_keys(&track.scale, clip.duration);
-            timelines.scale = timeline(&keys, options.tolerance(Channel::Scale));
+            timelines.scale = timeline(&keys, options.tolerance(Channel::Scale), budget)?;
         }
         if !(timelines.rotate.is_empty()
             && timelines.translate.is_empty()
@@ -469,6 +478,7 @@ fn animation(
             out.bones.insert(name.clone(), timelines);
         }
     }
+    budget.take(clip.draw_order.len())?;
     out.draw_order = clip
         .draw_order
         .iter()
@@ -492,7 +502,7 @@ fn animation(
             }
         })
         .collect();
-    out
+    Ok(out)
 }
 
 /// A cubic Bezier piece in absolute coordinates: time and each value's four control points.
@@ -586,7 +596,8 @@ pub(crate) fn spine_bezier(time: [f64; 4], value: [f64; 4], t: f64) -> f64 {
 }
 
 /// Splits `piece` until Spine's evaluation is within `tolerance` of sprite-rig's exact
-/// curve between keys `a` and `b`; appends the pieces in time order.
+/// curve between keys `a` and `b`; appends the pieces in time order, each taken from
+/// `budget`.
 fn refine<const N: usize>(
     piece: Piece<N>,
     a: &ExportKey<N>,
@@ -594,7 +605,8 @@ fn refine<const N: usize>(
     tolerance: f64,
     depth: u32,
     out: &mut Vec<Piece<N>>,
-) {
+    budget: &mut KeyBudget,
+) -> Result<(), OutOfKeys> {
     let [t0, _, _, t1] = piece.time;
     let samples = 24;
     let within = (1..samples).all(|k| {
@@ -607,12 +619,13 @@ fn refine<const N: usize>(
             .all(|(e, s)| (e - s).abs() <= tolerance)
     });
     if within || depth >= MAX_SPLIT_DEPTH || (t1 - t0) < 1e-5 {
+        budget.take(1)?;
         out.push(piece);
-        return;
+        return Ok(());
     }
     let (left, right) = piece.split();
-    refine(left, a, b, tolerance, depth + 1, out);
-    refine(right, a, b, tolerance, depth + 1, out);
+    refine(left, a, b, tolerance, depth + 1, out, budget)?;
+    refine(right, a, b, tolerance, depth + 1, out, budget)
 }
 
 /// A timeline key: one value is `value` (rotate), two are `x`, `y` (translate, scale).
@@ -632,8 +645,12 @@ fn key<const N: usize>(time: f64, value: &[f64; N], curve: Option<Curve>) -> Tim
     }
 }
 
-/// One Spine timeline's keys.
-fn timeline<const N: usize>(keys: &[ExportKey<N>], tolerance: f64) -> Vec<TimelineKey> {
+/// One Spine timeline's keys, each taken from `budget`.
+fn timeline<const N: usize>(
+    keys: &[ExportKey<N>],
+    tolerance: f64,
+    budget: &mut KeyBudget,
+) -> Result<Vec<TimelineKey>, OutOfKeys> {
     let mut out = Vec::new();
     for (i, k) in keys.iter().enumerate() {
         let next = keys.get(i + 1);
@@ -651,7 +668,7 @@ fn timeline<const N: usize>(keys: &[ExportKey<N>], tolerance: f64) -> Vec<Timeli
                     value,
                 };
                 let mut pieces = Vec::new();
-                refine(piece, k, next, tolerance, 0, &mut pieces);
+                refine(piece, k, next, tolerance, 0, &mut pieces, budget)?;
                 for p in &pieces {
                     let start: [f64; N] = p.value.map(|v| v[0]);
                     let curve = p
@@ -663,12 +680,16 @@ fn timeline<const N: usize>(keys: &[ExportKey<N>], tolerance: f64) -> Vec<Timeli
                 }
             }
             (Interpolation::Stepped, Some(_)) => {
+                budget.take(1)?;
                 out.push(key(f64::from(k.time), &k.value, Some(Curve::Stepped)));
             }
-            _ => out.push(key(f64::from(k.time), &k.value, None)),
+            _ => {
+                budget.take(1)?;
+                out.push(key(f64::from(k.time), &k.value, None));
+            }
         }
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -683,5 +704,38 @@ mod tests {
             0.55,
         );
         assert!((v - 16.5).abs() < 1e-4, "{v}");
+    }
+
+    #[test]
+    fn every_timeline_key_and_bezier_piece_is_taken_from_the_export_budget() {
+        let linear: Vec<ExportKey<1>> = (0..10u8)
+            .map(|i| ExportKey {
+                time: f32::from(i),
+                value: [f64::from(i)],
+                interpolation: Interpolation::Linear,
+            })
+            .collect();
+        let count = |keys: &[ExportKey<1>], left: usize| {
+            timeline(keys, 1e-3, &mut KeyBudget::with_limit(left)).map(|k| k.len())
+        };
+        assert_eq!(count(&linear, 10), Ok(10));
+        assert_eq!(count(&linear, 9), Err(OutOfKeys));
+        // A sharp curve is split into many pieces, each a key.
+        let bezier = [
+            ExportKey {
+                time: 0.0,
+                value: [0.0],
+                interpolation: Interpolation::Bezier([0.9, 0.0, 0.1, 1.0]),
+            },
+            ExportKey {
+                time: 1.0,
+                value: [1000.0],
+                interpolation: Interpolation::Linear,
+            },
+        ];
+        let n = count(&bezier, usize::MAX).unwrap();
+        assert!(n > 20, "{n} keys");
+        assert_eq!(count(&bezier, n), Ok(n));
+        assert_eq!(count(&bezier, n - 1), Err(OutOfKeys));
     }
 }
