@@ -391,6 +391,45 @@ fn gltf_rotation(glb: &[u8], name: &str) -> (Vec<f64>, Vec<f64>) {
     )
 }
 
+/// Every animation sampler's input times, per sampler.
+fn gltf_sampler_inputs(glb: &[u8]) -> Vec<Vec<f64>> {
+    let (json, bin) = glb_parts(glb);
+    let mut inputs = Vec::new();
+    for animation in json["animations"].as_array().into_iter().flatten() {
+        for sampler in animation["samplers"].as_array().unwrap() {
+            let (times, _) = accessor(&json, &bin, sampler["input"].as_u64().unwrap() as usize);
+            inputs.push(times);
+        }
+    }
+    inputs
+}
+
+/// Every Spine timeline's key times (`drawOrder` too), named by clip, bone and timeline.
+fn spine_timeline_times(json: &str) -> Vec<(String, Vec<f64>)> {
+    let s: Value = serde_json::from_str(json).unwrap();
+    let mut out = Vec::new();
+    for (clip, animation) in s["animations"].as_object().unwrap() {
+        for (bone, timelines) in animation["bones"].as_object().into_iter().flatten() {
+            for (kind, keys) in timelines.as_object().unwrap() {
+                let times = keys
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|k| num(k, "time", 0.0))
+                    .collect();
+                out.push((format!("{clip}.{bone}.{kind}"), times));
+            }
+        }
+        if let Some(keys) = animation["drawOrder"].as_array() {
+            out.push((
+                format!("{clip}.drawOrder"),
+                keys.iter().map(|k| num(k, "time", 0.0)).collect(),
+            ));
+        }
+    }
+    out
+}
+
 both_targets! {
     fn a_rotation_too_far_for_90_degree_glb_steps_is_refused_not_a_panic_or_megabytes() {
         // 1e12 degrees asked for 1.1e10 pieces (a failed allocation); 1e8 wrote a 22 MB GLB.
@@ -426,6 +465,48 @@ both_targets! {
         // Spine needs a key per key (and the hold at the duration).
         let s: Value = serde_json::from_str(&spine::to_spine(rig.document(), &ExportOptions::default()).unwrap().json).unwrap();
         assert_eq!(s["animations"]["spin"]["bones"]["arm"]["rotate"].as_array().unwrap().len(), 132);
+    }
+
+    fn gltf_sampler_inputs_increase_strictly_where_split_times_round_together() {
+        // 350 degrees the long way in 3 ulps of time: 4 pieces, but only 2 f32 times between
+        // the keys, and two split times rounded to the same 1.00000024.
+        let end = f32::from_bits(1f32.to_bits() + 3);
+        let rig = square_rig(&spin_clip(2.0, &[(1.0, 0.0), (end, 350.0)]));
+        let glb = gltf::to_glb(rig.document(), &ExportOptions::default()).unwrap();
+        let (times, angles) = gltf_rotation(&glb, "arm");
+        assert!(times.windows(2).all(|w| w[0] < w[1]), "{times:?}");
+        // The keys are still samples, with their poses (the values are negated: y up).
+        let at = |t: f32| angles[times.iter().position(|&x| x == f64::from(t)).unwrap()];
+        let turned = (at(end) - at(1.0) + 720.0).rem_euclid(360.0);
+        assert!((turned - 10.0).abs() < 1e-3, "-350 degrees is +10 as an orientation, got {turned}");
+        assert_eq!((times[0], *times.last().unwrap()), (0.0, 2.0));
+        // The same in every sampler of the big clip.
+        let glb = gltf::to_glb(rigged().document(), &ExportOptions::default()).unwrap();
+        for times in gltf_sampler_inputs(&glb) {
+            assert!(times.windows(2).all(|w| w[0] < w[1]), "{times:?}");
+        }
+    }
+
+    fn spine_key_times_increase_strictly_where_bezier_pieces_get_shorter_than_an_f32_step() {
+        // Past 128 s an f32 step (1.5e-5 s) is over the 1e-5 s a piece must have to be split:
+        // halving a one-step piece gave a piece of no time, two keys at the same time.
+        let clip = r#"{"name": "late", "duration": 201, "bones": {"arm": {
+          "rotate": [{"time": 200, "value": 0, "interpolation": {"bezier": [0.9, 0, 0.1, 1]}},
+                     {"time": 200.001, "value": 100000}],
+          "translate": [{"time": 200, "value": [0, 0], "interpolation": {"bezier": [1, 0, 0, 1]}},
+                        {"time": 200.001, "value": [50000, 0]}]}}}"#;
+        let rig = square_rig(clip);
+        let exported = spine::to_spine(rig.document(), &ExportOptions::default()).unwrap();
+        let timelines = spine_timeline_times(&exported.json);
+        assert_eq!(timelines.len(), 2);
+        for (name, times) in timelines {
+            assert!(times.len() > 4, "{name}: the curves are split");
+            assert!(times.windows(2).all(|w| w[0] < w[1]), "{name}: {times:?}");
+        }
+        // glTF's bake of the same curves.
+        for times in gltf_sampler_inputs(&gltf::to_glb(rig.document(), &ExportOptions::default()).unwrap()) {
+            assert!(times.windows(2).all(|w| w[0] < w[1]), "{times:?}");
+        }
     }
 
     fn spine_read_back_matches_skinning_at_rest_and_along_the_clip() {

@@ -820,12 +820,23 @@ impl<const N: usize> Samples<N> {
         self.values.push(value);
         Ok(())
     }
+
+    /// The time of the last sample.
+    fn last_time(&self) -> f64 {
+        self.times.last().copied().unwrap_or(f64::NEG_INFINITY)
+    }
 }
 
 /// Samples for one track: times, values and the glTF interpolation, every sample taken
 /// from `budget`. With `max_step`, a linear segment is cut so neighbouring samples differ by
 /// at most that much in every value; one that would need more than [`MAX_SEGMENT_PIECES`]
 /// pieces for it is refused.
+///
+/// The times increase strictly, as glTF requires of a sampler's input: every key is a
+/// sample, and a split or hold time that rounds (to `f32`) onto a time already written, or
+/// onto the next key's, is left out. Where keys are closer than `f32` can split often enough,
+/// a step can then be over `max_step`: the poses at the keys stay exact, the motion between
+/// them (a few hundred nanoseconds) may take the short way.
 fn bake<const N: usize>(
     keys: &[ExportKey<N>],
     tolerance: f64,
@@ -875,7 +886,8 @@ fn bake<const N: usize>(
                     let pieces = pieces as u32;
                     for k in 1..pieces {
                         let t = time32(ta + (tb - ta) * f64::from(k) / f64::from(pieces));
-                        if t > ta && t < tb {
+                        // Neighbouring split times can round to the same f32.
+                        if t > out.last_time() && t < tb {
                             out.push(t, a.exact(b, t), budget)?;
                         }
                     }

@@ -597,7 +597,7 @@ pub(crate) fn spine_bezier(time: [f64; 4], value: [f64; 4], t: f64) -> f64 {
 
 /// Splits `piece` until Spine's evaluation is within `tolerance` of sprite-rig's exact
 /// curve between keys `a` and `b`; appends the pieces in time order, each taken from
-/// `budget`.
+/// `budget`. Their start times (the keys written) increase strictly.
 fn refine<const N: usize>(
     piece: Piece<N>,
     a: &ExportKey<N>,
@@ -618,14 +618,19 @@ fn refine<const N: usize>(
             .zip(&spine)
             .all(|(e, s)| (e - s).abs() <= tolerance)
     });
-    if within || depth >= MAX_SPLIT_DEPTH || (t1 - t0) < 1e-5 {
-        budget.take(1)?;
-        out.push(piece);
-        return Ok(());
+    if !(within || depth >= MAX_SPLIT_DEPTH || (t1 - t0) < 1e-5) {
+        let (left, right) = piece.split();
+        // The middle time is rounded to f32: where the piece is about one f32 step long it
+        // lands on an end, and a half of no time would be two keys at the same time.
+        let mid = left.time[3];
+        if mid > t0 && mid < t1 {
+            refine(left, a, b, tolerance, depth + 1, out, budget)?;
+            return refine(right, a, b, tolerance, depth + 1, out, budget);
+        }
     }
-    let (left, right) = piece.split();
-    refine(left, a, b, tolerance, depth + 1, out, budget)?;
-    refine(right, a, b, tolerance, depth + 1, out, budget)
+    budget.take(1)?;
+    out.push(piece);
+    Ok(())
 }
 
 /// A timeline key: one value is `value` (rotate), two are `x`, `y` (translate, scale).
