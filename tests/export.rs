@@ -430,6 +430,110 @@ fn spine_timeline_times(json: &str) -> Vec<(String, Vec<f64>)> {
     out
 }
 
+/// A PNG of `width` x `height` opaque pixels.
+fn opaque_png(width: u32, height: u32) -> Vec<u8> {
+    let pixels = vec![255; (width * height * 4) as usize];
+    sprite_rig::render::encode_png(
+        &sprite_rig::RgbaImage::from_rgba(width, height, pixels).unwrap(),
+    )
+    .unwrap()
+}
+
+/// An atlas as Spine 4.x reads it.
+#[derive(Debug, Default)]
+struct SpineAtlas {
+    /// Name and size of every page.
+    pages: Vec<(String, [u32; 2])>,
+    /// Name, page and bounds of every region.
+    regions: Vec<(String, usize, [u32; 4])>,
+}
+
+/// What JavaScript's `String.prototype.trim` removes: white space, line terminators and
+/// the byte order mark.
+fn js_space(c: char) -> bool {
+    c.is_whitespace() || c == '\u{feff}'
+}
+
+/// spine-ts `TextureAtlasReader.readEntry`: a `key: v1, v2, ...` line (up to 4 values), or
+/// `None` for a line without `:` (or none at all).
+fn atlas_entry(line: Option<&str>) -> Option<(String, Vec<String>)> {
+    let line = line?.trim_matches(js_space);
+    let colon = line.find(':')?;
+    let mut values = Vec::new();
+    let mut rest = &line[colon + 1..];
+    while let Some(comma) = rest.find(',') {
+        values.push(rest[..comma].trim_matches(js_space).to_owned());
+        rest = &rest[comma + 1..];
+        if values.len() == 4 {
+            return Some((line[..colon].trim_matches(js_space).to_owned(), values));
+        }
+    }
+    values.push(rest.trim_matches(js_space).to_owned());
+    Some((line[..colon].trim_matches(js_space).to_owned(), values))
+}
+
+/// spine-ts `TextureAtlas`'s reading of an atlas: header fields up to the first blank line;
+/// then after a blank line (or the header) the next line names a page, trimmed, and the
+/// entries after it are its fields; every other non-entry line names a region (untrimmed) of
+/// the current page, with the entries after it as its fields.
+fn read_spine_atlas(text: &str) -> SpineAtlas {
+    let text = text.replace("\r\n", "\n").replace('\r', "\n");
+    let mut lines = text.split('\n');
+    let mut atlas = SpineAtlas::default();
+    let int = |v: &[String], i: usize| v.get(i).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let mut line = lines.next();
+    while line.is_some_and(|l| l.trim_matches(js_space).is_empty()) {
+        line = lines.next();
+    }
+    while line
+        .is_some_and(|l| !l.trim_matches(js_space).is_empty() && atlas_entry(Some(l)).is_some())
+    {
+        line = lines.next();
+    }
+    let mut page: Option<usize> = None;
+    while let Some(l) = line {
+        if l.trim_matches(js_space).is_empty() {
+            page = None;
+            line = lines.next();
+            continue;
+        }
+        let mut fields = Vec::new();
+        loop {
+            line = lines.next();
+            match atlas_entry(line) {
+                Some(entry) => fields.push(entry),
+                None => break,
+            }
+        }
+        let field = |key: &str| {
+            fields
+                .iter()
+                .find(|(k, _)| k == key)
+                .map(|(_, v)| v.clone())
+                .unwrap_or_default()
+        };
+        match page {
+            None => {
+                let size = field("size");
+                atlas.pages.push((
+                    l.trim_matches(js_space).to_owned(),
+                    [int(&size, 0), int(&size, 1)],
+                ));
+                page = Some(atlas.pages.len() - 1);
+            }
+            Some(p) => {
+                let b = field("bounds");
+                atlas.regions.push((
+                    l.to_owned(),
+                    p,
+                    [int(&b, 0), int(&b, 1), int(&b, 2), int(&b, 3)],
+                ));
+            }
+        }
+    }
+    atlas
+}
+
 both_targets! {
     fn a_rotation_too_far_for_90_degree_glb_steps_is_refused_not_a_panic_or_megabytes() {
         // 1e12 degrees asked for 1.1e10 pieces (a failed allocation); 1e8 wrote a 22 MB GLB.
@@ -507,6 +611,39 @@ both_targets! {
         for times in gltf_sampler_inputs(&gltf::to_glb(rig.document(), &ExportOptions::default()).unwrap()) {
             assert!(times.windows(2).all(|w| w[0] < w[1]), "{times:?}");
         }
+    }
+
+    fn every_spine_attachment_finds_its_region_and_page_whatever_the_names() {
+        // Spine takes a line with ':' for a `key: value` field: "hero:v2.png" was read as a
+        // header field (and the first region as the page), "arm: left" as a field of the page.
+        let mut rig = square_rig(&spin_clip(1.0, &[(0.0, 0.0), (1.0, 90.0)]));
+        let names = ["arm: left", "arm_ left", " tail ", "leg\nright", "   ", "\u{feff}hand\u{a0}"];
+        for (i, name) in names.iter().enumerate() {
+            rig.add_layer_png(name, &opaque_png(4 + i as u32, 3)).unwrap();
+        }
+        let exported = spine::to_spine(rig.document(), &ExportOptions::default().with_name("hero:v2")).unwrap();
+        let atlas = read_spine_atlas(&exported.atlas);
+        let page = sprite_rig::RgbaImage::from_png(&exported.png).unwrap();
+        assert_eq!(exported.page, "hero_v2.png");
+        assert_eq!(atlas.pages, [(exported.page.clone(), [page.width(), page.height()])]);
+        assert_eq!(atlas.regions.len(), names.len() + 1, "{:?}", atlas.regions);
+        let s: Value = serde_json::from_str(&exported.json).unwrap();
+        for layer in &rig.document().layers {
+            let mesh = &s["skins"][0]["attachments"][&layer.name][&layer.name];
+            let region = mesh["path"].as_str().unwrap_or(&layer.name);
+            let found: Vec<_> = atlas.regions.iter().filter(|r| r.0 == region).collect();
+            let [(_, 0, [x, y, w, h])] = found.as_slice() else {
+                panic!("layer {:?}: region {region:?} in {:?}", layer.name, atlas.regions);
+            };
+            assert_eq!([*w, *h], [num(mesh, "width", 0.0) as u32, num(mesh, "height", 0.0) as u32], "{region:?}");
+            assert!(x + w <= page.width() && y + h <= page.height());
+        }
+        let regions: Vec<&str> = atlas.regions.iter().map(|r| r.0.as_str()).collect();
+        assert_eq!(regions, ["sprite", "arm_ left", "arm_ left_2", "tail", "leg_right", "image", "hand"]);
+        assert_eq!(s["skins"][0]["attachments"]["sprite"]["sprite"].get("path"), None);
+        // Plain names are written as they were.
+        let plain = spine::to_spine(rig.document(), &ExportOptions::default().with_name("hero")).unwrap();
+        assert_eq!((plain.page.as_str(), plain.atlas.lines().next()), ("hero.png", Some("hero.png")));
     }
 
     fn spine_read_back_matches_skinning_at_rest_and_along_the_clip() {

@@ -159,8 +159,9 @@ impl From<DocumentError> for ExportError {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct ExportOptions {
-    /// Base name of the files: the Spine atlas names its page `NAME.png`, glTF names its
-    /// scene `NAME`. Default `"skeleton"`.
+    /// Base name of the files: the Spine atlas names its page `NAME.png` (with `:` and
+    /// control characters made `_`, see [`spine::SpineExport::page`]), glTF names its scene
+    /// `NAME`. Default `"skeleton"`.
     pub name: String,
     /// Largest rotation error, in degrees, a converted Bezier curve may have against
     /// sprite-rig's sampling. Default 0.001.

@@ -20,9 +20,12 @@
 //! split (exactly, by de Casteljau) until that approximation is within the
 //! [`ExportOptions`] tolerances of sprite-rig's exact curve.
 //!
-//! The atlas has one page, `NAME.png`: the image itself when every layer uses one image,
-//! otherwise the images stacked top to bottom, 2 px apart. One region per image, named
-//! after it; a mesh's `path` names its region.
+//! The atlas has one page, `NAME.png` ([`SpineExport::page`]): the image itself when every
+//! layer uses one image, otherwise the images stacked top to bottom, 2 px apart. One region
+//! per image, named after it; a mesh's `path` names its region when the layer's name is not
+//! the region's. Spine's atlas reader takes any line with a `:` for a `key: value` field, so
+//! in page and region names `:` and control characters become `_` and surrounding whitespace
+//! is trimmed (a region that then has an earlier region's name gets `_2`, `_3`, ...).
 
 use super::{
     keyed_draw_order, rotation_keys, scale_keys, translation_keys, Channel, ExportError, ExportKey,
@@ -31,7 +34,7 @@ use super::{
 use crate::animation::Interpolation;
 use crate::json::{ToJson, Writer};
 use crate::mask::RgbaImage;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
 
 /// The Spine version written in `skeleton.spine`.
 pub const SPINE_VERSION: &str = "4.2.0";
@@ -47,10 +50,14 @@ const MAX_SPLIT_DEPTH: u32 = 12;
 pub struct SpineExport {
     /// The skeleton JSON (`NAME.json`).
     pub json: String,
-    /// The atlas text (`NAME.atlas`), naming the page `NAME.png`.
+    /// The atlas text (`NAME.atlas`), naming the page [`page`](Self::page).
     pub atlas: String,
-    /// The atlas page (`NAME.png`).
+    /// The atlas page, to be written as [`page`](Self::page).
     pub png: Vec<u8>,
+    /// The file name the atlas gives its page: `NAME.png`, with every `:` and control
+    /// character of `NAME` replaced by `_` and surrounding whitespace trimmed (Spine reads
+    /// an atlas line with a `:` as a `key: value` field, and trims a page's name).
+    pub page: String,
 }
 
 // The Spine JSON, as far as the export uses it (field names as Spine spells them, fields
@@ -296,7 +303,8 @@ pub fn to_spine(
     options: &ExportOptions,
 ) -> Result<SpineExport, ExportError> {
     let model = Model::new(doc)?;
-    let (png, page_size, regions) = atlas_page(&model)?;
+    let (png, page_size, bounds) = atlas_page(&model)?;
+    let regions = region_names(&model);
     let root_name = model
         .bones
         .first()
@@ -345,10 +353,9 @@ pub fn to_spine(
             }
         }
         let (width, height) = image.map_or((0, 0), |i| (i.pixels.width(), i.pixels.height()));
+        let region = regions.get(layer.image);
         let mesh = SpineMesh {
-            path: image
-                .filter(|i| i.name != layer.name)
-                .map(|i| i.name.clone()),
+            path: region.filter(|r| **r != layer.name).cloned(),
             uvs: layer.uvs.iter().flatten().copied().collect(),
             triangles: layer.triangles.iter().flatten().copied().collect(),
             vertices,
@@ -389,30 +396,66 @@ pub fn to_spine(
         animations,
     };
     let json = crate::json::to_string(&out);
+    let page = format!("{}.png", atlas_line(&options.name));
     let mut atlas = format!(
-        "{}.png\nsize: {},{}\nformat: RGBA8888\nfilter: Linear,Linear\nrepeat: none\npma: false\n",
-        options.name, page_size.0, page_size.1
+        "{page}\nsize: {},{}\nformat: RGBA8888\nfilter: Linear,Linear\nrepeat: none\npma: false\n",
+        page_size.0, page_size.1
     );
-    for (name, [x, y, w, h]) in &regions {
+    for (name, [x, y, w, h]) in regions.iter().zip(&bounds) {
         atlas.push_str(&format!("{name}\nbounds: {x},{y},{w},{h}\n"));
     }
-    Ok(SpineExport { json, atlas, png })
+    Ok(SpineExport {
+        json,
+        atlas,
+        png,
+        page,
+    })
 }
 
-type Region = (String, [u32; 4]);
+/// `name` as the name line of an atlas page or region: `:` (which makes a line a
+/// `key: value` field) and control characters (line breaks among them) become `_`, and
+/// surrounding whitespace, which Spine trims off a page name (JavaScript's `trim`, so the
+/// byte order mark too), is trimmed.
+fn atlas_line(name: &str) -> String {
+    let safe: String = name
+        .chars()
+        .map(|c| if c == ':' || c.is_control() { '_' } else { c })
+        .collect();
+    safe.trim_matches(|c: char| c.is_whitespace() || c == '\u{feff}')
+        .to_owned()
+}
 
-/// The atlas page: PNG bytes, size, and one region per image.
-type Page = (Vec<u8>, (u32, u32), Vec<Region>);
+/// The atlas region name of every image: its name made an atlas line ([`atlas_line`]),
+/// `image` for one that is then blank (a blank line ends a page), and `_2`, `_3`, ... added
+/// where an earlier image already has the name.
+fn region_names(model: &Model<'_>) -> Vec<String> {
+    let mut names: Vec<String> = Vec::with_capacity(model.images.len());
+    let mut taken: HashSet<String> = HashSet::new();
+    for image in &model.images {
+        let mut base = atlas_line(&image.name);
+        if base.is_empty() {
+            base = "image".into();
+        }
+        let mut name = base.clone();
+        let mut n = 2;
+        while taken.contains(&name) {
+            name = format!("{base}_{n}");
+            n += 1;
+        }
+        taken.insert(name.clone());
+        names.push(name);
+    }
+    names
+}
 
-/// The page PNG, its size and one region per image.
+/// The atlas page: PNG bytes, size, and the bounds of every image on it.
+type Page = (Vec<u8>, (u32, u32), Vec<[u32; 4]>);
+
+/// The page PNG, its size and the bounds of every image on it.
 fn atlas_page(model: &Model<'_>) -> Result<Page, ExportError> {
     if let [only] = model.images.as_slice() {
         let (w, h) = (only.pixels.width(), only.pixels.height());
-        return Ok((
-            only.png.clone(),
-            (w, h),
-            vec![(only.name.clone(), [0, 0, w, h])],
-        ));
+        return Ok((only.png.clone(), (w, h), vec![[0, 0, w, h]]));
     }
     let width = model
         .images
@@ -425,7 +468,7 @@ fn atlas_page(model: &Model<'_>) -> Result<Page, ExportError> {
     let mut y = 0u32;
     for image in &model.images {
         let h = image.pixels.height();
-        regions.push((image.name.clone(), [0, y, image.pixels.width(), h]));
+        regions.push([0, y, image.pixels.width(), h]);
         y = y
             .checked_add(h + PAGE_PADDING)
             .ok_or_else(|| ExportError::TooLarge("atlas page".into()))?;
@@ -434,7 +477,7 @@ fn atlas_page(model: &Model<'_>) -> Result<Page, ExportError> {
     crate::limits::check_image_size(width, height)
         .map_err(|e| ExportError::TooLarge(e.to_string()))?;
     let mut rgba = vec![0u8; width as usize * height as usize * 4];
-    for (image, (_, [_, top, w, _])) in model.images.iter().zip(&regions) {
+    for (image, [_, top, w, _]) in model.images.iter().zip(&regions) {
         let row_bytes = *w as usize * 4;
         for (r, row) in image.pixels.as_rgba().chunks_exact(row_bytes).enumerate() {
             let start = ((*top as usize + r) * width as usize) * 4;
