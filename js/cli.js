@@ -575,20 +575,22 @@ function exportCommand(positionals, values, io) {
   const name = rigStem(file);
   const dir = resolve(values.out);
   if (existsSync(dir) && !statSync(dir).isDirectory()) throw new InputError(values.out, "is not a directory");
-  const outputs = (format === "spine" ? ["json", "atlas", "png"] : [format]).map((ext) => join(dir, `${name}.${ext}`));
-  refuseOverwritingInputs([file], outputs);
+  // The atlas page's name comes from the export (which makes the name safe for the atlas);
+  // the other names are known before: refuse those early, all of them again before writing.
+  const named = (format === "spine" ? ["json", "atlas"] : [format]).map((ext) => join(dir, `${name}.${ext}`));
+  refuseOverwritingInputs([file], named);
   const rig = loadRig(file);
   try {
-    let data;
+    let files;
     if (format === "spine") {
       const spine = wrap(file, () => rig.exportSpine(name));
-      data = [spine.json, spine.atlas, spine.png];
+      files = [[named[0], spine.json], [named[1], spine.atlas], [join(dir, spine.page), spine.png]];
     } else if (format === "gltf") {
-      data = [wrap(file, () => rig.exportGltf(name))];
+      files = [[named[0], wrap(file, () => rig.exportGltf(name))]];
     } else {
-      data = [wrap(file, () => rig.exportGlb(name))];
+      files = [[named[0], wrap(file, () => rig.exportGlb(name))]];
     }
-    const files = outputs.map((path, i) => [path, data[i]]);
+    refuseOverwritingInputs([file], files.map(([path]) => path));
     writeAll(files);
     if (values.json) io.stdout.write(`${JSON.stringify({ written: files.map(([p]) => p) })}\n`);
     else if (!values.quiet) io.stdout.write(`${files.map(([p]) => p).join(", ")}\n`);

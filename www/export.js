@@ -9,7 +9,8 @@ export function exportFiles(rig, format, name) {
     return [
       { name: `${name}.json`, blob: new Blob([spine.json], { type: "application/json" }) },
       { name: `${name}.atlas`, blob: new Blob([spine.atlas], { type: "text/plain" }) },
-      { name: `${name}.png`, blob: new Blob([spine.png], { type: "image/png" }) },
+      // The page under the name the atlas gives it (the export name made safe for the atlas).
+      { name: spine.page, blob: new Blob([spine.png], { type: "image/png" }) },
     ];
   }
   if (format === "gltf") return [{ name: `${name}.gltf`, blob: new Blob([rig.exportGltf(name)], { type: "model/gltf+json" }) }];

@@ -84,7 +84,13 @@ export interface BrushStroke {
   /** Bones whose weights stay as they are. */ locked?: string[];
 }
 /** A Spine export: skeleton JSON text, atlas text and the atlas page PNG. */
-export interface SpineExport { json: string; atlas: string; png: Uint8Array }
+export interface SpineExport {
+  json: string;
+  atlas: string;
+  png: Uint8Array;
+  /** The atlas page's file name, as the atlas names it (the export name with `:` and control characters replaced, then `.png`): write `png` under this name. */
+  page: string;
+}
 /** Options of `suggestSkeleton`; every field optional (defaults in parentheses). */
 export interface SuggestOptions {
   /** Approximate number of bones wanted, roots included, 1..1024 (none: bend angle and maxBoneLength decide). */ boneCount?: number;
@@ -137,7 +143,9 @@ fn export_error(e: &crate::export::ExportError) -> JsValue {
     use crate::export::ExportError;
     let code = match e {
         ExportError::Document(crate::document::DocumentError::Limit(_))
-        | ExportError::TooLarge(_) => "LIMIT",
+        | ExportError::TooLarge(_)
+        | ExportError::RotationTooLarge { .. }
+        | ExportError::TooManyKeys { .. } => "LIMIT",
         ExportError::Image(_) => "BAD_IMAGE",
         _ => "BAD_DOCUMENT",
     };
@@ -850,6 +858,7 @@ impl Rig {
         let out = js_sys::Object::new();
         set(&out, "json", &JsValue::from_str(&exported.json))?;
         set(&out, "atlas", &JsValue::from_str(&exported.atlas))?;
+        set(&out, "page", &JsValue::from_str(&exported.page))?;
         set(
             &out,
             "png",

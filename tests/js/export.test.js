@@ -444,3 +444,50 @@ describe("sprite-rig export", () => {
     assert.deepEqual(JSON.parse(r.stdout).written.map((p) => p.slice(out.length + 1)), ["t-rex.json", "t-rex.atlas", "t-rex.png"]);
   });
 });
+
+describe("export limits and atlas-safe names (review regressions)", () => {
+  const skeleton = JSON.parse(readFileSync(join(root, "tests/skeletons/cat.json"), "utf8"));
+  const rigged = () => {
+    const rig = Rig.fromPng(pngBytes("cat.png"));
+    rig.setSkeleton(skeleton);
+    rig.computeWeights();
+    return rig;
+  };
+
+  test("a rotation too large to cut into 90-degree glTF steps is LIMIT, not an internal error", () => {
+    // Regression: 1e12 degrees between two keys tried to allocate ~4e9 pieces and panicked.
+    const rig = rigged();
+    const bone = skeleton.bones[0].name;
+    rig.setClip({ name: "spin", duration: 1, bones: { [bone]: { shortestRotation: false, rotate: [{ time: 0, value: 0 }, { time: 1, value: 1e12 }] } } });
+    for (const call of [() => rig.exportGlb(), () => rig.exportGltf()]) {
+      assert.throws(call, (e) => e.code === "LIMIT" && /rotat/i.test(e.message), "LIMIT");
+    }
+    assert.ok(rig.exportSpine().json.length > 0, "Spine interpolates the angle itself");
+    rig.free();
+  });
+
+  test("names with a colon: the atlas page and regions Spine can read, the PNG under the page's name", () => {
+    // Regression: "arm: left" lost its region and "hero:v2" the whole page.
+    const rig = rigged();
+    rig.addLayerPng("arm: left", pngBytes("crab.png"));
+    rig.computeWeights();
+    const spine = rig.exportSpine("hero:v2");
+    assert.equal(spine.page, "hero_v2.png");
+    const lines = spine.atlas.split("\n");
+    assert.ok(lines.includes("hero_v2.png"), spine.atlas);
+    assert.ok(!lines.some((l) => l.trim() && !l.includes(": ") && l.includes(":")), "no name with a colon");
+    const mesh = JSON.parse(spine.json).skins[0].attachments["arm: left"]["arm: left"];
+    assert.ok(lines.includes(mesh.path), `the attachment's path ${mesh.path} is a region`);
+    rig.free();
+    // The command line writes the page under that name.
+    const dir = mkdtempSync(join(tmpdir(), "sprite-rig-colon-"));
+    const file = join(dir, "hero:v2.rig.json");
+    const again = rigged();
+    writeFileSync(file, again.save());
+    again.free();
+    const r = spawnSync(process.execPath, [join(root, "bin/sprite-rig.js"), "export", file, "--format", "spine", "--out", join(dir, "out"), "--quiet"], { encoding: "utf8" });
+    assert.equal(r.status, 0, r.stderr);
+    assert.deepEqual(readdirSync(join(dir, "out")).sort(), ["hero:v2.atlas", "hero:v2.json", "hero_v2.png"]);
+    assert.ok(readFileSync(join(dir, "out", "hero:v2.atlas"), "utf8").split("\n").includes("hero_v2.png"));
+  });
+});
