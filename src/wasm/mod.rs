@@ -142,37 +142,49 @@ thread_local! {
     ];
 }
 
-/// The members of a typed array the glue and `js_sys` call.
-const TYPED_MEMBERS: [&str; 6] = [
-    "length",
-    "set",
-    "subarray",
-    "buffer",
-    "byteOffset",
-    "byteLength",
-];
+/// The members the glue and `js_sys` look up on a typed array the caller passes: `length`
+/// (every copy in or out reads it) and `set` (a copy into an `out` array); a copy in calls
+/// `set` on a view of wasm memory of its own, which reads the source's internal slots only.
+const TYPED_MEMBERS: [&str; 2] = ["length", "set"];
 
-/// Whether `value` is a genuine typed array of `kind`: a view (not a proxy of one), whose
-/// prototype is the intrinsic one, with none of the members the glue calls shadowed by an
-/// own property. wasm-bindgen passes an imported type such as `Float32Array` unchecked, and
-/// its methods are looked up on the object: were one to throw (a proxy's trap, an own
-/// throwing `length` getter, a prototype of the user's), the exception would skip the end of
-/// the Rust call that holds the rig or skinner borrowed, and every later call on it would
-/// fail with "recursive use of an object". None of these checks can throw.
+/// Whether `value` is a genuine typed array of `kind` or of a subclass of it (node's `Buffer`
+/// is one of `Uint8Array`): a view (not a proxy of one) whose prototype chain reaches the
+/// intrinsic prototype, with neither the value nor a prototype before that one defining a
+/// member the glue calls ([`TYPED_MEMBERS`]). wasm-bindgen passes an imported type such as
+/// `Float32Array` unchecked, and its members are looked up on the object: were one to throw
+/// (a proxy's trap, an own throwing `length` getter, a prototype of the caller's), the
+/// exception would skip the end of the Rust call that holds the rig or skinner borrowed, and
+/// every later call on it would fail with "recursive use of an object". Every step here goes
+/// through `Reflect`, whose bindings catch what a trap throws.
 pub(crate) fn is_typed_array(value: &JsValue, kind: TypedKind) -> bool {
     if !js_sys::ArrayBuffer::is_view(value) {
         return false;
     }
-    let Some(object) = value.dyn_ref::<js_sys::Object>() else {
-        return false;
+    let intrinsic = PROTOTYPES.with(|p| p[kind as usize].clone());
+    let shadows = |object: &JsValue| {
+        TYPED_MEMBERS.iter().any(|name| {
+            js_sys::Reflect::get_own_property_descriptor(
+                object.unchecked_ref::<js_sys::Object>(),
+                &JsValue::from_str(name),
+            )
+            .map_or(true, |d| !d.is_undefined())
+        })
     };
-    let prototype = PROTOTYPES.with(|p| p[kind as usize].clone());
-    if JsValue::from(js_sys::Object::get_prototype_of(value)) != prototype {
-        return false;
+    let mut object = value.clone();
+    // A subclass of a subclass is as deep as anyone goes; a longer chain is refused.
+    for _ in 0..8 {
+        if object == intrinsic {
+            return true;
+        }
+        if !object.is_object() || shadows(&object) {
+            return false;
+        }
+        match js_sys::Reflect::get_prototype_of(&object) {
+            Ok(prototype) => object = prototype.into(),
+            Err(_) => return false,
+        }
     }
-    TYPED_MEMBERS.iter().all(|name| {
-        js_sys::Object::get_own_property_descriptor(object, &JsValue::from_str(name)).is_undefined()
-    })
+    false
 }
 
 /// `BAD_ARGUMENT` unless `out` is a genuine `Float32Array` ([`is_typed_array`]).

@@ -27,7 +27,11 @@ function liars(Kind, values) {
   Object.defineProperty(ownSet, "set", { value() { throw new Error("own set"); } });
   const proto = new Kind(values);
   Object.setPrototypeOf(proto, Object.create(Kind.prototype, { length: { get() { throw new Error("proto length"); } } }));
-  return { proxy: new Proxy(new Kind(values), {}), trap: new Proxy(new Kind(values), { get() { throw new Error("trap"); } }), own, ownSet, proto };
+  const proxyProto = new Kind(values);
+  Object.setPrototypeOf(proxyProto, new Proxy(Kind.prototype, { getPrototypeOf() { throw new Error("trap"); }, getOwnPropertyDescriptor() { throw new Error("trap"); } }));
+  const foreign = new Kind(values);
+  Object.setPrototypeOf(foreign, Object.prototype);
+  return { proxy: new Proxy(new Kind(values), {}), trap: new Proxy(new Kind(values), { get() { throw new Error("trap"); } }), own, ownSet, proto, proxyProto, foreign };
 }
 
 function throwsCoded(fn, code, label) {
@@ -133,5 +137,17 @@ test("a finite pose whose transforms overflow is BAD_POSE, as documented", () =>
   const bone = skeleton.bones[0].name;
   throwsCoded(() => rig.skin({ bones: { [bone]: { scale: [3e38, 3e38] } } }), "BAD_POSE", "scale 3e38");
   assert.equal(rig.skin({ bones: {} }).length, rig.mesh().positions.length, "the rig still answers");
+  rig.free();
+});
+
+test("subclasses of the typed arrays are accepted: node's Buffer, a class of the caller's", () => {
+  // Regression of the check above: a Buffer (readFileSync's result) was refused.
+  const rig = Rig.fromPng(readFileSync(new URL("../fixtures/cat.png", import.meta.url)));
+  class Positions extends Float32Array {}
+  const n = rig.mesh().positions.length;
+  const out = new Positions(n);
+  assert.equal(rig.skin({ bones: {} }, 0, out), out);
+  assert.deepEqual([...out], [...rig.mesh().positions]);
+  rig.addLayerPng("crab", readFileSync(new URL("../fixtures/crab.png", import.meta.url)));
   rig.free();
 });
