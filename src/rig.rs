@@ -391,7 +391,8 @@ impl Rig {
         self.doc.layers.get(layer).and_then(|l| l.quality.as_ref())
     }
 
-    /// Vertices of layer `layer` that no bone reached geodesically at the last weighting.
+    /// Vertices of layer `layer` that no bone reached geodesically at the last weighting
+    /// (none once its weights are dropped: by a remesh, new allowed bones or a new skeleton).
     #[must_use]
     pub fn unreachable_vertices(&self, layer: usize) -> &[u32] {
         self.unreachable.get(layer).map_or(&[], Vec::as_slice)
@@ -427,6 +428,10 @@ impl Rig {
                 layer.mesh = mesh;
                 layer.weights = None;
                 layer.quality = Some(QualityReport::from(&quality));
+                // Indices into the old mesh, of weights that are gone.
+                if let Some(u) = self.unreachable.get_mut(i) {
+                    u.clear();
+                }
             }
         }
         self.mesh_options = options.clone();
@@ -996,6 +1001,9 @@ impl Rig {
         if let Some(l) = self.doc.layers.get_mut(layer) {
             l.bones = bones;
             l.weights = None;
+        }
+        if let Some(u) = self.unreachable.get_mut(layer) {
+            u.clear();
         }
         Ok(())
     }

@@ -151,4 +151,23 @@ both_targets! {
             assert!(end.distance(target) < 1e-2, "bend {bend}: end {end}, target {target}");
         }
     }
+
+    fn dropping_weights_drops_the_unreachable_vertices_too() {
+        // Before: remesh and set_layer_bones kept the list, indices into the old mesh.
+        let mut rig = Rig::from_rgba(40, 16, two_islands(), &MeshOptions::default()).unwrap();
+        rig.set_skeleton(
+            Skeleton::from_json(r#"{"bones": [{"name": "a", "head": [3, 8], "tail": [12, 8]}]}"#)
+                .unwrap(),
+        )
+        .unwrap();
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        let unreached = rig.unreachable_vertices(0).len();
+        assert!(unreached > 0, "the right square is out of the bone's reach");
+        rig.set_layer_bones(0, Some(vec!["a".to_owned()])).unwrap();
+        assert!(rig.unreachable_vertices(0).is_empty());
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        assert_eq!(rig.unreachable_vertices(0).len(), unreached);
+        rig.remesh(&MeshOptions::default()).unwrap();
+        assert!(rig.unreachable_vertices(0).is_empty());
+    }
 }
