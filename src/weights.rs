@@ -3,10 +3,13 @@
 //! The mesh comes in as plain slices (vertex positions in image pixels and triangles as
 //! vertex-index triples), so any mesh type plugs in. For every vertex and allowed bone
 //! the geodesic distance `d` ([`crate::distance`]) gives `w = exp(-d / s)` with `s` the
-//! bone's smoothness (or [`WeightOptions::smoothness`]); the weights are normalized, the
-//! `K` largest kept ([`WeightOptions::max_influences`]), those below
-//! [`WeightOptions::epsilon`] dropped and the rest renormalized, so every vertex's weights
-//! sum to 1 (within 1e-6) and none is negative or NaN. The exponentials are taken
+//! bone's smoothness (or [`WeightOptions::smoothness`]); the `K` largest are kept
+//! ([`WeightOptions::max_influences`]) except any below [`WeightOptions::epsilon`] times
+//! the largest, normalized, those below `epsilon` dropped and the rest renormalized, so
+//! every vertex's weights sum to 1 (within 1e-6) and none is negative or NaN. `epsilon` is
+//! thus a share of the kept bones' total, not of every bone's: the pruned propagation
+//! (below) never learns the farther bones' distances, and the straight-line metric and the
+//! unreachable vertices' fallback follow the same rule. The exponentials are taken
 //! relative to the vertex's smallest `d / s` (log space), so a vertex far from every bone
 //! still normalizes exactly instead of dividing 0 by 0.
 //!
@@ -49,7 +52,8 @@
 //! Popović 2007), but never much further than the smoothness (the `1/s²` term), so a
 //! bone's influence still dies out exponentially along a long corridor. Diffusion runs along mesh edges only, so it does not bleed across
 //! gaps; the solve keeps the partition of unity and (with non-negative edge weights) the
-//! maximum principle. It then goes through the same truncation to `K`.
+//! maximum principle. Its weights (over every bone) are then normalized, the `K` largest
+//! kept, those below `epsilon` dropped and the rest renormalized.
 //!
 //! ```
 //! use glam::Vec2;
@@ -113,7 +117,9 @@ pub struct WeightOptions {
     pub smoothness: f32,
     /// Most bones influencing one vertex, `1..=8`. Default 4.
     pub max_influences: usize,
-    /// Normalized weights below this are dropped, `0 <= epsilon < 0.5`. Default 1e-4.
+    /// Weights below this share of the kept bones' total are dropped, as are bones whose
+    /// weight is below this times the largest (see the module docs), `0 <= epsilon < 0.5`.
+    /// Default 1e-4.
     pub epsilon: f32,
     /// Distance metric. Default [`Metric::Chamfer`] (geodesic, within 1.3%).
     pub metric: Metric,
@@ -747,11 +753,7 @@ fn compute_for_bones(
         })
         .collect();
     let k = options.max_influences;
-    let log_cut = if options.epsilon > 0.0 {
-        (1.0 / options.epsilon).ln()
-    } else {
-        f32::INFINITY
-    };
+    let log_cut = log_cut(options.epsilon);
 
     // Scaled distances d/s per vertex, per local bone index: (local bone, key).
     let incident = incident_triangles(vertices.len(), triangles);
@@ -799,6 +801,17 @@ fn finish(
     skeleton_len: usize,
 ) -> Weights {
     let k = options.max_influences;
+    let mut per_vertex = per_vertex;
+    if options.mode == WeightMode::Geodesic {
+        // The bones epsilon is applied among (see the module docs): what the pruned
+        // propagation keeps at a pixel, and no more than that where it holds more (stale
+        // labels in a moved cache, or bones of more smoothness) or every bone (straight
+        // line, unreachable vertices).
+        let log_cut = log_cut(options.epsilon);
+        for keys in &mut per_vertex {
+            nearest_within_cut(keys, k, log_cut);
+        }
+    }
     // Exponential rule in log space: w = exp(-(key - min key)).
     let full: Vec<Vec<(u16, f32)>> = per_vertex
         .iter()
@@ -905,6 +918,28 @@ fn finish(
         .collect();
     let islands = islands_of(&unreachable, reached, triangles);
     Weights::from_lists(k, skeleton_len, &lists, unreachable, islands)
+}
+
+/// `ln(1/epsilon)`, the most a kept bone's `d/s` may exceed the nearest's (infinite for 0).
+fn log_cut(epsilon: f32) -> f32 {
+    if epsilon > 0.0 {
+        (1.0 / epsilon).ln()
+    } else {
+        f32::INFINITY
+    }
+}
+
+/// Keeps the `k` smallest of a vertex's scaled distances `(bone, d/s)`, without those at
+/// or beyond the smallest plus `log_cut` (a weight below `epsilon` times the largest): the
+/// labels the pruned propagation keeps at a pixel, by the same comparisons
+/// ([`Fast::settle_fast`]). Sorted by distance, then bone.
+fn nearest_within_cut(keys: &mut Vec<(u16, f32)>, k: usize, log_cut: f32) {
+    crate::sort::sort_by(keys, |a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+    if let Some(&(_, min)) = keys.first() {
+        let bound = min + log_cut;
+        keys.retain(|&(_, key)| key == min || key < bound);
+    }
+    keys.truncate(k);
 }
 
 /// Sort, keep the `k` largest, drop those below `epsilon` (after normalizing), renormalize.

@@ -240,7 +240,6 @@ both_targets! {
                     for e in &mut keys {
                         e.1 = (min - e.1).exp();
                     }
-                    let total: f32 = keys.iter().map(|e| e.1).sum();
                     keys.sort_by(|a, b| b.1.total_cmp(&a.1));
                     // A tie at the K-th place may go either way.
                     if keys.len() > k && (keys[k - 1].1 - keys[k].1).abs() <= 1e-4 * keys[k - 1].1 {
@@ -248,7 +247,11 @@ both_targets! {
                         continue;
                     }
                     checked += 1;
+                    // The module docs' rule: the K largest, without any below epsilon
+                    // times the largest, normalized; those below epsilon dropped.
                     keys.truncate(k);
+                    keys.retain(|e| e.1 >= 1e-4);
+                    let total: f32 = keys.iter().map(|e| e.1).sum();
                     keys.retain(|e| e.1 / total >= 1e-4);
                     let kept: f32 = keys.iter().map(|e| e.1).sum();
                     for &(b, x) in &keys {
