@@ -542,11 +542,12 @@ pub fn compute_weights_cached(
 
 /// The propagation behind a set of weights (from [`compute_weights_cached`]), to move one
 /// bone and re-weight only the pixels and vertices it changes: the bone's labels are
-/// removed, the pixels it held are refilled from their neighbours' labels (other bones'
-/// distances never depend on it, only which are kept), and it spreads again from its new
-/// place. The result equals a full [`compute_weights`] with the moved skeleton (where two
-/// bones are exactly as far from a pixel at the `K`-th place, either may be kept, as a full
-/// run would with its bones in another order).
+/// removed, the pixels it held are refilled from their neighbours' labels and from the
+/// other bones' seeds among them (other bones' distances never depend on it, only which
+/// are kept), and it spreads again from its new place. The result equals a full
+/// [`compute_weights`] with the moved skeleton (where two bones are exactly as far from a
+/// pixel at the `K`-th place, either may be kept, as a full run would with its bones in
+/// another order).
 pub struct WeightCache {
     prop: Propagation,
     options: WeightOptions,
@@ -1691,6 +1692,9 @@ struct Propagation {
     /// Longest stencil step, pixels.
     longest: f32,
     bones: Vec<LocalBone>,
+    /// Each local bone's seed pixels as [`Grid::seeds`] gave them (padded index, distance
+    /// in pixels), kept from its last seeding for [`Propagation::move_bone`].
+    seeds: Vec<Vec<(usize, f32)>>,
     k: usize,
     log_cut: f32,
 }
@@ -1715,6 +1719,7 @@ impl Propagation {
             masks,
             steps,
             longest,
+            seeds: vec![Vec::new(); bones.len()],
             bones,
             k,
             log_cut,
@@ -1740,7 +1745,7 @@ impl Propagation {
             log_cut: self.log_cut,
             uniform: self.is_uniform(),
         };
-        for (i, d) in seeds {
+        for &(i, d) in &seeds {
             let key = d / s;
             if self.labels.offer(i, bi as u16, key, &rule) {
                 queue.push(Entry {
@@ -1749,6 +1754,9 @@ impl Propagation {
                     tag: bi as u32,
                 });
             }
+        }
+        if let Some(slot) = self.seeds.get_mut(bi) {
+            *slot = seeds;
         }
     }
 
@@ -1858,41 +1866,68 @@ impl Propagation {
     }
 
     /// Moves local bone `bi` to `head`-`tail`: its labels are removed, the pixels that had
-    /// it are refilled from their neighbours' labels (other bones' distances do not depend
-    /// on it, only which of them are kept), and it spreads again from its new place.
-    /// Uniform smoothness only (the caller checks). Returns how many pixels lost it.
+    /// it are refilled from their neighbours' labels and from the seeds of other bones that
+    /// lie among them (other bones' distances do not depend on it, only which of them are
+    /// kept), and it spreads again from its new place. Uniform smoothness only (the caller
+    /// checks). Returns how many pixels lost it.
+    ///
+    /// Why this equals a full run. Write `S(p)` for the labels a full run keeps at pixel
+    /// `p`: the `K` nearest bones, without those `ln(1/epsilon)` further than the nearest,
+    /// each at its exact distance; a bone in `S(p)` is in `S` all along its shortest path
+    /// to `p` (a pixel blocking it would block it at `p` too). The cache keeps `S(p)` plus
+    /// possibly stale labels of bones that have left `S(p)`, all at exact distances, so the
+    /// bounds it computes are a full run's and it never refuses a label a full run keeps
+    /// (the vertex lookup keeps only `S(p)` of what a pixel holds). After the move, a bone
+    /// `c` other than `b` can only be new in `S(p)` where `b`'s old place helped block it,
+    /// that is where `b` was in `S(p)`: the pixels refilled here. Along `c`'s shortest
+    /// path to such a pixel, the first one without `c` either has a neighbour holding `c`
+    /// (the refill offers it) or is one of `c`'s own seeds, which is why those seeds are
+    /// offered again: a bone blocked at every seed (off the sprite, behind `b`) has no
+    /// label anywhere to be refilled from. The refilled pixels' settled bits are rebuilt
+    /// from their slots, since a label dropped for a nearer one leaves its bit behind.
     fn move_bone(&mut self, bi: usize, head: Vec2, tail: Vec2) -> usize {
         let b = bi as u16;
         let rule_k = self.k;
         let log_cut = self.log_cut;
         // 1. Drop b everywhere; the pixels that held it (settled or pushed) need refilling.
         let mut lost = Vec::new();
+        let mut is_lost = vec![false; self.labels.pixels.len()];
         let cap = self.labels.cap;
+        let b_bit = 1u32 << (b & 31);
         for (i, px) in self.labels.pixels.iter_mut().enumerate() {
             if px.cell == u32::MAX {
                 continue;
             }
             let c = px.cell as usize;
             let mut had = false;
+            let mut bits = 0u32;
             if let Some(slots) = self.labels.slots.get_mut(c, cap) {
                 for slot in slots.iter_mut() {
                     if slot.bone() == b {
                         had |= slot.state() == SETTLED;
                         *slot = EMPTY_SLOT;
+                    } else if slot.state() == SETTLED {
+                        bits |= 1 << (slot.bone() & 31);
                     }
                 }
             }
+            // b's bit goes everywhere: where b was dropped for a nearer label it is set
+            // without b in the slots, and would refuse b's new place there.
+            px.settled &= !b_bit;
             if px.pushed_bone == b {
                 px.pushed_bone = NONE;
                 px.pushed_key = f32::INFINITY;
             }
             if had {
-                px.settled &= !(1 << (b & 31));
+                px.settled = bits;
                 // Bones refused here because `b` was nearer must be offered again: what
                 // the pushed-label cache remembers was consumed long ago.
                 px.pushed_bone = NONE;
                 px.pushed_key = f32::INFINITY;
                 lost.push((i, c));
+                if let Some(flag) = is_lost.get_mut(i) {
+                    *flag = true;
+                }
             }
         }
         // 2. Their bounds from what is left.
@@ -1954,7 +1989,27 @@ impl Propagation {
                 }
             }
         }
-        // 4. The bone from its new place.
+        // 4. The other bones' seeds among those pixels (see above).
+        let s = smoothness_range(&self.bones).0;
+        for (other, seeds) in self.seeds.iter().enumerate() {
+            if other == bi {
+                continue;
+            }
+            for &(i, d) in seeds {
+                if is_lost.get(i) != Some(&true) {
+                    continue;
+                }
+                let key = d / s;
+                if self.labels.offer(i, other as u16, key, &rule) {
+                    initial.push(Entry {
+                        key,
+                        node: i as u32,
+                        tag: other as u32,
+                    });
+                }
+            }
+        }
+        // 5. The bone from its new place.
         if let Some(bone) = self.bones.get_mut(bi) {
             bone.head = head;
             bone.tail = tail;

@@ -1,8 +1,60 @@
 //! Tests for bugs a review found in src/weights.rs, each failing before its fix.
 
+mod common;
+
+use common::grid_mesh;
 use glam::Vec2;
-use sprite_rig::weights::compute_weights;
-use sprite_rig::{Bone, Mask, Metric, Skeleton, WeightOptions};
+use sprite_rig::weights::{compute_weights, compute_weights_cached};
+use sprite_rig::{Bone, Mask, Metric, Skeleton, WeightOptions, Weights, DEFAULT_THRESHOLD};
+
+/// A 40x10 fully opaque bar; a strip mesh of vertices at pixel centres along it.
+fn bar() -> (Mask, Vec<Vec2>, Vec<[u32; 3]>) {
+    let mask = Mask::from_alpha(40, 10, vec![255; 400], 128).unwrap();
+    let mut vertices = Vec::new();
+    let mut triangles = Vec::new();
+    for i in 0..14u32 {
+        let x = i as f32 * 3.0 + 0.5;
+        vertices.push(Vec2::new(x.min(39.5), 0.5));
+        vertices.push(Vec2::new(x.min(39.5), 9.5));
+        if i > 0 {
+            let (a, b, c, d) = (2 * i - 2, 2 * i - 1, 2 * i, 2 * i + 1);
+            triangles.extend([[a, b, c], [b, d, c]]);
+        }
+    }
+    (mask, vertices, triangles)
+}
+
+#[test]
+fn cache_move_equals_full_recompute_with_an_off_mask_bone() {
+    let (mask, vertices, triangles) = bar();
+    // Bone "off" lies entirely left of the image: it seeds from the left column, 20 px
+    // away. Bone "a" sits on the bar's left end, so it is nearer there at first.
+    let skel = Skeleton::new(vec![
+        Bone::new("a", Vec2::new(1.0, 5.0), Vec2::new(4.0, 5.0)),
+        Bone::new("off", Vec2::new(-20.0, 5.0), Vec2::new(-20.0, 5.0)),
+    ])
+    .unwrap();
+    let options = WeightOptions::default().with_max_influences(1);
+    let (_, cache) = compute_weights_cached(&mask, &skel, &vertices, &triangles, &options).unwrap();
+    let mut cache = cache.expect("uniform geodesic weights keep a cache");
+    // Move "a" to the right end of the bar.
+    let (head, tail) = (Vec2::new(36.0, 5.0), Vec2::new(39.0, 5.0));
+    let incremental = cache.move_bone(0, head, tail).unwrap();
+    let moved = Skeleton::new(vec![
+        Bone::new("a", head, tail),
+        Bone::new("off", Vec2::new(-20.0, 5.0), Vec2::new(-20.0, 5.0)),
+    ])
+    .unwrap();
+    let full = compute_weights(&mask, &moved, &vertices, &triangles, &options).unwrap();
+    // Vertex 0 at (0.5, 0.5): ~20.5 px from "off", ~35.5 px from the moved "a".
+    println!(
+        "vertex 0: incremental {:?}, full {:?}",
+        incremental.influences(0).collect::<Vec<_>>(),
+        full.influences(0).collect::<Vec<_>>()
+    );
+    assert_eq!(full.weight(0, 1), 1.0);
+    assert_eq!(incremental, full);
+}
 
 #[test]
 fn epsilon_is_a_share_of_the_kept_bones_for_every_metric() {
@@ -85,4 +137,136 @@ fn epsilon_is_a_share_of_the_kept_bones_for_every_metric() {
         );
         assert!((got[0].1 - 0.6927).abs() < 2e-3, "{metric:?}: {got:?}");
     }
+}
+
+/// The largest weight difference of any vertex and bone, as (difference, vertex, bone),
+/// not counting vertices whose weights are the same numbers on other bones: an exact tie
+/// at the `K`-th place, where either bone may be kept (the `WeightCache` docs), which the
+/// Manhattan metric's integer distances make common.
+fn diff(a: &Weights, b: &Weights, bones: usize) -> (f32, usize, u16) {
+    let mut worst = (0.0f32, 0, 0);
+    for v in 0..a.vertex_count().max(b.vertex_count()) {
+        let values = |w: &Weights| w.influences(v).map(|e| e.1).collect::<Vec<_>>();
+        let (va, vb) = (values(a), values(b));
+        let tie = va.len() == vb.len() && va.iter().zip(&vb).all(|(x, y)| (x - y).abs() <= 1e-6);
+        for bone in 0..bones as u16 {
+            let d = (a.weight(v, bone) - b.weight(v, bone)).abs();
+            if d > worst.0 && !tie {
+                worst = (d, v, bone);
+            }
+        }
+    }
+    worst
+}
+
+/// SplitMix64.
+struct G(u64);
+impl G {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e3779b97f4a7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
+        z ^ (z >> 31)
+    }
+    fn f(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * ((self.next() >> 40) as f32 / (1u64 << 24) as f32)
+    }
+}
+
+/// Random moves on three real sprites (one move each time taking a bone off the sprite):
+/// the cache's weights equal a full weighting's. Before the fix, a bone blocked at all its
+/// seeds never came back, and a label dropped for the moved bone left its settled bit
+/// behind: up to 0.74 apart per vertex.
+#[test]
+fn cache_moves_on_the_real_sprites_equal_full_weightings() {
+    // More seeds: WEIGHTS_REVIEW_SEEDS=1-200 cargo test --release --test weights_review.
+    let seeds: Vec<u64> = match std::env::var("WEIGHTS_REVIEW_SEEDS") {
+        Ok(r) => {
+            let (a, b) = r.split_once('-').unwrap_or((&r, &r));
+            (a.parse().unwrap()..=b.parse().unwrap()).collect()
+        }
+        Err(_) => vec![1, 7],
+    };
+    let mut fails = vec![];
+    for seed in seeds {
+        let mut g = G(seed);
+        for (name, png, json) in [
+            (
+                "cat",
+                &include_bytes!("fixtures/cat.png")[..],
+                include_str!("skeletons/cat.json"),
+            ),
+            (
+                "horse",
+                &include_bytes!("fixtures/horse.png")[..],
+                include_str!("skeletons/horse.json"),
+            ),
+            (
+                "lizard",
+                &include_bytes!("fixtures/lizard.png")[..],
+                include_str!("skeletons/lizard.json"),
+            ),
+        ] {
+            let mask = Mask::from_png(png, DEFAULT_THRESHOLD).unwrap();
+            let base = Skeleton::from_json(json).unwrap();
+            let base = Skeleton::new(
+                base.bones()
+                    .iter()
+                    .map(|b| {
+                        let mut b = b.clone();
+                        b.smoothness = None;
+                        b
+                    })
+                    .collect(),
+            )
+            .unwrap();
+            let (vertices, triangles) = grid_mesh(&mask, 5);
+            for (k, eps, metric, allowed) in [
+                (2usize, 0.0f32, Metric::Chamfer, None),
+                (2, 1e-4, Metric::Chamfer, None),
+                (3, 1e-4, Metric::Manhattan, None),
+                (3, 0.3, Metric::Chamfer, None),
+                (4, 0.0, Metric::Chamfer, None),
+                (2, 1e-4, Metric::Chamfer, Some(vec![0, 2, 3, 4])),
+            ] {
+                let mut skel = base.clone();
+                let options = WeightOptions::default()
+                    .with_max_influences(k)
+                    .with_epsilon(eps)
+                    .with_metric(metric)
+                    .with_allowed_bones(allowed.clone())
+                    .with_smoothness(g.f(3.0, 30.0));
+                let (_, cache) =
+                    compute_weights_cached(&mask, &skel, &vertices, &triangles, &options).unwrap();
+                let mut cache = cache.unwrap();
+                for step in 0..8 {
+                    let b = (g.next() % skel.len() as u64) as usize;
+                    let mut bones = skel.bones().to_vec();
+                    let (head, tail) = if step == 2 {
+                        (Vec2::new(-50.0, -50.0), Vec2::new(-40.0, -60.0))
+                    } else {
+                        (
+                            Vec2::new(g.f(0.0, 256.0), g.f(0.0, 256.0)),
+                            Vec2::new(g.f(0.0, 256.0), g.f(0.0, 256.0)),
+                        )
+                    };
+                    bones[b].head = head;
+                    bones[b].tail = tail;
+                    skel = Skeleton::new(bones).unwrap();
+                    let fast = cache.move_bone(b as u16, head, tail).unwrap();
+                    let full =
+                        compute_weights(&mask, &skel, &vertices, &triangles, &options).unwrap();
+                    let d = diff(&fast, &full, skel.len());
+                    if d.0 > 1e-4 {
+                        fails.push(format!("seed {seed} {name} k{k} eps{eps} {metric:?} {allowed:?} step {step} bone {b}: diff {:?} fast {:?} full {:?}", d, fast.influences(d.1).collect::<Vec<_>>(), full.influences(d.1).collect::<Vec<_>>()));
+                    }
+                }
+            }
+        }
+    }
+    for f in &fails {
+        println!("{f}");
+    }
+    assert!(fails.is_empty());
 }
