@@ -395,7 +395,9 @@ impl Weights {
 
     /// Weights from flat arrays as [`Weights::bones`] and [`Weights::values`] give them
     /// (`stride` entries per vertex, for a skeleton of `bone_count` bones), for example
-    /// read back from a rig document. Unused entries hold weight 0.
+    /// read back from a rig document. Unused entries hold weight 0; wherever they are, a
+    /// vertex's used entries are moved first (in their order, the unused ones after them
+    /// as they were), so arrays already in that order come back byte for byte.
     ///
     /// # Errors
     /// [`WeightError::BadOption`] when the stride is not `1..=8` or the arrays do not fit
@@ -429,10 +431,33 @@ impl Weights {
                 message: format!("weight {w} is not a finite number >= 0"),
             });
         }
-        let counts = values
-            .chunks_exact(stride)
-            .map(|c| c.iter().filter(|&&w| w > 0.0).count() as u8)
-            .collect();
+        let (mut bones, mut values) = (bones, values);
+        let mut counts = Vec::with_capacity(values.len() / stride);
+        for (b, w) in bones
+            .chunks_exact_mut(stride)
+            .zip(values.chunks_exact_mut(stride))
+        {
+            // A stable partition, used entries first: `influences` reads the first `count`.
+            let mut pairs = [(0u16, 0.0f32); MAX_INFLUENCES];
+            let mut n = 0;
+            for used in [true, false] {
+                for (&bone, &weight) in b.iter().zip(w.iter()) {
+                    if (weight > 0.0) == used {
+                        if let Some(p) = pairs.get_mut(n) {
+                            *p = (bone, weight);
+                        }
+                        n += 1;
+                    }
+                }
+                if used {
+                    counts.push(n as u8);
+                }
+            }
+            for ((bone, weight), &(pb, pw)) in b.iter_mut().zip(w.iter_mut()).zip(&pairs) {
+                *bone = pb;
+                *weight = pw;
+            }
+        }
         Ok(Self {
             stride,
             bone_count,

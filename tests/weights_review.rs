@@ -270,3 +270,25 @@ fn cache_moves_on_the_real_sprites_equal_full_weightings() {
     }
     assert!(fails.is_empty());
 }
+
+#[test]
+fn from_parts_reads_a_vertex_whose_first_slot_is_unused() {
+    // Stride 2, one vertex: slot 0 unused (weight 0), slot 1 bone 1 with weight 1.
+    let w = Weights::from_parts(2, 2, vec![0, 1], vec![0.0, 1.0]).unwrap();
+    assert_eq!(w.influences(0).collect::<Vec<_>>(), [(1, 1.0)]);
+    assert_eq!(w.weight(0, 1), 1.0);
+    // Stride 3, an unused slot between used ones: used entries move first, in order.
+    let w = Weights::from_parts(3, 3, vec![2, 1, 0], vec![0.6, 0.0, 0.4]).unwrap();
+    assert_eq!(w.influences(0).collect::<Vec<_>>(), [(2, 0.6), (0, 0.4)]);
+    assert_eq!(
+        (w.bones(), w.values(), w.counts()),
+        (&[2, 0, 1][..], &[0.6, 0.4, 0.0][..], &[2][..])
+    );
+    // Arrays already in that order come back as they were (a saved document's bytes).
+    let (bones, values) = (vec![1, 0, 0, 2, 1, 0], vec![0.7, 0.3, 0.0, 1.0, 0.0, 0.0]);
+    let w = Weights::from_parts(3, 3, bones.clone(), values.clone()).unwrap();
+    assert_eq!(
+        (w.bones(), w.values(), w.counts()),
+        (&bones[..], &values[..], &[2, 1][..])
+    );
+}
