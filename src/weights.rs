@@ -638,11 +638,15 @@ impl WeightCache {
 /// most `K - (number of locked bones present)` of them. When the locked weights already
 /// sum to 1, or no unlocked bone reaches the vertex, the locked weights are rescaled to
 /// sum to 1 (the only case where a locked weight changes). A vertex without locked bones
-/// gets exactly the fresh weights.
+/// gets exactly the fresh weights; when every allowed bone is locked there are none, and
+/// such a vertex keeps its previous weights (normalized), even on bones no longer allowed:
+/// nothing may take their place.
 ///
 /// # Errors
 /// As [`compute_weights`], plus [`WeightError::LockMismatch`] when `previous` has another
-/// vertex count or stride and [`WeightError::UnknownBone`] for a locked bone out of range.
+/// vertex count or stride, or when every allowed bone is locked and a vertex has no
+/// previous weight at all (no bone may then give it one), and [`WeightError::UnknownBone`]
+/// for a locked bone out of range.
 pub fn recompute_with_locks(
     mask: &Mask,
     skeleton: &Skeleton,
@@ -705,9 +709,20 @@ pub fn recompute_with_locks(
             for e in &mut list {
                 e.1 /= locked_sum;
             }
-        } else {
+        } else if !auto.is_empty() {
             list = auto;
             normalize(&mut list);
+        } else {
+            // Every allowed bone is locked and none has weight here: keep what was.
+            list = previous.influences(v).filter(|&(_, w)| w > 0.0).collect();
+            normalize(&mut list);
+            if list.is_empty() {
+                return Err(WeightError::LockMismatch {
+                    message: format!(
+                        "vertex {v} has no weight, and every allowed bone is locked: unlock one to weight it"
+                    ),
+                });
+            }
         }
         sort_desc(&mut list);
         lists.push(list);

@@ -4,8 +4,10 @@ mod common;
 
 use common::grid_mesh;
 use glam::Vec2;
-use sprite_rig::weights::{compute_weights, compute_weights_cached};
-use sprite_rig::{Bone, Mask, Metric, Skeleton, WeightOptions, Weights, DEFAULT_THRESHOLD};
+use sprite_rig::weights::{compute_weights, compute_weights_cached, recompute_with_locks};
+use sprite_rig::{
+    Bone, Mask, Metric, Skeleton, WeightError, WeightOptions, Weights, DEFAULT_THRESHOLD,
+};
 
 /// A 40x10 fully opaque bar; a strip mesh of vertices at pixel centres along it.
 fn bar() -> (Mask, Vec<Vec2>, Vec<[u32; 3]>) {
@@ -290,5 +292,67 @@ fn from_parts_reads_a_vertex_whose_first_slot_is_unused() {
     assert_eq!(
         (w.bones(), w.values(), w.counts()),
         (&bones[..], &values[..], &[2, 1][..])
+    );
+}
+
+#[test]
+fn recompute_with_locks_leaves_no_vertex_without_weight() {
+    let mask = Mask::from_alpha(20, 4, vec![255; 80], 128).unwrap();
+    let skel = Skeleton::new(vec![
+        Bone::new("a", Vec2::new(1.0, 2.0), Vec2::new(4.0, 2.0)),
+        Bone::new("b", Vec2::new(16.0, 2.0), Vec2::new(19.0, 2.0)),
+    ])
+    .unwrap();
+    let vertices = vec![
+        Vec2::new(0.5, 0.5),
+        Vec2::new(19.5, 0.5),
+        Vec2::new(10.0, 3.5),
+    ];
+    let triangles = vec![[0u32, 1, 2]];
+    let k1 = WeightOptions::default().with_max_influences(1);
+    // Weighted with both bones: vertex 1 is all "b".
+    let previous = compute_weights(&mask, &skel, &vertices, &triangles, &k1).unwrap();
+    assert_eq!(previous.weight(1, 1), 1.0);
+    // Now the layer may use "a" only, and "a" is locked.
+    let options = k1.with_allowed_bones(Some(vec![0]));
+    let r = recompute_with_locks(
+        &mask,
+        &skel,
+        &vertices,
+        &triangles,
+        &options,
+        &previous,
+        &[0],
+    )
+    .unwrap();
+    for v in 0..3 {
+        let sum: f32 = r.influences(v).map(|e| e.1).sum();
+        assert!(
+            (sum - 1.0).abs() < 1e-6,
+            "vertex {v}: {:?}",
+            r.influences(v).collect::<Vec<_>>()
+        );
+    }
+    // The documented choice: a vertex with no weight on a locked bone, where every allowed
+    // bone is locked, keeps its previous weights; the others keep their locked ones.
+    for v in 0..3 {
+        let (was, now) = (
+            previous.influences(v).collect::<Vec<_>>(),
+            r.influences(v).collect::<Vec<_>>(),
+        );
+        if previous.weight(v, 0) == 0.0 {
+            assert_eq!(now, was, "vertex {v}");
+        } else {
+            assert_eq!(now, [(0, 1.0)], "vertex {v}");
+        }
+    }
+    assert_eq!(r.influences(1).collect::<Vec<_>>(), [(1, 1.0)]);
+    // A vertex with no previous weight at all can get none: a typed error.
+    let empty = Weights::from_parts(1, 2, vec![0, 1, 0], vec![1.0, 1.0, 0.0]).unwrap();
+    let err = recompute_with_locks(&mask, &skel, &vertices, &triangles, &options, &empty, &[0])
+        .unwrap_err();
+    assert!(
+        matches!(&err, WeightError::LockMismatch { message } if message.contains("vertex 2")),
+        "{err}"
     );
 }
