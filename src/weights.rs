@@ -643,7 +643,8 @@ impl WeightCache {
 /// nothing may take their place.
 ///
 /// # Errors
-/// As [`compute_weights`], plus [`WeightError::LockMismatch`] when `previous` has another
+/// As [`compute_weights`] (checked first, also when every bone is locked), plus
+/// [`WeightError::LockMismatch`] when `previous` has another
 /// vertex count or stride, or when every allowed bone is locked and a vertex has no
 /// previous weight at all (no bone may then give it one), and [`WeightError::UnknownBone`]
 /// for a locked bone out of range.
@@ -656,6 +657,12 @@ pub fn recompute_with_locks(
     previous: &Weights,
     locked: &[u16],
 ) -> Result<Weights, WeightError> {
+    let base: Vec<u16> = match &options.allowed_bones {
+        Some(a) => a.clone(),
+        None => (0..skeleton.len().min(MAX_BONES) as u16).collect(),
+    };
+    // First, as compute_weights does: with every bone locked nothing else would check.
+    check_inputs(skeleton, vertices, triangles, options, &base)?;
     if previous.vertex_count() != vertices.len() || previous.stride != options.max_influences {
         return Err(WeightError::LockMismatch {
             message: format!(
@@ -671,10 +678,6 @@ pub fn recompute_with_locks(
         return Err(WeightError::UnknownBone { bone });
     }
     let is_locked = |b: u16| locked.contains(&b);
-    let base: Vec<u16> = match &options.allowed_bones {
-        Some(a) => a.clone(),
-        None => (0..skeleton.len().min(MAX_BONES) as u16).collect(),
-    };
     let mut unlocked: Vec<u16> = base.into_iter().filter(|&b| !is_locked(b)).collect();
     crate::sort::sort_u16(&mut unlocked);
     unlocked.dedup();
@@ -752,16 +755,15 @@ fn normalize(list: &mut [(u16, f32)]) {
     }
 }
 
-/// The core: weights for the bones in `allowed` (sorted, unique, in range).
-fn compute_for_bones(
-    mask: &Mask,
+/// What [`compute_weights`] checks before weighting, in this order: the bone count, the
+/// options, that `allowed` is not empty, the vertices and the triangles.
+fn check_inputs(
     skeleton: &Skeleton,
     vertices: &[Vec2],
     triangles: &[[u32; 3]],
     options: &WeightOptions,
     allowed: &[u16],
-    keep: Option<&mut Option<Propagation>>,
-) -> Result<Weights, WeightError> {
+) -> Result<(), WeightError> {
     if skeleton.len() > MAX_BONES {
         return Err(WeightError::Limit(LimitError {
             limit: crate::limits::Limit::Bones,
@@ -782,6 +784,20 @@ fn compute_for_bones(
     {
         return Err(WeightError::BadTriangle { index });
     }
+    Ok(())
+}
+
+/// The core: weights for the bones in `allowed` (sorted, unique, in range).
+fn compute_for_bones(
+    mask: &Mask,
+    skeleton: &Skeleton,
+    vertices: &[Vec2],
+    triangles: &[[u32; 3]],
+    options: &WeightOptions,
+    allowed: &[u16],
+    keep: Option<&mut Option<Propagation>>,
+) -> Result<Weights, WeightError> {
+    check_inputs(skeleton, vertices, triangles, options, allowed)?;
     let bones: Vec<LocalBone> = allowed
         .iter()
         .filter_map(|&b| {
@@ -1741,6 +1757,7 @@ struct Propagation {
 
 impl Propagation {
     /// One Dijkstra for all bones, keeping per pixel only the bones that can matter.
+    #[inline(never)]
     fn run(mask: &Mask, metric: Metric, bones: Vec<LocalBone>, k: usize, log_cut: f32) -> Self {
         let grid = Grid::new(mask);
         let stencil = Stencil::new(&grid, metric);

@@ -356,3 +356,57 @@ fn recompute_with_locks_leaves_no_vertex_without_weight() {
         "{err}"
     );
 }
+
+#[test]
+fn recompute_with_locks_checks_the_options_when_every_bone_is_locked() {
+    let mask = Mask::from_alpha(20, 4, vec![255; 80], 128).unwrap();
+    let skel = Skeleton::new(vec![Bone::new(
+        "a",
+        Vec2::new(1.0, 2.0),
+        Vec2::new(4.0, 2.0),
+    )])
+    .unwrap();
+    let vertices = vec![
+        Vec2::new(0.5, 0.5),
+        Vec2::new(19.5, 0.5),
+        Vec2::new(10.0, 3.5),
+    ];
+    let triangles = vec![[0u32, 1, 2]];
+    let previous = compute_weights(
+        &mask,
+        &skel,
+        &vertices,
+        &triangles,
+        &WeightOptions::default(),
+    )
+    .unwrap();
+    let bad = WeightOptions::default().with_smoothness(f32::NAN);
+    assert!(compute_weights(&mask, &skel, &vertices, &triangles, &bad).is_err());
+    let r = recompute_with_locks(&mask, &skel, &vertices, &triangles, &bad, &previous, &[0]);
+    assert!(
+        matches!(
+            r,
+            Err(WeightError::BadOption {
+                option: "smoothness",
+                ..
+            })
+        ),
+        "NaN smoothness accepted: {r:?}"
+    );
+    // The other inputs too, as compute_weights checks them.
+    let ok = WeightOptions::default();
+    let nan = vec![Vec2::new(0.5, 0.5), Vec2::NAN, Vec2::new(10.0, 3.5)];
+    let r = recompute_with_locks(&mask, &skel, &nan, &triangles, &ok, &previous, &[0]);
+    assert!(
+        matches!(r, Err(WeightError::NonFiniteVertex { index: 1 })),
+        "{r:?}"
+    );
+    let r = recompute_with_locks(&mask, &skel, &vertices, &[[0, 1, 3]], &ok, &previous, &[0]);
+    assert!(
+        matches!(r, Err(WeightError::BadTriangle { index: 0 })),
+        "{r:?}"
+    );
+    let none = ok.clone().with_allowed_bones(Some(vec![]));
+    let r = recompute_with_locks(&mask, &skel, &vertices, &triangles, &none, &previous, &[0]);
+    assert!(matches!(r, Err(WeightError::NoBones)), "{r:?}");
+}
