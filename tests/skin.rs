@@ -363,6 +363,8 @@ both_targets! {
                 values[v * k..(v + 1) * k].fill(0.0);
             }
             rest[0] = -0.0;
+            // A position that is not finite: the record kernel's identity trick would give NaN.
+            rest[2 * 39] = f32::INFINITY;
             let matrices = SkinMatrices::new(&transforms).unwrap();
             let influences = Influences::new(k, &bones, &values, 8).unwrap();
             let layout = SkinLayout::new(&rest, &influences).unwrap();

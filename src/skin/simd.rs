@@ -222,10 +222,17 @@ pub(super) struct Fixed4 {
 
 impl Fixed4 {
     /// The records of `rest` (2 floats per vertex), `bones` and `values` (4 per vertex), or
-    /// `None` when the lengths do not fit or an address does not fit a `u32`.
+    /// `None` when the lengths do not fit, a rest position is not finite or an address does
+    /// not fit a `u32`.
     pub(super) fn new(rest: &[f32], bones: &[u16], values: &[f32]) -> Option<Self> {
         let n = rest.len() / 2;
         if rest.len() != 2 * n || bones.len() != 4 * n || values.len() != 4 * n {
+            return None;
+        }
+        // A vertex without weight takes the identity with weight 1 below, which gives `p`
+        // only for a finite `p` (0 · ∞ is NaN); the other paths copy `p`. Rest positions are
+        // not checked to be finite, so a layout with one that is not takes the general path.
+        if !rest.iter().all(|x| x.is_finite()) {
             return None;
         }
         let rows = bones.iter().map(|&b| usize::from(b) + 1).max().unwrap_or(0);

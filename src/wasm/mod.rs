@@ -132,102 +132,159 @@ pub(crate) enum TypedKind {
     U8Clamped,
 }
 
-thread_local! {
-    /// The intrinsic prototype of each [`TypedKind`], taken from a fresh array once.
-    static PROTOTYPES: [JsValue; 4] = [
-        js_sys::Object::get_prototype_of(&js_sys::Float32Array::new_with_length(0)).into(),
-        js_sys::Object::get_prototype_of(&js_sys::Uint16Array::new_with_length(0)).into(),
-        js_sys::Object::get_prototype_of(&Uint8Array::new_with_length(0)).into(),
-        js_sys::Object::get_prototype_of(&Uint8ClampedArray::new_with_length(0)).into(),
-    ];
+impl TypedKind {
+    /// The name the intrinsic `Symbol.toStringTag` getter gives an array of this kind.
+    fn name(self) -> &'static str {
+        match self {
+            Self::F32 => "Float32Array",
+            Self::U16 => "Uint16Array",
+            Self::U8 => "Uint8Array",
+            Self::U8Clamped => "Uint8ClampedArray",
+        }
+    }
 }
 
-/// The members the glue and `js_sys` look up on a typed array the caller passes: `length`
-/// (every copy in or out reads it) and `set` (a copy into an `out` array); a copy in calls
-/// `set` on a view of wasm memory of its own, which reads the source's internal slots only.
-const TYPED_MEMBERS: [&str; 2] = ["length", "set"];
+/// The getters of `%TypedArray%.prototype` that read a typed array's internal slots:
+/// `Symbol.toStringTag` (its kind, `undefined` for anything that is not a typed array),
+/// `buffer`, `byteOffset` and `length`. Taken once, when the module is first used.
+struct Intrinsics {
+    /// An empty argument list for `Reflect.apply`.
+    no_arguments: js_sys::Array,
+    tag: js_sys::Function,
+    buffer: js_sys::Function,
+    byte_offset: js_sys::Function,
+    length: js_sys::Function,
+}
 
-/// Whether `value` is a genuine typed array of `kind` or of a subclass of it (node's `Buffer`
-/// is one of `Uint8Array`): a view (not a proxy of one) whose prototype chain reaches the
-/// intrinsic prototype, with neither the value nor a prototype before that one defining a
-/// member the glue calls ([`TYPED_MEMBERS`]). wasm-bindgen passes an imported type such as
-/// `Float32Array` unchecked, and its members are looked up on the object: were one to throw
-/// (a proxy's trap, an own throwing `length` getter, a prototype of the caller's), the
-/// exception would skip the end of the Rust call that holds the rig or skinner borrowed, and
-/// every later call on it would fail with "recursive use of an object". Every step here goes
-/// through `Reflect`, whose bindings catch what a trap throws.
-pub(crate) fn is_typed_array(value: &JsValue, kind: TypedKind) -> bool {
-    if !js_sys::ArrayBuffer::is_view(value) {
-        return false;
-    }
-    let intrinsic = PROTOTYPES.with(|p| p[kind as usize].clone());
-    let shadows = |object: &JsValue| {
-        TYPED_MEMBERS.iter().any(|name| {
-            js_sys::Reflect::get_own_property_descriptor(
-                object.unchecked_ref::<js_sys::Object>(),
-                &JsValue::from_str(name),
-            )
-            .map_or(true, |d| !d.is_undefined())
+impl Intrinsics {
+    fn new() -> Option<Self> {
+        let uint8 = js_sys::Object::get_prototype_of(&Uint8Array::new_with_length(0));
+        let typed = js_sys::Object::get_prototype_of(&uint8);
+        let getter = |key: &JsValue| -> Option<js_sys::Function> {
+            let d = js_sys::Reflect::get_own_property_descriptor(&typed, key).ok()?;
+            js_sys::Reflect::get(&d, &JsValue::from_str("get"))
+                .ok()?
+                .dyn_into()
+                .ok()
+        };
+        Some(Self {
+            no_arguments: js_sys::Array::new(),
+            tag: getter(&js_sys::Symbol::to_string_tag().into())?,
+            buffer: getter(&JsValue::from_str("buffer"))?,
+            byte_offset: getter(&JsValue::from_str("byteOffset"))?,
+            length: getter(&JsValue::from_str("length"))?,
         })
-    };
-    let mut object = value.clone();
-    // A subclass of a subclass is as deep as anyone goes; a longer chain is refused.
-    for _ in 0..8 {
-        if object == intrinsic {
-            return true;
-        }
-        if !object.is_object() || shadows(&object) {
-            return false;
-        }
-        match js_sys::Reflect::get_prototype_of(&object) {
-            Ok(prototype) => object = prototype.into(),
-            Err(_) => return false,
-        }
-    }
-    false
-}
-
-/// `BAD_ARGUMENT` unless `out` is a genuine `Float32Array` ([`is_typed_array`]).
-pub(crate) fn check_float32_array(out: &JsValue) -> Result<(), JsValue> {
-    if is_typed_array(out, TypedKind::F32) {
-        Ok(())
-    } else {
-        Err(js_error("BAD_ARGUMENT", "out must be a Float32Array"))
     }
 }
 
-/// Copies a genuine `Float32Array` ([`is_typed_array`]) into wasm memory; `BAD_ARGUMENT`
-/// naming `name` for anything else.
+thread_local! {
+    static INTRINSICS: Option<Intrinsics> = Intrinsics::new();
+}
+
+/// A fresh view of the memory of `value` when it is a typed array of `kind` (or of a
+/// subclass, such as node's `Buffer`), else `None`. Nothing is looked up on `value` itself:
+/// its kind, buffer, offset and length come from the intrinsic getters, which read internal
+/// slots and refuse (through `Reflect.apply`, whose binding catches) anything without them,
+/// a proxy included. The bindings then only use the view. wasm-bindgen passes an imported
+/// type such as `Float32Array` unchecked and looks its members up on the object: were one
+/// to throw (a proxy's trap, an own throwing `length`, a prototype of the caller's), the
+/// exception would skip the end of the Rust call that holds the rig or skinner borrowed, and
+/// every later call on it would fail with "recursive use of an object".
+fn typed_view(value: &JsValue, kind: TypedKind) -> Option<JsValue> {
+    INTRINSICS.with(|intrinsics| {
+        let i = intrinsics.as_ref()?;
+        let read =
+            |getter: &js_sys::Function| js_sys::Reflect::apply(getter, value, &i.no_arguments).ok();
+        if !is_kind(i, value, kind) {
+            return None;
+        }
+        let length = u32::try_from(read(&i.length)?.as_f64()? as u64).ok()?;
+        if length == 0 {
+            // Also what a detached array reports; a view of a detached buffer cannot be made.
+            return Some(match kind {
+                TypedKind::F32 => js_sys::Float32Array::new_with_length(0).into(),
+                TypedKind::U16 => js_sys::Uint16Array::new_with_length(0).into(),
+                TypedKind::U8 => Uint8Array::new_with_length(0).into(),
+                TypedKind::U8Clamped => Uint8ClampedArray::new_with_length(0).into(),
+            });
+        }
+        let buffer = read(&i.buffer)?;
+        let offset = u32::try_from(read(&i.byte_offset)?.as_f64()? as u64).ok()?;
+        Some(match kind {
+            TypedKind::F32 => {
+                js_sys::Float32Array::new_with_byte_offset_and_length(&buffer, offset, length)
+                    .into()
+            }
+            TypedKind::U16 => {
+                js_sys::Uint16Array::new_with_byte_offset_and_length(&buffer, offset, length).into()
+            }
+            TypedKind::U8 => {
+                Uint8Array::new_with_byte_offset_and_length(&buffer, offset, length).into()
+            }
+            TypedKind::U8Clamped => {
+                Uint8ClampedArray::new_with_byte_offset_and_length(&buffer, offset, length).into()
+            }
+        })
+    })
+}
+
+/// Whether the intrinsic `Symbol.toStringTag` getter names `value` a typed array of `kind`.
+fn is_kind(i: &Intrinsics, value: &JsValue, kind: TypedKind) -> bool {
+    js_sys::Reflect::apply(&i.tag, value, &i.no_arguments)
+        .ok()
+        .and_then(|tag| tag.as_string())
+        .is_some_and(|tag| tag == kind.name())
+}
+
+/// A copy of `value`'s elements, made by the intrinsic constructor of `kind` (which reads a
+/// typed array's internal slots only), when `value` is a typed array of `kind`: for inputs,
+/// which are copied into wasm memory anyway; two calls into JS where a view takes five.
+fn typed_copy(value: &JsValue, kind: TypedKind) -> Option<JsValue> {
+    INTRINSICS.with(|intrinsics| {
+        let i = intrinsics.as_ref()?;
+        if !is_kind(i, value, kind) {
+            return None;
+        }
+        let source = value.unchecked_ref::<js_sys::Object>();
+        Some(match kind {
+            TypedKind::F32 => js_sys::Float32Array::new(source).into(),
+            TypedKind::U16 => js_sys::Uint16Array::new(source).into(),
+            TypedKind::U8 => Uint8Array::new(source).into(),
+            TypedKind::U8Clamped => Uint8ClampedArray::new(source).into(),
+        })
+    })
+}
+
+/// A fresh `Float32Array` view of `out`'s memory ([`typed_view`]), for reading its length
+/// and writing into it; `BAD_ARGUMENT` unless `out` is a `Float32Array`.
+pub(crate) fn float32_out(out: &JsValue) -> Result<js_sys::Float32Array, JsValue> {
+    typed_view(out, TypedKind::F32)
+        .map(JsCast::unchecked_into)
+        .ok_or_else(|| js_error("BAD_ARGUMENT", "out must be a Float32Array"))
+}
+
+/// Copies a `Float32Array` ([`typed_copy`]) into wasm memory; `BAD_ARGUMENT` naming `name`
+/// for anything else.
 pub(crate) fn floats(name: &str, value: &JsValue) -> Result<Vec<f32>, JsValue> {
-    if is_typed_array(value, TypedKind::F32) {
-        Ok(value.unchecked_ref::<js_sys::Float32Array>().to_vec())
-    } else {
-        Err(js_error(
-            "BAD_ARGUMENT",
-            &format!("{name} must be a Float32Array"),
-        ))
-    }
+    typed_copy(value, TypedKind::F32)
+        .map(|v| v.unchecked_into::<js_sys::Float32Array>().to_vec())
+        .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{name} must be a Float32Array")))
 }
 
-/// Copies a genuine `Uint16Array` ([`is_typed_array`]) into wasm memory; `BAD_ARGUMENT`
-/// naming `name` for anything else.
+/// Copies a `Uint16Array` ([`typed_copy`]) into wasm memory; `BAD_ARGUMENT` naming `name`
+/// for anything else.
 pub(crate) fn u16s(name: &str, value: &JsValue) -> Result<Vec<u16>, JsValue> {
-    if is_typed_array(value, TypedKind::U16) {
-        Ok(value.unchecked_ref::<js_sys::Uint16Array>().to_vec())
-    } else {
-        Err(js_error(
-            "BAD_ARGUMENT",
-            &format!("{name} must be a Uint16Array"),
-        ))
-    }
+    typed_copy(value, TypedKind::U16)
+        .map(|v| v.unchecked_into::<js_sys::Uint16Array>().to_vec())
+        .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{name} must be a Uint16Array")))
 }
 
-/// Copies a genuine `Uint8Array` or `Uint8ClampedArray` ([`is_typed_array`]) into wasm memory.
+/// Copies a `Uint8Array` or `Uint8ClampedArray` ([`typed_copy`]) into wasm memory.
 pub(crate) fn bytes(name: &str, value: &JsValue) -> Result<Vec<u8>, JsValue> {
-    if is_typed_array(value, TypedKind::U8) {
-        Ok(value.unchecked_ref::<Uint8Array>().to_vec())
-    } else if is_typed_array(value, TypedKind::U8Clamped) {
-        Ok(value.unchecked_ref::<Uint8ClampedArray>().to_vec())
+    if let Some(v) = typed_copy(value, TypedKind::U8) {
+        Ok(v.unchecked_into::<Uint8Array>().to_vec())
+    } else if let Some(v) = typed_copy(value, TypedKind::U8Clamped) {
+        Ok(v.unchecked_into::<Uint8ClampedArray>().to_vec())
     } else {
         Err(js_error(
             "BAD_ARGUMENT",

@@ -7,9 +7,7 @@
 // compiled, and the helpers and imports only they use are unused.
 #![cfg_attr(not(feature = "authoring"), allow(unused_imports, dead_code))]
 
-use super::{
-    bytes, check_float32_array, dimension, js_error, mask_error, optional_string_arg, string_arg,
-};
+use super::{bytes, dimension, float32_out, js_error, mask_error, optional_string_arg, string_arg};
 use crate::animation::{Clip, Wrap};
 use crate::autobones::{SuggestError, SuggestOptions};
 use crate::distance::Metric;
@@ -1066,30 +1064,34 @@ impl Rig {
     ) -> Result<Float32Array, JsValue> {
         let i = layer_index(layer)?;
         let expected = self.layer(i)?.mesh.vertices.len();
-        if let Some(o) = &out {
-            check_float32_array(o)?;
-        }
+        // Only a fresh view of `out`'s memory is used, never `out` itself (see
+        // `super::float32_out`); `out` is what the call returns.
+        let view = out.as_ref().map(|o| float32_out(o)).transpose()?;
         let layer_positions = self.core.skin_layer(pose, i).map_err(|e| rig_error(&e))?;
         // The length after skinning, which allocates and may grow wasm memory: that detaches
         // `out` if it is a view of it (a detached array has length 0), and nothing below
         // allocates before the copy.
-        if let Some(o) = &out {
-            if o.length() as usize != expected {
+        if let Some(v) = &view {
+            if v.length() as usize != expected {
                 return Err(js_error(
                     "BAD_ARGUMENT",
-                    &format!("out has {} floats, expected {expected}", o.length()),
+                    &format!("out has {} floats, expected {expected}", v.length()),
                 ));
             }
         }
-        let out = out.unwrap_or_else(|| Float32Array::new_with_length(expected as u32));
-        out.copy_from(&layer_positions);
-        Ok(out)
+        match (out, view) {
+            (Some(out), Some(view)) => {
+                view.copy_from(&layer_positions);
+                Ok(out)
+            }
+            _ => Ok(Float32Array::from(layer_positions.as_slice())),
+        }
     }
 }
 
 /// `[x, y]`: a JS array of exactly two numbers (any number, NaN included: the callee
 /// checks finiteness), or `None`. Read through `Reflect`, which catches what a proxy's trap
-/// throws (see [`super::check_float32_array`]).
+/// throws (see [`super::float32_out`]).
 fn point(v: &JsValue) -> Option<[f32; 2]> {
     if !js_sys::Array::is_array(v) {
         return None;

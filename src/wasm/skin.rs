@@ -100,7 +100,7 @@ impl Skinner {
         mode_name: JsValue,
     ) -> Result<(), JsValue> {
         let mode = mode(&mode_name)?;
-        super::check_float32_array(out)?;
+        let out = &super::float32_out(out)?;
         let matrices = self.matrices(transforms)?;
         self.skinner.set_pose(matrices);
         // Every check that can fail is above or at the first chunk: `transforms` has a matrix
@@ -184,7 +184,7 @@ impl Skinner {
         #[wasm_bindgen(unchecked_param_type = "Float32Array")] transforms: &JsValue,
         out: &Float32Array,
     ) -> Result<(), JsValue> {
-        super::check_float32_array(out)?;
+        let out = &super::float32_out(out)?;
         let matrices = self.matrices(transforms)?;
         // Its length checked after the allocations above, which may grow wasm memory and
         // detach `out` if it is a view of it (see `skin`).
@@ -197,8 +197,9 @@ impl Skinner {
         Ok(())
     }
 
+    /// `BAD_ARGUMENT` unless `out` (a view [`super::float32_out`] made) has a position per
+    /// vertex.
     fn check_out(&self, out: &Float32Array) -> Result<(), JsValue> {
-        super::check_float32_array(out)?;
         if out.length() as usize != self.out.len() {
             return Err(js_error(
                 "BAD_ARGUMENT",

@@ -29,28 +29,55 @@ function liars(Kind, values) {
   Object.setPrototypeOf(proto, Object.create(Kind.prototype, { length: { get() { throw new Error("proto length"); } } }));
   const proxyProto = new Kind(values);
   Object.setPrototypeOf(proxyProto, new Proxy(Kind.prototype, { getPrototypeOf() { throw new Error("trap"); }, getOwnPropertyDescriptor() { throw new Error("trap"); } }));
+  // A prototype that lies: its traps pass every check of the chain and throw on use.
+  const lyingProto = new Kind(values);
+  Object.setPrototypeOf(lyingProto, new Proxy(Kind.prototype, {
+    get(target, key, receiver) {
+      if (key === "length" || key === "set") throw new Error("trap");
+      return Reflect.get(target, key, receiver);
+    },
+    getPrototypeOf() {
+      return Kind.prototype;
+    },
+  }));
   const foreign = new Kind(values);
   Object.setPrototypeOf(foreign, Object.prototype);
-  return { proxy: new Proxy(new Kind(values), {}), trap: new Proxy(new Kind(values), { get() { throw new Error("trap"); } }), own, ownSet, proto, proxyProto, foreign };
+  return { proxy: new Proxy(new Kind(values), {}), trap: new Proxy(new Kind(values), { get() { throw new Error("trap"); } }), own, ownSet, proto, proxyProto, lyingProto, foreign };
 }
 
 function throwsCoded(fn, code, label) {
   assert.throws(fn, (e) => e instanceof Error && e.code === code, label);
 }
 
-test("a rig refuses lying typed arrays with BAD_ARGUMENT and stays usable", () => {
+const PROXIES = new Set(["proxy", "trap"]);
+const intrinsic = (name) => Object.getOwnPropertyDescriptor(Object.getPrototypeOf(Uint8Array.prototype), name).get;
+/** What a typed array holds, read through the intrinsic getters (never its own members). */
+function contents(array) {
+  const [buffer, offset, length] = ["buffer", "byteOffset", "length"].map((n) => Reflect.apply(intrinsic(n), array, []));
+  return [...new Float32Array(buffer, offset, length)];
+}
+
+/** A proxy is no typed array: BAD_ARGUMENT. A real one that lies about itself works: nothing is looked up on it. */
+function refusedOrRight(name, call, check) {
+  if (PROXIES.has(name)) return throwsCoded(call, "BAD_ARGUMENT", name);
+  call();
+  check?.();
+}
+
+test("a rig refuses proxies of typed arrays with BAD_ARGUMENT, reads lying real ones right, and stays usable", () => {
   const rig = rigged();
   const n = rig.mesh().positions.length;
+  const rest = [...rig.skin({ bones: {} })];
   const before = rig.save();
   for (const [name, out] of Object.entries(liars(Float32Array, n))) {
-    throwsCoded(() => rig.skin({ bones: {} }, 0, out), "BAD_ARGUMENT", `skin, ${name}`);
-    throwsCoded(() => rig.skinClip("c", 0, 0, out), "BAD_ARGUMENT", `skinClip, ${name}`);
-  }
-  for (const [name, png] of Object.entries(liars(Uint8Array, pngBytes("crab.png")))) {
-    throwsCoded(() => rig.addLayerPng("x", png), "BAD_ARGUMENT", `addLayerPng, ${name}`);
-    throwsCoded(() => Rig.fromPng(png), "BAD_ARGUMENT", `fromPng, ${name}`);
+    refusedOrRight(name, () => rig.skin({ bones: {} }, 0, out), () => assert.deepEqual(contents(out), rest, name));
+    refusedOrRight(name, () => rig.skinClip("c", 0, 0, out));
   }
   assert.equal(rig.save(), before, "nothing changed");
+  for (const [name, png] of Object.entries(liars(Uint8Array, pngBytes("crab.png")))) {
+    refusedOrRight(name, () => Rig.fromPng(png).free());
+    refusedOrRight(name, () => rig.addLayerPng(`x ${name}`, png));
+  }
   rig.setSkeleton(skeleton);
   rig.computeWeights();
   rig.lockedBones = [];
@@ -59,19 +86,19 @@ test("a rig refuses lying typed arrays with BAD_ARGUMENT and stays usable", () =
   rig.free();
 });
 
-test("a skinner refuses lying typed arrays with BAD_ARGUMENT and stays usable", () => {
+test("a skinner refuses proxies of typed arrays with BAD_ARGUMENT, reads lying real ones right, and stays usable", () => {
   const identity = new Float32Array([1, 0, 0, 1, 0, 0]);
   const skinner = new Skinner(new Float32Array([3, 4]), 1, new Uint16Array([0]), new Float32Array([1]), 1);
   for (const [name, out] of Object.entries(liars(Float32Array, 2))) {
-    throwsCoded(() => skinner.skin(identity, out), "BAD_ARGUMENT", `skin out, ${name}`);
-    throwsCoded(() => skinner.skinScalar(identity, out), "BAD_ARGUMENT", `skinScalar out, ${name}`);
+    refusedOrRight(name, () => skinner.skin(identity, out), () => assert.deepEqual(contents(out), [3, 4], name));
+    refusedOrRight(name, () => skinner.skinScalar(identity, out), () => assert.deepEqual(contents(out), [3, 4], name));
   }
-  for (const [name, transforms] of Object.entries(liars(Float32Array, [1, 0, 0, 1, 0, 0]))) {
-    throwsCoded(() => skinner.skinToView(transforms), "BAD_ARGUMENT", `skinToView transforms, ${name}`);
-    throwsCoded(() => new Skinner(transforms, 1, new Uint16Array([0]), new Float32Array([1]), 1), "BAD_ARGUMENT", `new Skinner rest, ${name}`);
+  for (const [name, transforms] of Object.entries(liars(Float32Array, [1, 0, 0, 1, 5, 6]))) {
+    refusedOrRight(name, () => skinner.skinToView(transforms), () => assert.deepEqual([...skinner.outputView()], [8, 10], name));
+    refusedOrRight(name, () => new Skinner(transforms, 1, new Uint16Array([0, 0, 0]), new Float32Array([1, 1, 1]), 1).free());
   }
   for (const [name, bones] of Object.entries(liars(Uint16Array, [0]))) {
-    throwsCoded(() => new Skinner(new Float32Array(2), 1, bones, new Float32Array([1]), 1), "BAD_ARGUMENT", `new Skinner bones, ${name}`);
+    refusedOrRight(name, () => new Skinner(new Float32Array(2), 1, bones, new Float32Array([1]), 1).free());
   }
   const out = new Float32Array(2);
   skinner.skin(new Float32Array([1, 0, 0, 1, 10, 20]), out);
