@@ -181,50 +181,33 @@ thread_local! {
     static INTRINSICS: Option<Intrinsics> = Intrinsics::new();
 }
 
-/// A fresh view of the memory of `value` when it is a typed array of `kind` (or of a
-/// subclass, such as node's `Buffer`), else `None`. Nothing is looked up on `value` itself:
-/// its kind, buffer, offset and length come from the intrinsic getters, which read internal
-/// slots and refuse (through `Reflect.apply`, whose binding catches) anything without them,
-/// a proxy included. The bindings then only use the view. wasm-bindgen passes an imported
-/// type such as `Float32Array` unchecked and looks its members up on the object: were one
-/// to throw (a proxy's trap, an own throwing `length`, a prototype of the caller's), the
-/// exception would skip the end of the Rust call that holds the rig or skinner borrowed, and
-/// every later call on it would fail with "recursive use of an object".
-fn typed_view(value: &JsValue, kind: TypedKind) -> Option<JsValue> {
+/// A fresh `Float32Array` view of the memory of `value` when it is a `Float32Array` (or of a
+/// subclass), else `None`. Nothing is looked up on `value` itself: its kind, buffer, offset
+/// and length come from the intrinsic getters, which read internal slots and refuse
+/// (through `Reflect.apply`, whose binding catches) anything without them, a proxy
+/// included. The bindings then only use the view. wasm-bindgen passes an imported type such
+/// as `Float32Array` unchecked and looks its members up on the object: were one to throw (a
+/// proxy's trap, an own throwing `length`, a prototype of the caller's), the exception would
+/// skip the end of the Rust call that holds the rig or skinner borrowed, and every later call
+/// on it would fail with "recursive use of an object".
+fn float32_view(value: &JsValue) -> Option<js_sys::Float32Array> {
     INTRINSICS.with(|intrinsics| {
         let i = intrinsics.as_ref()?;
         let read =
             |getter: &js_sys::Function| js_sys::Reflect::apply(getter, value, &i.no_arguments).ok();
-        if !is_kind(i, value, kind) {
+        if !is_kind(i, value, TypedKind::F32) {
             return None;
         }
         let length = u32::try_from(read(&i.length)?.as_f64()? as u64).ok()?;
         if length == 0 {
             // Also what a detached array reports; a view of a detached buffer cannot be made.
-            return Some(match kind {
-                TypedKind::F32 => js_sys::Float32Array::new_with_length(0).into(),
-                TypedKind::U16 => js_sys::Uint16Array::new_with_length(0).into(),
-                TypedKind::U8 => Uint8Array::new_with_length(0).into(),
-                TypedKind::U8Clamped => Uint8ClampedArray::new_with_length(0).into(),
-            });
+            return Some(js_sys::Float32Array::new_with_length(0));
         }
         let buffer = read(&i.buffer)?;
         let offset = u32::try_from(read(&i.byte_offset)?.as_f64()? as u64).ok()?;
-        Some(match kind {
-            TypedKind::F32 => {
-                js_sys::Float32Array::new_with_byte_offset_and_length(&buffer, offset, length)
-                    .into()
-            }
-            TypedKind::U16 => {
-                js_sys::Uint16Array::new_with_byte_offset_and_length(&buffer, offset, length).into()
-            }
-            TypedKind::U8 => {
-                Uint8Array::new_with_byte_offset_and_length(&buffer, offset, length).into()
-            }
-            TypedKind::U8Clamped => {
-                Uint8ClampedArray::new_with_byte_offset_and_length(&buffer, offset, length).into()
-            }
-        })
+        Some(js_sys::Float32Array::new_with_byte_offset_and_length(
+            &buffer, offset, length,
+        ))
     })
 }
 
@@ -238,7 +221,7 @@ fn is_kind(i: &Intrinsics, value: &JsValue, kind: TypedKind) -> bool {
 
 /// A copy of `value`'s elements, made by the intrinsic constructor of `kind` (which reads a
 /// typed array's internal slots only), when `value` is a typed array of `kind`: for inputs,
-/// which are copied into wasm memory anyway; two calls into JS where a view takes five.
+/// which are copied into wasm memory anyway; two calls into JS where a view ([`float32_view`]) takes five.
 fn typed_copy(value: &JsValue, kind: TypedKind) -> Option<JsValue> {
     INTRINSICS.with(|intrinsics| {
         let i = intrinsics.as_ref()?;
@@ -255,12 +238,10 @@ fn typed_copy(value: &JsValue, kind: TypedKind) -> Option<JsValue> {
     })
 }
 
-/// A fresh `Float32Array` view of `out`'s memory ([`typed_view`]), for reading its length
+/// A fresh `Float32Array` view of `out`'s memory ([`float32_view`]), for reading its length
 /// and writing into it; `BAD_ARGUMENT` unless `out` is a `Float32Array`.
 pub(crate) fn float32_out(out: &JsValue) -> Result<js_sys::Float32Array, JsValue> {
-    typed_view(out, TypedKind::F32)
-        .map(JsCast::unchecked_into)
-        .ok_or_else(|| js_error("BAD_ARGUMENT", "out must be a Float32Array"))
+    float32_view(out).ok_or_else(|| js_error("BAD_ARGUMENT", "out must be a Float32Array"))
 }
 
 /// Copies a `Float32Array` ([`typed_copy`]) into wasm memory; `BAD_ARGUMENT` naming `name`
