@@ -51,11 +51,17 @@ impl Interpolation {
             Interpolation::Stepped => 0.0,
             Interpolation::Linear => u,
             Interpolation::Bezier([x1, y1, x2, y2]) => {
+                // Finite for finite y1, y2: their factors sum to at most 0.75.
                 let s = solve_bezier_parameter(x1, x2, u);
                 cubic(y1, y2, s)
             }
         }
     }
+}
+
+/// `v` rounded to `f32`, but a value past the `f32` range becomes `±f32::MAX`, not infinite.
+fn saturate(v: f64) -> f32 {
+    v.clamp(-f64::from(f32::MAX), f64::from(f32::MAX)) as f32
 }
 
 /// One coordinate of a cubic Bezier from 0 to 1 with inner control values `c1`, `c2`.
@@ -70,12 +76,16 @@ fn cubic_derivative(c1: f32, c2: f32, s: f32) -> f32 {
 }
 
 /// The curve parameter whose x is `x` (x1, x2 in 0..=1 make x monotonic): Newton steps,
-/// falling back to bisection.
+/// falling back to bisection. Both stop within a millionth of `x` itself, not of the unit:
+/// near a vertical tangent at the start (`x1 = 0`) y grows like the square root of x, and an
+/// error of 1e-6 in x there was an error of 0.0017 in y, a jump in the eased value at
+/// x = 1e-6.
 fn solve_bezier_parameter(x1: f32, x2: f32, x: f32) -> f32 {
+    let tolerance = 1e-6 * x;
     let mut s = x;
     for _ in 0..8 {
         let err = cubic(x1, x2, s) - x;
-        if err.abs() < 1e-6 {
+        if err.abs() <= tolerance {
             return s;
         }
         let d = cubic_derivative(x1, x2, s);
@@ -309,21 +319,31 @@ fn lerp2(a: [f32; 2], b: [f32; 2], f: f32) -> [f32; 2] {
 /// `shortest`): exactly `a` at `f = 0`, so a stepped key holds its value; when `b - a`
 /// overflows `f32` (keys near `±f32::MAX`), where it would give an infinity or, for a
 /// stepped key, NaN, the short way comes from each angle's remainder and the long one from
-/// `f64`.
+/// `f64`. A result past the `f32` range (a Bezier ease overshooting far past its keys)
+/// saturates at `±f32::MAX`: a sampled pose is always finite.
 fn lerp(a: f32, b: f32, f: f32, shortest: bool) -> f32 {
     if f == 0.0 {
         return a;
     }
     let d = b - a;
-    if d.is_finite() {
-        let d = if shortest { short_angle(d) } else { d };
-        return a + d * f;
-    }
-    if shortest {
+    let d = if d.is_finite() {
+        if shortest {
+            short_angle(d)
+        } else {
+            d
+        }
+    } else if shortest {
         // `b - a` modulo 360 from each angle's own remainder (exact in f32).
-        return a + short_angle(b.rem_euclid(360.0) - a.rem_euclid(360.0)) * f;
+        short_angle(b.rem_euclid(360.0) - a.rem_euclid(360.0))
+    } else {
+        return saturate(f64::from(a) + (f64::from(b) - f64::from(a)) * f64::from(f));
+    };
+    let v = a + d * f;
+    if v.is_finite() {
+        v
+    } else {
+        saturate(f64::from(a) + f64::from(d) * f64::from(f))
     }
-    (f64::from(a) + (f64::from(b) - f64::from(a)) * f64::from(f)) as f32
 }
 
 impl BoneTrack {
@@ -415,7 +435,8 @@ impl Clip {
     /// Maps `t` seconds into the clip.
     #[must_use]
     pub fn wrap_time(&self, t: f32, wrap: Wrap) -> f32 {
-        if !t.is_finite() || self.duration <= 0.0 {
+        // Also for a NaN duration (`Clip::new` does not check; `validate` refuses it).
+        if !t.is_finite() || !(self.duration > 0.0) {
             return 0.0;
         }
         match wrap {
@@ -478,7 +499,7 @@ pub fn mix_poses(a: &Pose, b: &Pose, weight: f32) -> Pose {
             tb
         } else {
             BoneTransform {
-                rotate: ta.rotate + short_angle(tb.rotate - ta.rotate) * w,
+                rotate: lerp(ta.rotate, tb.rotate, w, true),
                 translate: lerp2(ta.translate, tb.translate, w),
                 scale: lerp2(ta.scale, tb.scale, w),
             }

@@ -59,7 +59,7 @@ mod pose;
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 mod simd;
 
-pub use ik::{chain_ik, end_effector, two_bone_ik, IkError, IkOptions};
+pub use ik::{chain_ik, end_effector, two_bone_ik, IkError, IkOptions, MAX_IK_ITERATIONS};
 pub use pose::{BoneTransform, Pose, PoseError, RestBone, RestSkeleton};
 
 /// Whether [`skin`] runs linear blending on 128-bit SIMD in this build (`wasm32` with the

@@ -36,6 +36,30 @@ both_targets! {
         assert!(Interpolation::Bezier([0.42, 0.0, 0.58, 1.0]).ease(0.1) < 0.1);
     }
 
+    fn a_bezier_ease_is_accurate_near_a_vertical_tangent_too() {
+        // Against the curve solved in f64 by bisection. With x1 = 0 the ease grows like
+        // sqrt(3u) at the start; the solver stopped within 1e-6 of u there, which jumped the
+        // eased value from 3e-6 to 1.7e-3 between u = 0.99e-6 and 1.01e-6.
+        fn exact([x1, y1, x2, y2]: [f64; 4], u: f64) -> f64 {
+            let cubic = |c1: f64, c2: f64, s: f64| 3.0 * (1.0 - s) * (1.0 - s) * s * c1 + 3.0 * (1.0 - s) * s * s * c2 + s * s * s;
+            let (mut lo, mut hi) = (0.0, 1.0);
+            for _ in 0..200 {
+                let s = 0.5 * (lo + hi);
+                if cubic(x1, x2, s) < u { lo = s } else { hi = s }
+            }
+            cubic(y1, y2, 0.5 * (lo + hi))
+        }
+        for curve in [[0.0, 1.0, 1.0, 1.0], [0.0, 0.5, 0.3, 1.0], [0.42, 0.0, 0.58, 1.0], [0.25, 0.1, 0.25, 1.0]] {
+            let ease = Interpolation::Bezier(curve.map(|c| c as f32));
+            let mut u = 1e-9f32;
+            while u <= 1.0 {
+                let (got, want) = (f64::from(ease.ease(u)), exact(curve.map(f64::from), f64::from(u)));
+                assert!((got - want).abs() <= 1e-5 * want.max(1e-3), "{curve:?} at {u}: {got} against {want}");
+                u *= 1.07;
+            }
+        }
+    }
+
     fn rotation_takes_the_short_way_unless_told_otherwise() {
         let c = clip(r#"{"name": "c", "duration": 1, "bones": {
             "a": {"rotate": [{"time": 0, "value": 170}, {"time": 1, "value": -170}]},

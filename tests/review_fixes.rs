@@ -1,13 +1,13 @@
-//! Regressions found by the eighth session's review of the rig, document, animation and IK
-//! code: each test failed before its fix. Runs natively and on wasm32.
+//! Regressions found by the eighth and ninth sessions' reviews of the rig, document,
+//! animation and IK code: each test failed before its fix. Runs natively and on wasm32.
 
 use glam::Vec2;
-use sprite_rig::animation::{Clip, Wrap};
+use sprite_rig::animation::{mix_poses, Clip, Interpolation, Wrap};
 use sprite_rig::mesh::MeshOptions;
 use sprite_rig::rig::Rig;
 use sprite_rig::skin::{
     chain_ik, end_effector, two_bone_ik, BoneTransform, IkError, IkOptions, Pose, RestBone,
-    RestSkeleton,
+    RestSkeleton, MAX_IK_ITERATIONS,
 };
 use sprite_rig::{both_targets, Skeleton, WeightOptions};
 
@@ -169,5 +169,109 @@ both_targets! {
         assert_eq!(rig.unreachable_vertices(0).len(), unreached);
         rig.remesh(&MeshOptions::default()).unwrap();
         assert!(rig.unreachable_vertices(0).is_empty());
+    }
+}
+
+/// A rig of a 4x4 image with `bones` (skeleton JSON entries) and no mesh.
+fn bones_only(bones: &str) -> Rig {
+    Rig::from_json(&format!(
+        r#"{{"format":"sprite-rig","version":1,"width":4,"height":4,"skeleton":{{"bones":[{bones}]}}}}"#
+    ))
+    .unwrap()
+}
+
+const ARM: &str = r#"{"name":"a","head":[0,0],"tail":[10,0]},{"name":"b","parent":"a","head":[10,0],"tail":[20,0]}"#;
+
+fn names(bones: &[&str]) -> Vec<String> {
+    bones.iter().map(|b| b.to_string()).collect()
+}
+
+both_targets! {
+    fn two_bone_ik_refuses_lengths_past_f32_instead_of_panicking() {
+        // Each panicked in f32::clamp (infinite lengths: min > max or NaN).
+        let bad = Err(sprite_rig::rig::RigError::Ik(IkError::BadNumber("chain length or target distance")));
+        let stretch = IkOptions::default().with_stretch(true);
+        let arm = bones_only(ARM);
+        assert_eq!(arm.solve_ik(&Pose::default(), &names(&["a", "b"]), Vec2::new(2e19, 0.0), &stretch), bad);
+        let huge = Pose::from_json(r#"{"bones":{"a":{"scale":[1e19,1]}}}"#).unwrap();
+        assert_eq!(arm.solve_ik(&huge, &names(&["a", "b"]), Vec2::new(5.0, 5.0), &IkOptions::default()), bad);
+        let long = bones_only(r#"{"name":"a","head":[0,0],"tail":[2e19,0]},{"name":"b","parent":"a","head":[2e19,0],"tail":[4e19,0]}"#);
+        assert_eq!(long.solve_ik(&Pose::default(), &names(&["a", "b"]), Vec2::new(1.0, 1.0), &IkOptions::default()), bad);
+        // Large but finite still solves.
+        let pose = arm.solve_ik(&Pose::default(), &names(&["a", "b"]), Vec2::new(1e18, 0.0), &stretch).unwrap();
+        assert!(pose.validate().is_ok());
+    }
+
+    fn mixing_rotations_near_the_f32_limit_stays_finite() {
+        let a = Pose::from_json(r#"{"bones":{"x":{"rotate":-3e38}}}"#).unwrap();
+        let b = Pose::from_json(r#"{"bones":{"x":{"rotate":3e38}}}"#).unwrap();
+        let m = mix_poses(&a, &b, 0.5);
+        assert!(m.validate().is_ok(), "{:?}", m.bones["x"]);
+        // The short way between the two orientations, from each angle's remainder.
+        let (ra, rb) = ((-3e38f32).rem_euclid(360.0), 3e38f32.rem_euclid(360.0));
+        let short = ((rb - ra + 540.0).rem_euclid(360.0) - 180.0) * 0.5;
+        assert_eq!(m.bones["x"].rotate, -3e38 + short);
+        // Ordinary angles blend as before.
+        let c = Pose::from_json(r#"{"bones":{"x":{"rotate":170}}}"#).unwrap();
+        let d = Pose::from_json(r#"{"bones":{"x":{"rotate":-170}}}"#).unwrap();
+        assert_eq!(mix_poses(&c, &d, 0.5).bones["x"].rotate, 180.0);
+    }
+
+    fn a_bezier_overshooting_past_f32_samples_finite_values() {
+        // y controls are not bounded (CSS and Spine allow overshoot): 1e10 times a 1e30 move
+        // gave an infinite translation, and an ease of 2e38 times a 10 degree turn an
+        // infinite rotation.
+        let c = Clip::from_json(r#"{"name":"c","duration":1,"bones":{"a":{
+            "translate":[{"time":0,"value":[0,0],"interpolation":{"bezier":[0.5,1e10,0.5,1e10]}},{"time":1,"value":[1e30,0]}],
+            "rotate":[{"time":0,"value":0,"interpolation":{"bezier":[0.5,3e38,0.5,3e38]}},{"time":1,"value":10}]}}}"#).unwrap();
+        let p = c.sample(0.5, Wrap::Clamp);
+        assert!(p.validate().is_ok(), "{:?}", p.bones["a"]);
+        assert_eq!(p.bones["a"].translate[0], f32::MAX, "saturated");
+        assert_eq!(p.bones["a"].rotate, f32::MAX, "saturated");
+        // The ease itself stays finite (its y factors sum to at most 0.75).
+        assert!(Interpolation::Bezier([0.5, f32::MAX, 0.5, f32::MAX]).ease(0.5).is_finite());
+    }
+
+    fn sampling_a_clip_with_a_nan_duration_does_not_panic() {
+        // `Clip::new` does not validate; `t.clamp(0, NaN)` panicked.
+        let clip = Clip::new("x", f32::NAN);
+        assert!(clip.sample(0.5, Wrap::Clamp).bones.is_empty());
+        assert_eq!(clip.wrap_time(0.5, Wrap::Loop), 0.0);
+        assert!(clip.validate().is_err());
+    }
+
+    fn chain_ik_bends_a_straight_chain_to_a_target_on_its_line() {
+        // Every joint and the target on the x axis: every angle was 0, nothing ever turned,
+        // and the end stayed at (30, 0), 1 px from a target within reach.
+        let r = bones_only(r#"{"name":"a","head":[0,0],"tail":[10,0]},{"name":"b","parent":"a","head":[10,0],"tail":[20,0]},{"name":"c","parent":"b","head":[20,0],"tail":[30,0]}"#);
+        let chain = names(&["a", "b", "c"]);
+        for (target, clockwise) in [(Vec2::new(29.0, 0.0), true), (Vec2::new(15.0, 0.0), false)] {
+            let options = IkOptions::default().with_max_iterations(1000).with_bend_clockwise(clockwise);
+            let pose = r.solve_ik(&Pose::default(), &chain, target, &options).unwrap();
+            let bones = r.posed_bones(&pose).unwrap();
+            assert!(bones[2][1].distance(target) <= 1e-2, "end {} for {target}", bones[2][1]);
+            // A slight bend stays on the side it started to (clockwise on screen is +y);
+            // folding to 15 px, CCD may swing the joints over.
+            if target.x == 29.0 {
+                assert_eq!(bones[1][1].y > 0.0, clockwise, "joint {}", bones[1][1]);
+            }
+        }
+        // A target past the reach on the same line leaves the chain straight, pointing at it.
+        let pose = r.solve_ik(&Pose::default(), &chain, Vec2::new(40.0, 0.0), &IkOptions::default()).unwrap();
+        let bones = r.posed_bones(&pose).unwrap();
+        assert!(bones[2][1].distance(Vec2::new(30.0, 0.0)) < 1e-4, "{}", bones[2][1]);
+    }
+
+    fn chain_ik_refuses_more_passes_than_it_can_use() {
+        // 2^32 - 1 passes at an unreachable target would never return.
+        let r = bones_only(ARM);
+        let options = IkOptions::default().with_max_iterations(u32::MAX);
+        let chain = names(&["a", "b"]);
+        assert_eq!(
+            r.solve_ik(&Pose::default(), &chain, Vec2::new(500.0, 0.0), &options),
+            Err(sprite_rig::rig::RigError::Ik(IkError::BadNumber("iterations")))
+        );
+        let at_limit = IkOptions::default().with_max_iterations(MAX_IK_ITERATIONS);
+        assert!(r.solve_ik(&Pose::default(), &chain, Vec2::new(5.0, 5.0), &at_limit).is_ok());
     }
 }

@@ -56,6 +56,16 @@ impl From<PoseError> for IkError {
     }
 }
 
+/// Most passes chain IK may be asked for ([`IkOptions::max_iterations`]): a pass costs a
+/// world pose per bone of the chain, and CCD that has not converged in a few hundred
+/// passes will not; 2^32 passes with an unreachable target would in practice never return.
+pub const MAX_IK_ITERATIONS: u32 = 10_000;
+
+/// A chain IK pass whose largest turn is below this (radians) turned nothing.
+const STUCK_TURN: f32 = 1e-6;
+/// How far chain IK bends each joint of a chain stuck on one line, radians (about 3 degrees).
+const UNSTICK_TURN: f32 = 0.05;
+
 /// Options shared by the IK solvers.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
@@ -69,7 +79,7 @@ pub struct IkOptions {
     /// parent along its length (the child inherits the scale). Exact when the child's head
     /// lies on the parent's axis. Default `false`.
     pub stretch: bool,
-    /// Chain IK: most passes over the chain. Default 32.
+    /// Chain IK: most passes over the chain, at most [`MAX_IK_ITERATIONS`]. Default 32.
     pub max_iterations: u32,
     /// Chain IK: stop once the end is this close to the target, in pixels. Default 0.001.
     pub tolerance: f32,
@@ -109,7 +119,8 @@ impl IkOptions {
         self
     }
 
-    /// Sets [`IkOptions::max_iterations`] (default 32).
+    /// Sets [`IkOptions::max_iterations`] (default 32; more than [`MAX_IK_ITERATIONS`] is
+    /// refused when solving).
     #[must_use]
     pub fn with_max_iterations(mut self, iterations: u32) -> Self {
         self.max_iterations = iterations;
@@ -132,6 +143,9 @@ impl IkOptions {
         }
         if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
             return Err(IkError::BadNumber("tolerance"));
+        }
+        if self.max_iterations > MAX_IK_ITERATIONS {
+            return Err(IkError::BadNumber("iterations"));
         }
         Ok(())
     }
@@ -252,6 +266,11 @@ pub fn two_bone_ik(
         l1 *= k;
         l2 *= k;
     }
+    // Lengths past about 1.8e19 px overflow `f32` (a squared length first): refused, not
+    // clamped between infinities.
+    if !(d.is_finite() && (l1 + l2).is_finite()) {
+        return Err(IkError::BadNumber("chain length or target distance"));
+    }
     d = d.clamp((l1 - l2).abs(), l1 + l2);
     // Angle at the shoulder between the target line and the upper bone (law of cosines).
     let shoulder_angle = if l1 > 0.0 && d > 0.0 {
@@ -350,24 +369,37 @@ pub fn chain_ik(
     rest.world_pose(pose)?;
     let before = pose.to_vec();
     let mut solved = pose.to_vec();
-    for _ in 0..options.max_iterations {
+    let root = chain.first().copied().unwrap_or(last);
+    for pass in 0..options.max_iterations {
+        let mut largest_turn = 0.0f32;
         for &bone in chain.iter().rev() {
             let world = rest.world_pose(&solved)?;
             let pivot = head(&world, bone);
             let end = tail(&world, rest, last);
             if (end - pivot).length_squared() > 0.0 && (target - pivot).length_squared() > 0.0 {
-                turn(
-                    rest,
-                    &world,
-                    &mut solved,
-                    bone,
-                    wrap(angle(target - pivot) - angle(end - pivot)),
-                );
+                let delta = wrap(angle(target - pivot) - angle(end - pivot));
+                largest_turn = largest_turn.max(delta.abs());
+                turn(rest, &world, &mut solved, bone, delta);
             }
         }
         let world = rest.world_pose(&solved)?;
-        if tail(&world, rest, last).distance(target) <= options.tolerance {
+        let end = tail(&world, rest, last);
+        if end.distance(target) <= options.tolerance {
             break;
+        }
+        let pivot = head(&world, root);
+        let overshoots = (end - pivot).length() > (target - pivot).length();
+        if largest_turn < STUCK_TURN && overshoots && pass + 1 < options.max_iterations {
+            // Every joint and the target on one line, the end past the target (a straight
+            // chain and a target on it within its reach): each bone already points the end
+            // at the target, so no pass would turn anything. Bend the joints a little, to the
+            // side two-bone IK bends to, and go on from there. (A target past the reach
+            // leaves the chain straight, pointing at it.)
+            let side = if options.bend_clockwise { 1.0 } else { -1.0 };
+            for &bone in chain.iter().skip(1) {
+                let world = rest.world_pose(&solved)?;
+                turn(rest, &world, &mut solved, bone, side * UNSTICK_TURN);
+            }
         }
     }
     blend(&before, &mut solved, chain, options.mix);

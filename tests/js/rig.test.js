@@ -107,7 +107,7 @@ describe("Rig", () => {
     assertCode(() => rig.skinClip("nope", 0), "NOT_FOUND", /no clip is named "nope"/);
     assertCode(() => rig.remesh({ tolerance: -1 }), "BAD_OPTION");
     assertCode(() => rig.remesh({ tolerence: 1 }), "BAD_OPTION", /unknown field `tolerence`/);
-    assertCode(() => rig.computeWeights({ influences: 0 }), "BAD_OPTION");
+    assertCode(() => rig.computeWeights({ influences: 0 }), "BAD_OPTION", /^weight option influences must be 1 to 8, got 0$/);
     assertCode(() => rig.computeWeights({ metric: "taxicab" }), "BAD_OPTION", /unknown variant/);
     assertCode(() => { rig.skinning = "cubic"; }, "BAD_OPTION");
     assertCode(() => rig.setClip({ name: "x", duration: 1, bones: { wing: {} } }), "BAD_DOCUMENT", /wing/);
@@ -191,6 +191,9 @@ test("IK: a two-bone leg and a longer chain reach their targets", () => {
   assert.ok(Math.abs(half.bones.upper.rotate - pose.bones.upper.rotate / 2) < 1e-3);
   assertCode(() => rig.solveIk({}, { bones: ["upper", "wing"], target: [0, 0] }), "NOT_FOUND", /wing/);
   assertCode(() => rig.solveIk({}, { bones: ["upper"], target: [0, 0], mix: 3 }), "BAD_ARGUMENT", /mix/);
+  // 2^32 - 1 passes at an unreachable target would never return; at most 10000.
+  assertCode(() => rig.solveIk({}, { bones: ["upper", "fore", "hand"], target: [9e6, 0], iterations: 4294967295 }), "BAD_ARGUMENT", /IK iterations/);
+  assert.ok(rig.solveIk({}, { bones: ["upper", "fore", "hand"], target: [40, 150], iterations: 10000 }).bones.upper);
   assertCode(() => rig.solveIk({}, { bones: ["upper"] }), "BAD_ARGUMENT", /missing field `target`/);
 });
 
