@@ -558,6 +558,31 @@ both_targets! {
         }
     }
 
+    fn a_steep_bezier_turn_is_cut_into_steps_of_at_most_90_degrees_where_it_is_steepest() {
+        // A vertical tangent at the start: the curve turns about 1350 degrees in its first
+        // 1/16384 of the time, where the bisection stopped at its depth limit, so glTF took
+        // the short way there (the wrong direction, or a turn of a full circle lost).
+        let clip = r#"{"name": "spin", "duration": 1, "bones": {"arm": {"rotate": [
+            {"time": 0, "value": 0, "interpolation": {"bezier": [0, 1, 1, 1]}},
+            {"time": 1, "value": 100000}], "shortestRotation": false}}}"#;
+        let rig = square_rig(clip);
+        let (times, angles) = gltf_rotation(&gltf::to_glb(rig.document(), &ExportOptions::default()).unwrap(), "arm");
+        let parsed = Clip::from_json(clip).unwrap();
+        let exact = |t: f64| f64::from(parsed.sample(t as f32, Wrap::Clamp).bones["arm"].rotate);
+        assert!(times.windows(2).all(|w| w[0] < w[1]), "times increase strictly");
+        for w in times.windows(2) {
+            let step = (exact(w[1]) - exact(w[0])).abs();
+            assert!(step <= 90.0 + 1e-2, "{step} degrees from {} s to {} s", w[0], w[1]);
+        }
+        // Each sample is the curve's orientation there (negated: y up).
+        for (&t, &angle) in times.iter().zip(&angles) {
+            let off = (angle + exact(t) + 540.0).rem_euclid(360.0) - 180.0;
+            assert!(off.abs() < 0.05, "{off} degrees off at {t} s");
+        }
+        // The tolerance's pieces (at most 16384) and, past them, at most one more a 90 degrees.
+        assert!(times.len() <= sprite_rig::export::MAX_SEGMENT_PIECES + 1 + 100_000 / 90, "{} samples", times.len());
+    }
+
     fn an_export_of_more_than_max_export_keys_is_refused() {
         // 130 segments of 16378 glTF samples each: 2.1 million, over the 2 million.
         let keys: Vec<(f32, f64)> = (0..=130).map(|i| (i as f32 * 0.01, f64::from(i) * 1_474_000.0)).collect();

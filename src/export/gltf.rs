@@ -16,7 +16,7 @@
 //!   [`super::MAX_SEGMENT_PIECES`] steps between two keys), and Bezier segments baked to
 //!   linear samples, bisected until the straight line between samples is within the
 //!   [`ExportOptions`] tolerances of sprite-rig's curve (0.001 degree by default, well under
-//!   0.1 degree). Draw-order keys have no glTF equivalent and are left out.
+//!   0.1 degree) and rotation steps are at most 90 degrees. Draw-order keys have no glTF equivalent and are left out.
 
 use super::{
     rotation_keys, scale_keys, translation_keys, Channel, ExportError, ExportKey, ExportOptions,
@@ -39,7 +39,8 @@ const CLAMP_TO_EDGE: u32 = 33071;
 const MAX_ROTATION_STEP: f64 = 90.0;
 /// How long before the next key a stepped key's value is held in a linear sampler, seconds.
 const STEP_HOLD: f64 = 1e-4;
-/// Most halvings when baking one Bezier segment (up to [`MAX_SEGMENT_PIECES`] pieces).
+/// Most halvings when baking one Bezier segment to the tolerance (up to
+/// [`MAX_SEGMENT_PIECES`] pieces); a step over the largest rotation step is halved further.
 const MAX_BAKE_DEPTH: u32 = MAX_SEGMENT_PIECES.trailing_zeros();
 
 /// Exports `doc` as a `.gltf` JSON text with every buffer and image inside (`data:` URI).
@@ -894,6 +895,18 @@ fn bake<const N: usize>(
                 }
             }
             Interpolation::Bezier(_) => {
+                // The same limit as a linear turn: the curve goes at least from `a` to `b`.
+                if let Some(step) = max_step {
+                    let delta = a
+                        .value
+                        .iter()
+                        .zip(&b.value)
+                        .map(|(x, y)| (y - x).abs())
+                        .fold(0.0, f64::max);
+                    if delta / step > MAX_SEGMENT_PIECES as f64 {
+                        return Err(BakeError::Rotation { time: a.time });
+                    }
+                }
                 bake_bezier(a, b, ta, tb, tolerance, max_step, 0, &mut out, budget)?;
             }
         }
@@ -909,7 +922,9 @@ fn bake<const N: usize>(
 }
 
 /// Pushes the interior samples of `a`..`b` between times `t0` and `t1` (exclusive) so the
-/// straight lines between samples stay within `tolerance`.
+/// straight lines between samples stay within `tolerance` (halving at most
+/// [`MAX_BAKE_DEPTH`] times for it) and neighbouring samples differ by at most `max_step`
+/// (halving as long as `f32` time can split).
 #[allow(clippy::too_many_arguments)]
 fn bake_bezier<const N: usize>(
     a: &ExportKey<N>,
@@ -924,18 +939,25 @@ fn bake_bezier<const N: usize>(
 ) -> Result<(), OutOfKeys> {
     let v0 = a.exact(b, t0);
     let v1 = a.exact(b, t1);
-    let checks = 8;
-    let within = (1..checks).all(|k| {
-        let u = f64::from(k) / f64::from(checks);
-        let t = t0 + (t1 - t0) * u;
-        let e = a.exact(b, t);
-        e.iter()
-            .zip(v0.iter().zip(&v1))
-            .all(|(e, (x, y))| (x + (y - x) * u - e).abs() <= tolerance)
-    }) && max_step
-        .is_none_or(|step| v0.iter().zip(&v1).all(|(x, y)| (y - x).abs() <= step));
+    let short = max_step.is_none_or(|step| v0.iter().zip(&v1).all(|(x, y)| (y - x).abs() <= step));
     let mid = time32(0.5 * (t0 + t1));
-    if within || depth >= MAX_BAKE_DEPTH || mid <= t0 || mid >= t1 {
+    // Past the depth limit only a step over `max_step` is still halved: where the curve is
+    // steep (a vertical tangent), 1/16384 of a segment can turn by more than a half circle,
+    // which glTF would interpolate the short way. That stops where `f32` time cannot split.
+    if mid <= t0 || mid >= t1 || (short && depth >= MAX_BAKE_DEPTH) {
+        return Ok(());
+    }
+    let checks = 8;
+    let within = short
+        && (1..checks).all(|k| {
+            let u = f64::from(k) / f64::from(checks);
+            let t = t0 + (t1 - t0) * u;
+            let e = a.exact(b, t);
+            e.iter()
+                .zip(v0.iter().zip(&v1))
+                .all(|(e, (x, y))| (x + (y - x) * u - e).abs() <= tolerance)
+        });
+    if within {
         return Ok(());
     }
     bake_bezier(a, b, t0, mid, tolerance, max_step, depth + 1, out, budget)?;

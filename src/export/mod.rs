@@ -99,7 +99,9 @@ pub enum ExportError {
 }
 
 /// Most linear samples one rotation segment (two neighbouring keys) is cut into for glTF,
-/// and the most a Bezier segment is baked into: 2^14. A piece turns at most 90 degrees, so
+/// and the most a Bezier segment is halved into for the tolerances: 2^14 (where a Bezier
+/// rotation turns faster, its pieces are halved further, each to at most 90 degrees, within
+/// the export's [`MAX_EXPORT_KEYS`]). A piece turns at most 90 degrees, so
 /// a segment may turn at most 1,474,560 degrees; past that the export is refused
 /// ([`ExportError::RotationTooLarge`]) rather than writing megabytes of samples for it.
 pub const MAX_SEGMENT_PIECES: usize = 1 << 14;
