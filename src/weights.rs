@@ -208,7 +208,7 @@ impl WeightOptions {
         }
         if !(1..=MAX_INFLUENCES).contains(&self.max_influences) {
             return bad(
-                "max_influences",
+                "influences",
                 format!("must be 1 to {MAX_INFLUENCES}, got {}", self.max_influences),
             );
         }
@@ -242,7 +242,8 @@ impl WeightOptions {
 pub enum WeightError {
     /// An option is out of range.
     BadOption {
-        /// The option's field name.
+        /// The option's name: the JS and document name where there is one (`influences`
+        /// for [`WeightOptions::max_influences`]), else the field's.
         option: &'static str,
         /// What is wrong.
         message: String,

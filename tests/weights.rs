@@ -417,8 +417,8 @@ both_targets! {
         let skel = skeleton(&[("a", [2.0, 2.0], [8.0, 8.0])]);
         let v = [Vec2::new(5.0, 5.0)];
         let run = |o: WeightOptions| compute_weights(&mask, &skel, &v, &[], &o).unwrap_err().to_string();
-        assert_eq!(run(WeightOptions::default().with_max_influences(0)), "weight option max_influences must be 1 to 8, got 0");
-        assert_eq!(run(WeightOptions::default().with_max_influences(MAX_INFLUENCES + 1)), "weight option max_influences must be 1 to 8, got 9");
+        assert_eq!(run(WeightOptions::default().with_max_influences(0)), "weight option influences must be 1 to 8, got 0");
+        assert_eq!(run(WeightOptions::default().with_max_influences(MAX_INFLUENCES + 1)), "weight option influences must be 1 to 8, got 9");
         assert_eq!(run(WeightOptions::default().with_smoothness(0.0)), "weight option smoothness must be a finite number above 0, got 0");
         assert_eq!(run(WeightOptions::default().with_epsilon(0.5)), "weight option epsilon must be at least 0 and below 0.5, got 0.5");
         assert_eq!(run(WeightOptions::default().with_smoothing(f32::NAN)), "weight option smoothing must be a finite number above 0, got NaN");

@@ -68,7 +68,7 @@ export interface IkRequest {
   /** 0..1 blend from the given pose to the solution (1). */ mix?: number;
   /** Two-bone chains: joint clockwise on screen of the root-target line (true). */ bendClockwise?: boolean;
   /** Two-bone chains: stretch to reach farther targets (false). */ stretch?: boolean;
-  /** Longer chains: most CCD passes (32). */ iterations?: number;
+  /** Longer chains: most CCD passes (32, at most 10000). */ iterations?: number;
 }
 /** A weight-brush stroke in image pixels (see `paintWeights`). */
 export interface BrushStroke {
@@ -124,6 +124,25 @@ fn rig_error(e: &RigError) -> JsValue {
         RigError::Invalid(_) => "BAD_ARGUMENT",
         RigError::Suggest(SuggestError::NoIsland { .. }) => "BAD_IMAGE",
         RigError::Suggest(SuggestError::Skeleton(SkeletonError::Limit(_))) => "LIMIT",
+        RigError::Suggest(SuggestError::BadOption {
+            option,
+            value,
+            expected,
+        }) => {
+            // The message names the option as `suggestSkeleton` takes it, not the field.
+            let name = match *option {
+                "bone_count" => "boneCount",
+                "min_branch_length" => "minBranchLength",
+                "spur_factor" => "spurFactor",
+                "bend_angle_deg" => "bendAngle",
+                "max_bone_length" => "maxBoneLength",
+                other => other,
+            };
+            return js_error(
+                "BAD_ARGUMENT",
+                &format!("option {name} must be {expected}, got {value}"),
+            );
+        }
         RigError::Suggest(_) => "BAD_ARGUMENT",
     };
     js_error(code, &e.to_string())

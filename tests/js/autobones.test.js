@@ -68,8 +68,9 @@ describe("suggestSkeleton", () => {
     assertCode(() => rig.suggestSkeleton({ minBranchLength: -1 }), "BAD_ARGUMENT", /minBranchLength/);
     assertCode(() => rig.suggestSkeleton({ maxBoneLength: Infinity }), "BAD_ARGUMENT", /maxBoneLength/);
     assertCode(() => rig.suggestSkeleton({ boneCount: 2.5 }), "BAD_ARGUMENT", /boneCount/);
-    assertCode(() => rig.suggestSkeleton({ boneCount: 0 }), "BAD_ARGUMENT", /bone_count/);
-    assertCode(() => rig.suggestSkeleton({ bendAngle: 270 }), "BAD_ARGUMENT", /bend_angle_deg/);
+    assertCode(() => rig.suggestSkeleton({ boneCount: 0 }), "BAD_ARGUMENT", /^option boneCount must be a whole number from 1 to 1024, got 0$/);
+    assertCode(() => rig.suggestSkeleton({ bendAngle: 270 }), "BAD_ARGUMENT", /^option bendAngle must be a number from 0 to 180, got 270$/);
+    assertCode(() => rig.suggestSkeleton({ maxBoneLength: 0.5 }), "BAD_ARGUMENT", /^option maxBoneLength must be a finite number >= 1, got 0.5$/);
     assertCode(() => rig.suggestSkeleton({ bendAngle: "30" }), "BAD_ARGUMENT", /bendAngle must be a number/);
     assertCode(() => rig.suggestSkeleton({ bones: 3 }), "BAD_ARGUMENT", /unknown option bones/);
     assertCode(() => rig.suggestSkeleton([1]), "BAD_ARGUMENT", /must be an object/);
