@@ -1,7 +1,8 @@
 // Turns a Rust panic (a wasm trap, `RuntimeError: unreachable`) into an `Error` with code
 // `INTERNAL` and the panic's message, for every export, and gives the glue's own TypeErrors
 // (an argument that cannot be converted) the code `BAD_ARGUMENT`, and a call on a freed object
-// the code `FREED`. Panics are bugs: no input should
+// the code `FREED`; a method called on another kind of object, or re-entered from one of its
+// own arguments, is `BAD_ARGUMENT`. Panics are bugs: no input should
 // reach one. After one, the wasm instance may be inconsistent; reload the module.
 
 function translate(raw, error) {
@@ -29,17 +30,52 @@ function guardFunction(raw, fn) {
   };
 }
 
+/** The objects with a guarded method call in progress (see `guardMethod`). */
+const busy = new WeakSet();
+
+/**
+ * A method or accessor of `Class.prototype`, guarded as `guardFunction`, and also refused
+ * (`BAD_ARGUMENT`) on an object that is not an instance of `Class` (the glue would take any
+ * object's `__wbg_ptr`: `Rig.prototype.save.call(skinner)` read a Skinner as a Rig) and on an
+ * object that one of its own calls is still running on: a getter, `toJSON` or `valueOf` of
+ * an argument that calls back into the same object (the glue's "recursive use of an object",
+ * uncoded, or a `free()` that marked the object freed while Rust still held it).
+ */
+function guardMethod(raw, Class, fn, name) {
+  return function guarded(...args) {
+    if (!(this instanceof Class)) {
+      throw Object.assign(new TypeError(`${Class.name}.${name} called on something that is not a ${Class.name}`), { code: "BAD_ARGUMENT" });
+    }
+    if (busy.has(this)) {
+      throw Object.assign(new Error(`${Class.name}.${name} called while another call on the same object is running (from a getter, toJSON or valueOf of an argument)`), { code: "BAD_ARGUMENT" });
+    }
+    busy.add(this);
+    try {
+      return fn.apply(this, args);
+    } catch (error) {
+      throw translate(raw, error);
+    } finally {
+      busy.delete(this);
+    }
+  };
+}
+
 /** Wraps the methods, accessors and static methods of the generated classes in place, and
  * `new Class(...)` through a proxy (`instanceof`, statics and the prototype are the class's). */
 function guardClass(raw, Class) {
   for (const target of [Class.prototype, Class]) {
-    for (const name of Object.getOwnPropertyNames(target)) {
-      if (["constructor", "prototype", "length", "name"].includes(name)) continue;
-      const d = Object.getOwnPropertyDescriptor(target, name);
+    // Symbol keys too: `[Symbol.dispose]` is the glue's `free`, which `using` calls.
+    for (const key of Reflect.ownKeys(target)) {
+      if (["constructor", "prototype", "length", "name"].includes(key)) continue;
+      const name = typeof key === "symbol" ? `[${key.description}]` : key;
+      // The glue's own helpers (`__destroy_into_raw`, which `free` calls) are not checked.
+      const internal = typeof key === "string" && key.startsWith("__");
+      const guard = target === Class || internal ? (fn) => guardFunction(raw, fn) : (fn) => guardMethod(raw, Class, fn, name);
+      const d = Object.getOwnPropertyDescriptor(target, key);
       if (typeof d.value === "function") {
-        Object.defineProperty(target, name, { ...d, value: guardFunction(raw, d.value) });
+        Object.defineProperty(target, key, { ...d, value: guard(d.value) });
       } else if (d.get || d.set) {
-        Object.defineProperty(target, name, { ...d, get: d.get && guardFunction(raw, d.get), set: d.set && guardFunction(raw, d.set) });
+        Object.defineProperty(target, key, { ...d, get: d.get && guard(d.get), set: d.set && guard(d.set) });
       }
     }
   }

@@ -436,7 +436,7 @@ impl Clip {
     #[must_use]
     pub fn wrap_time(&self, t: f32, wrap: Wrap) -> f32 {
         // Also for a NaN duration (`Clip::new` does not check; `validate` refuses it).
-        if !t.is_finite() || !(self.duration > 0.0) {
+        if !t.is_finite() || self.duration.is_nan() || self.duration <= 0.0 {
             return 0.0;
         }
         match wrap {

@@ -180,10 +180,60 @@ fn json_text(name: &str, value: &JsValue) -> Result<String, JsValue> {
             &format!("{name} must be an object or a JSON string"),
         ));
     }
-    js_sys::JSON::stringify(value)
-        .ok()
-        .and_then(|s| s.as_string())
-        .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{name} cannot be written as JSON")))
+    // JSON.stringify writes NaN and ±Infinity as null, which an optional field reads as
+    // absent: `{threshold: NaN}` meshed with the default threshold. The replacer notes the
+    // first such number's key; it runs no user code and touches no rig.
+    let bad: std::rc::Rc<std::cell::RefCell<Option<(String, f64)>>> = Default::default();
+    let seen = std::rc::Rc::clone(&bad);
+    let replacer = wasm_bindgen::closure::Closure::<dyn FnMut(JsValue, JsValue) -> JsValue>::new(
+        move |key: JsValue, v: JsValue| {
+            if let Some(n) = v.as_f64() {
+                if !n.is_finite() {
+                    if let Ok(mut first) = seen.try_borrow_mut() {
+                        first.get_or_insert_with(|| (key.as_string().unwrap_or_default(), n));
+                    }
+                }
+            }
+            v
+        },
+    );
+    let text = js_sys::JSON::stringify_with_replacer(value, replacer.as_ref());
+    drop(replacer);
+    let text = match text {
+        Ok(s) => s.as_string(),
+        // A coded error thrown from the value's `toJSON` or a getter (this package's own,
+        // e.g. a call back into this rig) is passed on as it is.
+        Err(e) if js_sys::Reflect::get(&e, &"code".into()).is_ok_and(|c| c.is_string()) => {
+            return Err(e)
+        }
+        Err(_) => None,
+    };
+    if let Some((key, n)) = bad.borrow().as_ref() {
+        let code = match name {
+            "pose" => "BAD_POSE",
+            "skeleton" => "BAD_SKELETON",
+            "document" | "clip" => "BAD_DOCUMENT",
+            "stroke" | "meshOptions" | "weightOptions" => "BAD_OPTION",
+            _ => "BAD_ARGUMENT",
+        };
+        let n = if n.is_nan() {
+            "NaN"
+        } else if *n > 0.0 {
+            "Infinity"
+        } else {
+            "-Infinity"
+        };
+        let at = if key.is_empty() {
+            String::new()
+        } else {
+            format!(" at `{key}`")
+        };
+        return Err(js_error(
+            code,
+            &format!("{name} has {n}{at}: numbers must be finite"),
+        ));
+    }
+    text.ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{name} cannot be written as JSON")))
 }
 
 fn options<T: FromJson + Default>(name: &str, value: &JsValue) -> Result<T, JsValue> {
@@ -369,8 +419,40 @@ fn metric_argument(name: Option<&str>) -> Result<Metric, JsValue> {
     }
 }
 
-fn layer_index(layer: Option<f64>) -> Result<usize, JsValue> {
-    Ok(super::whole_number("layer", layer.unwrap_or(0.0), f64::from(u32::MAX))? as usize)
+/// A layer index argument (absent: layer 0). Numbers and booleans reach the bindings as
+/// `JsValue`s, read without coercion: wasm-bindgen's glue converts a `f64` or `bool`
+/// parameter after it has read the object's pointer, and an object's `valueOf` that frees
+/// the rig ran in between, so the call went on with freed memory (another rig's, once
+/// reused). An object, a string or a boolean where a number goes is `BAD_ARGUMENT`.
+fn layer_index(layer: &JsValue) -> Result<usize, JsValue> {
+    let n = super::number_arg("layer", layer)?.unwrap_or(0.0);
+    Ok(super::whole_number("layer", n, f64::from(u32::MAX))? as usize)
+}
+
+/// An optional `out` argument; what it is gets checked where it is used
+/// ([`super::float32_out`]).
+fn optional_out(out: JsValue) -> Option<Float32Array> {
+    (!(out.is_undefined() || out.is_null())).then(|| out.unchecked_into())
+}
+
+/// A layer index that must be given.
+fn required_layer(layer: &JsValue) -> Result<usize, JsValue> {
+    if layer.is_undefined() || layer.is_null() {
+        return Err(js_error("BAD_ARGUMENT", "layer must be a whole number"));
+    }
+    layer_index(layer)
+}
+
+/// A clip time in seconds: a finite number within the `f32` range.
+fn clip_time(time: &JsValue) -> Result<f32, JsValue> {
+    match super::number_arg("time", time)? {
+        Some(t) if t.is_finite() && t.abs() <= f64::from(f32::MAX) => Ok(t as f32),
+        Some(t) => Err(js_error(
+            "BAD_ARGUMENT",
+            &format!("time must be a finite number of seconds, got {t}"),
+        )),
+        None => Err(js_error("BAD_ARGUMENT", "time must be a number of seconds")),
+    }
 }
 
 #[wasm_bindgen]
@@ -563,9 +645,9 @@ impl Rig {
     pub fn paint_weights(
         &mut self,
         #[wasm_bindgen(unchecked_param_type = "BrushStroke")] stroke: &JsValue,
-        layer: Option<f64>,
+        #[wasm_bindgen(unchecked_optional_param_type = "number | null")] layer: JsValue,
     ) -> Result<usize, JsValue> {
-        let layer = layer_index(layer)?;
+        let layer = layer_index(&layer)?;
         if stroke.is_undefined() || stroke.is_null() {
             return Err(js_error(
                 "BAD_ARGUMENT",
@@ -624,8 +706,11 @@ impl Rig {
 
     /// A layer's mesh (default layer 0) as typed arrays (copies).
     #[wasm_bindgen(unchecked_return_type = "RigMesh")]
-    pub fn mesh(&self, layer: Option<f64>) -> Result<JsValue, JsValue> {
-        let i = layer_index(layer)?;
+    pub fn mesh(
+        &self,
+        #[wasm_bindgen(unchecked_optional_param_type = "number | null")] layer: JsValue,
+    ) -> Result<JsValue, JsValue> {
+        let i = layer_index(&layer)?;
         let l = self.layer(i)?;
         let out = js_sys::Object::new();
         set(
@@ -646,8 +731,11 @@ impl Rig {
 
     /// A layer's weights (default layer 0), or `null` before `computeWeights`.
     #[wasm_bindgen(unchecked_return_type = "RigWeights | null")]
-    pub fn weights(&self, layer: Option<f64>) -> Result<JsValue, JsValue> {
-        let i = layer_index(layer)?;
+    pub fn weights(
+        &self,
+        #[wasm_bindgen(unchecked_optional_param_type = "number | null")] layer: JsValue,
+    ) -> Result<JsValue, JsValue> {
+        let i = layer_index(&layer)?;
         let Some(w) = &self.layer(i)?.weights else {
             return Ok(JsValue::NULL);
         };
@@ -666,8 +754,11 @@ impl Rig {
     /// The quality report of a layer's meshing (default layer 0), or `null` for a layer
     /// whose document has none.
     #[wasm_bindgen(unchecked_return_type = "object | null")]
-    pub fn quality(&self, layer: Option<f64>) -> Result<JsValue, JsValue> {
-        let i = layer_index(layer)?;
+    pub fn quality(
+        &self,
+        #[wasm_bindgen(unchecked_optional_param_type = "number | null")] layer: JsValue,
+    ) -> Result<JsValue, JsValue> {
+        let i = layer_index(&layer)?;
         self.layer(i)?;
         match self.core.quality(i) {
             Some(q) => js_sys::JSON::parse(&json::to_string(q)),
@@ -685,13 +776,13 @@ impl Rig {
     pub fn distance_field(
         &self,
         #[wasm_bindgen(unchecked_param_type = "string")] name: JsValue,
-        #[wasm_bindgen(unchecked_optional_param_type = "number | null")] layer: Option<f64>,
+        #[wasm_bindgen(unchecked_optional_param_type = "number | null")] layer: JsValue,
         #[wasm_bindgen(unchecked_optional_param_type = "string | null")] metric: Option<JsValue>,
     ) -> Result<JsValue, JsValue> {
         let name = string_arg("name", &name)?;
         let metric = metric.unwrap_or(JsValue::UNDEFINED);
         let metric = metric_argument(optional_string_arg("metric", &metric)?.as_deref())?;
-        let i = layer_index(layer)?;
+        let i = layer_index(&layer)?;
         let field = self
             .core
             .distance_field(i, &name, metric)
@@ -711,12 +802,12 @@ impl Rig {
     pub fn skin(
         &self,
         #[wasm_bindgen(unchecked_param_type = "PoseJson | string")] pose: &JsValue,
-        layer: Option<f64>,
-        out: Option<Float32Array>,
+        #[wasm_bindgen(unchecked_optional_param_type = "number | null")] layer: JsValue,
+        #[wasm_bindgen(unchecked_optional_param_type = "Float32Array | null")] out: JsValue,
     ) -> Result<Float32Array, JsValue> {
         let text = json_text("pose", pose)?;
         let pose = Pose::from_json(&text).map_err(|e| js_error("BAD_POSE", &e.to_string()))?;
-        self.skin_pose(&pose, layer, out)
+        self.skin_pose(&pose, &layer, optional_out(out))
     }
 
     /// Head and tail of every bone under `pose`, `[hx, hy, tx, ty]` per bone in skeleton
@@ -781,16 +872,17 @@ impl Rig {
     pub fn skin_clip(
         &self,
         #[wasm_bindgen(unchecked_param_type = "string")] name: JsValue,
-        time: f32,
-        layer: Option<f64>,
-        out: Option<Float32Array>,
+        #[wasm_bindgen(unchecked_param_type = "number")] time: JsValue,
+        #[wasm_bindgen(unchecked_optional_param_type = "number | null")] layer: JsValue,
+        #[wasm_bindgen(unchecked_optional_param_type = "Float32Array | null")] out: JsValue,
     ) -> Result<Float32Array, JsValue> {
         let name = string_arg("name", &name)?;
+        let time = clip_time(&time)?;
         let pose = self
             .core
             .sample_clip(&name, time, Wrap::Loop)
             .map_err(|e| rig_error(&e))?;
-        self.skin_pose(&pose, layer, out)
+        self.skin_pose(&pose, &layer, optional_out(out))
     }
 
     /// The pose of clip `name` at `time` seconds (looping), as pose JSON.
@@ -798,9 +890,10 @@ impl Rig {
     pub fn sample_clip(
         &self,
         #[wasm_bindgen(unchecked_param_type = "string")] name: JsValue,
-        time: f32,
+        #[wasm_bindgen(unchecked_param_type = "number")] time: JsValue,
     ) -> Result<JsValue, JsValue> {
         let name = string_arg("name", &name)?;
+        let time = clip_time(&time)?;
         let pose = self
             .core
             .sample_clip(&name, time, Wrap::Loop)
@@ -837,13 +930,15 @@ impl Rig {
     pub fn render_pose(
         &self,
         #[wasm_bindgen(unchecked_param_type = "PoseJson | string")] pose: &JsValue,
-        scale: Option<f32>,
+        #[wasm_bindgen(unchecked_optional_param_type = "number | null")] scale: JsValue,
     ) -> Result<Vec<u8>, JsValue> {
+        // As f32: a scale past its range is infinite, which the renderer refuses.
+        let scale = super::number_arg("scale", &scale)?.map_or(1.0, |s| s as f32);
         let text = json_text("pose", pose)?;
         let pose = Pose::from_json(&text).map_err(|e| js_error("BAD_POSE", &e.to_string()))?;
         let image = self
             .core
-            .render_pose(&pose, scale.unwrap_or(1.0))
+            .render_pose(&pose, scale)
             .map_err(|e| rig_error(&e))?;
         crate::render::encode_png(&image).map_err(|e| rig_error(&RigError::Render(e)))
     }
@@ -957,8 +1052,11 @@ impl Rig {
     /// Throws `NOT_FOUND` or `BAD_OPTION`.
     #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = splitIslands)]
-    pub fn split_islands(&mut self, layer: Option<f64>) -> Result<usize, JsValue> {
-        let i = layer_index(layer)?;
+    pub fn split_islands(
+        &mut self,
+        #[wasm_bindgen(unchecked_optional_param_type = "number | null")] layer: JsValue,
+    ) -> Result<usize, JsValue> {
+        let i = layer_index(&layer)?;
         self.core.split_islands(i).map_err(|e| rig_error(&e))
     }
 
@@ -969,10 +1067,10 @@ impl Rig {
     #[wasm_bindgen(js_name = setLayerBones)]
     pub fn set_layer_bones(
         &mut self,
-        layer: f64,
+        #[wasm_bindgen(unchecked_param_type = "number")] layer: JsValue,
         #[wasm_bindgen(unchecked_param_type = "string[] | null")] bones: &JsValue,
     ) -> Result<(), JsValue> {
-        let i = layer_index(Some(layer))?;
+        let i = required_layer(&layer)?;
         let names: Option<Vec<String>> = if bones.is_null() || bones.is_undefined() {
             None
         } else {
@@ -990,15 +1088,21 @@ impl Rig {
 
     /// Sets a layer's draw order (lower draws first) and visibility.
     ///
-    /// Throws `NOT_FOUND` for an unknown layer, `BAD_ARGUMENT` for a non-integer order.
+    /// Throws `NOT_FOUND` for an unknown layer, `BAD_ARGUMENT` for a non-integer order or a
+    /// `visible` that is not a boolean.
     #[wasm_bindgen(js_name = setLayerDisplay)]
     pub fn set_layer_display(
         &mut self,
-        layer: f64,
-        draw_order: f64,
-        visible: bool,
+        #[wasm_bindgen(unchecked_param_type = "number")] layer: JsValue,
+        #[wasm_bindgen(js_name = drawOrder, unchecked_param_type = "number")] draw_order: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "boolean")] visible: JsValue,
     ) -> Result<(), JsValue> {
-        let i = layer_index(Some(layer))?;
+        let i = required_layer(&layer)?;
+        let draw_order = super::number_arg("drawOrder", &draw_order)?
+            .ok_or_else(|| js_error("BAD_ARGUMENT", "drawOrder must be a whole number"))?;
+        let visible = visible
+            .as_bool()
+            .ok_or_else(|| js_error("BAD_ARGUMENT", "visible must be true or false"))?;
         if !draw_order.is_finite()
             || draw_order.fract() != 0.0
             || draw_order.abs() > f64::from(i32::MAX)
@@ -1078,7 +1182,7 @@ impl Rig {
     fn skin_pose(
         &self,
         pose: &Pose,
-        layer: Option<f64>,
+        layer: &JsValue,
         out: Option<Float32Array>,
     ) -> Result<Float32Array, JsValue> {
         let i = layer_index(layer)?;
