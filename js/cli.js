@@ -12,9 +12,11 @@ const USAGE = `usage:
                  [--threshold N] [--tolerance PX] [--min-angle DEG] [--max-area PX2] [--spacing PX]
                  [--vertex-budget N] [--min-island-area PX] [--min-hole-area PX] [--no-holes]
                  [--smoothness PX] [--influences K] [--weights geodesic|smoothed] [--jobs N] [--quiet] [--json]
-  sprite-rig pose RIG.json (--pose pose.json | --clip NAME --time T) [--out skinned.json] [--png out.png] [--json]
+  sprite-rig pose RIG.json (--pose pose.json | --clip NAME --time T) [--out skinned.json] [--png out.png [--scale N]]
+                 [--quiet] [--json]
   sprite-rig info RIG.json [--json]
-  sprite-rig export RIG.json --format spine|gltf|glb --out DIR [--json]`;
+  sprite-rig export RIG.json --format spine|gltf|glb --out DIR [--quiet] [--json]
+  sprite-rig --help, sprite-rig COMMAND --help: this text; -h is --help, -o is --out, -j is --jobs`;
 
 /** Flags that cannot be used together: bad input like any other (exit code 1), one line with a pointer to --help. */
 class UsageError extends Error {}
@@ -59,6 +61,33 @@ function numberFlag(values, flag) {
   const n = Number(raw);
   if (raw.trim() === "" || !Number.isFinite(n)) throw new InputError(null, `--${flag} needs a number, got "${raw}"`);
   return n;
+}
+
+/** The largest float32: the core keeps times in f32, so a larger --time would overflow there. */
+const F32_MAX = 3.4028234663852886e38;
+
+/** The --time flag of `pose --clip`: a number within the float32 range, 0 when not given. */
+function timeFlag(values) {
+  const t = numberFlag(values, "time") ?? 0;
+  if (Math.abs(t) > F32_MAX) throw new InputError(null, `--time needs a number from -${F32_MAX} to ${F32_MAX} (the float32 range), got "${values.time}"`);
+  return t;
+}
+
+/**
+ * String flags that a command reads with its own check of the value, which refuses an empty
+ * one with a line naming the flag (`--threshold needs a number, got ""`). Every other string
+ * flag (a file, a folder, a clip's name) given an empty value is refused by `refuseEmpty`.
+ */
+const CHECKED_VALUES = new Set(["threshold", "tolerance", "min-angle", "max-area", "spacing", "vertex-budget", "min-island-area", "min-hole-area", "smoothness", "influences", "bone-count", "bend-angle", "jobs", "weights", "time", "scale", "format"]);
+
+/**
+ * Refuses, before any work, a string flag given an empty value (`--out ""`, `--png=`): it is
+ * given, so it must not read as "not given" (which wrote the rig beside the image, or no PNG).
+ */
+function refuseEmpty(values, options) {
+  for (const [name, option] of Object.entries(options)) {
+    if (option.type === "string" && values[name] === "" && !CHECKED_VALUES.has(name)) throw new InputError(null, `--${name} needs a value`);
+  }
 }
 
 function meshOptions(values) {
@@ -428,7 +457,7 @@ export function rigInWorkers(plan, images, jobs, stage) {
 
 async function rigCommand(positionals, values, io) {
   if (positionals.length === 0) throw new InputError(null, "rig needs at least one image");
-  // `--bones ""` is a file name too (an empty one, which cannot be read), not "no skeleton".
+  // `--bones ""` is refused before (refuseEmpty), not read as "no skeleton".
   const hasBones = values.bones !== undefined;
   if (hasBones && values["auto-bones"]) throw new UsageError("give --bones or --auto-bones, not both");
   const mesh = meshOptions(values);
@@ -518,9 +547,9 @@ async function rigCommand(positionals, values, io) {
     for (const r of results) {
       if (r.ok && !values.quiet) io.stdout.write(`${r.out.join(", ")}: ${r.vertices} vertices, ${r.triangles} triangles, min angle ${r.minAngle.toFixed(1)}°${values["auto-bones"] ? `, ${r.bones} suggested bones` : ""}\n`);
     }
-    for (const r of failed) io.stderr.write(`sprite-rig: ${r.error}\n`);
+    for (const r of failed) errorLine(io, r.error);
     if (positionals.length > 1 && failed.length) {
-      io.stderr.write(`sprite-rig: ${results.length - failed.length} of ${results.length} rigged; failed: ${failed.map((r) => r.image).join(", ")}\n`);
+      errorLine(io, `${results.length - failed.length} of ${results.length} rigged; failed: ${failed.map((r) => r.image).join(", ")}`);
     }
   }
   return failed.length ? 1 : 0;
@@ -534,14 +563,18 @@ function loadRig(file) {
 function poseCommand(positionals, values, io) {
   if (positionals.length !== 1) throw new InputError(null, "pose needs exactly one rig document");
   const [file] = positionals;
-  if (values.pose && values.clip) throw new InputError(null, "give --pose or --clip, not both");
-  if (!values.pose && !values.clip) throw new InputError(null, "pose needs --pose FILE or --clip NAME --time T");
-  if (!values.out && !values.png) throw new InputError(null, "pose needs --out FILE and/or --png FILE");
+  // Empty values were refused before (refuseEmpty): a flag here is given or undefined.
+  if (values.pose !== undefined && values.clip !== undefined) throw new InputError(null, "give --pose or --clip, not both");
+  if (values.pose === undefined && values.clip === undefined) throw new InputError(null, "pose needs --pose FILE or --clip NAME --time T");
+  if (values.out === undefined && values.png === undefined) throw new InputError(null, "pose needs --out FILE and/or --png FILE");
+  if (values.time !== undefined && values.clip === undefined) throw new UsageError("--time needs --clip");
+  if (values.scale !== undefined && values.png === undefined) throw new UsageError("--scale needs --png");
+  const time = values.clip !== undefined ? timeFlag(values) : 0;
+  const scale = numberFlag(values, "scale") ?? 1;
   const out = values.out && resolve(values.out);
   const png = values.png && resolve(values.png);
   refuseOverwritingInputs(values.pose ? [file, values.pose] : [file], [out, png].filter(Boolean));
   const pose = values.pose ? readJson(values.pose) : null;
-  const time = values.clip ? numberFlag(values, "time") ?? 0 : 0;
   const rig = loadRig(file);
   try {
     const sample = pose ?? wrap(file, () => rig.sampleClip(values.clip, time));
@@ -549,7 +582,7 @@ function poseCommand(positionals, values, io) {
     const layers = doc.layers.map((layer, i) => ({ name: layer.name, vertices: Array.from(wrap(values.pose ?? file, () => rig.skin(sample, i)), shortestFloat32) }));
     const files = [];
     if (out) files.push([out, `${JSON.stringify({ layers })}\n`]);
-    if (png) files.push([png, wrap(file, () => rig.renderPose(sample, numberFlag(values, "scale") ?? 1))]);
+    if (png) files.push([png, wrap(file, () => rig.renderPose(sample, scale))]);
     writeAll(files);
     if (values.json) io.stdout.write(`${JSON.stringify({ written: files.map(([p]) => p) })}\n`);
     else if (!values.quiet) io.stdout.write(`${files.map(([p]) => p).join(", ")}\n`);
@@ -670,17 +703,35 @@ function countInfluences(w) {
   return counts;
 }
 
+/** Each command's flags, as parseArgs takes them. Exported for the tests (--help lists them all). */
+export const OPTION_TABLES = { rig: RIG_OPTIONS, pose: POSE_OPTIONS, info: COMMON, export: EXPORT_OPTIONS };
+
+/**
+ * Writes one `sprite-rig: ` line to stderr: the one place that does, so that each is one line
+ * whatever it quotes (a file name with a line break, node's parseArgs messages that span
+ * several lines): line breaks, and the blanks around them, become one space.
+ */
+function errorLine(io, message) {
+  const line = String(message).split(/\r\n|[\n\r\v\f\u0085\u2028\u2029]/).map((l) => l.trim()).filter(Boolean).join(" ");
+  io.stderr.write(`sprite-rig: ${line}\n`);
+}
+
 /** Runs the command line; resolves to the exit code. */
 export async function main(argv, io) {
   const [command, ...rest] = argv;
-  const commands = { rig: [rigCommand, RIG_OPTIONS], pose: [poseCommand, POSE_OPTIONS], info: [infoCommand, COMMON], export: [exportCommand, EXPORT_OPTIONS] };
-  if (!command || command === "--help" || command === "-h") {
-    io.stdout.write(`${USAGE}\n`);
-    return command ? 0 : 1;
+  const runs = { rig: rigCommand, pose: poseCommand, info: infoCommand, export: exportCommand };
+  const commands = Object.fromEntries(Object.entries(runs).map(([name, run]) => [name, [run, OPTION_TABLES[name]]]));
+  if (argv.length === 0) {
+    errorLine(io, "no command given; sprite-rig --help lists the commands");
+    return 1;
   }
-  const entry = commands[command];
+  if (command === "--help" || command === "-h") {
+    io.stdout.write(`${USAGE}\n`);
+    return 0;
+  }
+  const entry = Object.hasOwn(commands, command) ? commands[command] : undefined;
   if (!entry) {
-    io.stderr.write(`sprite-rig: unknown command "${command}" (commands: rig, pose, info, export; see sprite-rig --help)\n`);
+    errorLine(io, `unknown command "${command}" (commands: rig, pose, info, export; see sprite-rig --help)`);
     return 1;
   }
   const [run, options] = entry;
@@ -690,16 +741,15 @@ export async function main(argv, io) {
       io.stdout.write(`${USAGE}\n`);
       return 0;
     }
+    refuseEmpty(values, options);
     return await run(positionals, values, io);
   } catch (error) {
     if (error instanceof UsageError) {
-      io.stderr.write(`sprite-rig: ${error.message} (see sprite-rig --help)\n`);
+      errorLine(io, `${error.message} (see sprite-rig --help)`);
       return 1;
     }
     if (error instanceof InputError || error?.code?.startsWith?.("ERR_PARSE_ARGS")) {
-      // One line, also for node's parseArgs messages that span several.
-      const line = error.message.split("\n").map((l) => l.trim()).filter(Boolean).join(" ");
-      io.stderr.write(`sprite-rig: ${line}\n`);
+      errorLine(io, error.message);
       return 1;
     }
     io.stderr.write(`sprite-rig: internal error: ${error?.stack ?? error}\n`);

@@ -448,3 +448,136 @@ test("a progress bar goes to stderr only when it is a terminal, and never with -
     assert.equal(/\[#+\.*\] \d+% 2\/2 crab\.png: writing/.test(io.stderr.text), expectBar, io.stderr.text);
   }
 });
+
+describe("sprite-rig: empty flag values, --help, one-line errors, --time range", () => {
+  /** A folder with cat.png and a rig document of it, R.json, with the clip "c" bending the tail. */
+  function clipRig() {
+    const dir = tmp();
+    const image = join(dir, "cat.png");
+    writeFileSync(image, readFileSync(fixturesDir + "cat.png"));
+    const rig = Rig.fromPng(pngBytes("cat.png"));
+    rig.setSkeleton(JSON.parse(readFileSync(join(root, "tests/skeletons/cat.json"), "utf8")));
+    rig.computeWeights();
+    rig.setClip({ name: "c", duration: 1, bones: { tail: { rotate: [{ time: 0, value: 0 }, { time: 1, value: 40 }] } } });
+    const rigFile = join(dir, "R.json");
+    writeFileSync(rigFile, rig.save());
+    rig.free();
+    writeFileSync(join(dir, "pose.json"), JSON.stringify({ bones: { tail: { rotate: 20 } } }));
+    return { dir, image, rigFile, pose: join(dir, "pose.json"), inputs: ["cat.png", "R.json", "pose.json"] };
+  }
+
+  test("a flag given an empty value is refused naming it, before any file is written: every string flag of every command", async () => {
+    // Regression: "" read as "not given": `pose --png ""` wrote no PNG and exited 0, `--pose ""`
+    // with --clip posed the clip, `rig --out ""` wrote cat.rig.json beside the image.
+    const { OPTION_TABLES } = await import("../../js/cli.js");
+    const { dir, image, rigFile, inputs } = clipRig();
+    const out = join(dir, "out");
+    const bases = {
+      rig: ["rig", image, "--out", join(out, "o.json")],
+      pose: ["pose", rigFile, "--clip", "c", "--out", join(out, "a.json"), "--png", join(out, "a.png")],
+      export: ["export", rigFile, "--format", "spine", "--out", out],
+    };
+    let checked = 0;
+    for (const [command, options] of Object.entries(OPTION_TABLES)) {
+      for (const [name, option] of Object.entries(options)) {
+        if (option.type !== "string") continue;
+        const base = bases[command];
+        const at = base.indexOf(`--${name}`);
+        const argvs = [at >= 0 ? base.with(at + 1, "") : [...base, `--${name}`, ""], [...base, `--${name}=`]];
+        if (option.short) argvs.push([...base, `-${option.short}`, ""]);
+        for (const argv of argvs) {
+          const r = run(argv);
+          assertBadInput(r, new RegExp(`^sprite-rig: .*--${name}(?![\\w-])`), dir, inputs);
+          checked++;
+        }
+      }
+    }
+    assert.ok(checked >= 40, `${checked} command lines`);
+    // The three of the report, with their messages.
+    assertBadInput(run(["pose", rigFile, "--clip", "c", "--out", join(dir, "a.json"), "--png", ""]), /^sprite-rig: --png needs a value$/, dir, inputs);
+    assertBadInput(run(["pose", rigFile, "--pose", "", "--clip", "c", "--out", join(dir, "b.json")]), /^sprite-rig: --pose needs a value$/, dir, inputs);
+    assertBadInput(run(["rig", image, "--out", ""]), /^sprite-rig: --out needs a value$/, dir, inputs);
+    assertBadInput(run(["rig", image, "--bones", ""]), /^sprite-rig: --bones needs a value$/, dir, inputs);
+  });
+
+  test("--help lists every flag of every command, short forms too; rig --help and -h the same text", async () => {
+    const { OPTION_TABLES } = await import("../../js/cli.js");
+    const help = run(["--help"]);
+    assert.equal(help.code, 0);
+    assert.equal(help.stderr, "");
+    for (const [command, options] of Object.entries(OPTION_TABLES)) {
+      assert.match(help.stdout, new RegExp(`sprite-rig ${command} `), command);
+      for (const [name, option] of Object.entries(options)) {
+        assert.match(help.stdout, new RegExp(`(?<![\\w-])--${name}(?![\\w-])`), `${command} --${name} in --help`);
+        if (option.short) assert.match(help.stdout, new RegExp(`(?<![\\w-])-${option.short}(?![\\w-])`), `${command} -${option.short} in --help`);
+      }
+    }
+    // pose's own line names --scale.
+    assert.match(help.stdout.split("\n").find((l) => l.includes("sprite-rig pose ")), /--png [^\]]*\[--scale N\]/);
+    for (const argv of [["-h"], ["rig", "--help"], ["pose", "-h"]]) assert.deepEqual(run(argv), help, argv.join(" "));
+  });
+
+  test("--scale without --png and --time without --clip are refused, as --bone-count without --auto-bones is", () => {
+    // Regression: both were silently ignored.
+    const { dir, image, rigFile, pose, inputs } = clipRig();
+    assertBadInput(run(["pose", rigFile, "--clip", "c", "--scale", "2", "--out", join(dir, "a.json")]), /^sprite-rig: --scale needs --png \(see sprite-rig --help\)$/, dir, inputs);
+    assertBadInput(run(["pose", rigFile, "--pose", pose, "--time", "0.5", "--out", join(dir, "a.json")]), /^sprite-rig: --time needs --clip \(see sprite-rig --help\)$/, dir, inputs);
+    assertBadInput(run(["rig", image, "--bone-count", "3", "--out", join(dir, "o.json")]), /^sprite-rig: --bone-count and --bend-angle need --auto-bones \(see sprite-rig --help\)$/, dir, inputs);
+    // With --png, --scale sizes the render.
+    const r = run(["pose", rigFile, "--clip", "c", "--time", "0.5", "--png", join(dir, "big.png"), "--scale", "2", "--quiet"]);
+    assert.equal(r.code, 0, r.stderr);
+    assert.equal(PNG.sync.read(readFileSync(join(dir, "big.png"))).width, 2 * PNG.sync.read(readFileSync(image)).width);
+  });
+
+  test("a line break in a file name stays on one error line: rig alone and in a batch, pose, info, a write error", () => {
+    // Regression: a failed image's message was printed as it was, over two lines.
+    const { dir, image, rigFile, inputs } = clipRig();
+    const text = join(dir, "text\n.png");
+    writeFileSync(text, "hello");
+    const all = [...inputs, "text\n.png"];
+    assertBadInput(run(["rig", join(dir, "bad\nname.png"), "--out", join(dir, "x.json")]), /^sprite-rig: .*bad name\.png: no such file$/, dir, all);
+    assertBadInput(run(["rig", text, "--out", join(dir, "x.json")]), /^sprite-rig: .*text \.png: not a readable PNG/, dir, all);
+    assertBadInput(run(["info", join(dir, "bad\nname.json")]), /^sprite-rig: .*bad name\.json: no such file$/, dir, all);
+    assertBadInput(run(["pose", rigFile, "--pose", join(dir, "bad\r\nname.json"), "--out", join(dir, "x.json")]), /^sprite-rig: .*bad name\.json: no such file$/, dir, all);
+    assertBadInput(run(["rig", image, "--out", join(dir, "cat.png", "a\nb.json")]), /^sprite-rig: .*cat\.png\/a b\.json: cannot write: part of the path is a file, not a folder$/, dir, all);
+    for (const jobs of ["1", "2"]) {
+      const out = join(dir, `out${jobs}`);
+      const r = run(["rig", image, text, "--out", `${out}/`, "--jobs", jobs]);
+      assert.equal(r.code, 1, r.stderr);
+      const lines = r.stderr.split("\n").filter(Boolean);
+      assert.equal(lines.length, 2, r.stderr);
+      assert.match(lines[0], /^sprite-rig: .*text \.png: not a readable PNG/);
+      assert.match(lines[1], /^sprite-rig: 1 of 2 rigged; failed: .*text \.png$/);
+    }
+  });
+
+  test("no arguments: one line on stderr and exit 1; --help: the usage on stdout and exit 0", () => {
+    // Before, no arguments printed the usage on stdout and nothing on stderr.
+    const dir = tmp();
+    const r = run([], dir);
+    assert.deepEqual(r, { code: 1, stdout: "", stderr: "sprite-rig: no command given; sprite-rig --help lists the commands\n" });
+    const help = run(["--help"], dir);
+    assert.equal(help.code, 0);
+    assert.match(help.stdout, /^usage:\n  sprite-rig rig /);
+    assert.equal(help.stderr, "");
+    // A command named like a property of every object is unknown too (it threw a TypeError).
+    for (const name of ["toString", "constructor", "__proto__", ""]) {
+      assertBadInput(run([name], dir), new RegExp(`^sprite-rig: unknown command "${name}" `), dir);
+    }
+    assert.deepEqual(readdirSync(dir), []);
+  });
+
+  test("--time beyond the float32 range is refused as a non-number is; the largest float32 is a time", () => {
+    // Regression: 1e39 passed Number.isFinite, overflowed f32 in the core, and posed the rest pose.
+    const { dir, rigFile, inputs } = clipRig();
+    for (const t of ["1e39", "-1e39", "3.4028235e38", "-3.4028234663852888e38"]) {
+      // `--time=T`: a value starting with a dash is taken for a flag otherwise.
+      assertBadInput(run(["pose", rigFile, "--clip", "c", `--time=${t}`, "--out", join(dir, "p.json")]), new RegExp(`^sprite-rig: --time .*3\\.4028234663852886e\\+?38.*, got "${t.replace(/[.+]/g, "\\$&")}"$`), dir, inputs);
+    }
+    assertBadInput(run(["pose", rigFile, "--clip", "c", "--time", "soon", "--out", join(dir, "p.json")]), /^sprite-rig: --time needs a number, got "soon"$/, dir, inputs);
+    for (const t of ["3.4028234663852886e38", "-3.4028234663852886e38", "1e38"]) {
+      const r = run(["pose", rigFile, "--clip", "c", `--time=${t}`, "--out", join(dir, "p.json"), "--quiet"]);
+      assert.equal(r.code, 0, `${t}: ${r.stderr}`);
+    }
+  });
+});
