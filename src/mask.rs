@@ -149,7 +149,10 @@ impl RgbaImage {
     ///
     /// The size is read from the PNG header and checked against the limits before
     /// anything is decoded, so a header that claims 100000x100000 pixels is refused at
-    /// once whatever follows it.
+    /// once whatever follows it. The decoder may use 12 bytes per pixel plus 1 MiB. Text
+    /// chunks (`tEXt`, `zTXt`, `iTXt`) and ICC profiles (`iCCP`) are skipped unread, so
+    /// metadata of any size neither counts against that nor changes the pixels (no colour
+    /// management is done).
     ///
     /// # Errors
     /// [`MaskError::Png`] for bytes that are not a complete PNG, or the size errors of
@@ -165,6 +168,10 @@ impl RgbaImage {
             std::io::Cursor::new(bytes),
             png::Limits { bytes: max_bytes },
         );
+        // Metadata the pixels do not need: `png` would otherwise charge these chunks
+        // against the limit above, refusing a small sprite with a large comment or profile.
+        decoder.set_ignore_text_chunk(true);
+        decoder.set_ignore_iccp_chunk(true);
         // Palettes, tRNS and bit depths under 8 expand to 8-bit gray/RGB(A); 16-bit stays
         // 16-bit and is rounded below as the `image` crate does.
         decoder.set_transformations(png::Transformations::EXPAND);

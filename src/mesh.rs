@@ -89,6 +89,10 @@ use std::fmt;
 /// Largest accepted minimum angle, in degrees: above it Delaunay refinement may not end.
 pub const MAX_MIN_ANGLE_DEG: f64 = 34.0;
 
+/// Accepted interior vertex spacings, in pixels ([`MeshOptions::with_interior_spacing`]):
+/// the triangle area of any of them is a finite number > 0.
+const INTERIOR_SPACING_RANGE: std::ops::RangeInclusive<f64> = 1e-154..=1e154;
+
 /// Options of [`build_mesh`]. Start from [`MeshOptions::default`] and chain `with_*`.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -103,7 +107,8 @@ pub struct MeshOptions {
     /// 0 to [`MAX_MIN_ANGLE_DEG`] (34). 0 turns angle refinement off.
     pub min_angle_deg: f64,
     /// Largest triangle area in square pixels. Default `None` (no limit: triangle size
-    /// follows the outline's features).
+    /// follows the outline's features); must be finite and > 0. Also set from a spacing by
+    /// [`MeshOptions::with_interior_spacing`].
     pub max_triangle_area: Option<f64>,
     /// Most vertices the mesh may have, outline included: the step budget of refinement.
     /// Default 20 000; must be 1 to [`crate::limits::MAX_VERTICES`] (1 000 000).
@@ -120,6 +125,11 @@ pub struct MeshOptions {
     /// Outline vertices closer than this (px) to a neighbour are removed where the
     /// guarantees allow. Default 2.0; must be finite and >= 0.
     pub min_vertex_spacing: f64,
+    /// A spacing [`MeshOptions::with_interior_spacing`] was given outside
+    /// [`INTERIOR_SPACING_RANGE`], kept so that [`MeshOptions::validate`] names it rather
+    /// than the area it made. `None` once a valid spacing or
+    /// [`MeshOptions::with_max_triangle_area`] sets the area again.
+    invalid_interior_spacing: Option<f64>,
 }
 
 impl Default for MeshOptions {
@@ -134,6 +144,7 @@ impl Default for MeshOptions {
             min_hole_area: 16,
             keep_holes: true,
             min_vertex_spacing: 2.0,
+            invalid_interior_spacing: None,
         }
     }
 }
@@ -160,19 +171,27 @@ impl MeshOptions {
         self
     }
 
-    /// Sets the largest triangle area in square pixels (default: no limit).
+    /// Sets the largest triangle area in square pixels, finite and > 0 (default: no
+    /// limit). Replaces an area set by [`MeshOptions::with_interior_spacing`], valid or not.
     #[must_use]
     pub fn with_max_triangle_area(mut self, area: f64) -> Self {
         self.max_triangle_area = Some(area);
+        self.invalid_interior_spacing = None;
         self
     }
 
     /// Sets the largest triangle area from an interior vertex spacing in pixels: the
     /// area of an equilateral triangle with that side, `spacing² · √3 / 4` (default: no
-    /// limit).
+    /// limit). The spacing must be 1e-154 to 1e154 pixels; any other (negative, zero, NaN,
+    /// infinite, or one whose area would overflow or round to 0) makes
+    /// [`MeshOptions::validate`] and [`build_mesh`] fail with
+    /// [`MeshError::InvalidInteriorSpacing`], until a valid spacing or
+    /// [`MeshOptions::with_max_triangle_area`] replaces it.
     #[must_use]
     pub fn with_interior_spacing(mut self, spacing: f64) -> Self {
         self.max_triangle_area = Some(spacing * spacing * 3f64.sqrt() / 4.0);
+        self.invalid_interior_spacing =
+            (!INTERIOR_SPACING_RANGE.contains(&spacing)).then_some(spacing);
         self
     }
 
@@ -228,6 +247,9 @@ impl MeshOptions {
         {
             return Err(MeshError::MinAngleOutOfRange(self.min_angle_deg));
         }
+        if let Some(s) = self.invalid_interior_spacing {
+            return Err(MeshError::InvalidInteriorSpacing(s));
+        }
         if let Some(a) = self.max_triangle_area {
             if !a.is_finite() || a <= 0.0 {
                 return Err(MeshError::InvalidMaxArea(a));
@@ -265,6 +287,10 @@ pub enum MeshError {
     ZeroVertexBudget,
     /// [`MeshOptions::min_vertex_spacing`] is negative or not finite.
     InvalidVertexSpacing(f64),
+    /// The spacing given to [`MeshOptions::with_interior_spacing`] is outside
+    /// 1e-154..=1e154 pixels (negative, zero, not finite, or so large or small that its
+    /// triangle area would overflow or round to 0).
+    InvalidInteriorSpacing(f64),
     /// A documented limit was exceeded: the vertex budget asked for
     /// ([`Limit::VertexBudget`]) or the simplified outline's vertices ([`Limit::Vertices`]).
     Limit(LimitError),
@@ -299,6 +325,10 @@ impl fmt::Display for MeshError {
             MeshError::InvalidVertexSpacing(s) => write!(
                 f,
                 "min vertex spacing {s} px is invalid: must be a finite number of pixels >= 0"
+            ),
+            MeshError::InvalidInteriorSpacing(s) => write!(
+                f,
+                "interior spacing {s} px is invalid: must be a number of pixels from 1e-154 to 1e154"
             ),
             MeshError::Triangulation { message } => {
                 write!(f, "triangulation failed: {message}")
@@ -702,9 +732,9 @@ fn triangulate_best(
     let mut best: Option<(Triangulated, f64, f64)> = None;
     for angle in angles {
         let t = triangulate(vertices.to_vec(), edges.to_vec(), options, angle)?;
-        // Done if complete, or if the outline alone fills the budget: no angle limit
-        // could add a vertex, so retrying would only repeat the same triangulation.
-        if t.2 || vertices.len() >= options.vertex_budget {
+        // Done if complete, or if the outline alone is over the budget: it is not refined
+        // at any angle limit, so retrying would only repeat the same triangulation.
+        if t.2 || vertices.len() > options.vertex_budget {
             return Ok((t, angle));
         }
         let achieved = smallest_angle_deg(&t.0, &t.1);
@@ -745,14 +775,36 @@ fn triangulate(
             message: format!("{conflicts} outline edges cross each other"),
         });
     }
-    let mut params = RefinementParameters::<f64>::new()
-        .exclude_outer_faces(true)
-        .with_angle_limit(AngleLimit::from_deg(angle_deg))
-        .with_max_additional_vertices(options.vertex_budget.saturating_sub(cdt.num_vertices()));
-    if let Some(a) = options.max_triangle_area {
-        params = params.with_max_allowed_area(a);
-    }
-    let result = cdt.refine(params);
+    let params = |additional: usize| {
+        let params = RefinementParameters::<f64>::new()
+            .exclude_outer_faces(true)
+            .with_angle_limit(AngleLimit::from_deg(angle_deg))
+            .with_max_additional_vertices(additional);
+        match options.max_triangle_area {
+            Some(a) => params.with_max_allowed_area(a),
+            None => params,
+        }
+    };
+    // spade stops (incomplete) as soon as the triangulation has `outline + additional`
+    // vertices, before looking whether any work is left. So it is allowed one vertex past
+    // the budget: a refinement that fits the budget exactly ends complete, one that takes
+    // the extra vertex needs more than the budget and is run again from the start with only
+    // the budget, where it stops at exactly the budget (the same deterministic steps). An
+    // outline over the budget is not refined at all.
+    let (budget, outline) = (options.vertex_budget, cdt.num_vertices());
+    let result = match budget.checked_sub(outline) {
+        None => cdt.refine(params(0)),
+        Some(room) => {
+            let start = cdt.clone();
+            let result = cdt.refine(params(room.saturating_add(1)));
+            if cdt.num_vertices() <= budget {
+                result
+            } else {
+                cdt = start;
+                cdt.refine(params(room))
+            }
+        }
+    };
     let excluded: HashSet<_> = result.excluded_faces.iter().copied().collect();
 
     let mut index_of: HashMap<usize, u32> = HashMap::new();

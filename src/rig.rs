@@ -170,12 +170,15 @@ impl Part {
     }
 }
 
-/// Meshes the `part` of `image` and converts the mesh to document form.
+/// Meshes the `part` of `image` and converts the mesh to document form. The options are
+/// checked first, so a bad one (a threshold of 0 included) is a [`RigError::Mesh`], not an
+/// error of the layer's mask.
 fn mesh_image(
     image: &RgbaImage,
     part: Part,
     options: &MeshOptions,
 ) -> Result<(MeshData, MeshQuality), RigError> {
+    options.validate()?;
     let mask = layer_mask(
         image,
         part,
@@ -416,6 +419,8 @@ impl Rig {
     /// # Errors
     /// [`RigError::Mesh`] or [`RigError::Image`]; the rig is then unchanged.
     pub fn remesh(&mut self, options: &MeshOptions) -> Result<(), RigError> {
+        // Checked even when no layer has pixels to mesh: the options are kept.
+        options.validate()?;
         let mut meshed = Vec::with_capacity(self.doc.layers.len());
         for layer in &self.doc.layers {
             meshed.push(match self.layer_image(layer) {

@@ -144,3 +144,63 @@ both_targets! {
         assert_eq!(err, MaskError::ZeroSize { width: 0, height: 5 });
     }
 }
+
+/// A 4x4 RGBA PNG (every pixel different, alpha 0 to 255) written by the `png` crate, with
+/// the metadata `encoder_extra` adds to the encoder and `header_extra` writes after the
+/// header; and its pixels.
+fn png_4x4_with(
+    encoder_extra: impl FnOnce(&mut png::Encoder<'_, &mut Vec<u8>>),
+    header_extra: impl FnOnce(&mut png::Writer<&mut Vec<u8>>),
+) -> (Vec<u8>, Vec<u8>) {
+    let rgba: Vec<u8> = (0..16u8)
+        .flat_map(|i| [i * 16, 255 - i * 16, i, i * 17])
+        .collect();
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, 4, 4);
+    encoder.set_color(png::ColorType::Rgba);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder_extra(&mut encoder);
+    let mut writer = encoder.write_header().unwrap();
+    header_extra(&mut writer);
+    writer.write_image_data(&rgba).unwrap();
+    writer.finish().unwrap();
+    (bytes, rgba)
+}
+
+both_targets! {
+    fn large_text_and_icc_metadata_does_not_count_against_the_memory_limit() {
+        // The limit for a 4x4 image is 12 B/px + 1 MiB; each chunk below is larger.
+        let text = "x".repeat(1_100_000);
+        let (bytes, rgba) = png_4x4_with(|e| e.add_text_chunk("Comment".into(), text.clone()).unwrap(), |_| {});
+        assert!(bytes.len() > 1_100_000);
+        let image = RgbaImage::from_png(&bytes).unwrap();
+        assert_eq!((image.width(), image.height()), (4, 4));
+        assert_eq!(image.as_rgba(), &rgba[..]);
+        // Several uncompressed international text chunks adding up past the limit.
+        let (bytes, rgba) = png_4x4_with(
+            |e| {
+                for k in 0..3 {
+                    e.add_itxt_chunk(format!("Note{k}"), "y".repeat(400_000)).unwrap();
+                }
+            },
+            |_| {},
+        );
+        assert_eq!(RgbaImage::from_png(&bytes).unwrap().as_rgba(), &rgba[..]);
+        // An embedded ICC profile of 1.1 MB (incompressible, so the chunk is that large).
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let profile: Vec<u8> = (0..1_100_000)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 24) as u8
+            })
+            .collect();
+        let mut iccp = b"profile\0\0".to_vec();
+        iccp.extend_from_slice(&fdeflate::compress_to_vec(&profile));
+        assert!(iccp.len() > 1_100_000);
+        let (bytes, rgba) = png_4x4_with(|_| {}, |w| w.write_chunk(png::chunk::ChunkType(*b"iCCP"), &iccp).unwrap());
+        assert_eq!(RgbaImage::from_png(&bytes).unwrap().as_rgba(), &rgba[..]);
+        assert_eq!(Mask::from_png(&bytes, 1).unwrap().opaque_count(), 15);
+    }
+}

@@ -488,3 +488,82 @@ both_targets! {
         assert!(s.max_distance() <= 1.0);
     }
 }
+
+/// The 40x30 ellipse of radii 17 and 6 centred at (19.5, 14.5): at 30 degrees it refines to
+/// 71 vertices.
+fn ellipse() -> Mask {
+    shape(40, 30, |x, y| {
+        let (dx, dy) = ((f64::from(x) - 19.5) / 17.0, (f64::from(y) - 14.5) / 6.0);
+        dx * dx + dy * dy <= 1.0
+    })
+}
+
+both_targets! {
+    fn a_mesh_that_needs_exactly_the_budget_is_complete_and_one_less_runs_out() {
+        let cases = [
+            (ellipse(), MeshOptions::default().with_min_angle_deg(30.0)),
+            (shape(24, 16, |x, y| (4..20).contains(&x) && (4..12).contains(&y)), MeshOptions::default().with_min_angle_deg(0.0)),
+        ];
+        for (mask, options) in cases {
+            let full = build_mesh(&mask, &options).unwrap();
+            let q = full.quality();
+            assert!(q.refinement_complete && q.warnings.is_empty(), "{:?}", q.warnings);
+            let needed = q.vertex_count;
+            // Exactly the budget: the same mesh, complete.
+            let exact = build_mesh(&mask, &options.clone().with_vertex_budget(needed)).unwrap();
+            assert_eq!(exact, full, "budget {needed}");
+            // One vertex short: it runs out (the outline alone, or refinement).
+            let short = build_mesh(&mask, &options.clone().with_vertex_budget(needed - 1)).unwrap();
+            let s = short.quality();
+            assert!(s.vertex_count <= (needed - 1).max(s.outline_vertex_count), "{} vertices in a budget of {}", s.vertex_count, needed - 1);
+            let ran_out = s.warnings.iter().any(|w| matches!(w, MeshWarning::AngleLowered { .. } | MeshWarning::RefinementIncomplete { .. }));
+            assert!(ran_out, "{:?}", s.warnings);
+            // Around the boundary: no mesh over its budget (unless its outline alone is),
+            // complete at the requested angle from the needed budget on.
+            for budget in needed.saturating_sub(4).max(1)..needed + 3 {
+                let mesh = build_mesh(&mask, &options.clone().with_vertex_budget(budget)).unwrap();
+                let q = mesh.quality();
+                assert!(q.vertex_count <= budget.max(q.outline_vertex_count), "{} vertices in a budget of {budget}", q.vertex_count);
+                assert_eq!(budget >= needed, q.refinement_complete && q.warnings.is_empty(), "budget {budget}: {:?}", q.warnings);
+            }
+        }
+    }
+}
+
+both_targets! {
+    fn an_interior_spacing_out_of_range_is_a_typed_error_naming_it() {
+        let mask = shape(4, 4, |_, _| true);
+        // Negative, zero, not finite, or so large (or small) that its triangle area would
+        // overflow (or round to 0).
+        for spacing in [-3.0, 0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY, 1e160, -1e160, 1e-170, 2e154] {
+            let err = build_mesh(&mask, &MeshOptions::default().with_interior_spacing(spacing)).unwrap_err();
+            assert_eq!(err, MeshError::InvalidInteriorSpacing(spacing));
+            if spacing.is_finite() {
+                let json = format!(r#"{{"spacing": {spacing:e}}}"#);
+                let options: MeshOptions = sprite_rig::json::from_str(&json).unwrap();
+                assert_eq!(build_mesh(&mask, &options).unwrap_err(), err, "{json}");
+            }
+        }
+        let err = build_mesh(&mask, &MeshOptions::default().with_interior_spacing(f64::NAN)).unwrap_err();
+        assert!(matches!(err, MeshError::InvalidInteriorSpacing(s) if s.is_nan()), "{err:?}");
+        assert_eq!(
+            build_mesh(&mask, &MeshOptions::default().with_interior_spacing(-3.0)).unwrap_err().to_string(),
+            "interior spacing -3 px is invalid: must be a number of pixels from 1e-154 to 1e154"
+        );
+        // The last of spacing and max area set wins.
+        let options = MeshOptions::default().with_interior_spacing(-3.0).with_max_triangle_area(5.0);
+        assert_eq!(options.max_triangle_area, Some(5.0));
+        assert!(build_mesh(&mask, &options).is_ok());
+        let options = MeshOptions::default().with_max_triangle_area(-5.0).with_interior_spacing(2.0);
+        assert_eq!(options.max_triangle_area, Some(3f64.sqrt()));
+        assert!(build_mesh(&mask, &options).is_ok());
+        // A valid spacing is only its max area: equal options, saved as maxArea.
+        let options = MeshOptions::default().with_interior_spacing(6.0);
+        assert_eq!(options, MeshOptions::default().with_max_triangle_area(36.0 * 3f64.sqrt() / 4.0));
+        // The ends of the range are accepted.
+        for spacing in [1e-154, 1e154] {
+            let options = MeshOptions::default().with_interior_spacing(spacing).with_vertex_budget(100);
+            assert!(build_mesh(&mask, &options).is_ok(), "{spacing}");
+        }
+    }
+}

@@ -3,7 +3,7 @@
 
 use glam::Vec2;
 use sprite_rig::animation::{Clip, Wrap};
-use sprite_rig::mesh::MeshOptions;
+use sprite_rig::mesh::{MeshError, MeshOptions};
 use sprite_rig::rig::{Rig, RigError};
 use sprite_rig::skin::{Pose, SkinMode};
 use sprite_rig::{both_targets, Skeleton, WeightOptions};
@@ -347,5 +347,25 @@ both_targets! {
         rig.set_locked_bones(Vec::new()).unwrap();
         rig.move_bone("neck", neck.head, neck.tail).unwrap();
         assert_eq!(rig.document().layers[0].weights.as_ref(), Some(&automatic));
+    }
+}
+
+both_targets! {
+    fn bad_mesh_options_are_mesh_errors_on_every_path() {
+        let zero = MeshOptions::default().with_threshold(0);
+        let err = Rig::from_rgba(8, 8, vec![255; 256], &zero).unwrap_err();
+        assert_eq!(err, RigError::Mesh(MeshError::ZeroThreshold));
+        assert_eq!(err.to_string(), "alpha threshold must be between 1 and 255, got 0");
+        assert_eq!(Rig::from_png(T_REX, &zero).unwrap_err(), RigError::Mesh(MeshError::ZeroThreshold));
+        let spacing = MeshOptions::default().with_interior_spacing(-3.0);
+        assert_eq!(Rig::from_png(T_REX, &spacing).unwrap_err(), RigError::Mesh(MeshError::InvalidInteriorSpacing(-3.0)));
+        // A bad size is still an image error.
+        assert!(matches!(Rig::from_rgba(0, 8, Vec::new(), &zero), Err(RigError::Image(_))));
+        // Re-meshing with them changes nothing.
+        let mut rig = Rig::from_rgba(8, 8, vec![255; 256], &MeshOptions::default().with_min_island_area(0)).unwrap();
+        let before = rig.to_json().unwrap();
+        assert_eq!(rig.remesh(&zero).unwrap_err(), RigError::Mesh(MeshError::ZeroThreshold));
+        assert_eq!(rig.remesh(&spacing).unwrap_err(), RigError::Mesh(MeshError::InvalidInteriorSpacing(-3.0)));
+        assert_eq!(rig.to_json().unwrap(), before);
     }
 }
