@@ -2580,6 +2580,12 @@ impl Weights {
                     }
                 }
             }
+            // Each neighbour once: one across an edge two triangles share was in twice,
+            // which weighted it double in a smoothing mean and in the fill.
+            for l in &mut nb {
+                crate::sort::sort_u32(l);
+                l.dedup();
+            }
             nb
         };
         let before = self.clone();
@@ -2641,8 +2647,16 @@ impl Weights {
                 fill,
             };
             if let Some(list) = rebalance(&before, v, &edit) {
-                self.set_vertex(v, &list);
-                changed += 1;
+                // Counted when the weights differ, not when a stroke only touched the
+                // vertex (a lone bone at 1 stays at 1).
+                let by_bone = |mut l: Vec<(u16, f32)>| {
+                    crate::sort::sort_by(&mut l, |a, b| a.0.cmp(&b.0));
+                    l
+                };
+                if by_bone(list.clone()) != by_bone(before.influences(v).collect()) {
+                    self.set_vertex(v, &list);
+                    changed += 1;
+                }
             }
         }
         Ok(changed)
@@ -2723,7 +2737,18 @@ fn rebalance(weights: &Weights, v: usize, edit: &Edit<'_>) -> Option<Vec<(u16, f
     if list.is_empty() {
         return None;
     }
-    normalize(&mut list);
+    // Rounded back to a sum of 1 through the unlocked weights only, so the locked ones
+    // keep their bits.
+    let locked_sum: f32 = list.iter().filter(|e| is_locked(e.0)).map(|e| e.1).sum();
+    let free_sum: f32 = list.iter().filter(|e| !is_locked(e.0)).map(|e| e.1).sum();
+    if free_sum > 0.0 && locked_sum < 1.0 {
+        let scale = (1.0 - locked_sum) / free_sum;
+        for e in list.iter_mut().filter(|e| !is_locked(e.0)) {
+            e.1 *= scale;
+        }
+    } else {
+        normalize(&mut list);
+    }
     sort_desc(&mut list);
     Some(list)
 }

@@ -410,3 +410,116 @@ fn recompute_with_locks_checks_the_options_when_every_bone_is_locked() {
     let r = recompute_with_locks(&mask, &skel, &vertices, &triangles, &none, &previous, &[0]);
     assert!(matches!(r, Err(WeightError::NoBones)), "{r:?}");
 }
+
+// Ninth session's review of the brush.
+
+use sprite_rig::weights::{Brush, BrushOp, Falloff};
+
+#[test]
+fn smoothing_averages_each_neighbour_once() {
+    // Vertex 0's neighbour 2 is across the shared edge of both triangles: it was counted
+    // twice, giving (1 + 0 + 0 + 1) / 4 = 0.5 instead of the mean over {1, 2, 3}.
+    let v = [
+        Vec2::new(0., 0.),
+        Vec2::new(10., 0.),
+        Vec2::new(10., 10.),
+        Vec2::new(0., 10.),
+    ];
+    let mut w = Weights::from_parts(
+        2,
+        2,
+        vec![1, 0, 0, 0, 1, 0, 0, 0],
+        vec![1., 0., 1., 0., 1., 0., 1., 0.],
+    )
+    .unwrap();
+    // Bone 0: 0 at vertex 0, 1 at 1, 0 at 2, 1 at 3.
+    assert_eq!(
+        (0..4).map(|i| w.weight(i, 0)).collect::<Vec<_>>(),
+        [0.0, 1.0, 0.0, 1.0]
+    );
+    let b = Brush {
+        centre: v[0],
+        radius: 1.,
+        strength: 1.,
+        falloff: Falloff::Constant,
+    };
+    w.apply_brush(&v, &[[0, 1, 2], [0, 2, 3]], 0, BrushOp::Smooth, &b, &[])
+        .unwrap();
+    assert!(
+        (w.weight(0, 0) - 2. / 3.).abs() < 1e-5,
+        "{}",
+        w.weight(0, 0)
+    );
+    assert!((w.weight(0, 0) + w.weight(0, 1) - 1.0).abs() < 1e-6);
+}
+
+#[test]
+fn a_stroke_counts_only_the_vertices_it_changed() {
+    let v = [Vec2::ZERO, Vec2::new(1., 0.), Vec2::new(0., 1.)];
+    let mut w = Weights::from_parts(1, 1, vec![0, 0, 0], vec![1.; 3]).unwrap();
+    let before = w.clone();
+    let b = Brush {
+        centre: Vec2::ZERO,
+        radius: 5.,
+        strength: 1.,
+        falloff: Falloff::Constant,
+    };
+    assert_eq!(
+        w.apply_brush(&v, &[[0, 1, 2]], 0, BrushOp::Add, &b, &[])
+            .unwrap(),
+        0,
+        "one bone at 1 stays at 1"
+    );
+    assert_eq!(w, before);
+    // A real change still counts.
+    let mut two = Weights::from_parts(2, 2, vec![0, 1, 0, 1, 0, 1], vec![0.5; 6]).unwrap();
+    assert_eq!(
+        two.apply_brush(&v, &[[0, 1, 2]], 0, BrushOp::Add, &b, &[])
+            .unwrap(),
+        3
+    );
+}
+
+#[test]
+fn locked_weights_stay_exact_through_a_stroke() {
+    // The final normalization divided the locked weight too: 0.064500004 became 0.0645.
+    let l = 15.0f32 * 0.0043;
+    let a = (1.0 - l) * 0.37;
+    let mut w = Weights::from_parts(3, 3, vec![0, 1, 2], vec![l, a, 1.0 - l - a]).unwrap();
+    let b = Brush {
+        centre: Vec2::ZERO,
+        radius: 1.,
+        strength: 0.61,
+        falloff: Falloff::Constant,
+    };
+    w.apply_brush(&[Vec2::ZERO], &[], 1, BrushOp::Set(0.77), &b, &[0])
+        .unwrap();
+    assert_eq!(w.weight(0, 0), l);
+    let sum: f32 = (0..3).map(|bone| w.weight(0, bone)).sum();
+    assert!((sum - 1.0).abs() < 1e-6, "{sum}");
+    // Fixed-seed random strokes: the locked bone's weight never moves by a bit.
+    let mut seed = 0x9e37_79b9_u32;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 17;
+        seed ^= seed << 5;
+        seed as f32 / u32::MAX as f32
+    };
+    for _ in 0..500 {
+        let (l, r) = (next() * 0.5, next());
+        let a = (1.0 - l) * r;
+        let mut w = Weights::from_parts(3, 3, vec![0, 1, 2], vec![l, a, 1.0 - l - a]).unwrap();
+        let b = Brush {
+            centre: Vec2::ZERO,
+            radius: 1.,
+            strength: next(),
+            falloff: Falloff::Constant,
+        };
+        let op = [BrushOp::Set(next()), BrushOp::Add, BrushOp::Subtract][(next() * 2.99) as usize];
+        w.apply_brush(&[Vec2::ZERO], &[], 1 + (next() > 0.5) as u16, op, &b, &[0])
+            .unwrap();
+        assert_eq!(w.weight(0, 0), l, "{op:?}");
+        let sum: f32 = (0..3).map(|bone| w.weight(0, bone)).sum();
+        assert!((sum - 1.0).abs() < 1e-5, "{sum}");
+    }
+}
