@@ -675,6 +675,17 @@ pub fn recompute_with_locks(
             ),
         });
     }
+    // Kept as they are where every allowed bone is locked: weights of another skeleton
+    // would come back naming bones it does not have.
+    if previous.bone_count != skeleton.len() {
+        return Err(WeightError::LockMismatch {
+            message: format!(
+                "previous weights are for {} bones, the skeleton has {}",
+                previous.bone_count,
+                skeleton.len()
+            ),
+        });
+    }
     if let Some(&bone) = locked.iter().find(|&&b| usize::from(b) >= skeleton.len()) {
         return Err(WeightError::UnknownBone { bone });
     }

@@ -523,3 +523,45 @@ fn locked_weights_stay_exact_through_a_stroke() {
         assert!((sum - 1.0).abs() < 1e-5, "{sum}");
     }
 }
+
+#[test]
+fn recompute_with_locks_refuses_weights_of_another_skeleton() {
+    // With every allowed bone locked the previous weights were kept as they were: those of a
+    // 3-bone skeleton came back for a 1-bone one, naming bones 1 and 2.
+    let mask = Mask::from_alpha(20, 4, vec![255; 80], 128).unwrap();
+    let vertices = vec![
+        Vec2::new(0.5, 0.5),
+        Vec2::new(19.5, 0.5),
+        Vec2::new(10.0, 3.5),
+    ];
+    let triangles = vec![[0u32, 1, 2]];
+    let bone = |name: &str, x: f32| Bone::new(name, Vec2::new(x, 2.0), Vec2::new(x + 3.0, 2.0));
+    let three = Skeleton::new(vec![bone("a", 1.0), bone("b", 8.0), bone("c", 15.0)]).unwrap();
+    let one = Skeleton::new(vec![bone("a", 1.0)]).unwrap();
+    let options = WeightOptions::default();
+    let previous = compute_weights(&mask, &three, &vertices, &triangles, &options).unwrap();
+    let r = recompute_with_locks(
+        &mask,
+        &one,
+        &vertices,
+        &triangles,
+        &options,
+        &previous,
+        &[0],
+    );
+    assert!(
+        matches!(&r, Err(WeightError::LockMismatch { message }) if message == "previous weights are for 3 bones, the skeleton has 1"),
+        "{r:?}"
+    );
+    // The same skeleton still works.
+    assert!(recompute_with_locks(
+        &mask,
+        &three,
+        &vertices,
+        &triangles,
+        &options,
+        &previous,
+        &[0, 1, 2]
+    )
+    .is_ok());
+}
