@@ -873,18 +873,7 @@ fn bake<const N: usize>(
             }
             Interpolation::Linear => {
                 if let Some(step) = max_step {
-                    let delta = a
-                        .value
-                        .iter()
-                        .zip(&b.value)
-                        .map(|(x, y)| (y - x).abs())
-                        .fold(0.0, f64::max);
-                    // Checked as a float: the count of a huge turn does not fit an integer.
-                    let pieces = (delta / step).ceil().max(1.0);
-                    if pieces > MAX_SEGMENT_PIECES as f64 {
-                        return Err(BakeError::Rotation { time: a.time });
-                    }
-                    let pieces = pieces as u32;
+                    let pieces = segment_pieces(a, b, step)?;
                     for k in 1..pieces {
                         let t = time32(ta + (tb - ta) * f64::from(k) / f64::from(pieces));
                         // Neighbouring split times can round to the same f32.
@@ -897,15 +886,7 @@ fn bake<const N: usize>(
             Interpolation::Bezier(_) => {
                 // The same limit as a linear turn: the curve goes at least from `a` to `b`.
                 if let Some(step) = max_step {
-                    let delta = a
-                        .value
-                        .iter()
-                        .zip(&b.value)
-                        .map(|(x, y)| (y - x).abs())
-                        .fold(0.0, f64::max);
-                    if delta / step > MAX_SEGMENT_PIECES as f64 {
-                        return Err(BakeError::Rotation { time: a.time });
-                    }
+                    segment_pieces(a, b, step)?;
                 }
                 bake_bezier(a, b, ta, tb, tolerance, max_step, 0, &mut out, budget)?;
             }
@@ -919,6 +900,27 @@ fn bake<const N: usize>(
         out.values,
         "LINEAR",
     ))
+}
+
+/// How many steps of at most `step` the values of `a` and `b` are apart (at least 1), or
+/// [`BakeError::Rotation`] past [`MAX_SEGMENT_PIECES`].
+fn segment_pieces<const N: usize>(
+    a: &ExportKey<N>,
+    b: &ExportKey<N>,
+    step: f64,
+) -> Result<u32, BakeError> {
+    let delta = a
+        .value
+        .iter()
+        .zip(&b.value)
+        .map(|(x, y)| (y - x).abs())
+        .fold(0.0, f64::max);
+    // Checked as a float: the count of a huge turn does not fit an integer.
+    let pieces = (delta / step).ceil().max(1.0);
+    if pieces > MAX_SEGMENT_PIECES as f64 {
+        return Err(BakeError::Rotation { time: a.time });
+    }
+    Ok(pieces as u32)
 }
 
 /// Pushes the interior samples of `a`..`b` between times `t0` and `t1` (exclusive) so the
