@@ -59,6 +59,18 @@ impl Interpolation {
     }
 }
 
+/// The turn from angle `a` to angle `b` (degrees) the short way, in `(-180, 180]`: from
+/// `b - a`, or where that overflows `f32` (angles near `±f32::MAX`) from each angle's own
+/// remainder modulo 360 (exact in f32), never NaN. Exports unwrap rotations with it.
+pub(crate) fn short_delta(a: f32, b: f32) -> f32 {
+    let d = b - a;
+    if d.is_finite() {
+        short_angle(d)
+    } else {
+        short_angle(b.rem_euclid(360.0) - a.rem_euclid(360.0))
+    }
+}
+
 /// `v` rounded to `f32`, but a value past the `f32` range becomes `±f32::MAX`, not infinite.
 fn saturate(v: f64) -> f32 {
     v.clamp(-f64::from(f32::MAX), f64::from(f32::MAX)) as f32
@@ -326,15 +338,10 @@ fn lerp(a: f32, b: f32, f: f32, shortest: bool) -> f32 {
         return a;
     }
     let d = b - a;
-    let d = if d.is_finite() {
-        if shortest {
-            short_angle(d)
-        } else {
-            d
-        }
-    } else if shortest {
-        // `b - a` modulo 360 from each angle's own remainder (exact in f32).
-        short_angle(b.rem_euclid(360.0) - a.rem_euclid(360.0))
+    let d = if shortest {
+        short_delta(a, b)
+    } else if d.is_finite() {
+        d
     } else {
         return saturate(f64::from(a) + (f64::from(b) - f64::from(a)) * f64::from(f));
     };

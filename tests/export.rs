@@ -6,7 +6,7 @@
 use glam::{DAffine2, DVec2};
 use serde_json::Value;
 use sprite_rig::animation::{Clip, Wrap};
-use sprite_rig::document::RigDocument;
+use sprite_rig::document::{ImageEntry, RigDocument};
 use sprite_rig::export::{gltf, spine, ExportError, ExportOptions};
 use sprite_rig::mesh::MeshOptions;
 use sprite_rig::rig::Rig;
@@ -937,5 +937,69 @@ both_targets! {
         assert!(matches!(gltf::to_glb(&doc, &ExportOptions::default()), Err(ExportError::NoImage { .. })));
         doc.width = 0;
         assert!(matches!(gltf::to_gltf(&doc, &ExportOptions::default()), Err(ExportError::Document(_))));
+    }
+}
+
+/// A 4x4 document with bone `a`, `layers` and `clips` (JSON), its image embedded.
+fn small_doc(layers: &str, clips: &str) -> RigDocument {
+    let json = format!(
+        r#"{{"format": "sprite-rig", "version": 1, "width": 4, "height": 4,
+  "skeleton": {{"bones": [{{"name": "a", "head": [0, 2], "tail": [4, 2]}}]}},
+  "layers": {layers}, "clips": {clips},
+  "images": [{{"name": "sprite", "width": 4, "height": 4, "uri": "sprite.png"}}]}}"#
+    );
+    let mut doc = RigDocument::from_json(&json).unwrap();
+    doc.images[0] = ImageEntry::embed("sprite", &opaque_png(4, 4)).unwrap();
+    doc
+}
+
+const TRIANGLE: &str = r#"{"name": "body", "image": "sprite", "mesh": {"vertices": [0, 0, 0, 4, 4, 0],
+     "uvs": [0, 0, 0, 1, 1, 0], "triangles": [0, 1, 2]},
+     "weights": {"influences": 1, "bones": [0, 0, 0], "values": [1, 1, 1]}}"#;
+
+both_targets! {
+    fn rotation_keys_near_the_f32_limit_export_finite_values() {
+        // The short-way unwrap took `b - a` in f32, infinite here, and wrote NaN: Spine's
+        // value null, glTF's quaternion NaN.
+        let clip = r#"[{"name": "c", "duration": 1, "bones": {"a": {"rotate": [{"time": 0, "value": -3e38}, {"time": 1, "value": 3e38}]}}}]"#;
+        let doc = small_doc(&format!("[{TRIANGLE}]"), clip);
+        let s: Value = serde_json::from_str(&spine::to_spine(&doc, &ExportOptions::default()).unwrap().json).unwrap();
+        let keys = s["animations"]["c"]["bones"]["a"]["rotate"].as_array().unwrap();
+        assert!(keys.iter().all(|k| k["value"].as_f64().is_some_and(f64::is_finite)), "{keys:?}");
+        let glb = gltf::to_glb(&doc, &ExportOptions::default()).unwrap();
+        let (_, angles) = gltf_rotation(&glb, "a");
+        assert!(angles.iter().all(|a| a.is_finite()), "{angles:?}");
+    }
+
+    fn a_layer_without_triangles_is_left_out_of_gltf() {
+        // Its accessors had count 0 and min/max null, and its buffer views byteLength 0,
+        // none of which glTF allows.
+        let empty = r#"{"name": "empty", "image": "sprite", "mesh": {"vertices": [], "uvs": [], "triangles": []}}"#;
+        let doc = small_doc(&format!("[{TRIANGLE}, {empty}]"), "[]");
+        let (json, _) = glb_parts(&gltf::to_glb(&doc, &ExportOptions::default()).unwrap());
+        for a in json["accessors"].as_array().unwrap() {
+            assert!(a["count"].as_u64().unwrap() >= 1, "{a}");
+            for m in ["min", "max"] {
+                if let Some(v) = a.get(m) {
+                    assert!(v.as_array().unwrap().iter().all(Value::is_number), "{a}");
+                }
+            }
+        }
+        assert!(json["bufferViews"].as_array().unwrap().iter().all(|v| v["byteLength"].as_u64().unwrap() >= 1));
+        assert_eq!(json["meshes"].as_array().unwrap().len(), 1, "the layer with triangles only");
+        assert!(json["nodes"].as_array().unwrap().iter().all(|n| n["name"] != "empty"));
+    }
+
+    fn a_spine_clip_of_draw_order_keys_only_lasts_its_duration() {
+        // Spine takes the last key of any timeline as the length: the clip looped at 0.5 s.
+        let second = TRIANGLE.replace("\"body\"", "\"front\"");
+        let clip = r#"[{"name": "swap", "duration": 2, "drawOrder": [
+            {"time": 0, "order": ["body", "front"]}, {"time": 0.5, "order": ["front", "body"]}]}]"#;
+        let doc = small_doc(&format!("[{TRIANGLE}, {second}]"), clip);
+        let s: Value = serde_json::from_str(&spine::to_spine(&doc, &ExportOptions::default()).unwrap().json).unwrap();
+        let keys = s["animations"]["swap"]["drawOrder"].as_array().unwrap();
+        let times: Vec<f64> = keys.iter().map(|k| k["time"].as_f64().unwrap()).collect();
+        assert_eq!(times, [0.0, 0.5, 2.0]);
+        assert_eq!(keys[2]["offsets"], keys[1]["offsets"], "the last order held");
     }
 }

@@ -4,7 +4,7 @@
 //!   `translation`, `rotation` (a quaternion about +z) and `scale` of its rest pose relative
 //!   to its parent. One skin has every bone node as a joint (`joints[i]` is node `i`) and
 //!   their `inverseBindMatrices`.
-//! - Then one node per visible layer, in draw order (back to front), with its own mesh of
+//! - Then one node per visible layer with triangles, in draw order (back to front), with its own mesh of
 //!   one primitive: `POSITION` (`(x, height - y, 0)`), `TEXCOORD_0` (the document's UVs),
 //!   `JOINTS_0` / `WEIGHTS_0` (float weights, at most 4 influences: a vertex with more keeps
 //!   its 4 largest, renormalized), triangle `indices`, and a material per image: the image
@@ -556,7 +556,14 @@ fn build(
     // Meshes.
     let mut meshes = Vec::new();
     let mut scene_nodes = vec![0];
-    for layer in model.layers.iter().filter(|l| l.visible) {
+    // A layer without triangles draws nothing, and glTF has no empty accessor (`count` and
+    // a buffer view's `byteLength` must be at least 1, and `min`/`max` of no vertex are
+    // not numbers): it is left out, as a hidden one is.
+    for layer in model
+        .layers
+        .iter()
+        .filter(|l| l.visible && !l.triangles.is_empty())
+    {
         let positions: Vec<f32> = layer
             .positions_px
             .iter()

@@ -692,8 +692,10 @@ pub(crate) fn rotation_keys(track: &BoneTrack, duration: f32) -> Vec<ExportKey<1
         let raw = f64::from(key.value);
         let unwrapped = match previous {
             Some((prev_raw, prev_unwrapped)) if track.shortest_rotation => {
-                // sprite-rig computes the delta in f32; keep its rounding.
-                prev_unwrapped + f64::from(short_angle_f32(key.value - prev_raw as f32))
+                // sprite-rig computes the delta in f32; keep its rounding (and its
+                // remainders where the difference overflows: keys near ±f32::MAX).
+                prev_unwrapped
+                    + f64::from(crate::animation::short_delta(prev_raw as f32, key.value))
             }
             Some((prev_raw, prev_unwrapped)) => prev_unwrapped + (raw - prev_raw),
             None => raw,
@@ -706,15 +708,6 @@ pub(crate) fn rotation_keys(track: &BoneTrack, duration: f32) -> Vec<ExportKey<1
         });
     }
     pad(out, duration)
-}
-
-fn short_angle_f32(degrees: f32) -> f32 {
-    let r = (degrees + 180.0).rem_euclid(360.0) - 180.0;
-    if r <= -180.0 {
-        r + 360.0
-    } else {
-        r
-    }
 }
 
 /// Translation keys in export units (y up).

@@ -545,6 +545,25 @@ fn animation(
             }
         })
         .collect();
+    // Held to the clip's duration as the bone tracks are: Spine takes the last key of any
+    // timeline as the animation's length, so a clip of draw-order keys only looped early.
+    if let Some(last) = out.draw_order.last() {
+        if last.time < clip.duration {
+            budget.take(1)?;
+            let offsets = last
+                .offsets
+                .iter()
+                .map(|o| Offset {
+                    slot: o.slot.clone(),
+                    offset: o.offset,
+                })
+                .collect();
+            out.draw_order.push(DrawOrderKey {
+                time: clip.duration,
+                offsets,
+            });
+        }
+    }
     Ok(out)
 }
 
