@@ -1245,12 +1245,13 @@ fn plan_island(
                 .map(|n| r(n.pixel))
                 .fold(0.0f32, f32::max);
             let mut best: Option<(usize, f32)> = None;
+            let adjacency = alive_adjacency(&g);
             for &n in &junctions {
                 let Some(node) = g.nodes.get(n) else { continue };
                 if r(node.pixel) < 0.7 * r_max {
                     continue;
                 }
-                let far = eccentricity(&g, grid, n);
+                let far = eccentricity(&g, grid, &adjacency, n);
                 if best.is_none_or(|(_, f)| far < f) {
                     best = Some((n, far));
                 }
@@ -1500,7 +1501,23 @@ fn components(g: &Graph) -> Vec<(Vec<usize>, Vec<usize>)> {
 }
 
 /// Largest path length from `start` to any node of its tree.
-fn eccentricity(g: &Graph, grid: &PixelGrid, start: usize) -> f32 {
+/// The alive edges at each node, in edge order (a loop once).
+fn alive_adjacency(g: &Graph) -> Vec<Vec<usize>> {
+    let mut adjacency = vec![Vec::new(); g.nodes.len()];
+    for (i, e) in g.edges.iter().enumerate().filter(|(_, e)| e.alive) {
+        if let Some(list) = adjacency.get_mut(e.a) {
+            list.push(i);
+        }
+        if e.b != e.a {
+            if let Some(list) = adjacency.get_mut(e.b) {
+                list.push(i);
+            }
+        }
+    }
+    adjacency
+}
+
+fn eccentricity(g: &Graph, grid: &PixelGrid, adjacency: &[Vec<usize>], start: usize) -> f32 {
     let mut dist = vec![f32::INFINITY; g.nodes.len()];
     if let Some(d) = dist.get_mut(start) {
         *d = 0.0;
@@ -1510,14 +1527,15 @@ fn eccentricity(g: &Graph, grid: &PixelGrid, start: usize) -> f32 {
     while let Some(n) = stack.pop() {
         let dn = dist.get(n).copied().unwrap_or(0.0);
         far = far.max(dn);
-        for e in g.edges.iter().filter(|e| e.alive) {
-            let other = if e.a == n {
-                e.b
-            } else if e.b == n {
-                e.a
-            } else {
-                continue;
-            };
+        // The node's alive edges in edge order, as a scan of every edge met them.
+        for e in adjacency
+            .get(n)
+            .map(Vec::as_slice)
+            .unwrap_or_default()
+            .iter()
+            .filter_map(|&i| g.edges.get(i))
+        {
+            let other = if e.a == n { e.b } else { e.a };
             if dist.get(other).is_some_and(|d| d.is_finite()) {
                 continue;
             }
@@ -1576,30 +1594,50 @@ fn path_direction(grid: &PixelGrid, path: &[usize], at_end: bool, reach: f32) ->
 /// Depth-first walk from the root: chains in walk order, biggest subtrees first.
 fn walk_chains(g: &Graph, grid: &PixelGrid, radius: &[f32], root: usize) -> Vec<ChainPlan> {
     let r = |i: usize| radius.get(i).copied().unwrap_or(0.0);
-    // Subtree length of each edge seen from a node.
-    fn subtree(g: &Graph, grid: &PixelGrid, edge: usize, from: usize) -> f32 {
+    let adjacency = alive_adjacency(g);
+    // The edges at `node` other than `via` and loops, in edge order.
+    let others = |node: usize, via: Option<usize>| {
+        adjacency
+            .get(node)
+            .map(Vec::as_slice)
+            .unwrap_or_default()
+            .iter()
+            .copied()
+            .filter(move |&i| Some(i) != via && g.edges.get(i).is_some_and(|e| e.a != e.b))
+    };
+    // Subtree length of each edge seen from a node, each worked out once (walking the whole
+    // edge list at every node of every subtree was cubic in the junctions: minutes for a
+    // net-like sprite), summed in edge order as before.
+    let mut memo: std::collections::HashMap<(usize, usize), f32> = std::collections::HashMap::new();
+    fn subtree(
+        g: &Graph,
+        grid: &PixelGrid,
+        others: &dyn Fn(usize, Option<usize>) -> Vec<usize>,
+        memo: &mut std::collections::HashMap<(usize, usize), f32>,
+        edge: usize,
+        from: usize,
+    ) -> f32 {
+        if let Some(&length) = memo.get(&(edge, from)) {
+            return length;
+        }
         let Some(e) = g.edges.get(edge) else {
             return 0.0;
         };
         let to = if e.a == from { e.b } else { e.a };
         let own = path_length(grid, &e.path);
-        own + g
-            .edges
-            .iter()
-            .enumerate()
-            .filter(|(i, x)| x.alive && *i != edge && (x.a == to || x.b == to) && x.a != x.b)
-            .map(|(i, _)| subtree(g, grid, i, to))
-            .sum::<f32>()
+        let mut below = 0.0f32;
+        for i in others(to, Some(edge)) {
+            below += subtree(g, grid, others, memo, i, to);
+        }
+        let length = own + below;
+        memo.insert((edge, from), length);
+        length
     }
-    let children_of = |node: usize, via: Option<usize>| -> Vec<usize> {
-        let mut c: Vec<(usize, f32)> = g
-            .edges
-            .iter()
-            .enumerate()
-            .filter(|(i, e)| {
-                e.alive && Some(*i) != via && (e.a == node || e.b == node) && e.a != e.b
-            })
-            .map(|(i, _)| (i, subtree(g, grid, i, node)))
+    let others_list = |node: usize, via: Option<usize>| others(node, via).collect::<Vec<_>>();
+    let mut children_of = |node: usize, via: Option<usize>| -> Vec<usize> {
+        let mut c: Vec<(usize, f32)> = others_list(node, via)
+            .into_iter()
+            .map(|i| (i, subtree(g, grid, &others_list, &mut memo, i, node)))
             .collect();
         crate::sort::sort_by_u32_key(&mut c, |e| !crate::sort::f32_key(e.1));
         c.into_iter().map(|(i, _)| i).collect()
