@@ -157,8 +157,22 @@ function refreshRig(rig) {
   if (doc.layers[0]?.image && state.sprite?.bitmap) bitmaps.set(doc.layers[0].image, state.sprite.bitmap);
   // The document leaves out defaults (visible, draw order 0).
   update({ layers: doc.layers.map(({ name, visible, drawOrder, bones }) => ({ name, visible: visible !== false, drawOrder: drawOrder ?? 0, bones: bones ?? null })) });
-  update({ rig, mesh, quality: rig.quality(), weights: rig.weights(), skeleton: rig.skeleton(), clip: rig.clipNames[0] ?? null, error: null });
+  // The weighting mode the document was last weighted with (undo brings it back too).
+  const mode = doc.options?.weights?.mode;
+  if (mode && mode !== state.weightOptions.mode) update({ weightOptions: { ...state.weightOptions, mode } });
+  const skeleton = rig.skeleton();
+  update({ rig, mesh, quality: rig.quality(), weights: rig.weights(), skeleton, pose: poseFor(state.pose, skeleton), clip: clipFor(rig), error: null });
   refreshHeat();
+}
+
+/** The selected clip while the rig still has it, else the rig's first clip (or null). */
+const clipFor = (rig) => (rig.clipNames.includes(state.clip) ? state.clip : (rig.clipNames[0] ?? null));
+
+/** `pose` without the bones `skeleton` no longer has (deleted, or renamed by an undo). */
+function poseFor(pose, skeleton) {
+  const names = new Set(skeleton.bones.map((b) => b.name));
+  const kept = Object.entries(pose.bones ?? {}).filter(([name]) => names.has(name));
+  return kept.length === Object.keys(pose.bones ?? {}).length ? pose : { ...pose, bones: Object.fromEntries(kept) };
 }
 
 /** Puts the bitmap of image `name` on layer `i` (decoding the document's PNG once). */
@@ -283,7 +297,7 @@ async function loadSprite(name, decoded, { sample = false } = {}) {
   const previous = state.rig;
   bitmaps.clear();
   renderer.setImage(sprite.bitmap);
-  update({ rig, sprite, mask: maskFromRgba(sprite.rgba, sprite.width, sprite.height, state.meshOptions.threshold), pose: { bones: {} }, selected: null, time: 0, playing: sample });
+  update({ rig, sprite, mask: maskFromRgba(sprite.rgba, sprite.width, sprite.height, state.meshOptions.threshold), pose: { bones: {} }, selected: null, clip: null, time: 0, playing: sample });
   refreshRig(rig);
   // Freed only once nothing refers to it any more.
   previous?.free();
@@ -382,11 +396,12 @@ function replaceClip(clip) {
 function renderTimeline(s) {
   const select = $("clip");
   const names = s.rig?.clipNames ?? [];
-  const wanted = [...names, "+ new clip"];
+  // With no clip chosen, a placeholder is: choosing "+ new clip" is then a change.
+  const wanted = [...(s.clip ? [] : [""]), ...names, "+ new clip"];
   if (select.options.length !== wanted.length || [...select.options].some((o, i) => o.value !== wanted[i])) {
-    select.replaceChildren(...wanted.map((n) => Object.assign(document.createElement("option"), { value: n, textContent: n })));
+    select.replaceChildren(...wanted.map((n) => Object.assign(document.createElement("option"), { value: n, textContent: n || "no clip", disabled: !n })));
   }
-  select.value = s.clip ?? "+ new clip";
+  select.value = s.clip ?? "";
   const d = duration();
   const t = ((s.time % d) + d) % d;
   if (document.activeElement !== $("scrub")) $("scrub").value = String(t / d);
@@ -446,6 +461,8 @@ subscribe((s) => {
   $("play").textContent = s.playing ? "Pause" : "Play";
   $("cancel").hidden = s.progress === null;
   $("play").disabled = !s.clip;
+  if (s.rig) $("skinning").value = s.rig.skinning;
+  $("weight-mode").value = s.weightOptions.mode ?? "geodesic";
 });
 
 function select(name) {
@@ -481,12 +498,14 @@ installTools(overlay, {
     // Moving a bone's head or tail (bones mode): the weights follow live while that is
     // fast (the last update under 30 ms), else once on release; one undo step.
     if (!state.rig) return;
+    // A drag left unfinished (or of a bone gone since) is no base for this one.
+    if (moving !== null && !moving.skeleton.bones.some((b) => b.name === name)) moving = null;
     if (moving === null) moving = { before: state.rig.save(), skeleton: structuredClone(state.skeleton) };
     const skeleton = { bones: moving.skeleton.bones.map((b) => (b.name === name ? { ...b, [which]: point.map((v) => Math.round(v * 100) / 100) } : b)) };
+    const bone = skeleton.bones.find((b) => b.name === name);
     if (done || reweightMs < 30) {
       try {
         const t0 = performance.now();
-        const bone = skeleton.bones.find((b) => b.name === name);
         // moveBone re-weights only what the bone changes when it can (same result).
         syncLocks(state.rig);
         if (state.rig.skeleton().bones.length && state.weights) state.rig.moveBone(name, bone.head, bone.tail);
@@ -502,7 +521,6 @@ installTools(overlay, {
         update({ error });
       }
     } else {
-      const bone = skeleton.bones.find((b) => b.name === name);
       draft = { head: bone.head, tail: bone.tail };
     }
     if (done) {
@@ -688,6 +706,7 @@ $("bone-name").addEventListener("change", (e) => {
     e.target.value = from;
     return;
   }
+  const posed = state.pose; // the refresh drops the old name's pose; it is carried over below
   const renamed = editDocument((doc) => {
     for (const b of doc.skeleton.bones) {
       if (b.name === from) b.name = to;
@@ -702,7 +721,7 @@ $("bone-name").addEventListener("change", (e) => {
     for (const layer of doc.layers ?? []) if (layer.bones) layer.bones = layer.bones.map((b) => (b === from ? to : b));
   });
   if (renamed) {
-    const pose = state.pose.bones[from] ? { bones: Object.fromEntries(Object.entries(state.pose.bones).map(([k, v]) => [k === from ? to : k, v])) } : state.pose;
+    const pose = posed.bones[from] ? { bones: Object.fromEntries(Object.entries(posed.bones).map(([k, v]) => [k === from ? to : k, v])) } : posed;
     update({ pose, locked: state.locked.map((b) => (b === from ? to : b)) });
     select(to);
   } else e.target.value = from;
@@ -764,7 +783,7 @@ async function openRigText(name, text) {
   const previous = state.rig;
   bitmaps.clear();
   renderer.setImage(decoded.bitmap);
-  update({ rig, sprite: { name: file.name, ...decoded }, mask: maskFromRgba(decoded.rgba, decoded.width, decoded.height, state.meshOptions.threshold), pose: { bones: {} }, selected: null, time: 0, playing: rig.clipNames.length > 0 });
+  update({ rig, sprite: { name: file.name, ...decoded }, mask: maskFromRgba(decoded.rgba, decoded.width, decoded.height, state.meshOptions.threshold), pose: { bones: {} }, selected: null, clip: null, time: 0, playing: rig.clipNames.length > 0 });
   refreshRig(rig);
   previous?.free();
   autosave();
@@ -823,12 +842,22 @@ $("delete-bone").addEventListener("click", () => {
         state.rig.setClip(clip);
       }
     }
+    unlimitLayers((b) => b !== name);
     state.rig.setSkeleton({ bones: remaining });
     reweight(state.rig);
     refreshRig(state.rig);
   });
   select(null);
 });
+
+/** Drops the bones `keep` rejects from the layers limited to some bones (before those bones
+ * go); a layer left with none is moved by all bones again, as a new layer is. */
+function unlimitLayers(keep) {
+  state.layers.forEach((layer, i) => {
+    const bones = layer.bones?.filter(keep);
+    if (bones && bones.length !== layer.bones.length) state.rig.setLayerBones(i, bones.length ? bones : null);
+  });
+}
 
 $("suggest-bones").addEventListener("click", () => {
   if (!state.rig) return;
@@ -841,6 +870,7 @@ $("suggest-bones").addEventListener("click", () => {
       const bones = Object.fromEntries(Object.entries(clip.bones ?? {}).filter(([name]) => names.has(name)));
       state.rig.setClip({ ...clip, bones });
     }
+    unlimitLayers((b) => names.has(b));
     state.rig.setSkeleton(skeleton);
     reweight(state.rig);
     update({ pose: { bones: {} }, playing: false });

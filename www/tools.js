@@ -18,13 +18,13 @@ export function installTools(canvas, { getState, getView, getBones, onSelect, on
     const bones = getBones();
     const hit = bones ? hitBone(view, bones, x, y) : -1;
     canvas.setPointerCapture(event.pointerId);
-    // Bones mode: a press on a bone's head or tail moves that end.
+    // Bones mode: a press on a bone's head or tail moves that end once the pointer moves
+    // (a click without moving only selects the bone).
     const end = state.mode === "bones" && bones ? hitEnd(view, bones, x, y) : null;
     if (end) {
       const name = state.skeleton.bones[end.bone].name;
       onSelect(name);
       drag = { kind: "end", name, which: end.which };
-      onMoveEnd?.(name, end.which, toImage(view, x, y), false);
       return;
     }
     if (state.mode === "bones" && hit < 0) {
