@@ -100,7 +100,7 @@ const yes = (ok) => (ok ? "yes" : "no");
 const trex = (size, bones) => weights.weights.find((r) => r.size === size && r.bones === bones);
 
 /** What bounds the weights' ratio to one bone's pass. */
-const LIMITS_8X = "the all-bones weighting settles about 4 labels (K) per pixel (1.45M for 362k opaque pixels at 1024²) with 32 offers each, like the pass does once per pixel; it runs about 4x the one-bone pass's instructions (cachegrind, 512²), and the rest is cache misses: an offer reads a 24-byte pixel header, and one in ten a 32-byte block of label slots, where the pass reads a 4-byte distance that mostly stays in the L2 cache";
+const LIMITS_8X = "the all-bones weighting settles about 4 labels (K) per pixel (1.45M for 362k opaque pixels at 1024²) with 32 offers each, like the pass does once per pixel; it runs about 4x the one-bone pass's instructions (cachegrind, 512²), and the rest is cache misses: an offer reads a 24-byte pixel header, and one in ten a 32-byte block of label slots, where the pass reads a 4-byte distance that mostly stays in the L2 cache. The ratio moves with the machine: the same weighting code measured 6.8x (wasm) and 8.1x (native) on the machine of the eighth session (a Xeon @ 2.60GHz), and natively 10.3x-12.0x for the eighth session's final commit on the ninth session's (a Xeon with 2 MiB of L2 a core), timed there against this code's 12.0x";
 
 /** Each issue-9 target: [what, measured value, met, what limits it when not met]. */
 function targets() {
