@@ -81,6 +81,8 @@ pub enum DistanceError {
     NonFiniteBone,
     /// The mask has no opaque pixel to seed from.
     NoOpaquePixels,
+    /// [`distance_field_within`]'s `max_distance` is NaN or negative.
+    BadMaxDistance,
 }
 
 impl fmt::Display for DistanceError {
@@ -90,6 +92,10 @@ impl fmt::Display for DistanceError {
             DistanceError::NoOpaquePixels => {
                 write!(f, "the mask has no opaque pixel to measure distance in")
             }
+            DistanceError::BadMaxDistance => write!(
+                f,
+                "max distance must be a number of pixels >= 0 (infinity for no limit)"
+            ),
         }
     }
 }
@@ -185,7 +191,9 @@ pub fn distance_field(
 /// away stay infinite): the cost then grows with the area within reach, not the image.
 ///
 /// # Errors
-/// [`DistanceError::NonFiniteBone`] or [`DistanceError::NoOpaquePixels`].
+/// [`DistanceError::NonFiniteBone`], [`DistanceError::BadMaxDistance`] for a NaN or
+/// negative `max_distance` (it left every pixel infinite), or
+/// [`DistanceError::NoOpaquePixels`].
 pub fn distance_field_within(
     mask: &Mask,
     head: Vec2,
@@ -195,6 +203,9 @@ pub fn distance_field_within(
 ) -> Result<DistanceField, DistanceError> {
     if !head.is_finite() || !tail.is_finite() {
         return Err(DistanceError::NonFiniteBone);
+    }
+    if max_distance.is_nan() || max_distance < 0.0 {
+        return Err(DistanceError::BadMaxDistance);
     }
     let grid = Grid::new(mask);
     if grid.opaque_count == 0 {

@@ -72,6 +72,21 @@ fn l_truth(s: Vec2, p: Vec2) -> f32 {
 }
 
 both_targets! {
+    fn a_nan_or_negative_max_distance_is_refused_not_an_all_infinite_field() {
+        let mask = Mask::from_alpha(10, 3, vec![255; 30], 128).unwrap();
+        let (head, tail) = (Vec2::new(1.5, 1.5), Vec2::new(8.5, 1.5));
+        for bad in [f32::NAN, -1.0, f32::NEG_INFINITY] {
+            for metric in [Metric::Chamfer, Metric::Manhattan, Metric::StraightLine] {
+                assert_eq!(distance_field_within(&mask, head, tail, metric, bad).unwrap_err(), DistanceError::BadMaxDistance, "{bad}");
+            }
+        }
+        // 0 keeps the bone's own pixels; infinity is no limit.
+        let zero = distance_field_within(&mask, head, tail, Metric::Chamfer, 0.0).unwrap();
+        assert_eq!(zero.get(3, 1), Some(0.0));
+        let all = distance_field_within(&mask, head, tail, Metric::Chamfer, f32::INFINITY).unwrap();
+        assert_eq!(all, distance_field(&mask, head, tail, Metric::Chamfer).unwrap());
+    }
+
     fn chamfer_is_within_two_percent_on_a_disc_and_manhattan_is_not() {
         let mask = disc();
         let c = Vec2::new(64.5, 64.5);
