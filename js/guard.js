@@ -93,9 +93,18 @@ function guardClass(raw, Class) {
   });
 }
 
+/** The replacer the bindings turn object arguments into JSON with: a NaN or ±Infinity, which
+ * JSON would write as null (read as "absent"), is refused with its key. Plain JS, so no call
+ * crosses into wasm per value. */
+function finiteOnly(key, value) {
+  if (typeof value === "number" && !Number.isFinite(value)) throw { nonFiniteKey: key, nonFiniteValue: value };
+  return value;
+}
+
 /** The public API of the generated bindings, guarded: the classes and functions `raw` has (the
  * playback runtime's bindings have no `maskFromRgba` or `maskFromPng`). */
 export function guardedApi(raw) {
+  raw.__setJsonReplacer?.(finiteOnly);
   const api = { Rig: guardClass(raw, raw.Rig), Skinner: guardClass(raw, raw.Skinner) };
   for (const name of ["maskFromRgba", "maskFromPng", "decodePng", "version", "__panicForTests"]) {
     if (typeof raw[name] === "function") api[name] = guardFunction(raw, raw[name]);

@@ -88,3 +88,25 @@ fn errors_carry_codes_and_messages() {
         assert_eq!((got_code.as_str(), got_message.as_str()), (code, message));
     }
 }
+
+#[wasm_bindgen_test]
+fn nan_in_an_object_argument_is_refused_without_the_entries_replacer_too() {
+    // The raw bindings (no js/guard.js, so no JS replacer registered) check with a Rust
+    // closure: JSON would write the NaN as null, read as the default threshold.
+    let png: JsValue = Uint8Array::from(T_REX).into();
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"threshold".into(), &JsValue::from_f64(f64::NAN)).unwrap();
+    let (code, message) = code_and_message(
+        sprite_rig::wasm::Rig::from_png(&png, &options.into())
+            .err()
+            .expect("refused"),
+    );
+    assert_eq!(code, "BAD_OPTION");
+    assert_eq!(
+        message,
+        "meshOptions has NaN at `threshold`: numbers must be finite"
+    );
+    let fine = js_sys::Object::new();
+    Reflect::set(&fine, &"threshold".into(), &JsValue::from_f64(100.0)).unwrap();
+    assert!(sprite_rig::wasm::Rig::from_png(&png, &fine.into()).is_ok());
+}

@@ -308,6 +308,24 @@ pub fn take_panic_message() -> Option<String> {
     LAST_PANIC.with(|p| p.borrow_mut().take())
 }
 
+thread_local! {
+    /// The replacer object arguments are turned into JSON with, once the entries register
+    /// it ([`set_json_replacer`]).
+    pub(crate) static JSON_REPLACER: std::cell::RefCell<Option<js_sys::Function>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// Registers the `JSON.stringify` replacer for object arguments: a JS function that throws
+/// `{ nonFiniteKey, nonFiniteValue }` at the first NaN or ±Infinity (js/guard.js passes one
+/// at start). Anything but a function is ignored.
+#[doc(hidden)]
+#[wasm_bindgen(js_name = __setJsonReplacer)]
+pub fn set_json_replacer(replacer: JsValue) {
+    if let Some(f) = replacer.dyn_ref::<js_sys::Function>() {
+        JSON_REPLACER.with(|r| *r.borrow_mut() = Some(f.clone()));
+    }
+}
+
 /// Panics on purpose, so tests can check that a panic reaches JS as an `INTERNAL` error.
 #[doc(hidden)]
 #[wasm_bindgen(js_name = __panicForTests)]

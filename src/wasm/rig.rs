@@ -181,32 +181,53 @@ fn json_text(name: &str, value: &JsValue) -> Result<String, JsValue> {
         ));
     }
     // JSON.stringify writes NaN and ±Infinity as null, which an optional field reads as
-    // absent: `{threshold: NaN}` meshed with the default threshold. The replacer notes the
-    // first such number's key; it runs no user code and touches no rig.
+    // absent: `{threshold: NaN}` meshed with the default threshold. The replacer refuses the
+    // first such number; it runs no user code and touches no rig. The package's entries
+    // register one written in JS (`super::set_json_replacer`), so no call crosses into wasm
+    // per value (`skin` with an 8-bone pose object, t-rex: 30 us a call with a Rust closure
+    // as the replacer, 20-23 us with the JS one, 13.5 us with the pose as text); the raw
+    // bindings fall back to a Rust closure.
     let bad: std::rc::Rc<std::cell::RefCell<Option<(String, f64)>>> = Default::default();
-    let seen = std::rc::Rc::clone(&bad);
-    let replacer = wasm_bindgen::closure::Closure::<dyn FnMut(JsValue, JsValue) -> JsValue>::new(
-        move |key: JsValue, v: JsValue| {
-            if let Some(n) = v.as_f64() {
-                if !n.is_finite() {
-                    if let Ok(mut first) = seen.try_borrow_mut() {
-                        first.get_or_insert_with(|| (key.as_string().unwrap_or_default(), n));
+    let text = match super::JSON_REPLACER.with(|r| r.borrow().clone()) {
+        Some(replacer) => js_sys::JSON::stringify_with_replacer(value, &replacer),
+        None => {
+            let seen = std::rc::Rc::clone(&bad);
+            let replacer = wasm_bindgen::closure::Closure::<
+                dyn FnMut(JsValue, JsValue) -> Result<JsValue, JsValue>,
+            >::new(move |key: JsValue, v: JsValue| {
+                match v.as_f64() {
+                    Some(n) if !n.is_finite() => {
+                        if let Ok(mut first) = seen.try_borrow_mut() {
+                            *first = Some((key.as_string().unwrap_or_default(), n));
+                        }
+                        Err(JsValue::NULL) // stops JSON.stringify at the first
                     }
+                    _ => Ok(v),
                 }
-            }
-            v
-        },
-    );
-    let text = js_sys::JSON::stringify_with_replacer(value, replacer.as_ref());
-    drop(replacer);
+            });
+            let text = js_sys::JSON::stringify_with_replacer(value, replacer.as_ref());
+            drop(replacer);
+            text
+        }
+    };
     let text = match text {
         Ok(s) => s.as_string(),
-        // A coded error thrown from the value's `toJSON` or a getter (this package's own,
-        // e.g. a call back into this rig) is passed on as it is.
-        Err(e) if js_sys::Reflect::get(&e, &"code".into()).is_ok_and(|c| c.is_string()) => {
-            return Err(e)
+        Err(e) => {
+            // What the JS replacer throws: `{ nonFiniteKey, nonFiniteValue }`.
+            let key = js_sys::Reflect::get(&e, &"nonFiniteKey".into()).ok();
+            let number = js_sys::Reflect::get(&e, &"nonFiniteValue".into()).ok();
+            if let (Some(key), Some(n)) = (
+                key.and_then(|k| k.as_string()),
+                number.and_then(|n| n.as_f64()),
+            ) {
+                *bad.borrow_mut() = Some((key, n));
+            } else if js_sys::Reflect::get(&e, &"code".into()).is_ok_and(|c| c.is_string()) {
+                // A coded error thrown from the value's `toJSON` or a getter (this package's
+                // own, e.g. a call back into this rig) is passed on as it is.
+                return Err(e);
+            }
+            None
         }
-        Err(_) => None,
     };
     if let Some((key, n)) = bad.borrow().as_ref() {
         let code = match name {
