@@ -1,7 +1,7 @@
 // Writes the declarations of the package entries (js/node.js, js/browser.js and the runtime's)
 // from those wasm-bindgen generated for its raw bindings: the same classes, functions and
 // types, without what the entries call themselves and do not export (`start`,
-// `takePanicMessage`, `initSync`, the default init function and their types).
+// `takePanicMessage`, `__setJsonReplacer`, `initSync`, the default init function and their types).
 //   node scripts/entry-dts.js GENERATED.d.ts OUT.d.ts
 import { readFileSync, writeFileSync } from "node:fs";
 
@@ -10,7 +10,7 @@ let text = readFileSync(generated, "utf8");
 const init = text.indexOf("\nexport type InitInput");
 if (init < 0) throw new Error(`${generated}: no init section found (wasm-bindgen output changed?)`);
 text = text.slice(0, init + 1);
-for (const name of ["start", "takePanicMessage"]) {
+for (const name of ["start", "takePanicMessage", "__setJsonReplacer"]) {
   // The declaration and the doc comment right before it.
   const pattern = new RegExp(`(?:/\\*\\*(?:(?!\\*/)[\\s\\S])*\\*/\\n)?export function ${name}\\([^)]*\\)[^;]*;\\n\\n?`);
   if (!pattern.test(text)) throw new Error(`${generated}: no declaration of ${name}`);
