@@ -862,6 +862,22 @@ both_targets! {
         assert!(s["slots"][1].get("attachment").is_none());
         let (json, _) = glb_parts(&gltf::to_glb(rig.document(), &ExportOptions::default()).unwrap());
         assert_eq!(json["meshes"].as_array().unwrap().len(), 1);
+        // Only the image a written layer uses: the hidden cat's is not in the file.
+        for part in ["images", "textures", "materials"] {
+            assert_eq!(json[part].as_array().unwrap().len(), 1, "{part}");
+        }
+        assert_eq!(json["images"][0]["name"], "sprite");
+        assert_eq!(json["meshes"][0]["primitives"][0]["material"], 0);
+        // Hiding the front layer instead: the cat's image is the one kept, renumbered 0.
+        rig.set_layer_display(1, 1, true).unwrap();
+        rig.set_layer_display(0, 0, false).unwrap();
+        let (json, _) = glb_parts(&gltf::to_glb(rig.document(), &ExportOptions::default()).unwrap());
+        assert_eq!(json["images"].as_array().unwrap().len(), 1);
+        assert_eq!(json["images"][0]["name"], "cat");
+        assert_eq!(json["meshes"][0]["name"], "cat");
+        assert_eq!(json["meshes"][0]["primitives"][0]["material"], 0);
+        assert_eq!(json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"], 0);
+        assert_eq!(json["textures"][0]["source"], 0);
     }
 
     fn gltf_keeps_the_four_largest_of_more_influences_renormalized() {

@@ -19,8 +19,8 @@
 //!   0.1 degree) and rotation steps are at most 90 degrees. Draw-order keys have no glTF equivalent and are left out.
 
 use super::{
-    rotation_keys, scale_keys, translation_keys, Channel, ExportError, ExportKey, ExportOptions,
-    KeyBudget, Model, OutOfKeys, MAX_SEGMENT_PIECES,
+    rotation_keys, scale_keys, translation_keys, Channel, ExportError, ExportKey, ExportLayer,
+    ExportOptions, KeyBudget, Model, OutOfKeys, MAX_SEGMENT_PIECES,
 };
 use crate::animation::Interpolation;
 use crate::json::{ToJson, Writer};
@@ -537,11 +537,27 @@ fn build(
         })
         .collect();
     let ibm_accessor = bin.floats(&ibm, 16, "MAT4", None, false);
-    // Images, textures, materials: one per image.
+    // A layer without triangles draws nothing, and glTF has no empty accessor (`count` and
+    // a buffer view's `byteLength` must be at least 1, and `min`/`max` of no vertex are
+    // not numbers): it is left out, as a hidden one is.
+    let written = |l: &&ExportLayer| l.visible && !l.triangles.is_empty();
+    // Images, textures, materials: one per image a written layer uses, in the images'
+    // order (an image only hidden layers use would be dead bytes in the file).
+    let mut material_of = vec![None; model.images.len()];
+    for layer in model.layers.iter().filter(written) {
+        if let Some(slot) = material_of.get_mut(layer.image) {
+            *slot = Some(0);
+        }
+    }
     let mut images = Vec::new();
     let mut textures = Vec::new();
     let mut materials = Vec::new();
-    for (i, image) in model.images.iter().enumerate() {
+    for (image, slot) in model.images.iter().zip(material_of.iter_mut()) {
+        if slot.is_none() {
+            continue;
+        }
+        let i = images.len();
+        *slot = Some(i);
         let view = bin.view(&image.png, None);
         images.push(Image {
             name: image.name.clone(),
@@ -556,14 +572,7 @@ fn build(
     // Meshes.
     let mut meshes = Vec::new();
     let mut scene_nodes = vec![0];
-    // A layer without triangles draws nothing, and glTF has no empty accessor (`count` and
-    // a buffer view's `byteLength` must be at least 1, and `min`/`max` of no vertex are
-    // not numbers): it is left out, as a hidden one is.
-    for layer in model
-        .layers
-        .iter()
-        .filter(|l| l.visible && !l.triangles.is_empty())
-    {
+    for layer in model.layers.iter().filter(written) {
         let positions: Vec<f32> = layer
             .positions_px
             .iter()
@@ -632,7 +641,7 @@ fn build(
             joints: joints_accessor,
             weights: weights_accessor,
             indices,
-            material: layer.image,
+            material: material_of.get(layer.image).copied().flatten().unwrap_or(0),
         });
         scene_nodes.push(nodes.len());
         nodes.push(Node {
