@@ -621,8 +621,11 @@ for (const radio of document.querySelectorAll("input[name=mode]")) {
 }
 $("undo").addEventListener("click", () => undoRedo("undo"));
 $("redo").addEventListener("click", () => undoRedo("redo"));
+/** Fields whose own Ctrl+Z undoes their text (the browser's), not the rig. */
+const TEXT_FIELDS = "input[type=text], input[type=number], input[type=search], textarea";
+
 window.addEventListener("keydown", (event) => {
-  if ((event.ctrlKey || event.metaKey) && event.key.toLowerCase() === "z") {
+  if ((event.ctrlKey || event.metaKey) && event.key.toLowerCase() === "z" && !event.target.closest?.(TEXT_FIELDS)) {
     event.preventDefault();
     undoRedo(event.shiftKey ? "redo" : "undo");
     return;

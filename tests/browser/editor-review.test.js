@@ -216,4 +216,23 @@ describe("editor review regressions", () => {
     });
     assert.ok(stored, "hiding the page did not write the pending save");
   });
+
+  test("Ctrl+Z while typing a bone name undoes the text, not the rig", async () => {
+    await page.check("input[name=mode][value=bones]");
+    await page.click("button[data-bone=arm]");
+    await page.fill("#bone-name", "claw");
+    await page.press("#bone-name", "Enter"); // one undo step
+    const renamed = await save();
+    assert.ok(await bone("claw"));
+    await page.focus("#bone-name");
+    await page.keyboard.type("xy");
+    await page.keyboard.press("Control+z");
+    assert.ok((await save()) === renamed, "Ctrl+Z in the name field undid the rename");
+    assert.ok(await bone("claw"));
+    // Outside a text field it is the rig's undo.
+    await page.locator("#bone-name").blur();
+    await page.evaluate(() => document.activeElement?.blur());
+    await page.keyboard.press("Control+z");
+    assert.ok(await bone("arm"), "Ctrl+Z outside a field did not undo the rename");
+  });
 });
