@@ -74,18 +74,39 @@ function autosave() {
   scheduleSave(() => (state.rig ? { name: state.sprite?.name ?? "sprite", json: state.rig.save() } : null));
 }
 
+/** The mesh options of the newest worker remesh still running (a slider moved meanwhile
+ * builds on them, not on the rig's, or a quick second move would undo the first), and a
+ * count of the jobs started, to tell the newest. */
+let pendingMeshOptions = null;
+let remeshJobs = 0;
+
+/** No remesh pending: the sliders show the options the rig is meshed with. */
+function settleMeshSliders() {
+  pendingMeshOptions = null;
+  showMeshOptions(state.meshOptions);
+}
+
 /** Remeshes (and re-weights) a large sprite's rig in the worker; a newer slider move
  * cancels an older job, and a result for a rig edited meanwhile is dropped. */
 async function remeshInWorker(meshOptions) {
+  const job = ++remeshJobs;
+  pendingMeshOptions = meshOptions;
   const before = state.rig.save();
   let json;
   try {
     json = await inWorker({ kind: "remesh", json: before, meshOptions, weightOptions: state.weightOptions });
   } catch (error) {
+    // Cancelled by the user, or failed: the sliders go back to the rig's mesh options (a
+    // job a newer slider move cancelled leaves them to that move).
+    if (job === remeshJobs) settleMeshSliders();
     if (error.code !== "CANCELLED") update({ error });
     return;
   }
-  if (state.rig.save() !== before) return;
+  if (job === remeshJobs) pendingMeshOptions = null;
+  if (state.rig.save() !== before) {
+    if (job === remeshJobs) showMeshOptions(state.meshOptions);
+    return;
+  }
   rememberMeshOptions(before, state.meshOptions);
   rememberMeshOptions(json, meshOptions);
   history.push(before);
@@ -305,7 +326,7 @@ async function loadSprite(name, decoded, { sample = false } = {}) {
 }
 
 function remesh(changes) {
-  const meshOptions = { ...state.meshOptions, ...changes };
+  const meshOptions = { ...(pendingMeshOptions ?? state.meshOptions), ...changes };
   if (big(state.sprite)) {
     remeshInWorker(meshOptions);
     return;
@@ -319,6 +340,7 @@ function remesh(changes) {
     refreshRig(state.rig);
   });
   if (done) rememberMeshOptions(state.rig.save(), meshOptions);
+  else showMeshOptions(state.meshOptions); // refused (e.g. too many vertices): as before
 }
 
 function setSkeleton(skeleton) {

@@ -217,6 +217,40 @@ describe("editor review regressions", () => {
     assert.ok(stored, "hiding the page did not write the pending save");
   });
 
+  test("worker remeshes: a cancelled one puts the sliders back, and quick moves of two sliders both count", async () => {
+    await get(() => (globalThis.editor.config.workerPixels = 0)); // every sprite through the worker
+    const start = await save();
+    const startOptions = await get(() => globalThis.editor.state.meshOptions);
+    const slide = (id, value) =>
+      get(
+        ([id, value]) => {
+          const input = document.getElementById(id);
+          input.value = String(value);
+          input.dispatchEvent(new Event("input", { bubbles: true }));
+        },
+        [id, value],
+      );
+    // A move, cancelled while the worker runs: the rig and the sliders stay as they were.
+    await get(() => {
+      const input = document.getElementById("threshold");
+      input.value = "60";
+      input.dispatchEvent(new Event("input", { bubbles: true }));
+      document.getElementById("cancel").click(); // before the worker can answer
+    });
+    await page.waitForFunction(() => globalThis.editor.state.progress === null);
+    assert.ok((await save()) === start, "a cancelled remesh changed the rig");
+    assert.equal(await page.inputValue("#threshold"), String(startOptions.threshold));
+    assert.equal(await page.inputValue("#threshold-value"), String(startOptions.threshold));
+    // Two sliders moved one right after the other: the second job keeps the first's change.
+    await slide("threshold", 60);
+    await slide("tolerance", 2);
+    await page.waitForFunction(() => globalThis.editor.state.progress === null && globalThis.editor.state.meshOptions.tolerance === 2);
+    const options = await get(() => globalThis.editor.state.meshOptions);
+    assert.equal(options.threshold, 60, "the threshold moved first was lost");
+    assert.equal(await page.inputValue("#threshold"), "60");
+    assert.equal(await error(), null);
+  });
+
   test("Ctrl+Z while typing a bone name undoes the text, not the rig", async () => {
     await page.check("input[name=mode][value=bones]");
     await page.click("button[data-bone=arm]");
