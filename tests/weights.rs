@@ -10,7 +10,7 @@ use common::{grid_mesh, mask_from_fn, max_weight_where, spiral, two_legs, u_shap
 use glam::Vec2;
 use sprite_rig::distance::distance_field;
 use sprite_rig::weights::{
-    compute_weights, recompute_with_locks, Brush, BrushOp, Falloff, MAX_INFLUENCES,
+    compute_weights, recompute_with_locks, Brush, BrushOp, Falloff, MAX_INFLUENCES, MAX_SMOOTHING,
 };
 use sprite_rig::{
     both_targets, Bone, Mask, Metric, Skeleton, WeightError, WeightMode, WeightOptions, Weights,
@@ -421,7 +421,12 @@ both_targets! {
         assert_eq!(run(WeightOptions::default().with_max_influences(MAX_INFLUENCES + 1)), "weight option influences must be 1 to 8, got 9");
         assert_eq!(run(WeightOptions::default().with_smoothness(0.0)), "weight option smoothness must be a finite number above 0, got 0");
         assert_eq!(run(WeightOptions::default().with_epsilon(0.5)), "weight option epsilon must be at least 0 and below 0.5, got 0.5");
-        assert_eq!(run(WeightOptions::default().with_smoothing(f32::NAN)), "weight option smoothing must be a finite number above 0, got NaN");
+        assert_eq!(run(WeightOptions::default().with_smoothing(f32::NAN)), "weight option smoothing must be above 0 and at most 1e6, got NaN");
+        // Past 1e6 the smoothed solve has converged, and past about 1e8 f32 breaks down
+        // (it fell back to the unsmoothed weights without saying so).
+        assert_eq!(run(WeightOptions::default().with_smoothing(1.0e7)), "weight option smoothing must be above 0 and at most 1e6, got 10000000");
+        assert_eq!(run(WeightOptions::default().with_smoothing(f32::MAX)).split(", got").next(), Some("weight option smoothing must be above 0 and at most 1e6"));
+        assert!(compute_weights(&mask, &skel, &v, &[], &WeightOptions::default().with_smoothing(MAX_SMOOTHING)).is_ok());
         let e = compute_weights(&mask, &skel, &[Vec2::new(f32::NAN, 0.0)], &[], &WeightOptions::default()).unwrap_err();
         assert_eq!(e.to_string(), "vertex 0 has a non-finite position");
         let e = compute_weights(&mask, &skel, &v, &[[0, 0, 1]], &WeightOptions::default()).unwrap_err();

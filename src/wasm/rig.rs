@@ -45,7 +45,7 @@ export interface WeightOptions {
   metric?: "chamfer" | "manhattan" | "straightLine";
   /** "geodesic" (exp of distance) or "smoothed" (diffused over the mesh) ("geodesic"). */
   mode?: "geodesic" | "smoothed";
-  /** Diffusion strength of the smoothed mode (1). */ smoothing?: number;
+  /** Diffusion strength of the smoothed mode (1; above 0, at most 1e6). */ smoothing?: number;
 }
 /** Skeleton JSON: `{bones: [{name, parent?, head: [x, y], tail: [x, y], smoothness?}]}`. */
 export interface SkeletonJson { bones: { name: string; parent?: string; head: [number, number]; tail: [number, number]; smoothness?: number }[] }
