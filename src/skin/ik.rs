@@ -77,7 +77,10 @@ pub struct IkOptions {
     pub bend_clockwise: bool,
     /// Two-bone IK: stretch the chain to reach a target beyond its length, by scaling the
     /// parent along its length (the child inherits the scale). Exact when the child's head
-    /// lies on the parent's axis. Default `false`.
+    /// lies on the parent's axis. The stretch multiplies the parent's scale in the given
+    /// pose, so a pose already stretched stays so for nearer targets: solve from the pose
+    /// before IK each frame (as Spine applies its constraints to the unconstrained pose),
+    /// not from the last result. Default `false`.
     pub stretch: bool,
     /// Chain IK: most passes over the chain, at most [`MAX_IK_ITERATIONS`]. Default 32.
     pub max_iterations: u32,

@@ -67,7 +67,7 @@ export interface IkRequest {
   /** Image pixels. */ target: [number, number];
   /** 0..1 blend from the given pose to the solution (1). */ mix?: number;
   /** Two-bone chains: joint clockwise on screen of the root-target line (true). */ bendClockwise?: boolean;
-  /** Two-bone chains: stretch to reach farther targets (false). */ stretch?: boolean;
+  /** Two-bone chains: stretch to reach farther targets (false); it multiplies the parent's scale in the given pose, so solve from the pose before IK each frame, not from the last result. */ stretch?: boolean;
   /** Longer chains: most CCD passes (32, at most 10000). */ iterations?: number;
 }
 /** A weight-brush stroke in image pixels (see `paintWeights`). */
