@@ -671,6 +671,35 @@ both_targets! {
         assert_eq!((plain.page.as_str(), plain.atlas.lines().next()), ("hero.png", Some("hero.png")));
     }
 
+    fn the_spine_page_is_a_plain_file_name_on_every_system() {
+        // `page` is the file name to write beside the atlas: no path out of that folder, no
+        // character or name Windows refuses, never a bare extension.
+        let rig = square_rig(&spin_clip(1.0, &[(0.0, 0.0), (1.0, 90.0)]));
+        let cases = [
+            ("../up", "_up.png"),
+            (".hidden", "hidden.png"),
+            ("a/b\\c", "a_b_c.png"),
+            ("a?b*c<d>e|f\"g", "a_b_c_d_e_f_g.png"),
+            ("   ", "skeleton.png"),
+            ("x. ", "x.png"),
+            ("...", "skeleton.png"),
+            ("CON", "_CON.png"),
+            ("nul.txt", "_nul.txt.png"),
+            ("Com1", "_Com1.png"),
+            ("lpt9.a.b", "_lpt9.a.b.png"),
+            ("console", "console.png"),
+            ("com10", "com10.png"),
+            ("hero v2", "hero v2.png"),
+        ];
+        for (name, page) in cases {
+            let exported = spine::to_spine(rig.document(), &ExportOptions::default().with_name(name)).unwrap();
+            assert_eq!(exported.page, page, "{name:?}");
+            let atlas = read_spine_atlas(&exported.atlas);
+            assert_eq!(atlas.pages.len(), 1);
+            assert_eq!(atlas.pages[0].0, page, "{name:?}: the atlas names the page it is written as");
+        }
+    }
+
     fn spine_read_back_matches_skinning_at_rest_and_along_the_clip() {
         let rig = rigged();
         let worst = spine_deviation(&rig, &ExportOptions::default());

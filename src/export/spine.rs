@@ -25,7 +25,9 @@
 //! per image, named after it; a mesh's `path` names its region when the layer's name is not
 //! the region's. Spine's atlas reader takes any line with a `:` for a `key: value` field, so
 //! in page and region names `:` and control characters become `_` and surrounding whitespace
-//! is trimmed (a region that then has an earlier region's name gets `_2`, `_3`, ...).
+//! is trimmed (a region that then has an earlier region's name gets `_2`, `_3`, ...). The
+//! page's name is also a plain file name on every system (no path separator, no character
+//! or device name Windows refuses).
 
 use super::{
     keyed_draw_order, rotation_keys, scale_keys, translation_keys, Channel, ExportError, ExportKey,
@@ -56,7 +58,10 @@ pub struct SpineExport {
     pub png: Vec<u8>,
     /// The file name the atlas gives its page: `NAME.png`, with every `:` and control
     /// character of `NAME` replaced by `_` and surrounding whitespace trimmed (Spine reads
-    /// an atlas line with a `:` as a `key: value` field, and trims a page's name).
+    /// an atlas line with a `:` as a `key: value` field, and trims a page's name), and made
+    /// a plain file name on every system: `/ \ < > " | ? *` replaced by `_`, dots trimmed
+    /// from both ends, `skeleton` when nothing is left, a leading `_` before a Windows
+    /// device name such as `CON` or `nul.txt`.
     pub page: String,
 }
 
@@ -396,7 +401,7 @@ pub fn to_spine(
         animations,
     };
     let json = crate::json::to_string(&out);
-    let page = format!("{}.png", atlas_line(&options.name));
+    let page = page_file_name(&options.name);
     let mut atlas = format!(
         "{page}\nsize: {},{}\nformat: RGBA8888\nfilter: Linear,Linear\nrepeat: none\npma: false\n",
         page_size.0, page_size.1
@@ -423,6 +428,40 @@ fn atlas_line(name: &str) -> String {
         .collect();
     safe.trim_matches(|c: char| c.is_whitespace() || c == '\u{feff}')
         .to_owned()
+}
+
+/// The page's file name for the export name `name`: [`atlas_line`], then a plain file name
+/// on every system (it is written beside the atlas): `/ \ < > " | ? *` become `_`, dots
+/// and whitespace are trimmed from both ends (no hidden file, no name Windows would
+/// shorten), a name left empty is `skeleton`, and one whose part before the first dot is a
+/// Windows device name (`CON`, `PRN`, `AUX`, `NUL`, `COM1`-`COM9`, `LPT1`-`LPT9`, any case)
+/// gets a leading `_`; then `.png`.
+fn page_file_name(name: &str) -> String {
+    let safe: String = atlas_line(name)
+        .chars()
+        .map(|c| {
+            if matches!(c, '/' | '\\' | '<' | '>' | '"' | '|' | '?' | '*') {
+                '_'
+            } else {
+                c
+            }
+        })
+        .collect();
+    let safe = safe.trim_matches(|c: char| c == '.' || c.is_whitespace() || c == '\u{feff}');
+    let stem = if safe.is_empty() { "skeleton" } else { safe };
+    let device = stem.split('.').next().unwrap_or(stem).to_ascii_uppercase();
+    let reserved = matches!(device.as_str(), "CON" | "PRN" | "AUX" | "NUL")
+        || (device.len() == 4
+            && (device.starts_with("COM") || device.starts_with("LPT"))
+            && device
+                .as_bytes()
+                .get(3)
+                .is_some_and(|d| (b'1'..=b'9').contains(d)));
+    if reserved {
+        format!("_{stem}.png")
+    } else {
+        format!("{stem}.png")
+    }
 }
 
 /// The atlas region name of every image: its name made an atlas line ([`atlas_line`]),
