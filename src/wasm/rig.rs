@@ -86,7 +86,7 @@ export interface SpineExport {
   json: string;
   atlas: string;
   png: Uint8Array;
-  /** The atlas page's file name, as the atlas names it (the export name with `:`, control characters and `/ \\ < > " | ? *` replaced, dots and white space trimmed, `_` before a Windows device name, then `.png`): write `png` under this name. */
+  /** The atlas page's file name, as the atlas names it (the export name with `:`, control characters and `/ \ < > " | ? *` replaced, dots and white space trimmed, `_` before a Windows device name, then `.png`): write `png` under this name. */
   page: string;
 }
 /** Options of `suggestSkeleton`; every field optional (defaults in parentheses). */
