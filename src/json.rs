@@ -14,7 +14,8 @@
 //!   same `f32` or `f64` (the `zmij` crate, as `serde_json` printed them), so a document
 //!   saved, loaded and saved again is byte-identical.
 //! - [`FromJson`] and [`ToJson`] are implemented for numbers, strings, `bool`, `Vec`,
-//!   arrays, `Option`, `BTreeMap<String, _>` and [`Value`], the tree of any JSON value.
+//!   arrays, `Option`, `BTreeMap<String, _>` (a key given twice is refused: `duplicate
+//!   key`, where `serde_json` let the last one win) and [`Value`], the tree of any JSON value.
 //!
 //! ```
 //! use sprite_rig::json::{self, Value};
@@ -759,6 +760,12 @@ impl<'a> Reader<'a> {
         self.error_at(self.key_end, format!("duplicate field `{name}`"))
     }
 
+    #[cold]
+    #[inline(never)]
+    fn duplicate_key(&self, key: &str) -> JsonError {
+        self.error_at(self.key_end, format!("duplicate key `{key}`"))
+    }
+
     /// The error for a key no field has: `unknown field`, listing `expected`.
     #[must_use]
     #[cold]
@@ -963,6 +970,11 @@ impl<T: FromJson> FromJson for BTreeMap<String, T> {
     fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
         let mut map = BTreeMap::new();
         r.object("a map", |r, key| {
+            if map.contains_key(key) {
+                // serde_json lets the last value win; a pose naming a bone twice is a
+                // mistake to report, not to resolve silently.
+                return Err(r.duplicate_key(key));
+            }
             let v = T::from_json(r)?;
             map.insert(key.to_owned(), v);
             Ok(())

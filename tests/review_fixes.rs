@@ -1,4 +1,4 @@
-//! Regressions found by the eighth and ninth sessions' reviews of the rig, document,
+//! Regressions found by the eighth, ninth and later sessions' reviews of the rig, document,
 //! animation and IK code: each test failed before its fix. Runs natively and on wasm32.
 
 use glam::Vec2;
@@ -273,5 +273,21 @@ both_targets! {
         );
         let at_limit = IkOptions::default().with_max_iterations(MAX_IK_ITERATIONS);
         assert!(r.solve_ik(&Pose::default(), &chain, Vec2::new(5.0, 5.0), &at_limit).is_ok());
+    }
+}
+
+both_targets! {
+    /// A map read twice the same key (a pose's or clip's bone, a document option): the last
+    /// value silently won, so `{"arm": {"rotate": 90}, "arm": {}}` posed nothing. Refused.
+    fn a_key_given_twice_in_a_map_is_refused() {
+        let e = Pose::from_json(r#"{"bones": {"arm": {"rotate": 90}, "arm": {}}}"#).unwrap_err().to_string();
+        assert!(e.contains("duplicate key `arm`"), "{e}");
+        let e = Clip::from_json(r#"{"name": "c", "duration": 1, "bones": {"a": {"rotate": [{"time": 0, "value": 1}]}, "a": {}}}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("duplicate key `a`"), "{e}");
+        // Distinct keys, and the same key in two maps, are fine.
+        assert!(Pose::from_json(r#"{"bones": {"arm": {"rotate": 90}, "leg": {"rotate": 1}}}"#).is_ok());
+        assert!(Clip::from_json(r#"{"name": "c", "duration": 1, "bones": {"a": {"rotate": [{"time": 0, "value": 1}], "scale": [{"time": 0, "value": [1, 1]}]}}}"#).is_ok());
     }
 }
