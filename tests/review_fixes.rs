@@ -291,3 +291,28 @@ both_targets! {
         assert!(Clip::from_json(r#"{"name": "c", "duration": 1, "bones": {"a": {"rotate": [{"time": 0, "value": 1}], "scale": [{"time": 0, "value": [1, 1]}]}}}"#).is_ok());
     }
 }
+
+both_targets! {
+    /// `chain_ik` checked the target and options but not the pose: an infinite scale came
+    /// back NaN with `Ok` (two-bone IK refused the same pose, by another check).
+    fn ik_refuses_a_pose_with_non_finite_numbers_and_leaves_it_unchanged() {
+        let rest = two_bone_rest();
+        for bad in [
+            BoneTransform { scale: [f32::INFINITY, 1.0], ..BoneTransform::IDENTITY },
+            BoneTransform { rotate: f32::NAN, ..BoneTransform::IDENTITY },
+            BoneTransform { translate: [0.0, f32::NEG_INFINITY], ..BoneTransform::IDENTITY },
+        ] {
+            for bone in 0..2 {
+                let mut pose = vec![BoneTransform::IDENTITY; 2];
+                pose[bone] = bad;
+                let before = pose.clone();
+                let e = chain_ik(&rest, &mut pose, &[0, 1], Vec2::new(5.0, 5.0), &IkOptions::default()).unwrap_err();
+                assert_eq!(e, IkError::BadNumber("pose"));
+                assert_eq!(format!("{pose:?}"), format!("{before:?}"));
+                let e = two_bone_ik(&rest, &mut pose, 0, 1, Vec2::new(5.0, 5.0), &IkOptions::default()).unwrap_err();
+                assert_eq!(e, IkError::BadNumber("pose"));
+                assert_eq!(format!("{pose:?}"), format!("{before:?}"));
+            }
+        }
+    }
+}

@@ -137,9 +137,13 @@ impl IkOptions {
         self
     }
 
-    fn check(&self, target: Vec2) -> Result<(), IkError> {
+    /// The target, these options and every transform of `pose`.
+    fn check(&self, target: Vec2, pose: &[BoneTransform]) -> Result<(), IkError> {
         if !target.is_finite() {
             return Err(IkError::BadNumber("target"));
+        }
+        if !pose.iter().all(BoneTransform::is_finite) {
+            return Err(IkError::BadNumber("pose"));
         }
         if !(0.0..=1.0).contains(&self.mix) {
             return Err(IkError::BadNumber("mix"));
@@ -240,7 +244,7 @@ pub fn two_bone_ik(
     target: Vec2,
     options: &IkOptions,
 ) -> Result<(), IkError> {
-    options.check(target)?;
+    options.check(target, pose)?;
     for b in [parent, child] {
         if b >= rest.len() {
             return Err(IkError::BoneOutOfRange(b));
@@ -353,7 +357,7 @@ pub fn chain_ik(
     target: Vec2,
     options: &IkOptions,
 ) -> Result<(), IkError> {
-    options.check(target)?;
+    options.check(target, pose)?;
     let Some(&last) = chain.last() else {
         return Err(IkError::EmptyChain);
     };
