@@ -324,8 +324,11 @@ impl DualBone {
         let stretch = rotation.transpose() * l;
         let (s, c) = (angle * 0.5).sin_cos();
         let t = m.translation;
-        // d = ½ t r, with r = c + s k and t = tx i + ty j (i k = -j, j k = i).
-        let d = Vec2::new(t.x * c + t.y * s, t.y * c - t.x * s) * 0.5;
+        // d = ½ t r, with r = c + s k and t = tx i + ty j (i k = -j, j k = i); halved first,
+        // so a translation near the f32 limit does not overflow in the sum (the same bits
+        // otherwise: a power of two scales exactly).
+        let h = t * 0.5;
+        let d = Vec2::new(h.x * c + h.y * s, h.y * c - h.x * s);
         Self {
             q: [c, s, d.x, d.y],
             stretch,
@@ -799,8 +802,22 @@ fn dual_vertex(p: [f32; 2], bones: &[u16], values: &[f32], dual: &[DualBone]) ->
         stretch += b.stretch * w;
         total += w;
     }
+    if total <= 0.0 {
+        return p;
+    }
+    // The blend is normalized, so the weights' scale must not matter; far from a total of
+    // 1 the squares below would under- or overflow: such weights are scaled to it first
+    // (weights summing to about 1, the usual case, keep their exact bits).
+    let mut unit = total;
+    if !(1.0e-6..=1.0e6).contains(&total) {
+        let inv = 1.0 / total;
+        for e in &mut q {
+            *e *= inv;
+        }
+        unit = 1.0;
+    }
     let norm = (q[0] * q[0] + q[1] * q[1]).sqrt();
-    if total <= 0.0 || norm <= f32::EPSILON {
+    if norm <= f32::EPSILON * unit {
         return p;
     }
     let [rw, rz, dx, dy] = q.map(|e| e / norm);

@@ -316,3 +316,34 @@ both_targets! {
         }
     }
 }
+
+both_targets! {
+    /// Dual-complex skinning divides by the weights' total, so it must not depend on their
+    /// scale: a single weight of 1e-8 froze the vertex at rest (the blend's norm fell under
+    /// an absolute epsilon) and one of 2e19 sent it to the origin (the norm overflowed).
+    /// A translation near the f32 limit overflowed where linear blending does not.
+    fn dual_complex_skinning_does_not_depend_on_the_weights_scale_or_overflow() {
+        use sprite_rig::skin::{skin, Influences, SkinMatrices, SkinMode};
+        let run = |mode: SkinMode, rest: [f32; 2], w: f32, m: glam::Affine2| {
+            let (bones, values) = ([0u16], [w]);
+            let inf = Influences::new(1, &bones, &values, 1).unwrap();
+            let mut out = [0.0f32; 2];
+            skin(mode, &rest, &inf, &SkinMatrices::new(&[m]).unwrap(), &mut out).unwrap();
+            out
+        };
+        let m = glam::Affine2::from_translation(Vec2::new(3.0, 4.0)) * glam::Affine2::from_angle(0.5);
+        let expected = run(SkinMode::DualComplex, [10.0, 0.0], 1.0, m);
+        let linear = m.transform_point2(Vec2::new(10.0, 0.0));
+        assert!((Vec2::from(expected) - linear).length() < 1e-4);
+        for w in [1e-7f32, 1e-8, 1e-20, 1e-37, 1e19, 2e19, 1e30] {
+            let got = run(SkinMode::DualComplex, [10.0, 0.0], w, m);
+            assert!((Vec2::from(got) - linear).length() < 1e-4, "weight {w:e}: {got:?}");
+        }
+        let far = glam::Affine2::from_translation(Vec2::new(3e38, 3e38)) * glam::Affine2::from_angle(1.5);
+        let lin = run(SkinMode::Linear, [0.0, 0.0], 1.0, far);
+        let dc = run(SkinMode::DualComplex, [0.0, 0.0], 1.0, far);
+        assert_eq!(lin, [3e38, 3e38]);
+        assert!(dc.iter().all(|v| v.is_finite()), "{dc:?}");
+        assert!((dc[0] / 3e38 - 1.0).abs() < 1e-5 && (dc[1] / 3e38 - 1.0).abs() < 1e-5, "{dc:?}");
+    }
+}
