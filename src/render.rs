@@ -28,7 +28,9 @@
 //! *top* edge (horizontal, the triangle below it) or a *left* edge (the triangle to its
 //! right) — the Direct3D / OpenGL top-left rule — so two triangles sharing an edge never
 //! both draw a pixel and leave no gap between them. The bounding box is clamped to the
-//! canvas first, so off-canvas or huge coordinates cost nothing.
+//! canvas first, so what lies off the canvas costs nothing; a triangle costs the pixels of
+//! its clamped bounding box, so a long thin sliver across the canvas tests all of them
+//! (about a second for a 4096² canvas), as a triangle covering the canvas does.
 //!
 //! Texture coordinates are interpolated affinely (no perspective) from the barycentric
 //! weights, and the texture is sampled bilinearly with texel centres at
@@ -42,7 +44,8 @@
 //! [`Canvas::draw_line`], [`Canvas::draw_wireframe`] and [`Canvas::draw_disc`] are
 //! anti-aliased by distance: a pixel's coverage is `clamp(r + 0.5 - d, 0, 1)` for the
 //! distance `d` from its centre to the segment (a capsule) or the disc's centre, with `r`
-//! half the width or the radius, scaled by `min(width, 1)` for lines thinner than a pixel.
+//! half the width or the radius, scaled by `min(2r, 1)` for shapes thinner than a pixel (a
+//! line narrower than one, a disc of radius under 0.5; a disc of radius 0 draws nothing).
 //! A wireframe takes the largest coverage of all its edges per pixel and blends its colour
 //! once, so a translucent wireframe stays even where edges meet.
 //!
