@@ -414,13 +414,28 @@ impl Rig {
     }
 
     /// Re-meshes every layer that has pixels with `options`. Weights are dropped (the
-    /// vertices changed); call [`Rig::compute_weights`] again.
+    /// vertices changed); call [`Rig::compute_weights`] again. A rig with layers split
+    /// into islands ([`Rig::split_islands`]) keeps the threshold they were split at: a
+    /// split layer is island `k` at that threshold, and another would count the islands
+    /// differently (two islands joined by half-transparent pixels become one).
     ///
     /// # Errors
-    /// [`RigError::Mesh`] or [`RigError::Image`]; the rig is then unchanged.
+    /// [`RigError::Mesh`] or [`RigError::Image`]; [`RigError::Invalid`] for another
+    /// threshold on a rig with split layers; the rig is then unchanged.
     pub fn remesh(&mut self, options: &MeshOptions) -> Result<(), RigError> {
         // Checked even when no layer has pixels to mesh: the options are kept.
         options.validate()?;
+        let threshold = options.threshold.unwrap_or(crate::DEFAULT_THRESHOLD);
+        if threshold != self.threshold() {
+            if let Some(split) = self.doc.layers.iter().find(|l| l.island.is_some()) {
+                return Err(RigError::Invalid(format!(
+                    "layer \"{}\" is an island split at threshold {}, which another threshold \
+                     ({threshold}) would count differently: keep the threshold, or undo the split",
+                    split.name,
+                    self.threshold()
+                )));
+            }
+        }
         let mut meshed = Vec::with_capacity(self.doc.layers.len());
         for layer in &self.doc.layers {
             meshed.push(match self.layer_image(layer) {
@@ -917,8 +932,9 @@ impl Rig {
         Ok(self.doc.layers.len() - 1)
     }
 
-    /// Splits layer `layer` into one layer per island of its image (named `name.1`,
-    /// `name.2`, ... in raster order of each island's first pixel), each meshed on its own
+    /// Splits layer `layer` into one layer per island of its image that the mesh keeps
+    /// (islands under `min_island_area` are left out; named `name.1`, `name.2`, ... in
+    /// raster order of each island's first pixel), each meshed on its own
     /// with the rig's mesh options, keeping the layer's region, draw order, visibility and
     /// allowed bones; in clips' draw-order keys the parts take the layer's place, in order.
     /// Weights are dropped. Returns the number of layers it became (1 when
@@ -936,19 +952,29 @@ impl Rig {
         if count <= 1 || l.island.is_some() {
             return Ok(1);
         }
-        let mut parts = Vec::with_capacity(count as usize);
+        let mut meshed = Vec::with_capacity(count as usize);
         for k in 0..count {
-            let name = format!("{}.{}", l.name, k + 1);
-            if self.doc.layers.iter().any(|o| o.name == name) {
-                return Err(RigError::Invalid(format!(
-                    "layer name \"{name}\" is already used"
-                )));
-            }
             let part = Part {
                 region: l.region,
                 island: Some(k),
             };
             let (mesh, quality) = mesh_image(image, part, &self.mesh_options)?;
+            // An island the mesh drops (under `min_island_area`) is no layer.
+            if !mesh.triangles.is_empty() {
+                meshed.push((k, mesh, quality));
+            }
+        }
+        if meshed.len() <= 1 {
+            return Ok(1);
+        }
+        let mut parts = Vec::with_capacity(meshed.len());
+        for (n, (k, mesh, quality)) in meshed.into_iter().enumerate() {
+            let name = format!("{}.{}", l.name, n + 1);
+            if self.doc.layers.iter().any(|o| o.name == name) {
+                return Err(RigError::Invalid(format!(
+                    "layer name \"{name}\" is already used"
+                )));
+            }
             parts.push(Layer {
                 name,
                 island: Some(k),

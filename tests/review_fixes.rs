@@ -347,3 +347,63 @@ both_targets! {
         assert!((dc[0] / 3e38 - 1.0).abs() < 1e-5 && (dc[1] / 3e38 - 1.0).abs() < 1e-5, "{dc:?}");
     }
 }
+
+/// `w` x `h` RGBA with the rectangles `[x, y, width, height, alpha]` painted.
+fn rects(w: u32, h: u32, list: &[[u32; 5]]) -> Vec<u8> {
+    let mut rgba = vec![0u8; (w * h * 4) as usize];
+    for &[x0, y0, rw, rh, alpha] in list {
+        for y in y0..y0 + rh {
+            for x in x0..x0 + rw {
+                let i = ((y * w + x) * 4) as usize;
+                rgba[i..i + 4].copy_from_slice(&[200, 100, 50, alpha as u8]);
+            }
+        }
+    }
+    rgba
+}
+
+both_targets! {
+    /// A split layer is "island k" at the threshold it was split at. Remeshing at another
+    /// threshold counted the islands again: two bars joined by a half-transparent bridge
+    /// became one island at threshold 50, so `sprite.1` took both bars and `sprite.2` none,
+    /// with no error. Another threshold is now refused while the rig has split layers.
+    fn a_split_rig_refuses_a_new_threshold_and_keeps_its_layers() {
+        let image = rects(64, 64, &[[4, 4, 20, 40, 255], [36, 4, 20, 40, 255], [24, 20, 12, 6, 100]]);
+        let mut rig = Rig::from_rgba(64, 64, image, &MeshOptions::default()).unwrap();
+        assert_eq!(rig.split_islands(0).unwrap(), 2);
+        let before = rig.to_json().unwrap();
+        let e = rig.remesh(&MeshOptions::default().with_threshold(50)).unwrap_err().to_string();
+        assert!(e.contains("sprite.1") && e.contains("threshold"), "{e}");
+        assert_eq!(rig.to_json().unwrap(), before, "a refused remesh changed the rig");
+        // The same threshold (other options) still remeshes each island on its own.
+        rig.remesh(&MeshOptions::default().with_tolerance(2.0)).unwrap();
+        let xs = |layer: usize| {
+            let v = &rig.document().layers[layer].mesh.vertices;
+            let x: Vec<f32> = v.chunks(2).map(|p| p[0]).collect();
+            (x.iter().copied().fold(f32::INFINITY, f32::min), x.iter().copied().fold(f32::NEG_INFINITY, f32::max))
+        };
+        let (a, b) = (xs(0), xs(1));
+        assert!(a.1 < 30.0 && b.0 > 30.0, "{a:?} {b:?}");
+    }
+
+    /// Islands the mesh drops (under `min_island_area`) became layers of their own with no
+    /// triangles: a 2x2 speck beside two bars made three layers, the third empty.
+    fn split_islands_leaves_out_islands_the_mesh_drops() {
+        let image = rects(64, 64, &[[4, 4, 20, 40, 255], [36, 4, 20, 40, 255], [60, 60, 2, 2, 255]]);
+        let mut rig = Rig::from_rgba(64, 64, image.clone(), &MeshOptions::default()).unwrap();
+        assert_eq!(rig.split_islands(0).unwrap(), 2);
+        let names: Vec<&str> = rig.document().layers.iter().map(|l| l.name.as_str()).collect();
+        assert_eq!(names, ["sprite.1", "sprite.2"]);
+        assert!(rig.document().layers.iter().all(|l| !l.mesh.triangles.is_empty()));
+        // One bar and a speck: one island to mesh, so nothing to split.
+        let one = rects(64, 64, &[[4, 4, 20, 40, 255], [60, 60, 2, 2, 255]]);
+        let mut rig = Rig::from_rgba(64, 64, one, &MeshOptions::default()).unwrap();
+        let before = rig.to_json().unwrap();
+        assert_eq!(rig.split_islands(0).unwrap(), 1);
+        assert_eq!(rig.to_json().unwrap(), before);
+        // With specks kept, the speck is a layer of its own.
+        let keep = MeshOptions::default().with_min_island_area(0);
+        let mut rig = Rig::from_rgba(64, 64, image, &keep).unwrap();
+        assert_eq!(rig.split_islands(0).unwrap(), 3);
+    }
+}

@@ -559,9 +559,11 @@ impl Rig {
         self.core.document().layers.len()
     }
 
-    /// Re-meshes every layer; weights are dropped and must be computed again.
+    /// Re-meshes every layer; weights are dropped and must be computed again. A rig with
+    /// layers split into islands keeps the threshold they were split at.
     ///
-    /// Throws `BAD_OPTION` or `LIMIT`; the rig is then unchanged.
+    /// Throws `BAD_OPTION` or `LIMIT`, `BAD_ARGUMENT` for another threshold on a rig with
+    /// split layers; the rig is then unchanged.
     #[cfg(feature = "authoring")]
     pub fn remesh(
         &mut self,
@@ -1067,10 +1069,12 @@ impl Rig {
             .map_err(|e| rig_error(&e))
     }
 
-    /// Splits a layer (default 0) into one layer per island; returns how many it became.
-    /// Weights of the new layers are dropped.
+    /// Splits a layer (default 0) into one layer per island the mesh keeps (islands under
+    /// `minIslandArea` are left out); returns how many it became. Weights of the new layers
+    /// are dropped.
     ///
-    /// Throws `NOT_FOUND` or `BAD_OPTION`.
+    /// Throws `NOT_FOUND` or `BAD_OPTION`, `BAD_ARGUMENT` when a part's name (`name.1`, ...)
+    /// is already a layer's; the rig is then unchanged.
     #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = splitIslands)]
     pub fn split_islands(
