@@ -147,6 +147,20 @@ test("saved rig documents validate against docs/rig.schema.json", async () => {
   doc.layers[0].mesh.verts = doc.layers[0].mesh.vertices;
   delete doc.layers[0].mesh.vertices;
   assert.equal(validate(doc), false);
+  // Layers split into islands (their `island`), hidden, with allowed bones and draw order.
+  const rgba = new Uint8Array(64 * 32 * 4);
+  for (let y = 4; y < 28; y++) for (let x = 0; x < 64; x++) if ((x >= 4 && x < 28) || (x >= 36 && x < 60)) rgba[(y * 64 + x) * 4 + 3] = 255;
+  const split = Rig.fromRgba(rgba, 64, 32);
+  assert.equal(split.splitIslands(0), 2);
+  split.setSkeleton({ bones: [{ name: "left", head: [8, 16], tail: [24, 16] }] });
+  split.setLayerBones(1, ["left"]);
+  split.setLayerDisplay(1, -3, false);
+  split.computeWeights();
+  const parts = JSON.parse(split.save());
+  assert.deepEqual(parts.layers.map((l) => l.island), [0, 1]);
+  assert.ok(validate(parts), JSON.stringify(validate.errors));
+  parts.layers[0].island = -1;
+  assert.equal(validate(parts), false);
 });
 
 test("layers: split by island, add another PNG, allowed bones and draw order", () => {
