@@ -358,7 +358,7 @@ impl RigDocument {
     /// vertex towards the origin by up to 0.1%, 4 px at 4096 px. Weights this library
     /// wrote sum to 1 within a few f32 steps and are left alone, so save, load, save stays
     /// byte-identical.
-    fn renormalize_weights(&mut self) {
+    pub(crate) fn renormalize_weights(&mut self) {
         for layer in &mut self.layers {
             let Some(w) = layer.weights.as_mut() else {
                 continue;

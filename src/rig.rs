@@ -331,8 +331,10 @@ impl Rig {
     /// # Errors
     /// [`RigError::Document`] if it does not validate, [`RigError::Image`] if an embedded
     /// PNG cannot be decoded.
-    pub fn from_document(doc: RigDocument) -> Result<Self, RigError> {
+    pub fn from_document(mut doc: RigDocument) -> Result<Self, RigError> {
         doc.validate()?;
+        // As `RigDocument::from_json` does, so what this rig saves loads back the same.
+        doc.renormalize_weights();
         let mut pixels = Vec::with_capacity(doc.images.len());
         for image in &doc.images {
             let decoded = match image.png_bytes()? {
@@ -349,7 +351,6 @@ impl Rig {
         let weight_options = doc.weight_options()?;
         // Written back in their own form, so a document that went through another JSON
         // writer (`1.0` printed as `1`) saves the same bytes as the original.
-        let mut doc = doc;
         if doc.options.contains_key("mesh") {
             doc.set_mesh_options(&mesh_options);
         }

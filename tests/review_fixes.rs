@@ -407,3 +407,24 @@ both_targets! {
         assert_eq!(rig.split_islands(0).unwrap(), 3);
     }
 }
+
+both_targets! {
+    /// Weights summing to 1 within the accepted 0.001 but off by more than 1e-6 are scaled
+    /// back to 1 on load; `Rig::from_document` skipped that (only `from_json` did it), so a
+    /// Rust caller's document saved bytes that loaded to other weights.
+    fn a_rig_from_a_document_saves_what_loads_back_the_same() {
+        use sprite_rig::document::RigDocument;
+        let json = r#"{"format": "sprite-rig", "version": 1, "width": 4, "height": 4,
+          "skeleton": {"bones": [{"name": "root", "head": [0, 0], "tail": [4, 0]}, {"name": "b", "head": [0, 0], "tail": [0, 4]}]},
+          "layers": [{"name": "body", "mesh": {"vertices": [0, 0, 4, 0, 0, 4], "uvs": [0, 0, 1, 0, 0, 1],
+            "triangles": [0, 2, 1]}, "weights": {"influences": 2, "bones": [0, 1, 0, 1, 0, 1], "values": [0.5, 0.5, 0.5, 0.5, 0.5, 0.5]}}]}"#;
+        let mut doc = RigDocument::from_json(json).unwrap();
+        doc.layers[0].weights.as_mut().unwrap().values[0] = 0.5005;
+        let rig = Rig::from_document(doc).unwrap();
+        let values = &rig.document().layers[0].weights.as_ref().unwrap().values;
+        assert!((values[0] + values[1] - 1.0).abs() <= 1e-6, "{values:?}");
+        let s1 = rig.to_json().unwrap();
+        let s2 = Rig::from_json(&s1).unwrap().to_json().unwrap();
+        assert_eq!(s1, s2);
+    }
+}
