@@ -224,8 +224,9 @@ pub struct DroppedReport {
 }
 
 /// A layer's mesh quality report as the document stores it (see [`MeshQuality`] for each
-/// field's meaning; `minAngle` is in degrees, warnings are sentences).
-#[derive(Debug, Clone, PartialEq)]
+/// field's meaning; `minAngle` is in degrees, warnings are sentences). Read leniently: it
+/// is informational, so unknown fields are skipped and missing ones are 0, false or empty.
+#[derive(Debug, Clone, Default, PartialEq)]
 #[allow(missing_docs)]
 pub struct QualityReport {
     pub vertex_count: usize,
@@ -856,38 +857,41 @@ impl ToJson for DroppedReport {
 
 impl FromJson for QualityReport {
     fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
-        read_fields!(r, "struct QualityReport", {
-            vertex_count: "vertexCount", triangle_count: "triangleCount",
-            outline_vertex_count: "outlineVertexCount", min_angle: "minAngle",
-            share_under_20_deg: "shareUnder20Deg", opaque_pixels_outside: "opaquePixelsOutside",
-            opaque_pixels_dropped: "opaquePixelsDropped",
-            transparent_pixels_inside: "transparentPixelsInside", iou: "iou",
-            outline_max_distance: "outlineMaxDistance", mask_loops: "maskLoops",
-            mask_loops_kept: "maskLoopsKept", mesh_loops: "meshLoops", dropped: "dropped",
-            min_edge_length: "minEdgeLength", edges_below_min_spacing: "edgesBelowMinSpacing",
-            refinement_complete: "refinementComplete", warnings: "warnings",
-        });
-        Ok(Self {
-            vertex_count: r.required(vertex_count, "vertexCount")?,
-            triangle_count: r.required(triangle_count, "triangleCount")?,
-            outline_vertex_count: r.required(outline_vertex_count, "outlineVertexCount")?,
-            min_angle: r.required(min_angle, "minAngle")?,
-            share_under_20_deg: r.required(share_under_20_deg, "shareUnder20Deg")?,
-            opaque_pixels_outside: r.required(opaque_pixels_outside, "opaquePixelsOutside")?,
-            opaque_pixels_dropped: r.required(opaque_pixels_dropped, "opaquePixelsDropped")?,
-            transparent_pixels_inside: r
-                .required(transparent_pixels_inside, "transparentPixelsInside")?,
-            iou: r.required(iou, "iou")?,
-            outline_max_distance: r.required(outline_max_distance, "outlineMaxDistance")?,
-            mask_loops: r.required(mask_loops, "maskLoops")?,
-            mask_loops_kept: r.required(mask_loops_kept, "maskLoopsKept")?,
-            mesh_loops: r.required(mesh_loops, "meshLoops")?,
-            dropped: r.required(dropped, "dropped")?,
-            min_edge_length: r.required(min_edge_length, "minEdgeLength")?,
-            edges_below_min_spacing: r.required(edges_below_min_spacing, "edgesBelowMinSpacing")?,
-            refinement_complete: r.required(refinement_complete, "refinementComplete")?,
-            warnings: r.required(warnings, "warnings")?,
-        })
+        // Informational (docs/FORMAT.md: "not checked on load"): read leniently, so a report
+        // another build wrote still loads. Unknown fields are skipped, and a missing or
+        // unreadable one is 0, false or empty; it must still be JSON and an object.
+        fn lenient<T: FromJson + Default>(r: &mut Reader<'_>) -> Result<T, JsonError> {
+            let v = json::Value::from_json(r)?;
+            Ok(json::from_str(&json::to_string(&v)).unwrap_or_default())
+        }
+        let mut q = QualityReport::default();
+        r.object("struct QualityReport", |r, key| {
+            match key {
+                "vertexCount" => q.vertex_count = lenient(r)?,
+                "triangleCount" => q.triangle_count = lenient(r)?,
+                "outlineVertexCount" => q.outline_vertex_count = lenient(r)?,
+                "minAngle" => q.min_angle = lenient(r)?,
+                "shareUnder20Deg" => q.share_under_20_deg = lenient(r)?,
+                "opaquePixelsOutside" => q.opaque_pixels_outside = lenient(r)?,
+                "opaquePixelsDropped" => q.opaque_pixels_dropped = lenient(r)?,
+                "transparentPixelsInside" => q.transparent_pixels_inside = lenient(r)?,
+                "iou" => q.iou = lenient(r)?,
+                "outlineMaxDistance" => q.outline_max_distance = lenient(r)?,
+                "maskLoops" => q.mask_loops = lenient(r)?,
+                "maskLoopsKept" => q.mask_loops_kept = lenient(r)?,
+                "meshLoops" => q.mesh_loops = lenient(r)?,
+                "dropped" => q.dropped = lenient(r)?,
+                "minEdgeLength" => q.min_edge_length = lenient(r)?,
+                "edgesBelowMinSpacing" => q.edges_below_min_spacing = lenient(r)?,
+                "refinementComplete" => q.refinement_complete = lenient(r)?,
+                "warnings" => q.warnings = lenient(r)?,
+                _ => {
+                    json::Value::from_json(r)?;
+                }
+            }
+            Ok(())
+        })?;
+        Ok(q)
     }
 }
 

@@ -428,3 +428,33 @@ both_targets! {
         assert_eq!(s1, s2);
     }
 }
+
+both_targets! {
+    /// A layer's `quality` is informational, "not checked on load" (docs/FORMAT.md), yet
+    /// `{}` was refused for its missing fields and a report with one more field (a later
+    /// version's) for the unknown one.
+    fn a_layers_quality_report_is_read_leniently() {
+        let rig = Rig::from_rgba(40, 16, two_islands(), &MeshOptions::default()).unwrap();
+        let saved = rig.to_json().unwrap();
+        let with = |quality: serde_json::Value| {
+            let mut doc: serde_json::Value = serde_json::from_str(&saved).unwrap();
+            doc["layers"][0]["quality"] = quality;
+            Rig::from_json(&doc.to_string())
+        };
+        let empty = with(serde_json::json!({})).unwrap();
+        assert_eq!(empty.document().layers[0].quality.as_ref().unwrap().vertex_count, 0);
+        let mut newer: serde_json::Value = serde_json::from_str(&saved).unwrap();
+        let mut quality = newer["layers"][0]["quality"].take();
+        let vertices = quality["vertexCount"].as_u64().unwrap();
+        quality["aFieldOfALaterVersion"] = serde_json::json!({"x": [1, 2]});
+        quality["minAngle"] = serde_json::json!("not a number");
+        let loaded = with(quality).unwrap();
+        let report = loaded.document().layers[0].quality.as_ref().unwrap();
+        assert_eq!(report.vertex_count as u64, vertices);
+        assert_eq!(report.min_angle, 0.0);
+        // Still JSON, and still an object.
+        assert!(with(serde_json::json!(5)).is_err());
+        // What this build saves loads back the same.
+        assert_eq!(Rig::from_json(&saved).unwrap().to_json().unwrap(), saved);
+    }
+}
