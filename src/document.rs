@@ -441,8 +441,17 @@ impl RigDocument {
                 format!("expected \"{FORMAT}\", got \"{}\"", self.format),
             ));
         }
-        self.mesh_options()?;
-        self.weight_options()?;
+        // Their values too, not only their shape: a rig loaded with options it cannot use
+        // would fail every later remesh, re-weighting and bone suggestion.
+        if let Some(mesh) = self.mesh_options()? {
+            mesh.validate()
+                .map_err(|e| invalid("options.mesh", e.to_string()))?;
+        }
+        if let Some(weights) = self.weight_options()? {
+            weights
+                .check_values()
+                .map_err(|e| invalid("options.weights", e.to_string()))?;
+        }
         if self.version != VERSION {
             return Err(invalid(
                 "version",

@@ -202,6 +202,16 @@ impl WeightOptions {
         self
     }
 
+    /// Every option's value but the allowed bones (which need the skeleton): what a
+    /// document's stored `options.weights` must pass.
+    pub(crate) fn check_values(&self) -> Result<(), WeightError> {
+        Self {
+            allowed_bones: None,
+            ..self.clone()
+        }
+        .validate(0)
+    }
+
     fn validate(&self, bone_count: usize) -> Result<(), WeightError> {
         let bad =
             |option: &'static str, message: String| Err(WeightError::BadOption { option, message });

@@ -458,3 +458,22 @@ both_targets! {
         assert_eq!(Rig::from_json(&saved).unwrap().to_json().unwrap(), saved);
     }
 }
+
+both_targets! {
+    /// Stored options were checked for their shape only: a document with
+    /// `options.mesh.threshold = 0` or `options.weights.influences = 20` loaded, and then
+    /// every re-weighting, `moveBone` and bone suggestion failed. Loading refuses them.
+    fn stored_options_out_of_range_are_refused_on_load() {
+        let rig = Rig::from_rgba(40, 16, two_islands(), &MeshOptions::default()).unwrap();
+        let mut doc: serde_json::Value = serde_json::from_str(&rig.to_json().unwrap()).unwrap();
+        doc["options"]["mesh"]["threshold"] = serde_json::json!(0);
+        let e = Rig::from_json(&doc.to_string()).unwrap_err().to_string();
+        assert!(e.contains("options.mesh") && e.contains("threshold"), "{e}");
+        doc["options"]["mesh"]["threshold"] = serde_json::json!(128);
+        doc["options"]["weights"] = serde_json::json!({"influences": 20});
+        let e = Rig::from_json(&doc.to_string()).unwrap_err().to_string();
+        assert!(e.contains("options.weights") && e.contains("influences"), "{e}");
+        doc["options"]["weights"] = serde_json::json!({"influences": 8, "smoothing": 2});
+        assert!(Rig::from_json(&doc.to_string()).is_ok());
+    }
+}
