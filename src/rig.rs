@@ -806,6 +806,20 @@ impl Rig {
                 l.name
             ))
         })?;
+        if locked.contains(&target) {
+            return Err(RigError::Invalid(format!(
+                "bone \"{bone}\" is locked: a locked bone's weights stay as they are"
+            )));
+        }
+        if let Some(allowed) = &l.bones {
+            if !allowed.iter().any(|b| b == bone) {
+                return Err(RigError::Invalid(format!(
+                    "bone \"{bone}\" may not influence layer {layer} (\"{}\"), whose bones are {}",
+                    l.name,
+                    allowed.join(", ")
+                )));
+            }
+        }
         let mut weights = Weights::from_parts(
             usize::try_from(data.influences).unwrap_or(0),
             bone_count,

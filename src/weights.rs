@@ -2534,7 +2534,7 @@ impl Weights {
     ///
     /// The new weight is clamped to `[0, 1 - Σ locked]`; the other unlocked bones of the
     /// vertex are rescaled to fill the rest in proportion to their weights. `locked`
-    /// bones other than `bone` keep their weights exactly. If the vertex has no other
+    /// bones keep their weights exactly (`bone` itself may not be among them). If the vertex has no other
     /// unlocked bone, the freed weight goes to the other unlocked bones of its mesh
     /// neighbours (in proportion to their summed weights, within the free slots), and if
     /// there are none either the edited bone keeps all that is left (so a lone bone stays
@@ -2543,8 +2543,9 @@ impl Weights {
     /// Returns how many vertices changed.
     ///
     /// # Errors
-    /// [`WeightError::UnknownBone`], [`WeightError::BadBrush`] for a non-finite or
-    /// non-positive radius, a strength outside `0..=1` or a `Set` value outside `0..=1`,
+    /// [`WeightError::UnknownBone`], [`WeightError::BadBrush`] for `bone` in `locked`, a
+    /// non-finite or non-positive radius, a strength outside `0..=1` or a `Set` value
+    /// outside `0..=1`,
     /// [`WeightError::LockMismatch`] if `vertices` does not match the weights, or
     /// [`WeightError::BadTriangle`].
     pub fn apply_brush(
@@ -2558,6 +2559,11 @@ impl Weights {
     ) -> Result<usize, WeightError> {
         if usize::from(bone) >= self.bone_count {
             return Err(WeightError::UnknownBone { bone });
+        }
+        if locked.contains(&bone) {
+            return Err(WeightError::BadBrush {
+                message: format!("bone {bone} is locked: a locked bone's weights stay as they are"),
+            });
         }
         if !(brush.radius.is_finite() && brush.radius > 0.0 && brush.centre.is_finite()) {
             return Err(WeightError::BadBrush {

@@ -477,3 +477,29 @@ both_targets! {
         assert!(Rig::from_json(&doc.to_string()).is_ok());
     }
 }
+
+both_targets! {
+    /// `locked` are "bones whose weights stay as they are", but painting a bone that was in
+    /// it changed that bone's weights; and painting a bone the layer does not allow gave it
+    /// weight there (which a later weighting with it locked kept). Both are refused.
+    fn painting_a_locked_or_disallowed_bone_is_refused() {
+        use sprite_rig::weights::{Brush, BrushOp, Falloff};
+        let mut rig = Rig::from_rgba(40, 16, two_islands(), &MeshOptions::default()).unwrap();
+        let skeleton = r#"{"bones": [{"name": "a", "head": [4, 8], "tail": [12, 8]}, {"name": "b", "head": [28, 8], "tail": [36, 8]}]}"#;
+        rig.set_skeleton(Skeleton::from_json(skeleton).unwrap()).unwrap();
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        let brush = Brush { centre: Vec2::new(8.0, 8.0), radius: 30.0, strength: 1.0, falloff: Falloff::default() };
+        let before = rig.to_json().unwrap();
+        let e = rig.paint_weights(0, "a", BrushOp::Add, &brush, &["a".to_owned()]).unwrap_err().to_string();
+        assert!(e.contains("locked"), "{e}");
+        assert_eq!(rig.to_json().unwrap(), before);
+        rig.set_layer_bones(0, Some(vec!["a".to_owned()])).unwrap();
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        let before = rig.to_json().unwrap();
+        let e = rig.paint_weights(0, "b", BrushOp::Set(0.5), &brush, &[]).unwrap_err().to_string();
+        assert!(e.contains("\"b\"") && e.contains("layer"), "{e}");
+        assert_eq!(rig.to_json().unwrap(), before);
+        // An allowed, unlocked bone still paints.
+        assert!(rig.paint_weights(0, "a", BrushOp::Set(0.5), &brush, &[]).is_ok());
+    }
+}

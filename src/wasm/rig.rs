@@ -660,9 +660,10 @@ impl Rig {
     /// smooth one bone's weight around a point, every vertex's sum kept at 1, locked bones
     /// untouched. Returns how many vertices changed.
     ///
-    /// Throws `BAD_ARGUMENT` (a stroke that is not a `BrushStroke`), `BAD_OPTION` (radius,
-    /// strength or value out of range), `NOT_FOUND` (bone, layer, or no weights yet); the
-    /// rig is then unchanged.
+    /// Throws `BAD_ARGUMENT` (a stroke that is not a `BrushStroke`, a bone that is in
+    /// `locked` or that the layer's bones do not allow), `BAD_OPTION` (radius, strength or
+    /// value out of range), `NOT_FOUND` (bone, layer, or no weights yet); the rig is then
+    /// unchanged.
     #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = paintWeights)]
     pub fn paint_weights(
