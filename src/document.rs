@@ -345,7 +345,7 @@ impl RigDocument {
             }));
         }
         let mut doc: RigDocument = json::from_str(json).map_err(|e| DocumentError::Json {
-            path: json_path_at(json, e.line(), e.column()),
+            path: json_path_at(json, e.line(), e.column(), e.message()),
             message: e.to_string(),
         })?;
         doc.validate()?;
@@ -970,8 +970,10 @@ impl ToJson for RigDocument {
 
 /// The JSON path (`layers[0].mesh.triangles[3]`) of the value at 1-based `line` and
 /// `column` of `json`, found by scanning the text up to there: what the reader's position means
-/// to a person. `.` for the top level.
-fn json_path_at(json: &str, line: usize, column: usize) -> String {
+/// to a person. `.` for the top level. The reader's `message` says what the position is:
+/// a missing field is found at its object's end, so the path is the object's own; an
+/// unknown or repeated field at its key, so the path ends in that key.
+fn json_path_at(json: &str, line: usize, column: usize, message: &str) -> String {
     enum Frame {
         Object(Option<String>),
         Array(usize),
@@ -1025,6 +1027,15 @@ fn json_path_at(json: &str, line: usize, column: usize) -> String {
                 }
             }
             _ => {}
+        }
+    }
+    if let Some(Frame::Object(key)) = stack.last_mut() {
+        if message.starts_with("missing field") {
+            *key = None;
+        } else if message.starts_with("unknown field") || message.starts_with("duplicate") {
+            if let Some(k) = pending_key {
+                *key = Some(k);
+            }
         }
     }
     let mut path = String::new();

@@ -503,3 +503,29 @@ both_targets! {
         assert!(rig.paint_weights(0, "a", BrushOp::Set(0.5), &brush, &[]).is_ok());
     }
 }
+
+both_targets! {
+    /// A missing field was reported at the path of the last field before it, and an
+    /// unknown one at the previous field's (no `skeleton` gave `options`, no
+    /// `layers[0].name` gave `layers[0].quality`, an unknown `extra` gave `options`).
+    fn load_errors_name_the_object_of_a_missing_field_and_the_unknown_field_itself() {
+        let rig = Rig::from_rgba(40, 16, two_islands(), &MeshOptions::default()).unwrap();
+        let saved: serde_json::Value = serde_json::from_str(&rig.to_json().unwrap()).unwrap();
+        let path = |edit: &dyn Fn(&mut serde_json::Value)| {
+            let mut doc = saved.clone();
+            edit(&mut doc);
+            match Rig::from_json(&serde_json::to_string_pretty(&doc).unwrap()).unwrap_err() {
+                sprite_rig::rig::RigError::Document(sprite_rig::document::DocumentError::Json { path, .. }) => path,
+                other => panic!("{other}"),
+            }
+        };
+        assert_eq!(path(&|d| { d.as_object_mut().unwrap().remove("skeleton"); }), ".");
+        assert_eq!(path(&|d| { d["layers"][0].as_object_mut().unwrap().remove("name"); }), "layers[0]");
+        assert_eq!(path(&|d| { d["layers"][0]["mesh"].as_object_mut().unwrap().remove("uvs"); }), "layers[0].mesh");
+        assert_eq!(path(&|d| { d["extra"] = serde_json::json!(1); }), "extra");
+        assert_eq!(path(&|d| { d["layers"][0]["mesh"]["verts"] = serde_json::json!([]); }), "layers[0].mesh.verts");
+        // A bad value is still named by its own path.
+        assert_eq!(path(&|d| { d["layers"][0]["mesh"]["triangles"][1] = serde_json::json!("x"); }), "layers[0].mesh.triangles[1]");
+        assert_eq!(path(&|d| { d["width"] = serde_json::json!(-1); }), "width");
+    }
+}
