@@ -396,7 +396,9 @@ impl Rig {
     }
 
     /// Vertices of layer `layer` that no bone reached geodesically at the last weighting
-    /// (none once its weights are dropped: by a remesh, new allowed bones or a new skeleton).
+    /// (none once its weights are dropped: by a remesh, new allowed bones or a new skeleton;
+    /// none on a rig loaded from a document, which does not store them, until it is
+    /// weighted again).
     #[must_use]
     pub fn unreachable_vertices(&self, layer: usize) -> &[u32] {
         self.unreachable.get(layer).map_or(&[], Vec::as_slice)

@@ -617,7 +617,8 @@ impl Rig {
     /// keep their current weights and the others share the rest.
     ///
     /// Throws `BAD_OPTION` (bad options, no bones, or weights with another number of
-    /// influences than a lock can keep); the rig is then unchanged.
+    /// influences than a lock can keep), `NOT_FOUND` (a layer whose image has no pixels
+    /// here, such as an image given by `uri` only); the rig is then unchanged.
     #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = computeWeights)]
     pub fn compute_weights(
@@ -706,8 +707,8 @@ impl Rig {
     /// after `computeWeights` (geodesic, one smoothness) only what the bone changes is
     /// recomputed, so this can follow a drag; otherwise a full weighting. Same result.
     ///
-    /// Throws `NOT_FOUND` (bone), `BAD_SKELETON` (non-finite points), `BAD_ARGUMENT`
-    /// (not two numbers each); the rig is then unchanged.
+    /// Throws `NOT_FOUND` (bone, or a layer whose image has no pixels here), `BAD_SKELETON`
+    /// (non-finite points), `BAD_ARGUMENT` (not two numbers each); the rig is then unchanged.
     #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = moveBone)]
     pub fn move_bone(
@@ -753,7 +754,9 @@ impl Rig {
         Ok(out.into())
     }
 
-    /// A layer's weights (default layer 0), or `null` before `computeWeights`.
+    /// A layer's weights (default layer 0), or `null` before `computeWeights`. `unreachable`
+    /// lists the vertices no bone reached at this rig's last weighting: documents do not
+    /// store it, so it is empty on a rig loaded from one until it is weighted again.
     #[wasm_bindgen(unchecked_return_type = "RigWeights | null")]
     pub fn weights(
         &self,
@@ -1129,13 +1132,16 @@ impl Rig {
         let visible = visible
             .as_bool()
             .ok_or_else(|| js_error("BAD_ARGUMENT", "visible must be true or false"))?;
+        // Every i32, as documents hold (`abs()` refused i32::MIN).
         if !draw_order.is_finite()
             || draw_order.fract() != 0.0
-            || draw_order.abs() > f64::from(i32::MAX)
+            || !(f64::from(i32::MIN)..=f64::from(i32::MAX)).contains(&draw_order)
         {
             return Err(js_error(
                 "BAD_ARGUMENT",
-                &format!("drawOrder must be a whole number, got {draw_order}"),
+                &format!(
+                    "drawOrder must be a whole number from -2147483648 to 2147483647, got {draw_order}"
+                ),
             ));
         }
         self.core
