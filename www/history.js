@@ -36,6 +36,10 @@ export function createHistory() {
       undo.length = 0;
       redo.length = 0;
     },
+    /** The document the next undo would restore (null when none). */
+    get lastUndo() {
+      return undo.at(-1) ?? null;
+    },
     get canUndo() {
       return undo.length > 0;
     },

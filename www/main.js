@@ -25,7 +25,7 @@ const renderer = new SpriteRenderer(glCanvas);
 
 let positions = null; // posed vertices of layer 0, reused every frame
 let layerPositions = []; // posed vertices per layer (layer 0's is `positions`)
-const bitmaps = new Map(); // image name -> decoded bitmap, for layers' textures
+const bitmaps = new Map(); // image name -> { png, bitmap }: decoded layer textures (png undefined for the sprite's own)
 let bones = null; // posed bones [hx, hy, tx, ty] per bone
 let draft = null; // the bone being drawn
 
@@ -57,8 +57,9 @@ async function inWorker(job) {
 function attempt(fn) {
   const before = state.rig?.save();
   try {
-    if (before === undefined) fn();
-    else history.record(before, fn);
+    fn();
+    // An edit that changed nothing (a key of an unposed pose) is no undo step.
+    if (before !== undefined && state.rig.save() !== before) history.push(before);
     autosave();
     return true;
   } catch (error) {
@@ -126,6 +127,15 @@ function rememberMeshOptions(json, meshOptions) {
   while (meshOptionsOf.size > 120) meshOptionsOf.delete(meshOptionsOf.keys().next().value);
 }
 
+/** The editor's mesh options for a rig document: its stored `options.mesh`, with the
+ * largest triangle area as the spacing slider's interior spacing (area = spacing² √3 / 4). */
+function meshOptionsOfDocument(doc) {
+  const { maxArea, ...stored } = doc.options?.mesh ?? {};
+  const options = { threshold: 128, tolerance: 1, minAngle: 25, ...stored };
+  if (maxArea > 0) options.spacing = Math.sqrt((4 * maxArea) / Math.sqrt(3));
+  return options;
+}
+
 /** Moves the mesh sliders to `meshOptions`. */
 function showMeshOptions(meshOptions) {
   for (const [id, key, fallback] of [["threshold", "threshold", 128], ["tolerance", "tolerance", 1], ["min-angle", "minAngle", 25], ["spacing", "spacing", 0]]) {
@@ -135,7 +145,12 @@ function showMeshOptions(meshOptions) {
   }
 }
 
+/** Renames of locked bones to apply when a document is restored: undoing a rename (or
+ * redoing it) moves its lock with it, as locks are not in documents. */
+const lockRenames = new Map();
 function restore(json) {
+  const rename = lockRenames.get(json);
+  if (rename) update({ locked: state.locked.map((b) => (b === rename[0] ? rename[1] : b)) });
   const rig = Rig.fromJSON(json);
   const previous = state.rig;
   const meshOptions = meshOptionsOf.get(json);
@@ -153,6 +168,8 @@ function restore(json) {
 
 function undoRedo(direction) {
   if (!state.rig) return;
+  // A focused slider is not refreshed by the panels (not to fight a drag): let go of it.
+  if (document.activeElement?.type === "range") document.activeElement.blur();
   const json = direction === "undo" ? history.undo(state.rig.save()) : history.redo(state.rig.save());
   if (json) {
     restore(json);
@@ -175,7 +192,7 @@ function refreshRig(rig) {
     textureFor(doc, layer.image, i);
     return new Float32Array(m.positions);
   });
-  if (doc.layers[0]?.image && state.sprite?.bitmap) bitmaps.set(doc.layers[0].image, state.sprite.bitmap);
+  if (doc.layers[0]?.image && state.sprite?.bitmap) bitmaps.set(doc.layers[0].image, { png: undefined, bitmap: state.sprite.bitmap });
   // The document leaves out defaults (visible, draw order 0).
   update({ layers: doc.layers.map(({ name, visible, drawOrder, bones }) => ({ name, visible: visible !== false, drawOrder: drawOrder ?? 0, bones: bones ?? null })) });
   // The weighting mode the document was last weighted with (undo brings it back too).
@@ -198,17 +215,18 @@ function poseFor(pose, skeleton) {
 
 /** Puts the bitmap of image `name` on layer `i` (decoding the document's PNG once). */
 function textureFor(doc, name, i) {
+  const png = doc.images?.find((img) => img.name === name)?.png;
+  // By content too: an undo and a new image under the same name must not show the old one.
   const known = bitmaps.get(name);
-  if (known) {
-    renderer.setImage(known, i);
+  if (known && (known.png === undefined || known.png === png)) {
+    renderer.setImage(known.bitmap, i);
     return;
   }
-  const png = doc.images?.find((img) => img.name === name)?.png;
   if (!png) return;
   const bytes = Uint8Array.from(atob(png), (c) => c.charCodeAt(0));
   createImageBitmap(new Blob([bytes], { type: "image/png" }), { premultiplyAlpha: "none", colorSpaceConversion: "none" })
     .then((bitmap) => {
-      bitmaps.set(name, bitmap);
+      bitmaps.set(name, { png, bitmap });
       if (renderer.layers.length > i) renderer.setImage(bitmap, i);
     })
     .catch((error) => update({ error }));
@@ -353,8 +371,9 @@ function setSkeleton(skeleton) {
 
 /** The pose on screen: the clip at the playhead, or the edited pose. */
 function currentPose() {
-  // Bones mode edits the skeleton itself: shown at rest (Spine's setup mode).
-  if (state.mode === "bones") return { bones: {} };
+  // Bones mode edits the skeleton itself, and weights mode paints the rest mesh (the brush
+  // works in rest positions): both shown at rest (Spine's setup mode).
+  if (state.mode === "bones" || state.mode === "weights") return { bones: {} };
   if (state.playing && state.clip) return state.rig.sampleClip(state.clip, state.time);
   return state.pose;
 }
@@ -496,6 +515,7 @@ installTools(overlay, {
   getState: () => state,
   getView: view,
   getBones: () => bones,
+  getPose: () => currentPose(),
   onSelect: select,
   onPose: (name, change) => {
     const base = state.playing ? currentPose() : state.pose;
@@ -618,8 +638,19 @@ $("add-layer").addEventListener("change", async (e) => {
     let name = file.name;
     for (let n = 2; taken.has(name); n++) name = `${file.name} (${n})`;
     attempt(() => {
+      const kept = state.rig.toJSON().layers.map((l) => l.weights ?? null);
       state.rig.addLayerPng(name, bytes);
       reweight(state.rig);
+      // Only the new layer needed weights: the others keep theirs, painted ones included.
+      if (kept.some(Boolean)) {
+        const doc = state.rig.toJSON();
+        kept.forEach((w, i) => {
+          if (w) doc.layers[i].weights = w;
+        });
+        const previous = state.rig;
+        update({ rig: Rig.fromJSON(JSON.stringify(doc)) });
+        previous.free();
+      }
       refreshRig(state.rig);
     });
   } catch (error) {
@@ -716,7 +747,7 @@ function editDocument(change) {
   history.push(before);
   const previous = state.rig;
   update({ rig });
-  reweight(rig);
+  // Names only changed: the weights (stored by bone index) stay, painted ones included.
   refreshRig(rig);
   previous.free();
   autosave();
@@ -746,6 +777,9 @@ $("bone-name").addEventListener("change", (e) => {
     for (const layer of doc.layers ?? []) if (layer.bones) layer.bones = layer.bones.map((b) => (b === from ? to : b));
   });
   if (renamed) {
+    lockRenames.set(history.lastUndo, [to, from]);
+    lockRenames.set(state.rig.save(), [from, to]);
+    while (lockRenames.size > 240) lockRenames.delete(lockRenames.keys().next().value);
     const pose = posed.bones[from] ? { bones: Object.fromEntries(Object.entries(posed.bones).map(([k, v]) => [k === from ? to : k, v])) } : posed;
     update({ pose, locked: state.locked.map((b) => (b === from ? to : b)) });
     select(to);
@@ -808,7 +842,11 @@ async function openRigText(name, text) {
   const previous = state.rig;
   bitmaps.clear();
   renderer.setImage(decoded.bitmap);
-  update({ rig, sprite: { name: file.name, ...decoded }, mask: maskFromRgba(decoded.rgba, decoded.width, decoded.height, state.meshOptions.threshold), pose: { bones: {} }, selected: null, clip: null, time: 0, playing: rig.clipNames.length > 0 });
+  // The options it was meshed with, so the sliders show them and the next move builds on them.
+  const meshOptions = meshOptionsOfDocument(doc);
+  showMeshOptions(meshOptions);
+  rememberMeshOptions(rig.save(), meshOptions);
+  update({ rig, sprite: { name: file.name, ...decoded }, meshOptions, mask: maskFromRgba(decoded.rgba, decoded.width, decoded.height, meshOptions.threshold), pose: { bones: {} }, selected: null, clip: null, time: 0, playing: rig.clipNames.length > 0 });
   refreshRig(rig);
   previous?.free();
   autosave();
@@ -837,7 +875,11 @@ $("key").addEventListener("click", () => {
   const time = Math.min(d, ((state.time % d) + d) % d);
   replaceClip(keyPose(clipOf(state.rig, state.clip), state.pose, Number(time.toFixed(3)), $("interpolation").value));
 });
-$("play").addEventListener("click", () => update({ playing: !state.playing && Boolean(state.clip) }));
+$("play").addEventListener("click", () => {
+  // Paused, the frame at the playhead stays on screen and is the pose edits build on.
+  if (state.playing && state.clip) update({ playing: false, pose: state.rig.sampleClip(state.clip, state.time) });
+  else update({ playing: Boolean(state.clip) });
+});
 $("reset-pose").addEventListener("click", () => update({ pose: { bones: {} }, playing: false }));
 $("skinning").addEventListener("change", (e) => attempt(() => {
   state.rig.skinning = e.target.value;

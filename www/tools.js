@@ -3,7 +3,7 @@
 // bone), pick a bone for the heat map and paint its weights (weights mode).
 import { hitBone, toCanvas, toImage } from "./overlay.js";
 
-export function installTools(canvas, { getState, getView, getBones, onSelect, onPose, onDraft, onBone, onPaintStart, onPaint, onPaintEnd, onIk, onMoveEnd }) {
+export function installTools(canvas, { getState, getView, getBones, getPose, onSelect, onPose, onDraft, onBone, onPaintStart, onPaint, onPaintEnd, onIk, onMoveEnd }) {
   let drag = null;
   const point = (event) => {
     const rect = canvas.getBoundingClientRect();
@@ -48,7 +48,8 @@ export function installTools(canvas, { getState, getView, getBones, onSelect, on
     if (state.mode !== "pose") return;
     const [hx, hy] = toImage(view, x, y);
     const head = [bones[4 * hit], bones[4 * hit + 1]];
-    const current = state.pose.bones[name] ?? {};
+    // The pose on screen (the clip's while it plays), which the drag builds on.
+    const current = getPose().bones[name] ?? {};
     if (event.altKey) {
       drag = { kind: "ik", name };
       return;

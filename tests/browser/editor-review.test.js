@@ -83,11 +83,14 @@ describe("editor review regressions", () => {
     await page.click("#undo");
     await page.waitForTimeout(100);
     assert.equal(await error(), null);
-    assert.deepEqual(await get(() => Object.keys(globalThis.editor.state.pose.bones)), []);
+    // (Pausing keeps the clip's frame as the pose: its bones stay; the renamed one is gone.)
+    const keys = await get(() => Object.keys(globalThis.editor.state.pose.bones));
+    assert.ok(!keys.includes("claw") && !keys.includes("arm"), JSON.stringify(keys));
+    const posed = await get(() => JSON.stringify(globalThis.editor.state.pose));
     await dragImage(page, [228, 100], [240, 130], 4);
     await page.waitForTimeout(100);
     assert.equal(await error(), null);
-    assert.equal(await get(() => Object.keys(globalThis.editor.state.pose.bones).length), 1);
+    assert.notEqual(await get(() => JSON.stringify(globalThis.editor.state.pose)), posed, "the drag posed nothing");
   });
 
   test("deleting a bone or suggesting bones drops them from the layers limited to them, undoably", async () => {
