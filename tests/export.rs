@@ -909,6 +909,38 @@ both_targets! {
         assert_eq!(json["textures"][0]["source"], 0);
     }
 
+    fn exported_weights_sum_to_one_as_closely_as_f32_can() {
+        // A document may hold sums within 0.001 of 1, and the loader scales back only those
+        // off by more than 1e-6: 0.9999992 was written as it was, and the Khronos validator
+        // refuses it (ACCESSOR_WEIGHTS_NON_NORMALIZED).
+        let rig = rigged();
+        let mut doc: Value = serde_json::from_str(&rig.to_json().unwrap()).unwrap();
+        let k = doc["layers"][0]["weights"]["influences"].as_u64().unwrap() as usize;
+        let values = doc["layers"][0]["weights"]["values"].as_array_mut().unwrap();
+        for chunk in values.chunks_mut(k) {
+            let w = chunk[0].as_f64().unwrap() as f32;
+            chunk[0] = serde_json::json!(w * (1.0 - 8e-7));
+        }
+        let rig = Rig::from_json(&doc.to_string()).unwrap();
+        let (json, bin) = glb_parts(&gltf::to_glb(rig.document(), &ExportOptions::default()).unwrap());
+        let prim = &json["meshes"][0]["primitives"][0];
+        let (weights, _) = accessor(&json, &bin, prim["attributes"]["WEIGHTS_0"].as_u64().unwrap() as usize);
+        let worst = weights.chunks(4).map(|w| (w.iter().sum::<f64>() - 1.0).abs()).fold(0.0, f64::max);
+        assert!(worst < 1.2e-7, "a vertex's weights sum to 1 +- {worst}");
+        let s: Value = serde_json::from_str(&spine::to_spine(rig.document(), &ExportOptions::default()).unwrap().json).unwrap();
+        let mesh = &s["skins"][0]["attachments"]["sprite"]["sprite"];
+        let vertices: Vec<f64> = mesh["vertices"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        // Spine's weighted layout: per vertex a count, then (bone, x, y, weight) per bone.
+        let (mut at, mut worst) = (0, 0.0f64);
+        while at < vertices.len() {
+            let n = vertices[at] as usize;
+            let sum: f64 = (0..n).map(|j| vertices[at + 1 + 4 * j + 3]).sum();
+            worst = worst.max((sum - 1.0).abs());
+            at += 1 + 4 * n;
+        }
+        assert!(worst < 1.2e-7, "a Spine vertex's weights sum to 1 +- {worst}");
+    }
+
     fn gltf_keeps_the_four_largest_of_more_influences_renormalized() {
         let mut rig = Rig::from_png(T_REX, &MeshOptions::default()).unwrap();
         rig.set_skeleton(Skeleton::from_json(T_REX_BONES).unwrap()).unwrap();

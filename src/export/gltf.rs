@@ -589,10 +589,7 @@ fn build(
             if list.len() > 4 {
                 crate::sort::sort_by_u32_key(&mut list, |e| !crate::sort::f32_key(e.1));
                 list.truncate(4);
-                let sum: f64 = list.iter().map(|(_, w)| f64::from(*w)).sum();
-                for entry in &mut list {
-                    entry.1 = (f64::from(entry.1) / sum) as f32;
-                }
+                super::normalize_influences(&mut list);
             }
             for k in 0..4 {
                 let (j, w) = list.get(k).copied().unwrap_or((0, 0.0));

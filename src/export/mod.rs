@@ -287,6 +287,24 @@ pub(crate) struct ExportBone {
 /// One influence of a vertex: export bone index and weight.
 pub(crate) type Influence = (usize, f32);
 
+/// Scales one vertex's influences to sum to 1 as closely as `f32` can: in `f64`, then what
+/// rounding leaves over goes to the largest. A document may hold sums within 0.001 of 1
+/// (the loader scales back only those off by more than 1e-6), and the Khronos validator
+/// refuses weights a few `f32` steps off (`ACCESSOR_WEIGHTS_NON_NORMALIZED`).
+pub(crate) fn normalize_influences(list: &mut [Influence]) {
+    let sum: f64 = list.iter().map(|e| f64::from(e.1)).sum();
+    if !(sum > 0.0 && sum.is_finite()) || sum == 1.0 {
+        return;
+    }
+    for e in list.iter_mut() {
+        e.1 = (f64::from(e.1) / sum) as f32;
+    }
+    let rest = 1.0 - list.iter().map(|e| f64::from(e.1)).sum::<f64>();
+    if let Some(largest) = list.iter_mut().max_by(|a, b| a.1.total_cmp(&b.1)) {
+        largest.1 = (f64::from(largest.1) + rest) as f32;
+    }
+}
+
 /// A layer as exported: vertices reordered with the outer boundary first.
 #[derive(Debug, Clone)]
 pub(crate) struct ExportLayer {
@@ -612,6 +630,7 @@ fn export_layer(layer: &Layer, image: usize, export_index: &[usize]) -> ExportLa
             if list.is_empty() {
                 list.push((0, 1.0));
             }
+            normalize_influences(&mut list);
             list
         })
         .collect();
