@@ -167,6 +167,15 @@ pub fn to_string<T: ToJson + ?Sized>(value: &T) -> String {
     w.finish()
 }
 
+/// [`to_string`], or `None` when a number was not finite (written as `null`, which a
+/// format that needs a number there would read as 0 or refuse).
+#[must_use]
+pub fn to_string_finite<T: ToJson + ?Sized>(value: &T) -> Option<String> {
+    let mut w = Writer::new();
+    value.to_json(&mut w);
+    (!w.non_finite).then(|| w.finish())
+}
+
 /// What a value at the reader's position starts as, for type errors.
 enum Found {
     Null,
@@ -987,6 +996,8 @@ impl<T: FromJson> FromJson for BTreeMap<String, T> {
 #[derive(Debug, Default)]
 pub struct Writer {
     out: String,
+    /// Whether a non-finite number was written (as `null`).
+    non_finite: bool,
 }
 
 /// Writes the fields of one object ([`Writer::object`]).
@@ -1074,6 +1085,7 @@ impl Writer {
             let mut buf = zmij::Buffer::new();
             self.out.push_str(buf.format_finite(v));
         } else {
+            self.non_finite = true;
             self.null();
         }
     }
@@ -1085,6 +1097,7 @@ impl Writer {
             let mut buf = zmij::Buffer::new();
             self.out.push_str(buf.format_finite(v));
         } else {
+            self.non_finite = true;
             self.null();
         }
     }

@@ -909,6 +909,38 @@ both_targets! {
         assert_eq!(json["textures"][0]["source"], 0);
     }
 
+    fn values_past_the_f32_range_are_refused_not_written_as_null_or_infinity() {
+        // A Bezier whose control value overshoots past f32 (sprite-rig samples it, saturated)
+        // made Spine JSON with `null` numbers (read as 0, or refused) and glTF samples of
+        // Infinity, which glTF forbids.
+        let rotate = r#"{"name": "c", "duration": 1, "bones": {"arm": {"rotate": [{"time": 0, "value": 0, "interpolation": {"bezier": [0.5, 5e36, 0.5, 1]}}, {"time": 1, "value": 90}]}}}"#;
+        let translate = r#"{"name": "c", "duration": 1, "bones": {"arm": {"translate": [{"time": 0, "value": [0, 0], "interpolation": {"bezier": [0.5, 1e38, 0.5, 1]}}, {"time": 1, "value": [10, 0]}]}}}"#;
+        for clip in [rotate, translate] {
+            let rig = square_rig(clip);
+            match spine::to_spine(rig.document(), &ExportOptions::default()) {
+                Err(e) => assert!(matches!(e, ExportError::TooLarge(_)), "{e}"),
+                Ok(out) => assert!(!out.json.contains("null"), "Spine JSON with null numbers"),
+            }
+            match gltf::to_glb(rig.document(), &ExportOptions::default()) {
+                // (A turn of 1e38 degrees is also more samples than an export writes.)
+                Err(e) => assert!(matches!(e, ExportError::TooLarge(_) | ExportError::TooManyKeys { .. } | ExportError::RotationTooLarge { .. }), "{e}"),
+                Ok(glb) => {
+                    let (json, bin) = glb_parts(&glb);
+                    for i in 0..json["accessors"].as_array().unwrap().len() {
+                        if json["accessors"][i]["componentType"] == 5126 {
+                            let (values, _) = accessor(&json, &bin, i);
+                            assert!(values.iter().all(|v| v.is_finite()), "accessor {i} holds a non-finite float");
+                        }
+                    }
+                }
+            }
+        }
+        // The same clips within range export.
+        let fine = rotate.replace("5e36", "3");
+        assert!(spine::to_spine(square_rig(&fine).document(), &ExportOptions::default()).is_ok());
+        assert!(gltf::to_glb(square_rig(&fine).document(), &ExportOptions::default()).is_ok());
+    }
+
     fn exported_weights_sum_to_one_as_closely_as_f32_can() {
         // A document may hold sums within 0.001 of 1, and the loader scales back only those
         // off by more than 1e-6: 0.9999992 was written as it was, and the Khronos validator

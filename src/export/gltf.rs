@@ -60,7 +60,7 @@ pub fn to_gltf(
         byte_length: bin.len(),
         uri: Some(uri),
     }];
-    Ok(crate::json::to_string(&root))
+    crate::json::to_string_finite(&root).ok_or_else(super::past_f32)
 }
 
 /// Exports `doc` as a binary `.glb`.
@@ -80,7 +80,9 @@ pub fn to_glb(
         byte_length: bin.len(),
         uri: None,
     }];
-    let mut json_bytes = crate::json::to_string(&root).into_bytes();
+    let mut json_bytes = crate::json::to_string_finite(&root)
+        .ok_or_else(super::past_f32)?
+        .into_bytes();
     while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }
@@ -415,6 +417,8 @@ struct Bin {
     data: Vec<u8>,
     views: Vec<BufferView>,
     accessors: Vec<Accessor>,
+    /// Whether a float written was not finite (glTF forbids them in accessors).
+    non_finite: bool,
 }
 
 impl Bin {
@@ -440,6 +444,7 @@ impl Bin {
         target: Option<u32>,
         bounds: bool,
     ) -> usize {
+        self.non_finite |= !data.iter().all(|v| v.is_finite());
         let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
         let view = self.view(&bytes, target);
         let components = components.max(1);
@@ -759,7 +764,11 @@ fn build(
         mut data,
         views,
         accessors,
+        non_finite,
     } = bin;
+    if non_finite {
+        return Err(super::past_f32());
+    }
     while !data.len().is_multiple_of(4) {
         data.push(0);
     }

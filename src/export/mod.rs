@@ -287,6 +287,18 @@ pub(crate) struct ExportBone {
 /// One influence of a vertex: export bone index and weight.
 pub(crate) type Influence = (usize, f32);
 
+/// The error for an export holding a number past the `f32` range (an overshooting Bezier
+/// curve's control value, a translation at the limit): Spine JSON has no number for it,
+/// and glTF forbids infinities.
+#[cold]
+pub(crate) fn past_f32() -> ExportError {
+    ExportError::TooLarge(
+        "a bone position or animation value is past the f32 range (an overshooting curve?), \
+         which the format cannot hold"
+            .into(),
+    )
+}
+
 /// Scales one vertex's influences to sum to 1 as closely as `f32` can: in `f64`, then what
 /// rounding leaves over goes to the largest. A document may hold sums within 0.001 of 1
 /// (the loader scales back only those off by more than 1e-6), and the Khronos validator

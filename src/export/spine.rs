@@ -30,8 +30,8 @@
 //! or device name Windows refuses).
 
 use super::{
-    keyed_draw_order, rotation_keys, scale_keys, translation_keys, Channel, ExportError, ExportKey,
-    ExportOptions, KeyBudget, Model, OutOfKeys,
+    keyed_draw_order, past_f32, rotation_keys, scale_keys, translation_keys, Channel, ExportError,
+    ExportKey, ExportOptions, KeyBudget, Model, OutOfKeys,
 };
 use crate::animation::Interpolation;
 use crate::json::{ToJson, Writer};
@@ -400,7 +400,8 @@ pub fn to_spine(
         skins: vec![SpineSkin { attachments }],
         animations,
     };
-    let json = crate::json::to_string(&out);
+    // A number past the f32 range (an overshooting curve) would be written as `null`.
+    let json = crate::json::to_string_finite(&out).ok_or_else(past_f32)?;
     let page = page_file_name(&options.name);
     let mut atlas = format!(
         "{page}\nsize: {},{}\nformat: RGBA8888\nfilter: Linear,Linear\nrepeat: none\npma: false\n",
