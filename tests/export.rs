@@ -909,6 +909,20 @@ both_targets! {
         assert_eq!(json["textures"][0]["source"], 0);
     }
 
+    fn a_spine_clip_that_keys_nothing_still_lasts_its_duration() {
+        // Spine takes an animation's length from its last key: a clip without keys was 0 s
+        // long, so a looping one completed every frame and queued animations started at once.
+        for clip in [r#"{"name": "c", "duration": 1.5, "bones": {"arm": {}}}"#, r#"{"name": "c", "duration": 1.5}"#] {
+            let rig = square_rig(clip);
+            let s: Value = serde_json::from_str(&spine::to_spine(rig.document(), &ExportOptions::default()).unwrap().json).unwrap();
+            let keys = s["animations"]["c"]["drawOrder"].as_array().unwrap();
+            assert_eq!(keys.len(), 1, "{keys:?}");
+            assert_eq!(keys[0]["time"], 1.5);
+            // No offsets: the setup order.
+            assert!(keys[0].get("offsets").is_none_or(|o| o.as_array().is_some_and(Vec::is_empty)), "{keys:?}");
+        }
+    }
+
     fn values_past_the_f32_range_are_refused_not_written_as_null_or_infinity() {
         // A Bezier whose control value overshoots past f32 (sprite-rig samples it, saturated)
         // made Spine JSON with `null` numbers (read as 0, or refused) and glTF samples of

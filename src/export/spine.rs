@@ -278,7 +278,11 @@ struct DrawOrderKey {
 impl ToJson for DrawOrderKey {
     fn to_json(&self, w: &mut Writer) {
         w.object(|o| {
-            o.field("time", &self.time).field("offsets", &self.offsets);
+            o.field("time", &self.time).field_unless(
+                self.offsets.is_empty(),
+                "offsets",
+                &self.offsets,
+            );
         });
     }
 }
@@ -603,6 +607,15 @@ fn animation(
                 offsets,
             });
         }
+    }
+    // A clip that keys nothing lasts its duration too: one draw-order key of the setup
+    // order (no offsets) at its end.
+    if out.bones.is_empty() && out.draw_order.is_empty() {
+        budget.take(1)?;
+        out.draw_order.push(DrawOrderKey {
+            time: clip.duration,
+            offsets: Vec::new(),
+        });
     }
     Ok(out)
 }
