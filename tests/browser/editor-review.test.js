@@ -31,6 +31,7 @@ describe("editor review regressions", () => {
     editor = await openEditor();
     page = editor.page;
     await page.click("#play"); // pause the sample clip
+    await page.click("#reset-pose"); // and start from the rest pose (pausing keeps the clip's frame)
   });
 
   afterEach(async () => {
@@ -83,14 +84,11 @@ describe("editor review regressions", () => {
     await page.click("#undo");
     await page.waitForTimeout(100);
     assert.equal(await error(), null);
-    // (Pausing keeps the clip's frame as the pose: its bones stay; the renamed one is gone.)
-    const keys = await get(() => Object.keys(globalThis.editor.state.pose.bones));
-    assert.ok(!keys.includes("claw") && !keys.includes("arm"), JSON.stringify(keys));
-    const posed = await get(() => JSON.stringify(globalThis.editor.state.pose));
+    assert.deepEqual(await get(() => Object.keys(globalThis.editor.state.pose.bones)), []);
     await dragImage(page, [228, 100], [240, 130], 4);
     await page.waitForTimeout(100);
     assert.equal(await error(), null);
-    assert.notEqual(await get(() => JSON.stringify(globalThis.editor.state.pose)), posed, "the drag posed nothing");
+    assert.equal(await get(() => Object.keys(globalThis.editor.state.pose.bones).length), 1);
   });
 
   test("deleting a bone or suggesting bones drops them from the layers limited to them, undoably", async () => {
