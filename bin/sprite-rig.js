@@ -8,4 +8,11 @@
 // Exit codes: 0 success, 1 bad input (one line naming the file and the problem), 2 internal error.
 import { main } from "../js/cli.js";
 
+// A reader that stops early (`sprite-rig info x.json | head -1`) closes the pipe: the output
+// it wanted was written, so the command ends as it would have, without a stack trace.
+process.stdout.on("error", (error) => {
+  if (error?.code !== "EPIPE") throw error;
+  process.exit(process.exitCode ?? 0);
+});
+
 process.exitCode = await main(process.argv.slice(2), { stdout: process.stdout, stderr: process.stderr });

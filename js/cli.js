@@ -1,6 +1,6 @@
 // The command line's logic, separate from process handling so tests can drive it.
 import { existsSync, linkSync, lstatSync, mkdirSync, readFileSync, realpathSync, renameSync, statSync, unlinkSync, writeFileSync } from "node:fs";
-import { basename, dirname, extname, join, resolve } from "node:path";
+import { basename, dirname, extname, join, resolve, sep } from "node:path";
 import { availableParallelism } from "node:os";
 import { parseArgs } from "node:util";
 import { threadId, Worker } from "node:worker_threads";
@@ -202,6 +202,9 @@ function checkDestination(path) {
 function keepOld(path) {
   const stat = lstatSync(path, { throwIfNoEntry: false });
   if (!stat) return null;
+  // A folder there (one this command made for another output, past checkDestination) is never
+  // moved aside: the files in it would go with it.
+  if (stat.isDirectory()) throw Object.assign(new Error(`EISDIR: ${path} is a folder`), { code: "EISDIR", syscall: "rename" });
   for (;;) {
     const old = scratchName(dirname(path), "old");
     if (lstatSync(old, { throwIfNoEntry: false })) continue;
@@ -300,6 +303,14 @@ function refuseOverwritingInputs(inputs, outputs) {
     if (seen.has(full)) throw new InputError(null, `${out} is given for two outputs of one command`);
     seen.add(full);
   }
+  // Nor may one output be inside another's path (`--png y/b.png --out y/b.png/a.json`): one
+  // would need to be a file and a folder.
+  for (const a of outputs) {
+    for (const b of outputs) {
+      const [ra, rb] = [resolve(a), resolve(b)];
+      if (rb.startsWith(ra.endsWith(sep) ? ra : ra + sep)) throw new InputError(null, `${b} would be inside ${a}, another output of this command`);
+    }
+  }
   const real = new Map();
   for (const input of inputs) {
     const r = realPath(input);
@@ -316,10 +327,15 @@ function wrap(file, fn) {
   try {
     return fn();
   } catch (error) {
-    if (error instanceof InputError) throw error;
-    if (error && typeof error.code === "string" && error.code !== "INTERNAL") throw new InputError(file, error.message);
-    throw error;
+    throw wrapped(file, error);
   }
+}
+
+/** What `wrap` throws for `error`: a coded error of the core becomes bad input naming `file`. */
+function wrapped(file, error) {
+  if (error instanceof InputError) return error;
+  if (error && typeof error.code === "string" && error.code !== "INTERNAL") return new InputError(file, error.message);
+  return error;
 }
 
 /** A progress bar on stderr, only when it is a terminal and not --quiet; `fraction` 0..1. */
@@ -342,6 +358,9 @@ function previewPath(out) {
 function outputPath(image, out, count) {
   const stem = basename(image, extname(image));
   if (!out) return join(dirname(image), `${stem}.rig.json`);
+  if (count > 1 && /\.json$/i.test(out) && !out.endsWith("/") && !(existsSync(out) && statSync(out).isDirectory())) {
+    throw new InputError(null, `--out ${out} names one file, but rig was given several images: give a folder`);
+  }
   const isDir = (existsSync(out) && statSync(out).isDirectory()) || count > 1 || out.endsWith("/");
   return isDir ? join(out, `${stem}.rig.json`) : out;
 }
@@ -462,6 +481,8 @@ async function rigCommand(positionals, values, io) {
   if (hasBones && values["auto-bones"]) throw new UsageError("give --bones or --auto-bones, not both");
   const mesh = meshOptions(values);
   const weights = weightOptions(values);
+  // Without bones nothing is weighted, and the flags would be lost without a word.
+  if (!hasBones && !values["auto-bones"] && Object.keys(weights).length) throw new UsageError("--smoothness, --influences and --weights need --bones or --auto-bones");
   const suggest = suggestOptions(values);
   const jobs = jobsFlag(values, positionals.length);
   if (values["auto-bones"]) {
@@ -490,6 +511,8 @@ async function rigCommand(positionals, values, io) {
         probe.remesh(mesh);
       } catch (error) {
         optionError(error);
+        // On a 16 x 16 square only an option (a vertex budget over the maximum) hits a limit.
+        if (error?.code === "LIMIT") throw new InputError(null, error.message);
       }
       probe.setSkeleton({ bones: [{ name: "probe", head: [2, 8], tail: [14, 8] }] });
       try {
@@ -507,6 +530,8 @@ async function rigCommand(positionals, values, io) {
     const probe = wrap(values.bones, () => core.Rig.fromRgba(new Uint8Array(4), 1, 1));
     try {
       wrap(values.bones, () => probe.setSkeleton(skeleton));
+      // Valid, but nothing to weight with: every image would fail on its own line.
+      if (probe.skeleton().bones.length === 0) throw new InputError(values.bones, "the skeleton has no bones to weight with");
     } finally {
       probe.free();
     }
@@ -542,7 +567,7 @@ async function rigCommand(positionals, values, io) {
   progress(io, values.quiet, null, "");
   const failed = results.filter((r) => !r.ok);
   if (values.json) {
-    io.stdout.write(`${JSON.stringify({ results }, null, 2)}\n`);
+    io.stdout.write(`${JSON.stringify({ results })}\n`);
   } else {
     for (const r of results) {
       if (r.ok && !values.quiet) io.stdout.write(`${r.out.join(", ")}: ${r.vertices} vertices, ${r.triangles} triangles, min angle ${r.minAngle.toFixed(1)}°${values["auto-bones"] ? `, ${r.bones} suggested bones` : ""}\n`);
@@ -571,6 +596,7 @@ function poseCommand(positionals, values, io) {
   if (values.scale !== undefined && values.png === undefined) throw new UsageError("--scale needs --png");
   const time = values.clip !== undefined ? timeFlag(values) : 0;
   const scale = numberFlag(values, "scale") ?? 1;
+  if (!(scale > 0)) throw new InputError(null, `--scale must be above 0, got ${values.scale}`);
   const out = values.out && resolve(values.out);
   const png = values.png && resolve(values.png);
   refuseOverwritingInputs(values.pose ? [file, values.pose] : [file], [out, png].filter(Boolean));
@@ -582,7 +608,17 @@ function poseCommand(positionals, values, io) {
     const layers = doc.layers.map((layer, i) => ({ name: layer.name, vertices: Array.from(wrap(values.pose ?? file, () => rig.skin(sample, i)), shortestFloat32) }));
     const files = [];
     if (out) files.push([out, `${JSON.stringify({ layers })}\n`]);
-    if (png) files.push([png, wrap(file, () => rig.renderPose(sample, scale))]);
+    if (png) {
+      let bytes;
+      try {
+        bytes = rig.renderPose(sample, scale);
+      } catch (error) {
+        // A canvas too large for the render is the scale's doing, not the document's.
+        if (error?.code === "LIMIT" && values.scale !== undefined) throw new InputError(null, `--scale ${values.scale}: ${error.message}`);
+        throw wrapped(file, error);
+      }
+      files.push([png, bytes]);
+    }
     writeAll(files);
     if (values.json) io.stdout.write(`${JSON.stringify({ written: files.map(([p]) => p) })}\n`);
     else if (!values.quiet) io.stdout.write(`${files.map(([p]) => p).join(", ")}\n`);
@@ -654,7 +690,7 @@ function infoCommand(positionals, values, io) {
     });
     const info = { file, width: doc.width, height: doc.height, bones: doc.skeleton.bones.length, clips: (doc.clips ?? []).map((c) => c.name), skinning: doc.skinning, layers };
     if (values.json) {
-      io.stdout.write(`${JSON.stringify(info, null, 2)}\n`);
+      io.stdout.write(`${JSON.stringify(info)}\n`);
     } else {
       io.stdout.write(`${file}: ${info.width}x${info.height}, ${info.bones} bones, ${info.layers.length} layers, clips: ${info.clips.join(", ") || "none"}, skinning ${info.skinning}\n`);
       for (const l of layers) {

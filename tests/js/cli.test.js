@@ -581,3 +581,84 @@ describe("sprite-rig: empty flag values, --help, one-line errors, --time range",
     }
   });
 });
+
+describe("sprite-rig: the tenth session's review", () => {
+  function clipRig() {
+    const dir = tmp();
+    const rig = Rig.fromPng(pngBytes("cat.png"));
+    rig.setSkeleton(JSON.parse(readFileSync(join(root, "tests/skeletons/cat.json"), "utf8")));
+    rig.computeWeights();
+    rig.setClip({ name: "c", duration: 1, bones: { tail: { rotate: [{ time: 0, value: 0 }, { time: 1, value: 40 }] } } });
+    const rigFile = join(dir, "R.json");
+    writeFileSync(rigFile, rig.save());
+    rig.free();
+    return { dir, rigFile };
+  }
+  const walk = (dir) => readdirSync(dir, { recursive: true }).map(String).sort();
+
+  test("one output inside another's path is refused before anything is written", () => {
+    // Regression: `--png y/b.png --out y/b.png/a.json` exited 0 naming both, and a.json ended
+    // up in a scratch folder; the other order exited 1 and left files behind.
+    const { dir, rigFile } = clipRig();
+    for (const [png, out] of [["y/b.png", "y/b.png/a.json"], ["x/a.json/b.png", "x/a.json"]]) {
+      const r = run(["pose", rigFile, "--clip", "c", "--png", join(dir, png), "--out", join(dir, out)]);
+      assertBadInput(r, /inside .*another output of this command/, dir, ["R.json"]);
+    }
+  });
+
+  test("a reader that closes stdout early ends the command quietly", () => {
+    const { rigFile } = clipRig();
+    const r = spawnSync("sh", ["-c", `"${process.execPath}" "${bin}" info "${rigFile}" | head -c 1 > /dev/null; exit \${PIPESTATUS:-0}`], { encoding: "utf8" });
+    assert.equal(r.stderr, "", "no stack trace on EPIPE");
+  });
+
+  test("weight flags without --bones or --auto-bones are refused, as --bone-count without --auto-bones is", () => {
+    const dir = tmp();
+    for (const flags of [["--influences", "2"], ["--smoothness", "5"], ["--weights", "smoothed"]]) {
+      assertBadInput(run(["rig", fixturesDir + "cat.png", ...flags, "--out", join(dir, "c.json")]), /^sprite-rig: --smoothness, --influences and --weights need --bones or --auto-bones \(see sprite-rig --help\)$/, dir);
+    }
+  });
+
+  test("a skeleton without bones and a vertex budget over the limit name their flag once, not each image", () => {
+    const dir = tmp();
+    const empty = join(dir, "empty.json");
+    writeFileSync(empty, JSON.stringify({ bones: [] }));
+    const r = run(["rig", fixturesDir + "cat.png", fixturesDir + "crab.png", "--bones", empty, "--out", join(dir, "o/")]);
+    assertBadInput(r, /^sprite-rig: .*empty\.json: .*no bones/, dir, ["empty.json"]);
+    const v = run(["rig", fixturesDir + "cat.png", fixturesDir + "crab.png", "--vertex-budget", "2000000", "--out", join(dir, "v/")]);
+    assertBadInput(v, /vertex budget/, dir, ["empty.json"]);
+    assert.ok(!v.stderr.includes("cat.png") && !v.stderr.includes("crab.png"), v.stderr);
+  });
+
+  test("pose --scale out of range names the flag, not the rig document", () => {
+    const { dir, rigFile } = clipRig();
+    for (const scale of ["0", "-1", "1000"]) {
+      const r = run(["pose", rigFile, "--clip", "c", "--png", join(dir, "s.png"), `--scale=${scale}`, "--out", join(dir, "s.json")]);
+      assertBadInput(r, /^sprite-rig: --scale /, dir, ["R.json"]);
+    }
+  });
+
+  test("--json output is one line for every command", () => {
+    const { dir, rigFile } = clipRig();
+    const outputs = [
+      run(["rig", fixturesDir + "cat.png", "--out", join(dir, "j.json"), "--json"]),
+      run(["info", rigFile, "--json"]),
+      run(["pose", rigFile, "--clip", "c", "--out", join(dir, "p.json"), "--json"]),
+      run(["export", rigFile, "--format", "gltf", "--out", join(dir, "e"), "--json"]),
+    ];
+    for (const r of outputs) {
+      assert.equal(r.code, 0, r.stderr);
+      assert.equal(r.stdout.split("\n").filter(Boolean).length, 1, r.stdout);
+      JSON.parse(r.stdout);
+    }
+  });
+
+  test("several images with --out naming a .json file is refused, not made a folder of that name", () => {
+    const dir = tmp();
+    const r = run(["rig", fixturesDir + "cat.png", fixturesDir + "crab.png", "--out", join(dir, "both.json")]);
+    assertBadInput(r, /both\.json.*several images/, dir);
+    // A folder name (existing, or ending in /) still takes several.
+    assert.equal(run(["rig", fixturesDir + "cat.png", fixturesDir + "crab.png", "--out", join(dir, "many") + "/", "--quiet"]).code, 0);
+    assert.deepEqual(walk(join(dir, "many")), ["cat.rig.json", "crab.rig.json"]);
+  });
+});
