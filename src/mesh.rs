@@ -79,7 +79,7 @@
 
 use crate::limits::{self, Limit, LimitError};
 use crate::mask::{Mask, PixelRect};
-use crate::outline::{self, RegionKind, RingKind, SimplifyOptions};
+use crate::outline::{self, RegionFate, RegionKind, RingKind, SimplifyOptions};
 use glam::DVec2;
 use spade::Triangulation;
 use spade::{AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters};
@@ -589,38 +589,26 @@ pub fn build_mesh(mask: &Mask, options: &MeshOptions) -> Result<Mesh, MeshError>
             RegionKind::Hole => !options.keep_holes || r.pixel_area < options.min_hole_area,
         })
         .collect();
+    let drop_indices: Vec<usize> = (0..regions.len())
+        .filter(|&i| dropped_set.get(i).copied().unwrap_or(false))
+        .collect();
+    // Each dropped region is reported; the islands in a filled hole stay covered, and those
+    // in a dropped island's holes are judged on their own (`Outline::fates`).
+    let fates = traced.fates(&drop_indices);
     let mut dropped = Vec::new();
     let mut opaque_pixels_dropped = 0u64;
-    for (i, r) in regions.iter().enumerate() {
-        // The outermost dropped region among this one and its ancestors decides its fate.
-        let mut outermost = None;
-        let mut cur = Some(i);
-        let mut steps = 0;
-        while let Some(c) = cur {
-            if dropped_set.get(c).copied().unwrap_or(false) {
-                outermost = Some(c);
-            }
-            cur = regions.get(c).and_then(|x| x.parent);
-            steps += 1;
-            if steps > regions.len() {
-                break;
-            }
-        }
-        if outermost == Some(i) {
+    for (r, fate) in regions.iter().zip(&fates) {
+        if *fate == RegionFate::Dropped {
             dropped.push(DroppedRegion {
                 kind: r.kind,
                 pixel_area: r.pixel_area,
                 bbox: r.bbox,
             });
-        }
-        let lost = outermost
-            .and_then(|o| regions.get(o))
-            .is_some_and(|o| o.kind == RegionKind::Island);
-        if lost && r.kind == RegionKind::Island {
-            opaque_pixels_dropped += r.pixel_area;
+            if r.kind == RegionKind::Island {
+                opaque_pixels_dropped += r.pixel_area;
+            }
         }
     }
-    let drop_indices: Vec<usize> = (0..regions.len()).filter(|&i| dropped_set[i]).collect();
     let (kept, _) = traced.without_regions(&drop_indices);
     let mask_loops_kept = kept.loop_count();
 

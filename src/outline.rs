@@ -123,6 +123,19 @@ const RING_CLEARANCE: f64 = 0.2;
 /// Cell size (px) of the spatial grid that finds segments near a chord.
 const GRID_CELL: f64 = 4.0;
 
+/// What dropping regions does to one region ([`Outline::fates`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RegionFate {
+    /// It stays.
+    Kept,
+    /// It is one of the dropped regions: an island removed, a hole filled.
+    Dropped,
+    /// It lies inside a filled hole: part of the filled area now.
+    Filled,
+    /// A hole of a dropped island: part of the transparent area around that island now.
+    Erased,
+}
+
 /// Whether a region is opaque (an island) or transparent (a hole).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum RegionKind {
@@ -208,38 +221,78 @@ impl Outline {
         self.rings.len()
     }
 
-    /// A copy without the given regions and everything nested inside them.
+    /// What dropping the regions `dropped` (by index) does to each region.
     ///
-    /// Dropping an island removes its pixels from the outline; dropping a hole fills it
-    /// (islands inside the hole are then part of the filled area and lose their rings).
-    /// Returns the kept outline and, for each kept region, its index in `self`.
+    /// A dropped hole is filled: everything inside it becomes part of the filled area. A
+    /// dropped island's pixels are removed and its holes join the transparent area around
+    /// it, so the islands in those holes are judged on their own (a large island inside a
+    /// small frame is not lost with the frame).
+    #[must_use]
+    pub fn fates(&self, dropped: &[usize]) -> Vec<RegionFate> {
+        let n = self.regions.len();
+        let mut chosen = vec![false; n];
+        for &d in dropped {
+            if let Some(c) = chosen.get_mut(d) {
+                *c = true;
+            }
+        }
+        // A parent's first pixel comes before its children's in raster order, so parents
+        // have smaller indices; regions out of that order are settled by walking up.
+        let mut fates: Vec<Option<RegionFate>> = vec![None; n];
+        for i in 0..n {
+            let mut chain = vec![i];
+            let mut cur = self.regions.get(i).and_then(|r| r.parent);
+            while let Some(c) = cur {
+                if fates.get(c).copied().flatten().is_some() || chain.len() > n {
+                    break;
+                }
+                chain.push(c);
+                cur = self.regions.get(c).and_then(|r| r.parent);
+            }
+            for &r in chain.iter().rev() {
+                if fates.get(r).copied().flatten().is_some() {
+                    continue;
+                }
+                let region = self.regions.get(r);
+                let parent = region.and_then(|x| x.parent);
+                let parent_fate = parent.and_then(|p| fates.get(p).copied().flatten());
+                let own = if chosen.get(r).copied().unwrap_or(false) {
+                    RegionFate::Dropped
+                } else {
+                    RegionFate::Kept
+                };
+                let fate = match (parent_fate, region.map(|x| x.kind)) {
+                    (Some(RegionFate::Filled | RegionFate::Dropped), Some(RegionKind::Island)) => {
+                        // Inside a filled hole (a dropped hole's island, or deeper).
+                        RegionFate::Filled
+                    }
+                    (Some(RegionFate::Filled), _) => RegionFate::Filled,
+                    (Some(RegionFate::Dropped), Some(RegionKind::Hole)) => RegionFate::Erased,
+                    _ => own,
+                };
+                if let Some(slot) = fates.get_mut(r) {
+                    *slot = Some(fate);
+                }
+            }
+        }
+        fates
+            .into_iter()
+            .map(|f| f.unwrap_or(RegionFate::Kept))
+            .collect()
+    }
+
+    /// A copy without the given regions and what they take along ([`Outline::fates`]).
+    ///
+    /// Dropping an island removes its pixels from the outline, and its holes with it (they
+    /// join the transparent area around it; the islands in them stay, judged on their own);
+    /// dropping a hole fills it (islands inside the hole are then part of the filled area
+    /// and lose their rings). Returns the kept outline and, for each kept region, its index
+    /// in `self`.
     #[must_use]
     pub fn without_regions(&self, dropped: &[usize]) -> (Outline, Vec<usize>) {
         let n = self.regions.len();
-        let mut gone = vec![false; n];
-        for &d in dropped {
-            if let Some(g) = gone.get_mut(d) {
-                *g = true;
-            }
-        }
-        // A region goes if it or any ancestor is dropped: walk each ancestor chain (the
-        // step cap only guards against a malformed parent cycle).
-        let mut removed = vec![false; n];
-        for (i, slot) in removed.iter_mut().enumerate() {
-            let mut cur = Some(i);
-            let mut steps = 0;
-            while let Some(c) = cur {
-                if gone.get(c).copied().unwrap_or(false) {
-                    *slot = true;
-                    break;
-                }
-                cur = self.regions.get(c).and_then(|r| r.parent);
-                steps += 1;
-                if steps > n {
-                    break;
-                }
-            }
-        }
+        let fates = self.fates(dropped);
+        let removed: Vec<bool> = fates.iter().map(|f| *f != RegionFate::Kept).collect();
         let kept: Vec<usize> = (0..n).filter(|&i| !removed[i]).collect();
         let mut new_index = vec![usize::MAX; n];
         for (new, &old) in kept.iter().enumerate() {
@@ -254,8 +307,19 @@ impl Outline {
             let Some(ring) = self.rings.get(region.ring) else {
                 continue;
             };
+            // The nearest kept ancestor: an island in the hole of a dropped island now lies
+            // in what was around that island.
+            let mut parent = region.parent;
+            let mut steps = 0;
+            while let Some(p) = parent {
+                if !removed.get(p).copied().unwrap_or(true) || steps > n {
+                    break;
+                }
+                parent = self.regions.get(p).and_then(|r| r.parent);
+                steps += 1;
+            }
             regions.push(Region {
-                parent: region.parent.and_then(|p| new_index.get(p).copied()),
+                parent: parent.and_then(|p| new_index.get(p).copied()),
                 ring: new,
                 ..region.clone()
             });

@@ -567,3 +567,38 @@ both_targets! {
         }
     }
 }
+
+both_targets! {
+    /// Dropping a small island dropped everything nested in it: a 196 px island inside the
+    /// hole of a 76 px frame vanished with the frame at `min_island_area(100)`, unreported.
+    /// A dropped island's holes join the transparent area around it; the islands in them are
+    /// judged on their own.
+    fn an_island_inside_a_dropped_islands_hole_is_judged_on_its_own() {
+        let ring = |x: i64, y: i64, a: i64, b: i64| (a..b).contains(&x) && (a..b).contains(&y) && !((a + 1..b - 1).contains(&x) && (a + 1..b - 1).contains(&y));
+        let square = |x: i64, y: i64, a: i64, b: i64| (a..b).contains(&x) && (a..b).contains(&y);
+        let mask = mask_from_fn(22, 22, |x, y| ring(x, y, 1, 21) || square(x, y, 4, 18));
+        let mesh = build_mesh(&mask, &MeshOptions::default().with_min_island_area(100)).unwrap();
+        let q = mesh.quality();
+        let dropped: Vec<(RegionKind, u64)> = q.dropped.iter().map(|d| (d.kind, d.pixel_area)).collect();
+        assert_eq!(dropped, [(RegionKind::Island, 76)]);
+        assert_eq!(q.opaque_pixels_dropped, 76);
+        assert_eq!(q.opaque_pixels_outside, 76, "only the frame's pixels are outside the mesh");
+        assert!(q.triangle_count > 0);
+        assert_eq!(mesh.boundary_loops().len(), 1, "the inner island's outline");
+        // Nested once more: a speck inside the inner island's hole is dropped on its own,
+        // and the inner island keeps its hole.
+        let mask = mask_from_fn(30, 30, |x, y| ring(x, y, 1, 29) || (square(x, y, 4, 26) && !square(x, y, 8, 22)) || square(x, y, 14, 16));
+        let mesh = build_mesh(&mask, &MeshOptions::default().with_min_island_area(120)).unwrap();
+        let q = mesh.quality();
+        let mut dropped: Vec<(RegionKind, u64)> = q.dropped.iter().map(|d| (d.kind, d.pixel_area)).collect();
+        dropped.sort_by_key(|d| d.1);
+        assert_eq!(dropped, [(RegionKind::Island, 4), (RegionKind::Island, 108)]);
+        assert_eq!(q.opaque_pixels_dropped, 4 + 108);
+        assert_eq!(mesh.boundary_loops().len(), 2, "the middle island and its hole");
+        // A hole filled as a speck still takes what is inside it along (covered, not lost).
+        let mask = mask_from_fn(20, 20, |x, y| square(x, y, 2, 18) && !square(x, y, 8, 11) || square(x, y, 9, 10));
+        let q = build_mesh(&mask, &MeshOptions::default()).unwrap().quality().clone();
+        assert_eq!(q.opaque_pixels_outside, 0);
+        assert_eq!(q.opaque_pixels_dropped, 0);
+    }
+}
