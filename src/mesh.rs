@@ -665,6 +665,13 @@ pub fn build_mesh(mask: &Mask, options: &MeshOptions) -> Result<Mesh, MeshError>
         });
     }
 
+    // Refinement splits border edges where spade rounds: a vertex can come out one ulp
+    // past the image (x = 29.000000000000004 on a 29 px image). Back onto the border.
+    let (w, h) = (f64::from(mask.width()), f64::from(mask.height()));
+    let positions: Vec<DVec2> = positions
+        .into_iter()
+        .map(|p| DVec2::new(p.x.clamp(0.0, w), p.y.clamp(0.0, h)))
+        .collect();
     let loops = boundary_loops(&positions, &triangles);
     let mut mesh = Mesh {
         width: mask.width(),

@@ -602,3 +602,30 @@ both_targets! {
         assert_eq!(q.opaque_pixels_dropped, 0);
     }
 }
+
+both_targets! {
+    /// Refinement splits border edges where spade rounds: a vertex came out at
+    /// x = 29.000000000000004 on a 29 px wide image (4 cases in 30,000 random masks).
+    fn every_vertex_lies_within_the_image() {
+        let mut state = 3797006453751909196u64;
+        let mut next = move || {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        };
+        let (w, h) = (29u32, 23u32);
+        let alpha: Vec<u8> = (0..w * h).map(|_| (next() % 256) as u8).collect();
+        let mask = Mask::from_alpha(w, h, alpha, 128).unwrap();
+        let options = MeshOptions::default().with_min_island_area(0).with_min_hole_area(0).with_tolerance(2.0).with_min_angle_deg(25.0).with_min_vertex_spacing(0.0);
+        let mesh = build_mesh(&mask, &options).unwrap();
+        for (i, p) in mesh.positions_px().iter().enumerate() {
+            assert!(p.x >= 0.0 && p.x <= f64::from(w) && p.y >= 0.0 && p.y <= f64::from(h), "vertex {i} at {p:?}");
+        }
+        for (uv, p) in mesh.uvs().iter().zip(mesh.positions_px()) {
+            assert_eq!(*uv, DVec2::new(p.x / f64::from(w), p.y / f64::from(h)));
+        }
+        assert_triangles_ccw_on_screen(&mesh);
+    }
+}
