@@ -72,9 +72,13 @@
 //! centres, so a tolerance above about one pixel rarely removes more vertices; a smaller
 //! one does add vertices. Vertices are traced points, except those of the corner pass.
 //!
-//! Cost: tracing is linear in the pixels (component labels work on runs of equal pixels);
-//! simplification is Douglas–Peucker's, plus, per accepted chord, work proportional to
-//! its length (crossings row by row, a uniform grid of segments for condition 3).
+//! Cost: tracing is linear in the pixels (component labels work on runs of equal pixels),
+//! and keeps every ring's points before any is dropped (a 1 px checkerboard of 4096² took
+//! 2.8 GB); simplification is Douglas–Peucker's, plus, per tried chord, work proportional
+//! to its length (crossings row by row, a uniform grid of segments for condition 3). On a
+//! ring whose splits are very unbalanced that is near quadratic: a square spiral with 1 px
+//! walls took 4.2 s at 1024², 56 s at 2048² and 577 s at 4096² (measured in review; known,
+//! not yet bounded).
 //!
 //! ```
 //! use sprite_rig::outline::{simplify, trace, RingKind, SimplifyOptions};
