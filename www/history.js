@@ -8,14 +8,7 @@ export function createHistory() {
   const undo = [];
   const redo = [];
   return {
-    /** Runs `edit()`; if it succeeds, `before` (the document before it) becomes undoable. */
-    record(before, edit) {
-      edit();
-      undo.push(before);
-      if (undo.length > LIMIT) undo.shift();
-      redo.length = 0;
-    },
-    /** Makes `before` undoable after an edit that already ran (a whole brush stroke). */
+    /** Makes `before` undoable after an edit that ran and changed the document. */
     push(before) {
       undo.push(before);
       if (undo.length > LIMIT) undo.shift();
