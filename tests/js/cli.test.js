@@ -29,6 +29,22 @@ function assertBadInput(result, pattern, dir, allowed = []) {
   assert.deepEqual(readdirSync(dir).filter((f) => !allowed.includes(f)), [], "no output written");
 }
 
+/** A folder with the cat sprite, its weighted rig `R.json` with clip `c`, and a pose file. */
+function clipRig() {
+  const dir = tmp();
+  const image = join(dir, "cat.png");
+  writeFileSync(image, readFileSync(fixturesDir + "cat.png"));
+  const rig = Rig.fromPng(pngBytes("cat.png"));
+  rig.setSkeleton(JSON.parse(readFileSync(join(root, "tests/skeletons/cat.json"), "utf8")));
+  rig.computeWeights();
+  rig.setClip({ name: "c", duration: 1, bones: { tail: { rotate: [{ time: 0, value: 0 }, { time: 1, value: 40 }] } } });
+  const rigFile = join(dir, "R.json");
+  writeFileSync(rigFile, rig.save());
+  rig.free();
+  writeFileSync(join(dir, "pose.json"), JSON.stringify({ bones: { tail: { rotate: 20 } } }));
+  return { dir, image, rigFile, pose: join(dir, "pose.json"), inputs: ["cat.png", "R.json", "pose.json"] };
+}
+
 describe("sprite-rig rig / info / pose", () => {
   test("rig meshes all eight sprites into a folder, each a valid rig document", () => {
     const dir = tmp();
@@ -451,20 +467,6 @@ test("a progress bar goes to stderr only when it is a terminal, and never with -
 
 describe("sprite-rig: empty flag values, --help, one-line errors, --time range", () => {
   /** A folder with cat.png and a rig document of it, R.json, with the clip "c" bending the tail. */
-  function clipRig() {
-    const dir = tmp();
-    const image = join(dir, "cat.png");
-    writeFileSync(image, readFileSync(fixturesDir + "cat.png"));
-    const rig = Rig.fromPng(pngBytes("cat.png"));
-    rig.setSkeleton(JSON.parse(readFileSync(join(root, "tests/skeletons/cat.json"), "utf8")));
-    rig.computeWeights();
-    rig.setClip({ name: "c", duration: 1, bones: { tail: { rotate: [{ time: 0, value: 0 }, { time: 1, value: 40 }] } } });
-    const rigFile = join(dir, "R.json");
-    writeFileSync(rigFile, rig.save());
-    rig.free();
-    writeFileSync(join(dir, "pose.json"), JSON.stringify({ bones: { tail: { rotate: 20 } } }));
-    return { dir, image, rigFile, pose: join(dir, "pose.json"), inputs: ["cat.png", "R.json", "pose.json"] };
-  }
 
   test("a flag given an empty value is refused naming it, before any file is written: every string flag of every command", async () => {
     // Regression: "" read as "not given": `pose --png ""` wrote no PNG and exited 0, `--pose ""`
@@ -583,26 +585,15 @@ describe("sprite-rig: empty flag values, --help, one-line errors, --time range",
 });
 
 describe("sprite-rig: the tenth session's review", () => {
-  function clipRig() {
-    const dir = tmp();
-    const rig = Rig.fromPng(pngBytes("cat.png"));
-    rig.setSkeleton(JSON.parse(readFileSync(join(root, "tests/skeletons/cat.json"), "utf8")));
-    rig.computeWeights();
-    rig.setClip({ name: "c", duration: 1, bones: { tail: { rotate: [{ time: 0, value: 0 }, { time: 1, value: 40 }] } } });
-    const rigFile = join(dir, "R.json");
-    writeFileSync(rigFile, rig.save());
-    rig.free();
-    return { dir, rigFile };
-  }
   const walk = (dir) => readdirSync(dir, { recursive: true }).map(String).sort();
 
   test("one output inside another's path is refused before anything is written", () => {
     // Regression: `--png y/b.png --out y/b.png/a.json` exited 0 naming both, and a.json ended
     // up in a scratch folder; the other order exited 1 and left files behind.
-    const { dir, rigFile } = clipRig();
+    const { dir, rigFile, inputs } = clipRig();
     for (const [png, out] of [["y/b.png", "y/b.png/a.json"], ["x/a.json/b.png", "x/a.json"]]) {
       const r = run(["pose", rigFile, "--clip", "c", "--png", join(dir, png), "--out", join(dir, out)]);
-      assertBadInput(r, /inside .*another output of this command/, dir, ["R.json"]);
+      assertBadInput(r, /inside .*another output of this command/, dir, inputs);
     }
   });
 
@@ -631,10 +622,10 @@ describe("sprite-rig: the tenth session's review", () => {
   });
 
   test("pose --scale out of range names the flag, not the rig document", () => {
-    const { dir, rigFile } = clipRig();
+    const { dir, rigFile, inputs } = clipRig();
     for (const scale of ["0", "-1", "1000"]) {
       const r = run(["pose", rigFile, "--clip", "c", "--png", join(dir, "s.png"), `--scale=${scale}`, "--out", join(dir, "s.json")]);
-      assertBadInput(r, /^sprite-rig: --scale /, dir, ["R.json"]);
+      assertBadInput(r, /^sprite-rig: --scale /, dir, inputs);
     }
   });
 
