@@ -205,11 +205,8 @@ impl WeightOptions {
     /// Every option's value but the allowed bones (which need the skeleton): what a
     /// document's stored `options.weights` must pass.
     pub(crate) fn check_values(&self) -> Result<(), WeightError> {
-        Self {
-            allowed_bones: None,
-            ..self.clone()
-        }
-        .validate(0)
+        // Every bone index is below usize::MAX: only the values are checked.
+        self.validate(usize::MAX)
     }
 
     fn validate(&self, bone_count: usize) -> Result<(), WeightError> {
