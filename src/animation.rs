@@ -439,6 +439,29 @@ impl Clip {
         )
     }
 
+    /// As [`Clip::wrap_time`], for a time in `f64` seconds (a clock such as JavaScript's
+    /// `performance.now() / 1000`): looping takes the remainder in `f64` before narrowing,
+    /// so a clip plays as smoothly after days as at 0. (`f32` seconds step by 8 ms after a
+    /// day, and by 128 s at 1.7e9, today's Unix time.)
+    #[must_use]
+    pub fn wrap_time_f64(&self, t: f64, wrap: Wrap) -> f32 {
+        let d = f64::from(self.duration);
+        if !t.is_finite() || d.is_nan() || d <= 0.0 {
+            return 0.0;
+        }
+        let t = match wrap {
+            Wrap::Loop => t.rem_euclid(d),
+            Wrap::Clamp => t.clamp(0.0, d),
+        };
+        // A remainder just below the duration may round up to it in `f32`: that is the
+        // clip's start again when looping.
+        let narrow = t as f32;
+        match wrap {
+            Wrap::Loop if narrow >= self.duration => 0.0,
+            _ => narrow,
+        }
+    }
+
     /// Maps `t` seconds into the clip.
     #[must_use]
     pub fn wrap_time(&self, t: f32, wrap: Wrap) -> f32 {
@@ -474,6 +497,33 @@ impl Clip {
         let key = self.draw_order.get(i.checked_sub(1)?)?;
         Some(&key.order)
     }
+}
+
+/// A draw-order key applied to layers drawn in the order `layers` (names, back to front):
+/// the positions in `layers` of the new order, back to front. The layers `key` names take,
+/// in the key's order, the places they hold in `layers`; layers it does not name (and
+/// names no layer has) keep their places, and a name given twice counts once.
+#[must_use]
+pub(crate) fn keyed_order(layers: &[&str], key: &[String]) -> Vec<usize> {
+    // The places the key's layers hold, found in order by one walk (no sort): the listed
+    // layers fill them, in the key's order.
+    let mut named = vec![false; layers.len()];
+    let mut listed: Vec<usize> = Vec::new();
+    for name in key {
+        if let Some(i) = layers.iter().position(|l| l == name) {
+            if let Some(seen) = named.get_mut(i).filter(|seen| !**seen) {
+                *seen = true;
+                listed.push(i);
+            }
+        }
+    }
+    let mut next = listed.into_iter();
+    (0..layers.len())
+        .map(|place| match named.get(place) {
+            Some(true) => next.next().unwrap_or(place),
+            _ => place,
+        })
+        .collect()
 }
 
 /// Crossfades two poses: `weight` 0 gives `a`, 1 gives `b`. Rotation blends the short way;

@@ -1216,13 +1216,47 @@ impl Rig {
     /// # Errors
     /// [`RigError::NotFound`] when there is no such clip.
     pub fn sample_clip(&self, name: &str, time: f32, wrap: Wrap) -> Result<Pose, RigError> {
-        let clip = self
-            .doc
+        Ok(self.clip(name)?.sample(time, wrap))
+    }
+
+    /// The clip named `name`.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] when there is no such clip.
+    pub fn clip(&self, name: &str) -> Result<&Clip, RigError> {
+        self.doc
             .clips
             .iter()
             .find(|c| c.name == name)
-            .ok_or_else(|| RigError::NotFound(format!("no clip is named \"{name}\"")))?;
-        Ok(clip.sample(time, wrap))
+            .ok_or_else(|| RigError::NotFound(format!("no clip is named \"{name}\"")))
+    }
+
+    /// Layer indices in drawing order (back to front) at `time` seconds of clip `name`: the
+    /// rig's own order ([`Rig::draw_order`]) with the clip's last draw-order key at or before
+    /// that time applied (the layers it names take, in its order, the places they hold; the
+    /// others keep theirs), as the Spine export plays it. Before the first key, or in a clip
+    /// without draw-order keys, the rig's own order.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] when there is no such clip.
+    pub fn clip_draw_order(
+        &self,
+        name: &str,
+        time: f32,
+        wrap: Wrap,
+    ) -> Result<Vec<usize>, RigError> {
+        let base = self.draw_order();
+        let Some(key) = self.clip(name)?.draw_order_at(time, wrap) else {
+            return Ok(base);
+        };
+        let names: Vec<&str> = base
+            .iter()
+            .map(|&i| self.doc.layers.get(i).map_or("", |l| l.name.as_str()))
+            .collect();
+        Ok(crate::animation::keyed_order(&names, key)
+            .into_iter()
+            .filter_map(|place| base.get(place).copied())
+            .collect())
     }
 
     /// Skinning transforms (image pixels to image pixels) of every bone for `pose`.
@@ -1241,7 +1275,8 @@ impl Rig {
     ///
     /// # Errors
     /// [`RigError::NotFound`] for an unknown bone, [`RigError::Pose`] for a bad pose,
-    /// [`RigError::Ik`] for bad numbers or an empty chain.
+    /// [`RigError::Ik`] for bad numbers, an empty chain, a bone listed twice or after a bone
+    /// it does not descend from, or a pose whose world transforms overflow.
     pub fn solve_ik(
         &self,
         pose: &Pose,

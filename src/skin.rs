@@ -117,6 +117,11 @@ pub enum SkinError {
     },
     /// More bones than a `u16` bone index can name.
     TooManyBones(usize),
+    /// A rest position is NaN or infinite ([`SkinLayout::new`], [`Skinner::new`]).
+    NonFiniteRest {
+        /// Vertex index.
+        vertex: usize,
+    },
     /// Position or output arrays do not fit the vertex count.
     PositionLength {
         /// Floats expected (2 per vertex).
@@ -147,6 +152,9 @@ impl fmt::Display for SkinError {
                 write!(f, "skinning transform of bone {bone} is not finite")
             }
             SkinError::TooManyBones(n) => write!(f, "{n} bones is more than a u16 index can name"),
+            SkinError::NonFiniteRest { vertex } => {
+                write!(f, "rest position of vertex {vertex} is not finite")
+            }
             SkinError::PositionLength { expected, actual } => write!(
                 f,
                 "position array has {actual} floats, expected {expected} (2 per vertex)"
@@ -370,9 +378,13 @@ impl SkinLayout {
     /// and `influences` into one layout.
     ///
     /// # Errors
-    /// [`SkinError::PositionLength`] when `rest` does not have 2 floats per vertex.
+    /// [`SkinError::PositionLength`] when `rest` does not have 2 floats per vertex,
+    /// [`SkinError::NonFiniteRest`] when one is NaN or infinite (it would skin to NaN).
     pub fn new(rest: &[f32], influences: &Influences<'_>) -> Result<Self, SkinError> {
         check_positions(influences.vertex_count() * 2, rest.len())?;
+        if let Some(i) = rest.iter().position(|v| !v.is_finite()) {
+            return Err(SkinError::NonFiniteRest { vertex: i / 2 });
+        }
         Ok(Self {
             rest: rest.to_vec(),
             k: influences.k,
@@ -659,7 +671,8 @@ fn check_call(
 /// Skins `rest` (flat `[x, y, ...]` image pixels) into `out` (same length) with `mode`.
 ///
 /// Weights are used as given (the weights stage normalizes them); a vertex whose weights
-/// are all zero stays where it is.
+/// are all zero stays where it is. Rest positions are used as given too (this runs every
+/// frame): a NaN one skins to NaN. [`Skinner`] checks them once, when it is made.
 ///
 /// # Errors
 /// [`SkinError::PositionLength`] when `rest` or `out` is not 2 floats per vertex, or

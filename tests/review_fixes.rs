@@ -529,3 +529,129 @@ both_targets! {
         assert_eq!(path(&|d| { d["width"] = serde_json::json!(-1); }), "width");
     }
 }
+
+/// A rig of a 4x4 image with a three-bone chain `a` → `b` → `c` along +x (10 px each) and
+/// `d`, a second child of `a`.
+fn chain_and_branch() -> Rig {
+    bones_only(
+        r#"{"name":"a","head":[0,0],"tail":[10,0]},{"name":"b","parent":"a","head":[10,0],"tail":[20,0]},{"name":"c","parent":"b","head":[20,0],"tail":[30,0]},{"name":"d","parent":"a","head":[10,0],"tail":[10,10]}"#,
+    )
+}
+
+fn rotation(pose: &Pose, bone: &str) -> f32 {
+    pose.bones.get(bone).map_or(0.0, |t| t.rotate)
+}
+
+both_targets! {
+    fn chain_ik_mix_blends_the_short_way() {
+        // CCD adds up its turns over passes: with the target behind the root it turned `c`
+        // by more than 180 degrees, and `mix` blended those degrees as they were, so half a
+        // mix swung the bone the long way round.
+        let rig = chain_and_branch();
+        let chain = names(&["a", "b", "c"]);
+        let target = Vec2::new(-12.0, 3.0);
+        let full = rig.solve_ik(&Pose::default(), &chain, target, &IkOptions::default()).unwrap();
+        let half = rig
+            .solve_ik(&Pose::default(), &chain, target, &IkOptions::default().with_mix(0.5))
+            .unwrap();
+        for bone in ["a", "b", "c"] {
+            let (f, h) = (rotation(&full, bone), rotation(&half, bone));
+            assert!(f > -180.0 && f <= 180.0, "{bone}: {f}");
+            assert!((h - f / 2.0).abs() < 1e-3, "{bone}: mix 0.5 gave {h}, full {f}");
+        }
+        // The full solution still reaches the target.
+        let bones = rig.posed_bones(&full).unwrap();
+        assert!(bones[2][1].distance(target) < 0.01, "{:?}", bones[2][1]);
+    }
+
+    fn chain_ik_refuses_bones_that_do_not_descend_from_the_one_before() {
+        // Before: `d` (a sibling branch) was turned without end, more the more passes ran,
+        // and a chain listed end first spun every bone.
+        let rig = chain_and_branch();
+        let target = Vec2::new(5.0, 20.0);
+        let solve = |bones: &[&str]| rig.solve_ik(&Pose::default(), &names(bones), target, &IkOptions::default());
+        let not_a_chain = |ancestor, bone| Err(sprite_rig::rig::RigError::Ik(IkError::NotAChain { ancestor, bone }));
+        assert_eq!(solve(&["d", "b", "c"]), not_a_chain(3, 1));
+        assert_eq!(solve(&["c", "b", "a"]), not_a_chain(2, 1));
+        assert_eq!(solve(&["a", "d", "c"]), not_a_chain(3, 2));
+        // Two bones that are not parent and child go to the chain solver and are refused too.
+        assert_eq!(solve(&["b", "d"]), not_a_chain(1, 3));
+        // An ancestor with a bone between (not listed) is a chain: `b` keeps its rotation.
+        let skip = solve(&["a", "c"]).unwrap();
+        assert_eq!(rotation(&skip, "b"), 0.0);
+        assert_ne!(rotation(&skip, "c"), 0.0);
+        assert!(solve(&["a", "b", "c"]).is_ok());
+    }
+
+    fn overflowing_poses_are_refused_by_pose_bones_and_chain_ik() {
+        // Before: `posed_bones` returned NaN and chain IK returned the pose unchanged, where
+        // skinning refused the same pose.
+        let rig = chain_and_branch();
+        let huge = Pose::from_json(r#"{"bones":{"a":{"scale":[1e20,1e20]},"b":{"scale":[1e20,1e20]}}}"#).unwrap();
+        let overflow = sprite_rig::skin::PoseError::WorldOverflow(1);
+        assert_eq!(rig.posed_bones(&huge), Err(sprite_rig::rig::RigError::Pose(overflow.clone())));
+        assert_eq!(
+            rig.solve_ik(&huge, &names(&["a", "b", "c"]), Vec2::new(1.0, 1.0), &IkOptions::default()),
+            Err(sprite_rig::rig::RigError::Ik(IkError::Pose(overflow)))
+        );
+        assert!(rig.skin(&huge).is_err());
+    }
+
+    fn clip_time_in_f64_loops_without_losing_precision() {
+        // Before: the time was narrowed to f32 before looping, so a clock of 1.7e9 s sampled
+        // time 0 of every clip.
+        let clip = Clip::from_json(r#"{"name":"c","duration":1,"bones":{"a":{"rotate":[{"time":0,"value":0},{"time":1,"value":360}],"shortestRotation":false}}}"#).unwrap();
+        assert_eq!(clip.wrap_time_f64(1_700_000_000.25, Wrap::Loop), 0.25);
+        assert_eq!(clip.wrap_time_f64(86_400.5, Wrap::Loop), 0.5);
+        assert_eq!(clip.wrap_time_f64(-0.25, Wrap::Loop), 0.75);
+        assert_eq!(clip.wrap_time_f64(5.0, Wrap::Clamp), 1.0);
+        assert_eq!(clip.wrap_time_f64(-5.0, Wrap::Clamp), 0.0);
+        assert_eq!(clip.wrap_time_f64(f64::NAN, Wrap::Loop), 0.0);
+        // Just below a whole number of loops: the start again, never the duration itself.
+        let t = clip.wrap_time_f64(3.0 - 1e-12, Wrap::Loop);
+        assert!((0.0..1.0).contains(&t), "{t}");
+        let day = 86_400.0;
+        let steps: Vec<f32> = (0..6)
+            .map(|f| {
+                let t = clip.wrap_time_f64(day + 0.25 + f64::from(f) / 60.0, Wrap::Loop);
+                clip.sample(t, Wrap::Loop).bones["a"].rotate
+            })
+            .collect();
+        for pair in steps.windows(2) {
+            assert!((pair[1] - pair[0] - 6.0).abs() < 0.01, "{steps:?}");
+        }
+    }
+
+    fn clip_draw_order_applies_the_key_at_the_time() {
+        // Before: draw-order keys were stored but nothing but the Spine export played them.
+        let mut rig = Rig::from_rgba(40, 16, two_islands(), &MeshOptions::default()).unwrap();
+        assert_eq!(rig.split_islands(0).unwrap(), 2);
+        let clip = r#"{"name":"swap","duration":1,"drawOrder":[{"time":0.5,"order":["sprite.2","sprite.1"]}]}"#;
+        rig.set_clip(Clip::from_json(clip).unwrap()).unwrap();
+        assert_eq!(rig.draw_order(), [0, 1]);
+        assert_eq!(rig.clip_draw_order("swap", 0.25, Wrap::Loop).unwrap(), [0, 1]);
+        assert_eq!(rig.clip_draw_order("swap", 0.75, Wrap::Loop).unwrap(), [1, 0]);
+        assert_eq!(rig.clip_draw_order("swap", 1.25, Wrap::Loop).unwrap(), [0, 1]);
+        assert_eq!(rig.clip_draw_order("swap", 7.0, Wrap::Clamp).unwrap(), [1, 0]);
+        // The key takes the places of the layers it names in the rig's own order.
+        rig.set_layer_display(0, 5, true).unwrap();
+        assert_eq!(rig.draw_order(), [1, 0]);
+        assert_eq!(rig.clip_draw_order("swap", 0.75, Wrap::Loop).unwrap(), [1, 0]);
+        let clip = r#"{"name":"front","duration":1,"drawOrder":[{"time":0,"order":["sprite.1","sprite.2"]}]}"#;
+        rig.set_clip(Clip::from_json(clip).unwrap()).unwrap();
+        assert_eq!(rig.clip_draw_order("front", 0.0, Wrap::Loop).unwrap(), [0, 1]);
+        assert!(matches!(rig.clip_draw_order("none", 0.0, Wrap::Loop), Err(sprite_rig::rig::RigError::NotFound(_))));
+        assert_eq!(rig.clip("swap").unwrap().duration, 1.0);
+    }
+
+    fn skinner_refuses_non_finite_rest_positions() {
+        // Before: a NaN rest position was accepted and skinned to NaN without an error.
+        use sprite_rig::skin::{Influences, SkinError, Skinner};
+        let influences = Influences::new(1, &[0, 0], &[1.0, 1.0], 1).unwrap();
+        for bad in [f32::NAN, f32::INFINITY] {
+            let e = Skinner::new(&[0.0, 0.0, 10.0, bad], &influences).err();
+            assert_eq!(e, Some(SkinError::NonFiniteRest { vertex: 1 }));
+        }
+        assert!(Skinner::new(&[0.0, 0.0, 10.0, 0.0], &influences).is_ok());
+    }
+}

@@ -363,10 +363,14 @@ both_targets! {
                 values[v * k..(v + 1) * k].fill(0.0);
             }
             rest[0] = -0.0;
-            // A position that is not finite: the record kernel's identity trick would give NaN.
+            // A position that is not finite is refused by the layout and the skinner (it would
+            // skin to NaN); the largest finite one stays put too.
             rest[2 * 39] = f32::INFINITY;
-            let matrices = SkinMatrices::new(&transforms).unwrap();
             let influences = Influences::new(k, &bones, &values, 8).unwrap();
+            assert_eq!(SkinLayout::new(&rest, &influences).err(), Some(SkinError::NonFiniteRest { vertex: 39 }));
+            assert_eq!(Skinner::new(&rest, &influences).err(), Some(SkinError::NonFiniteRest { vertex: 39 }));
+            rest[2 * 39] = f32::MAX;
+            let matrices = SkinMatrices::new(&transforms).unwrap();
             let layout = SkinLayout::new(&rest, &influences).unwrap();
             let mut skinner = Skinner::new(&rest, &influences).unwrap();
             skinner.set_pose(matrices.clone());

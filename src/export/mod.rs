@@ -770,24 +770,8 @@ pub(crate) fn scale_keys(keys: &[Key<[f32; 2]>], duration: f32) -> Vec<ExportKey
 }
 
 /// The draw order of a draw-order key as layer indices into [`Model::layers`] (back to
-/// front): the named layers take, in the key's order, the places they hold in the rig's own
-/// order; layers the key does not name keep their places.
+/// front), as [`crate::animation::keyed_order`] gives it.
 pub(crate) fn keyed_draw_order(layers: &[ExportLayer], names: &[String]) -> Vec<usize> {
-    let mut listed: Vec<usize> = Vec::new();
-    for name in names {
-        if let Some(i) = layers.iter().position(|l| &l.name == name) {
-            if !listed.contains(&i) {
-                listed.push(i);
-            }
-        }
-    }
-    let mut places: Vec<usize> = listed.clone();
-    crate::sort::sort_usize(&mut places);
-    let mut order: Vec<usize> = (0..layers.len()).collect();
-    for (place, layer) in places.iter().zip(&listed) {
-        if let Some(slot) = order.get_mut(*place) {
-            *slot = *layer;
-        }
-    }
-    order
+    let in_order: Vec<&str> = layers.iter().map(|l| l.name.as_str()).collect();
+    crate::animation::keyed_order(&in_order, names)
 }

@@ -29,6 +29,15 @@ pub enum IkError {
     EmptyChain,
     /// A bone is listed twice in the chain.
     RepeatedBone(usize),
+    /// A bone of the chain does not descend from the bone listed before it: a chain runs
+    /// from its root to its end, each bone an ancestor of the next, or turning a bone would
+    /// not move the end.
+    NotAChain {
+        /// The bone listed first.
+        ancestor: usize,
+        /// The bone listed after it, which is not its descendant.
+        bone: usize,
+    },
     /// The target, mix or a numeric option is NaN or infinite, or mix is outside 0..=1.
     BadNumber(&'static str),
 }
@@ -43,6 +52,10 @@ impl fmt::Display for IkError {
             }
             IkError::EmptyChain => write!(f, "IK chain has no bones"),
             IkError::RepeatedBone(i) => write!(f, "IK chain lists bone {i} more than once"),
+            IkError::NotAChain { ancestor, bone } => write!(
+                f,
+                "IK chain lists bone {bone} after bone {ancestor}, but it does not descend from it (list a chain from its root to its end)"
+            ),
             IkError::BadNumber(what) => write!(f, "IK {what} is not a finite number in range"),
         }
     }
@@ -217,10 +230,26 @@ fn turn(
     }
 }
 
+/// Wraps degrees into (-180, 180]; values already there are returned as they are.
+fn wrap_degrees(d: f32) -> f32 {
+    if d > -180.0 && d <= 180.0 {
+        return d;
+    }
+    let r = (d + 180.0).rem_euclid(360.0) - 180.0;
+    if r <= -180.0 {
+        r + 360.0
+    } else {
+        r
+    }
+}
+
+/// Blends each of `bones` from `from` toward `to` by `mix`. The rotation goes the short way:
+/// the solvers add up turns (CCD over many passes can pass a full turn), and blending those
+/// degrees as they are would swing a bone the long way round.
 fn blend(from: &[BoneTransform], to: &mut [BoneTransform], bones: &[usize], mix: f32) {
     for &b in bones {
         if let (Some(f), Some(t)) = (from.get(b), to.get_mut(b)) {
-            t.rotate = f.rotate + (t.rotate - f.rotate) * mix;
+            t.rotate = f.rotate + wrap_degrees(t.rotate - f.rotate) * mix;
             for (ts, fs) in t.scale.iter_mut().zip(f.scale) {
                 *ts = fs + (*ts - fs) * mix;
             }
@@ -343,13 +372,15 @@ pub fn two_bone_ik(
 }
 
 /// N-bone chain IK by cyclic coordinate descent: `chain` lists bones from the root of the
-/// chain to its end; each pass rotates every bone, end first, to point the end effector at
+/// chain to its end, each an ancestor of the next (not always its parent: bones in between
+/// that are not listed keep their rotation); each pass rotates every bone, end first, to point the end effector at
 /// `target`. Bone lengths never change. Stops after [`IkOptions::max_iterations`] passes or
 /// within [`IkOptions::tolerance`].
 ///
 /// # Errors
-/// [`IkError`] for an empty chain, bad or repeated indices, a pose that does not fit or
-/// non-finite numbers; `pose` is then unchanged.
+/// [`IkError`] for an empty chain, bad or repeated indices, a bone that does not descend
+/// from the one before it ([`IkError::NotAChain`]), a pose that does not fit or non-finite
+/// numbers (also a pose whose world transforms overflow); `pose` is then unchanged.
 pub fn chain_ik(
     rest: &RestSkeleton,
     pose: &mut [BoneTransform],
@@ -371,6 +402,13 @@ pub fn chain_ik(
         .map(|(_, b)| b)
     {
         return Err(IkError::RepeatedBone(bone));
+    }
+    for pair in chain.windows(2) {
+        if let [ancestor, bone] = *pair {
+            if !descends_from(rest, bone, ancestor) {
+                return Err(IkError::NotAChain { ancestor, bone });
+            }
+        }
     }
     // Checked here too, so that a pose of the wrong length is refused with no pass to run.
     rest.world_pose(pose)?;
@@ -412,6 +450,20 @@ pub fn chain_ik(
     blend(&before, &mut solved, chain, options.mix);
     pose.copy_from_slice(&solved);
     Ok(())
+}
+
+/// Whether `ancestor` is a proper ancestor of `bone` (parent links, at most one walk of
+/// the skeleton: a rest skeleton has no cycles).
+fn descends_from(rest: &RestSkeleton, bone: usize, ancestor: usize) -> bool {
+    let mut at = rest.bones().get(bone).and_then(|b| b.parent);
+    for _ in 0..rest.len() {
+        match at {
+            Some(p) if p == ancestor => return true,
+            Some(p) => at = rest.bones().get(p).and_then(|b| b.parent),
+            None => return false,
+        }
+    }
+    false
 }
 
 /// World position of the tail of `bone` under `pose` (the end effector of a chain ending there).

@@ -145,6 +145,9 @@ pub enum PoseError {
     Cycle(usize),
     /// A rest position is NaN or infinite.
     NonFiniteRest(usize),
+    /// A bone's world transform under the pose is not finite: finite numbers whose product
+    /// overflows (a scale of 1e20 on a bone and on its child).
+    WorldOverflow(usize),
     /// The pose has a different number of transforms than the skeleton has bones.
     PoseLength {
         /// Bones in the skeleton.
@@ -172,6 +175,10 @@ impl fmt::Display for PoseError {
             PoseError::NonFiniteRest(bone) => {
                 write!(f, "rest position of bone {bone} is not finite")
             }
+            PoseError::WorldOverflow(bone) => write!(
+                f,
+                "world transform of bone {bone} under the pose is not finite (its scales or translations overflow)"
+            ),
             PoseError::PoseLength { bones, transforms } => {
                 write!(f, "pose has {transforms} transforms for {bones} bones")
             }
@@ -296,7 +303,9 @@ impl RestSkeleton {
     /// World pose of every bone (bone frame to image pixels) for one transform per bone.
     ///
     /// # Errors
-    /// [`PoseError::PoseLength`] when `pose` does not have one transform per bone.
+    /// [`PoseError::PoseLength`] when `pose` does not have one transform per bone,
+    /// [`PoseError::WorldOverflow`] when a world transform is not finite (a pose with a
+    /// non-finite number gives that too; [`Pose`](super::Pose)s refuse those when read).
     pub fn world_pose(&self, pose: &[BoneTransform]) -> Result<Vec<Affine2>, PoseError> {
         if pose.len() != self.bones.len() {
             return Err(PoseError::PoseLength {
@@ -320,8 +329,12 @@ impl RestSkeleton {
                 * *local
                 * Affine2::from_angle(t.rotate.to_radians())
                 * Affine2::from_scale(Vec2::from(t.scale));
-            if let Some(w) = world.get_mut(i) {
-                *w = parent * local_pose;
+            let w = parent * local_pose;
+            if !w.is_finite() {
+                return Err(PoseError::WorldOverflow(i));
+            }
+            if let Some(slot) = world.get_mut(i) {
+                *slot = w;
             }
         }
         Ok(world)

@@ -69,7 +69,6 @@ pub(crate) fn mask_error(e: &MaskError) -> JsValue {
     js_error(code, &e.to_string())
 }
 
-/// A JS number that must be a whole number in `0..=max`.
 /// A number argument read without coercion (`None` when `undefined` or `null`); anything
 /// else, a numeric string or an object with `valueOf` included, is `BAD_ARGUMENT`. No user
 /// code runs, so nothing can free or re-enter the object the call is on.
@@ -83,6 +82,7 @@ pub(crate) fn number_arg(name: &str, value: &JsValue) -> Result<Option<f64>, JsV
         .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{name} must be a number")))
 }
 
+/// A JS number that must be a whole number in `0..=max`.
 pub(crate) fn whole_number(name: &str, value: f64, max: f64) -> Result<f64, JsValue> {
     if !value.is_finite() || value.fract() != 0.0 || value < 0.0 || value > max {
         return Err(js_error(

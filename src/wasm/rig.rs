@@ -119,6 +119,7 @@ fn rig_error(e: &RigError) -> JsValue {
         RigError::Document(_) => "BAD_DOCUMENT",
         RigError::Render(crate::render::RenderError::Limit(_)) => "LIMIT",
         RigError::Render(_) => "BAD_ARGUMENT",
+        RigError::Ik(crate::skin::IkError::Pose(_)) => "BAD_POSE",
         RigError::Ik(_) => "BAD_ARGUMENT",
         RigError::NotFound(_) => "NOT_FOUND",
         RigError::Invalid(_) => "BAD_ARGUMENT",
@@ -464,15 +465,29 @@ fn required_layer(layer: &JsValue) -> Result<usize, JsValue> {
     layer_index(layer)
 }
 
-/// A clip time in seconds: a finite number within the `f32` range.
-fn clip_time(time: &JsValue) -> Result<f32, JsValue> {
+/// A clip time in seconds: a finite number within the `f32` range (kept in `f64`, which
+/// [`Clip::wrap_time_f64`](crate::animation::Clip::wrap_time_f64) narrows after looping).
+fn clip_time(time: &JsValue) -> Result<f64, JsValue> {
     match super::number_arg("time", time)? {
-        Some(t) if t.is_finite() && t.abs() <= f64::from(f32::MAX) => Ok(t as f32),
+        Some(t) if t.is_finite() && t.abs() <= f64::from(f32::MAX) => Ok(t),
         Some(t) => Err(js_error(
             "BAD_ARGUMENT",
             &format!("time must be a finite number of seconds, got {t}"),
         )),
         None => Err(js_error("BAD_ARGUMENT", "time must be a number of seconds")),
+    }
+}
+
+/// The optional `loop` argument of the clip methods: `true` (the default) loops, `false`
+/// holds the first and last poses. Anything but a boolean, `undefined` or `null` is refused.
+fn clip_wrap(value: &JsValue) -> Result<Wrap, JsValue> {
+    if value.is_undefined() || value.is_null() {
+        return Ok(Wrap::Loop);
+    }
+    match value.as_bool() {
+        Some(true) => Ok(Wrap::Loop),
+        Some(false) => Ok(Wrap::Clamp),
+        None => Err(js_error("BAD_ARGUMENT", "loop must be true or false")),
     }
 }
 
@@ -892,9 +907,10 @@ impl Rig {
         js_sys::JSON::parse(&json::to_string(&solved))
     }
 
-    /// Skins a layer at `time` seconds of clip `name` (looping), as `skin`.
+    /// Skins a layer at `time` seconds of clip `name`, as `skin`; `loop` as `sampleClip`
+    /// (default `true`).
     ///
-    /// Throws `NOT_FOUND` for an unknown clip, or as `skin`.
+    /// Throws `NOT_FOUND` for an unknown clip, `BAD_ARGUMENT` as `sampleClip`, or as `skin`.
     #[wasm_bindgen(js_name = skinClip)]
     pub fn skin_clip(
         &self,
@@ -902,30 +918,71 @@ impl Rig {
         #[wasm_bindgen(unchecked_param_type = "number")] time: JsValue,
         #[wasm_bindgen(unchecked_optional_param_type = "number | null")] layer: JsValue,
         #[wasm_bindgen(unchecked_optional_param_type = "Float32Array | null")] out: JsValue,
+        #[wasm_bindgen(js_name = "loop", unchecked_optional_param_type = "boolean | null")]
+        wrap: JsValue,
     ) -> Result<Float32Array, JsValue> {
-        let name = string_arg("name", &name)?;
-        let time = clip_time(&time)?;
-        let pose = self
-            .core
-            .sample_clip(&name, time, Wrap::Loop)
-            .map_err(|e| rig_error(&e))?;
+        let pose = self.clip_pose(&name, &time, &wrap)?;
         self.skin_pose(&pose, &layer, optional_out(out))
     }
 
-    /// The pose of clip `name` at `time` seconds (looping), as pose JSON.
+    /// The pose of clip `name` at `time` seconds, as pose JSON. `loop` (default `true`)
+    /// wraps the time into the clip (`time mod duration`, taken before the time is narrowed
+    /// to `f32`, so a clock in seconds since the page or process started plays smoothly for
+    /// years); `false` holds the first pose before 0 and the last from `duration` on.
+    ///
+    /// Throws `NOT_FOUND` for an unknown clip, `BAD_ARGUMENT` for a time that is not a
+    /// finite number or a `loop` that is not a boolean.
     #[wasm_bindgen(js_name = sampleClip, unchecked_return_type = "PoseJson")]
     pub fn sample_clip(
         &self,
         #[wasm_bindgen(unchecked_param_type = "string")] name: JsValue,
         #[wasm_bindgen(unchecked_param_type = "number")] time: JsValue,
+        #[wasm_bindgen(js_name = "loop", unchecked_optional_param_type = "boolean | null")]
+        wrap: JsValue,
     ) -> Result<JsValue, JsValue> {
+        let pose = self.clip_pose(&name, &time, &wrap)?;
+        js_sys::JSON::parse(&json::to_string(&pose))
+    }
+
+    /// The drawing order (layer indices, back to front) at `time` seconds of clip `name`:
+    /// `drawOrder()` with the clip's last draw-order key at or before that time applied (the
+    /// layers the key names take, in its order, the places they hold; the others keep
+    /// theirs). `loop` as `sampleClip`.
+    ///
+    /// Throws as `sampleClip`.
+    #[wasm_bindgen(js_name = clipDrawOrder)]
+    pub fn clip_draw_order(
+        &self,
+        #[wasm_bindgen(unchecked_param_type = "string")] name: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "number")] time: JsValue,
+        #[wasm_bindgen(js_name = "loop", unchecked_optional_param_type = "boolean | null")]
+        wrap: JsValue,
+    ) -> Result<Vec<u32>, JsValue> {
         let name = string_arg("name", &name)?;
         let time = clip_time(&time)?;
-        let pose = self
+        let wrap = clip_wrap(&wrap)?;
+        let clip = self.core.clip(&name).map_err(|e| rig_error(&e))?;
+        let order = self
             .core
-            .sample_clip(&name, time, Wrap::Loop)
+            .clip_draw_order(&name, clip.wrap_time_f64(time, wrap), wrap)
             .map_err(|e| rig_error(&e))?;
-        js_sys::JSON::parse(&json::to_string(&pose))
+        Ok(order
+            .into_iter()
+            .map(|i| u32::try_from(i).unwrap_or(u32::MAX))
+            .collect())
+    }
+
+    /// The length of clip `name` in seconds.
+    ///
+    /// Throws `NOT_FOUND` for an unknown clip, `BAD_ARGUMENT` for a name that is not a string.
+    #[wasm_bindgen(js_name = clipDuration)]
+    pub fn clip_duration(
+        &self,
+        #[wasm_bindgen(unchecked_param_type = "string")] name: JsValue,
+    ) -> Result<f64, JsValue> {
+        let name = string_arg("name", &name)?;
+        let clip = self.core.clip(&name).map_err(|e| rig_error(&e))?;
+        Ok(f64::from(clip.duration))
     }
 
     /// Adds a clip (clip JSON as an object or text), replacing one of the same name.
@@ -1201,6 +1258,15 @@ impl Rig {
 }
 
 impl Rig {
+    /// The pose of a clip at a time, both arguments and `loop` checked (`sampleClip`).
+    fn clip_pose(&self, name: &JsValue, time: &JsValue, wrap: &JsValue) -> Result<Pose, JsValue> {
+        let name = string_arg("name", name)?;
+        let time = clip_time(time)?;
+        let wrap = clip_wrap(wrap)?;
+        let clip = self.core.clip(&name).map_err(|e| rig_error(&e))?;
+        Ok(clip.sample(clip.wrap_time_f64(time, wrap), wrap))
+    }
+
     fn layer(&self, i: usize) -> Result<&crate::document::Layer, JsValue> {
         let layers = &self.core.document().layers;
         layers.get(i).ok_or_else(|| {

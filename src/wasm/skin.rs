@@ -3,11 +3,17 @@
 //! allocation on the JS side, or into its own output buffer that JS reads through a view of
 //! wasm memory with no copy at all (`skinToView`).
 
-use super::{floats, js_error, optional_string_arg, u16s, whole_number};
+use super::{floats, js_error, number_arg, optional_string_arg, u16s, whole_number};
 use crate::skin::{Influences, SkinError, SkinMatrices, SkinMode};
 use glam::{Affine2, Mat2, Vec2};
 use js_sys::{Float32Array, WebAssembly};
 use wasm_bindgen::prelude::*;
+
+/// A number argument that must be given (see [`number_arg`]).
+fn required_number(name: &str, value: &JsValue) -> Result<f64, JsValue> {
+    number_arg(name, value)?
+        .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{name} must be a number")))
+}
 
 fn skin_error(e: &SkinError) -> JsValue {
     js_error("BAD_ARGUMENT", &e.to_string())
@@ -53,17 +59,28 @@ impl Skinner {
     /// `bones` (`Uint16Array`) and `values` (`Float32Array`) with `influences` entries per
     /// vertex; `boneCount`, the number of bones every later pose gives.
     ///
-    /// Throws an `Error` with `code` `BAD_ARGUMENT` when the arrays do not fit together.
+    /// Throws an `Error` with `code` `BAD_ARGUMENT` when the arrays do not fit together, a
+    /// rest position or weight is not finite, or `influences` or `boneCount` is not a whole
+    /// number (numbers are not converted: `"4"` is refused).
     #[wasm_bindgen(constructor)]
     pub fn new(
         #[wasm_bindgen(unchecked_param_type = "Float32Array")] rest: &JsValue,
-        influences: f64,
+        #[wasm_bindgen(unchecked_param_type = "number")] influences: &JsValue,
         #[wasm_bindgen(unchecked_param_type = "Uint16Array")] bones: &JsValue,
         #[wasm_bindgen(unchecked_param_type = "Float32Array")] values: &JsValue,
-        #[wasm_bindgen(js_name = boneCount)] bone_count: f64,
+        #[wasm_bindgen(js_name = boneCount, unchecked_param_type = "number")] bone_count: &JsValue,
     ) -> Result<Skinner, JsValue> {
-        let k = whole_number("influences", influences, 8.0)? as usize;
-        let bone_count = whole_number("boneCount", bone_count, 65_536.0)? as usize;
+        // Numbers are read as they are: `"4"` or an object with `valueOf` is refused.
+        let k = whole_number(
+            "influences",
+            required_number("influences", influences)?,
+            8.0,
+        )? as usize;
+        let bone_count = whole_number(
+            "boneCount",
+            required_number("boneCount", bone_count)?,
+            65_536.0,
+        )? as usize;
         let rest = floats("rest", rest)?;
         let bones = u16s("bones", bones)?;
         let values = floats("values", values)?;
