@@ -66,8 +66,12 @@ use std::fmt;
 #[non_exhaustive]
 pub struct SuggestOptions {
     /// Approximate number of bones wanted, roots included; `None` (default) lets the bend
-    /// angle and the maximum bone length decide. Each chain has at least one bone, so the
-    /// result may have more.
+    /// angle and the maximum bone length decide. The bones are made longer or shorter to
+    /// come near it, never to more than it where longer bones can get there; each chain
+    /// has at least one bone and a bone bends where a straight one would leave the opaque
+    /// area, so a shape with more branches or turns may still get more. Without it, a shape
+    /// that would need more than [`MAX_BONES`] at the default lengths gets longer bones, as
+    /// if it were [`MAX_BONES`].
     pub bone_count: Option<usize>,
     /// Leaf branches shorter than this many pixels are pruned (default 4).
     pub min_branch_length: f32,
@@ -236,7 +240,8 @@ impl std::error::Error for SuggestError {
 /// # Errors
 /// [`SuggestError::BadOption`] for an option out of range, [`SuggestError::NoIsland`] when
 /// no island is large enough, [`SuggestError::Skeleton`] when more than
-/// [`MAX_BONES`] bones would be needed.
+/// [`MAX_BONES`] bones would be needed even with the longest bones tried (a shape with
+/// that many branches or turns).
 pub fn suggest_skeleton(mask: &Mask, options: &SuggestOptions) -> Result<Skeleton, SuggestError> {
     options.validate()?;
     let grid = PixelGrid::new(mask);
@@ -300,8 +305,21 @@ pub fn suggest_skeleton(mask: &Mask, options: &SuggestOptions) -> Result<Skeleto
                 .unwrap_or_else(|| ((w * w + h * h).sqrt() / 5.0).max(8.0))
         })
         .collect();
+    let cap = options.max_bone_length;
+    let emitted = |scale: f32| emitted_count(&grid, &plans, &max_lengths, scale, cap);
     let scale = match options.bone_count {
-        Some(target) => fit_scale(&plans, &max_lengths, target, options.max_bone_length),
+        Some(target) => refit_scale(
+            fit_scale(&plans, &max_lengths, target, cap),
+            target,
+            &emitted,
+        ),
+        // More than a skeleton may hold at the default lengths (a comb with thousands of
+        // teeth): longer bones, as if `bone_count` were the limit, rather than an error.
+        None if emitted(1.0) > MAX_BONES => refit_scale(
+            fit_scale(&plans, &max_lengths, MAX_BONES, cap),
+            MAX_BONES,
+            &emitted,
+        ),
         None => 1.0,
     };
 
@@ -928,14 +946,6 @@ impl Graph {
         Self { nodes, edges }
     }
 
-    fn degree(&self, node: usize) -> usize {
-        self.edges
-            .iter()
-            .filter(|e| e.alive)
-            .map(|e| usize::from(e.a == node) + usize::from(e.b == node))
-            .sum()
-    }
-
     fn add_node(&mut self, pixel: usize) -> usize {
         self.nodes.push(Node { pixel, alive: true });
         self.nodes.len() - 1
@@ -1197,10 +1207,11 @@ fn plan_island(
         };
     }
     // Root: the thickest central junction.
+    let adjacency = alive_adjacency(&g);
     let junctions: Vec<usize> = node_ids
         .iter()
         .copied()
-        .filter(|&n| g.degree(n) >= 3)
+        .filter(|&n| degree_in(&g, &adjacency, n) >= 3)
         .collect();
     let root_node =
         if junctions.is_empty() {
@@ -1245,13 +1256,13 @@ fn plan_island(
                 .map(|n| r(n.pixel))
                 .fold(0.0f32, f32::max);
             let mut best: Option<(usize, f32)> = None;
-            let adjacency = alive_adjacency(&g);
+            let lengths = edge_lengths(&g, grid);
             for &n in &junctions {
                 let Some(node) = g.nodes.get(n) else { continue };
                 if r(node.pixel) < 0.7 * r_max {
                     continue;
                 }
-                let far = eccentricity(&g, grid, &adjacency, n);
+                let far = eccentricity(&g, &lengths, &adjacency, n);
                 if best.is_none_or(|(_, f)| far < f) {
                     best = Some((n, far));
                 }
@@ -1461,6 +1472,7 @@ fn prune(g: &mut Graph, grid: &PixelGrid, radius: &[f32], options: &SuggestOptio
 
 /// Connected components of the alive graph: (node ids, edge ids).
 fn components(g: &Graph) -> Vec<(Vec<usize>, Vec<usize>)> {
+    let adjacency = alive_adjacency(g);
     let mut seen = vec![false; g.nodes.len()];
     let mut out = Vec::new();
     for start in 0..g.nodes.len() {
@@ -1476,10 +1488,15 @@ fn components(g: &Graph) -> Vec<(Vec<usize>, Vec<usize>)> {
         let mut k = 0;
         while let Some(&n) = nodes.get(k) {
             k += 1;
-            for (i, e) in g.edges.iter().enumerate() {
-                if !e.alive || (e.a != n && e.b != n) {
-                    continue;
-                }
+            // The node's alive edges in edge order, as a scan of every edge met them (a scan
+            // per node was quadratic in the nodes: seconds for a comb-like sprite).
+            for (i, e) in adjacency
+                .get(n)
+                .map(Vec::as_slice)
+                .unwrap_or_default()
+                .iter()
+                .filter_map(|&i| g.edges.get(i).map(|e| (i, e)))
+            {
                 if e.a == n {
                     edges.push(i);
                 }
@@ -1500,7 +1517,6 @@ fn components(g: &Graph) -> Vec<(Vec<usize>, Vec<usize>)> {
     out
 }
 
-/// Largest path length from `start` to any node of its tree.
 /// The alive edges at each node, in edge order (a loop once).
 fn alive_adjacency(g: &Graph) -> Vec<Vec<usize>> {
     let mut adjacency = vec![Vec::new(); g.nodes.len()];
@@ -1517,7 +1533,27 @@ fn alive_adjacency(g: &Graph) -> Vec<Vec<usize>> {
     adjacency
 }
 
-fn eccentricity(g: &Graph, grid: &PixelGrid, adjacency: &[Vec<usize>], start: usize) -> f32 {
+/// Each edge's path length, by edge index.
+fn edge_lengths(g: &Graph, grid: &PixelGrid) -> Vec<f32> {
+    g.edges.iter().map(|e| path_length(grid, &e.path)).collect()
+}
+
+/// A node's degree from `adjacency` ([`alive_adjacency`]): a loop counts twice, as a scan of
+/// every edge would count it, without that scan.
+fn degree_in(g: &Graph, adjacency: &[Vec<usize>], node: usize) -> usize {
+    adjacency
+        .get(node)
+        .map(Vec::as_slice)
+        .unwrap_or_default()
+        .iter()
+        .filter_map(|&i| g.edges.get(i))
+        .map(|e| 1 + usize::from(e.a == e.b))
+        .sum()
+}
+
+/// Largest path length from `start` to any node of its tree (`lengths` from
+/// [`edge_lengths`]).
+fn eccentricity(g: &Graph, lengths: &[f32], adjacency: &[Vec<usize>], start: usize) -> f32 {
     let mut dist = vec![f32::INFINITY; g.nodes.len()];
     if let Some(d) = dist.get_mut(start) {
         *d = 0.0;
@@ -1528,19 +1564,19 @@ fn eccentricity(g: &Graph, grid: &PixelGrid, adjacency: &[Vec<usize>], start: us
         let dn = dist.get(n).copied().unwrap_or(0.0);
         far = far.max(dn);
         // The node's alive edges in edge order, as a scan of every edge met them.
-        for e in adjacency
+        for (i, e) in adjacency
             .get(n)
             .map(Vec::as_slice)
             .unwrap_or_default()
             .iter()
-            .filter_map(|&i| g.edges.get(i))
+            .filter_map(|&i| g.edges.get(i).map(|e| (i, e)))
         {
             let other = if e.a == n { e.b } else { e.a };
             if dist.get(other).is_some_and(|d| d.is_finite()) {
                 continue;
             }
             if let Some(d) = dist.get_mut(other) {
-                *d = dn + path_length(grid, &e.path);
+                *d = dn + lengths.get(i).copied().unwrap_or(0.0);
             }
             stack.push(other);
         }
@@ -1595,6 +1631,7 @@ fn path_direction(grid: &PixelGrid, path: &[usize], at_end: bool, reach: f32) ->
 fn walk_chains(g: &Graph, grid: &PixelGrid, radius: &[f32], root: usize) -> Vec<ChainPlan> {
     let r = |i: usize| radius.get(i).copied().unwrap_or(0.0);
     let adjacency = alive_adjacency(g);
+    let lengths = edge_lengths(g, grid);
     // The edges at `node` other than `via` and loops, in edge order.
     let others = |node: usize, via: Option<usize>| {
         adjacency
@@ -1609,35 +1646,56 @@ fn walk_chains(g: &Graph, grid: &PixelGrid, radius: &[f32], root: usize) -> Vec<
     // edge list at every node of every subtree was cubic in the junctions: minutes for a
     // net-like sprite), summed in edge order as before.
     let mut memo: std::collections::HashMap<(usize, usize), f32> = std::collections::HashMap::new();
+    // Post-order with a work list, not recursion: the depth is the number of junctions from
+    // the root to the far end, thousands for a comb-like sprite, which overflowed the stack.
+    // Children are summed in edge order, as the recursion did. The graph is a forest
+    // (`cut_cycles`), so every edge is finished once from each side.
     fn subtree(
         g: &Graph,
-        grid: &PixelGrid,
+        lengths: &[f32],
         others: &dyn Fn(usize, Option<usize>) -> Vec<usize>,
         memo: &mut std::collections::HashMap<(usize, usize), f32>,
         edge: usize,
         from: usize,
     ) -> f32 {
-        if let Some(&length) = memo.get(&(edge, from)) {
-            return length;
-        }
-        let Some(e) = g.edges.get(edge) else {
-            return 0.0;
+        let far_end = |edge: usize, from: usize| {
+            g.edges
+                .get(edge)
+                .map(|e| if e.a == from { e.b } else { e.a })
         };
-        let to = if e.a == from { e.b } else { e.a };
-        let own = path_length(grid, &e.path);
-        let mut below = 0.0f32;
-        for i in others(to, Some(edge)) {
-            below += subtree(g, grid, others, memo, i, to);
+        let mut work = vec![(edge, from, false)];
+        while let Some((edge, from, children_done)) = work.pop() {
+            if memo.contains_key(&(edge, from)) {
+                continue;
+            }
+            let Some(to) = far_end(edge, from) else {
+                memo.insert((edge, from), 0.0);
+                continue;
+            };
+            let children = others(to, Some(edge));
+            if children_done {
+                let own = lengths.get(edge).copied().unwrap_or(0.0);
+                let mut below = 0.0f32;
+                for i in children {
+                    below += memo.get(&(i, to)).copied().unwrap_or(0.0);
+                }
+                memo.insert((edge, from), own + below);
+            } else {
+                work.push((edge, from, true));
+                for i in children.into_iter().rev() {
+                    if !memo.contains_key(&(i, to)) {
+                        work.push((i, to, false));
+                    }
+                }
+            }
         }
-        let length = own + below;
-        memo.insert((edge, from), length);
-        length
+        memo.get(&(edge, from)).copied().unwrap_or(0.0)
     }
     let others_list = |node: usize, via: Option<usize>| others(node, via).collect::<Vec<_>>();
     let mut children_of = |node: usize, via: Option<usize>| -> Vec<usize> {
         let mut c: Vec<(usize, f32)> = others_list(node, via)
             .into_iter()
-            .map(|i| (i, subtree(g, grid, &others_list, &mut memo, i, node)))
+            .map(|i| (i, subtree(g, &lengths, &others_list, &mut memo, i, node)))
             .collect();
         crate::sort::sort_by_u32_key(&mut c, |e| !crate::sort::f32_key(e.1));
         c.into_iter().map(|(i, _)| i).collect()
@@ -1943,6 +2001,61 @@ fn fit_scale(plans: &[IslandPlan], max_lengths: &[f32], target: usize, cap: Opti
     } else {
         hi
     }
+}
+
+/// The bones [`emit_island`] makes for every island at `scale` times the default maximum
+/// lengths: the pieces [`split_joints`] cuts, also where a straight bone would leave the
+/// opaque area, which [`fit_scale`]'s estimate leaves out.
+fn emitted_count(
+    grid: &PixelGrid,
+    plans: &[IslandPlan],
+    max_lengths: &[f32],
+    scale: f32,
+    cap: Option<f32>,
+) -> usize {
+    plans
+        .iter()
+        .zip(max_lengths)
+        .map(|(plan, &m)| {
+            let mut m = m * scale;
+            if let Some(c) = cap {
+                m = m.min(c);
+            }
+            let m = m.max(1.0);
+            1 + plan
+                .chains
+                .iter()
+                .map(|c| {
+                    split_joints(grid, &c.path, &c.joints, m)
+                        .len()
+                        .saturating_sub(1)
+                })
+                .sum::<usize>()
+        })
+        .sum()
+}
+
+/// `scale` ([`fit_scale`]'s estimate) if the bones really made there are at most `target`,
+/// else the smallest scale found (by bisection on the real count) that makes at most
+/// `target`; the largest scale tried if none does (a shape whose bones must bend more often
+/// to stay inside than `target` allows).
+fn refit_scale(scale: f32, target: usize, emitted: &dyn Fn(f32) -> usize) -> f32 {
+    if emitted(scale) <= target {
+        return scale;
+    }
+    let (mut lo, mut hi) = (scale, 1e3f32.max(scale));
+    if emitted(hi) > target {
+        return hi;
+    }
+    for _ in 0..24 {
+        let mid = (lo * hi).sqrt();
+        if emitted(mid) > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
 }
 
 fn emit_island(

@@ -388,8 +388,106 @@ fn a_net_like_sprite_is_suggested_bones_in_time_linear_in_its_edges_per_junction
     assert!(s.len() > 100, "{} bones", s.len());
     let names: BTreeSet<&str> = s.bones().iter().map(|b| b.name.as_str()).collect();
     assert_eq!(names.len(), s.len());
+    // 3173 bones at the default lengths, more than a skeleton holds: with the longest bones
+    // tried (one per branch, nearly) still 3075, refused.
     match suggest_skeleton(&combs(768), &SuggestOptions::default()) {
-        Err(SuggestError::Skeleton(e)) => assert!(e.to_string().contains("3173"), "{e}"),
+        Err(SuggestError::Skeleton(e)) => assert!(e.to_string().contains("3075"), "{e}"),
         other => panic!("{other:?}"),
+    }
+}
+
+/// A serpentine comb `n` px square: rows 2 px thick joined at alternate ends, with a 1 px
+/// tooth every 4 px below each row, so its skeleton is a tree about `n * n / 32` junctions
+/// deep.
+fn serpent(n: usize) -> Mask {
+    let mut alpha = vec![0u8; n * n];
+    let mut set = |x: usize, y: usize| {
+        if let Some(a) = alpha.get_mut(y * n + x).filter(|_| x < n) {
+            *a = 255;
+        }
+    };
+    let rows = (n - 4) / 8;
+    for r in 0..rows {
+        let y0 = 2 + r * 8;
+        for x in 2..n - 2 {
+            set(x, y0);
+            set(x, y0 + 1);
+        }
+        if r + 1 < rows {
+            let xe = if r % 2 == 0 { n - 4 } else { 2 };
+            for y in y0..y0 + 10 {
+                set(xe, y);
+                set(xe + 1, y);
+            }
+        }
+        for x in (8..n - 8).step_by(4) {
+            for y in y0 + 2..y0 + 7 {
+                set(x, y);
+            }
+        }
+    }
+    Mask::from_alpha(n as u32, n as u32, alpha, 128).unwrap()
+}
+
+fn deep_comb() {
+    let mask = serpent(512);
+    let options = SuggestOptions::default()
+        .with_spur_factor(0.0)
+        .with_min_branch_length(0.0);
+    // Every tooth is a branch of its own: more than a skeleton may hold, whatever the bone
+    // length, so a LIMIT error, not a trap.
+    match suggest_skeleton(&mask, &options) {
+        Err(SuggestError::Skeleton(sprite_rig::SkeletonError::Limit(e))) => {
+            assert!(e.value > 5000, "{e:?}")
+        }
+        other => panic!("{other:?}"),
+    }
+    // Teeth (5 px) pruned: the skeleton is the snake alone, which fits.
+    let skeleton = suggest_skeleton(
+        &mask,
+        &SuggestOptions::default().with_min_branch_length(8.0),
+    )
+    .unwrap();
+    assert!(
+        skeleton.len() <= sprite_rig::limits::MAX_BONES,
+        "{}",
+        skeleton.len()
+    );
+}
+
+/// A 128 px spiral band, 3 px wide: a skeleton that bends all the way.
+fn spiral() -> Mask {
+    shape(128, 128, |p| {
+        let d = p - Vec2::splat(64.0);
+        let turn = (d.length() - 4.0 * d.y.atan2(d.x) / std::f32::consts::PI).rem_euclid(8.0);
+        turn < 1.5
+    })
+}
+
+both_targets! {
+    fn a_skeleton_thousands_of_junctions_deep_does_not_overflow_the_stack() {
+        // Before: the subtree lengths were summed by recursion as deep as the tree, which
+        // overflowed the stack (in wasm a trap that left the JS rig borrowed for good).
+        // Natively on a thread with a small stack, so that depth would show here too.
+        #[cfg(not(target_arch = "wasm32"))]
+        std::thread::Builder::new()
+            .stack_size(256 * 1024)
+            .spawn(deep_comb)
+            .unwrap()
+            .join()
+            .unwrap();
+        #[cfg(target_arch = "wasm32")]
+        deep_comb();
+    }
+
+    fn bone_count_is_not_overshot_by_the_bends_that_keep_bones_inside() {
+        // Before: the count left out the joints added where a straight bone would leave the
+        // opaque area: 871 bones for 600, and a LIMIT error for 1000 and 1024.
+        let mask = spiral();
+        for target in [700, 800, 1000, 1024] {
+            let skeleton = suggest_skeleton(&mask, &SuggestOptions::default().with_bone_count(target)).unwrap();
+            assert!(skeleton.len() <= target, "{target}: {}", skeleton.len());
+            assert!(skeleton.len() * 10 >= target * 7, "{target}: only {}", skeleton.len());
+        }
     }
 }
