@@ -132,8 +132,19 @@ function readInput(file) {
   }
 }
 
+/** A JSON input as text: bytes that are not UTF-8 are refused (JSON is UTF-8; decoding
+ * would put U+FFFD in names and save them). */
+function readText(file) {
+  try {
+    return new TextDecoder("utf-8", { fatal: true }).decode(readInput(file));
+  } catch (error) {
+    if (error instanceof InputError) throw error;
+    throw new InputError(file, "is not UTF-8 text (JSON must be UTF-8)");
+  }
+}
+
 function readJson(file) {
-  const text = readInput(file).toString("utf8");
+  const text = readText(file);
   try {
     JSON.parse(text);
   } catch (error) {
@@ -581,7 +592,7 @@ async function rigCommand(positionals, values, io) {
 }
 
 function loadRig(file) {
-  const text = readInput(file).toString("utf8");
+  const text = readText(file);
   return wrap(file, () => core.Rig.fromJSON(text));
 }
 

@@ -344,9 +344,14 @@ impl RigDocument {
                 max: MAX_DOCUMENT_BYTES,
             }));
         }
-        let mut doc: RigDocument = json::from_str(json).map_err(|e| DocumentError::Json {
-            path: json_path_at(json, e.line(), e.column(), e.message()),
-            message: e.to_string(),
+        let mut doc: RigDocument = json::from_str(json).map_err(|e| match e.limit() {
+            // Well-formed but over a limit (a skeleton of 1025 bones): `LIMIT`, as the
+            // limits checked after parsing are.
+            Some(limit) => DocumentError::Limit(limit.clone()),
+            None => DocumentError::Json {
+                path: json_path_at(json, e.line(), e.column(), e.message()),
+                message: e.to_string(),
+            },
         })?;
         doc.validate()?;
         doc.renormalize_weights();

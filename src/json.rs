@@ -44,6 +44,9 @@ pub struct JsonError {
     message: String,
     line: usize,
     column: usize,
+    /// Set when the value read was well-formed but over one of [`crate::limits`] (a
+    /// skeleton of 1025 bones), so callers can report `LIMIT` rather than bad JSON.
+    limit: Option<crate::limits::LimitError>,
 }
 
 impl JsonError {
@@ -54,7 +57,14 @@ impl JsonError {
             message: message.into(),
             line: 0,
             column: 0,
+            limit: None,
         }
+    }
+
+    /// The limit the value read is over, if that is why it was refused.
+    #[must_use]
+    pub fn limit(&self) -> Option<&crate::limits::LimitError> {
+        self.limit.as_ref()
     }
 
     /// The message without its position.
@@ -236,13 +246,31 @@ impl<'a> Reader<'a> {
         self.error_at(self.pos, message)
     }
 
+    /// An error here for a value over a limit ([`JsonError::limit`]); `message` says what
+    /// was refused.
+    #[must_use]
+    pub fn limit_error(
+        &self,
+        message: impl Into<String>,
+        limit: crate::limits::LimitError,
+    ) -> JsonError {
+        JsonError {
+            limit: Some(limit),
+            ..self.error(message)
+        }
+    }
+
     #[cold]
     #[inline(never)]
     fn error_at(&self, pos: usize, message: impl Into<String>) -> JsonError {
-        let upto = self
-            .text
-            .get(..pos.min(self.text.len()))
-            .unwrap_or(self.text);
+        // A position inside a multi-byte character (the reader steps bytes) counts that
+        // character, as a position after an ASCII one counts it; slicing there failed and
+        // counted the whole text.
+        let mut end = pos.min(self.text.len());
+        while !self.text.is_char_boundary(end) {
+            end += 1;
+        }
+        let upto = self.text.get(..end).unwrap_or(self.text);
         let mut line = 1;
         let mut column = 0;
         for ch in upto.chars() {
@@ -257,6 +285,7 @@ impl<'a> Reader<'a> {
             message: message.into(),
             line,
             column,
+            limit: None,
         }
     }
 
@@ -853,6 +882,11 @@ impl<'a> Reader<'a> {
             Some(b'{') => {
                 let mut map = BTreeMap::new();
                 self.object("a map", |r, key| {
+                    // As in every other map: a key given twice is refused (the last value
+                    // won, in nested option objects of a document).
+                    if map.contains_key(key) {
+                        return Err(r.duplicate_key(key));
+                    }
                     let v = r.value()?;
                     map.insert(key.to_owned(), v);
                     Ok(())

@@ -152,7 +152,10 @@ impl ToJson for Bone {
 impl FromJson for Skeleton {
     fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
         let bones = read_bones(r)?;
-        Skeleton::new(bones).map_err(|e| r.error(e.to_string()))
+        Skeleton::new(bones).map_err(|e| match e {
+            SkeletonError::Limit(limit) => r.limit_error(e.to_string(), limit),
+            e => r.error(e.to_string()),
+        })
     }
 }
 

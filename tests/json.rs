@@ -226,3 +226,52 @@ both_targets! {
         }
     }
 }
+
+both_targets! {
+    fn an_error_at_a_multi_byte_character_counts_it_as_one_column() {
+        // Before: the position fell inside the character, and the column counted the whole
+        // text (a document's error named its end and the wrong JSON path).
+        let ascii = json::from_str::<Value>("{\"width\":x, \"height\": 2}").unwrap_err();
+        assert_eq!((ascii.line(), ascii.column()), (1, 10));
+        for text in ["{\"width\":é, \"height\": 2}", "{\"width\":😀, \"height\": 2}"] {
+            let e = json::from_str::<Value>(text).unwrap_err();
+            assert_eq!((e.line(), e.column()), (1, 10), "{text}: {e}");
+        }
+        let bom = json::from_str::<Value>("\u{feff}{}").unwrap_err();
+        assert_eq!((bom.line(), bom.column()), (1, 1), "{bom}");
+        let doc = sprite_rig::document::RigDocument::from_json("{\"format\":\"sprite-rig\",\"version\":1,\"width\":é}").unwrap_err();
+        assert!(doc.to_string().contains("at width") && doc.to_string().contains("column 44"), "{doc}");
+    }
+
+    fn a_key_given_twice_in_a_nested_object_is_refused() {
+        // Before: only typed maps refused it; inside a free-form value (a document's
+        // `options.mesh` or `options.editor`) the last value silently won.
+        let e = json::from_str::<Value>(r#"{"mesh": {"tolerance": 1, "tolerance": 7.5}}"#).unwrap_err();
+        assert!(e.message().contains("duplicate key `tolerance`"), "{e}");
+        assert!(json::from_str::<Value>(r#"{"a": {"b": 1}, "c": {"b": 2}}"#).is_ok());
+        let doc = r#"{"format":"sprite-rig","version":1,"width":4,"height":4,"skeleton":{"bones":[]},"options":{"editor":{"zoom":1,"zoom":2}}}"#;
+        let e = sprite_rig::document::RigDocument::from_json(doc).unwrap_err();
+        assert!(e.to_string().contains("duplicate key `zoom`"), "{e}");
+    }
+
+    fn a_document_skeleton_over_the_bone_limit_is_a_limit_error() {
+        // Before: a malformed-JSON error (`BAD_DOCUMENT` in JS), where every other limit of a
+        // document is `DocumentError::Limit` (`LIMIT`).
+        let bones: Vec<String> = (0..1025)
+            .map(|i| format!(r#"{{"name":"b{i}","head":[0,0],"tail":[1,1]}}"#))
+            .collect();
+        let doc = format!(
+            r#"{{"format":"sprite-rig","version":1,"width":4,"height":4,"skeleton":{{"bones":[{}]}}}}"#,
+            bones.join(",")
+        );
+        match sprite_rig::document::RigDocument::from_json(&doc) {
+            Err(sprite_rig::document::DocumentError::Limit(e)) => {
+                assert_eq!((e.value, e.max), (1025, 1024));
+            }
+            other => panic!("{other:?}"),
+        }
+        let fits = doc.replacen(r#"{"name":"b1024","head":[0,0],"tail":[1,1]},"#, "", 1);
+        let fits = fits.replacen(r#",{"name":"b1024","head":[0,0],"tail":[1,1]}"#, "", 1);
+        assert!(sprite_rig::document::RigDocument::from_json(&fits).is_ok());
+    }
+}

@@ -427,6 +427,24 @@ describe("sprite-rig bad input: exit 1, one line, no partial output", () => {
     assertBadInput(rigWith("broken.json"), /broken\.json: malformed JSON/, dir, inputs);
   });
 
+  test("JSON inputs that are not UTF-8 are refused, not decoded with U+FFFD", () => {
+    // Before: a Latin-1 "bé" was read as "b\ufffd", rigged, and saved under that name.
+    const dir = tmp();
+    writeFileSync(join(dir, "latin1.json"), Buffer.concat([Buffer.from('{"bones":[{"name":"b'), Buffer.from([0xe9]), Buffer.from('","head":[10,10],"tail":[20,20]}]}')]));
+    const rig = Rig.fromPng(pngBytes("cat.png"));
+    const docBytes = Buffer.from(rig.save().replace('"name":"sprite"', '"name":"sprit@"'));
+    docBytes[docBytes.indexOf("@")] = 0xe9;
+    writeFileSync(join(dir, "latin1.rig.json"), docBytes);
+    const inputs = ["latin1.json", "latin1.rig.json"];
+    assertBadInput(run(["rig", fixturesDir + "t-rex.png", "--bones", join(dir, "latin1.json"), "--out", join(dir, "o.json")]), /latin1\.json: is not UTF-8 text/, dir, inputs);
+    assertBadInput(run(["info", join(dir, "latin1.rig.json")]), /latin1\.rig\.json: is not UTF-8 text/, dir, inputs);
+    // UTF-8 names still load.
+    writeFileSync(join(dir, "utf8.json"), JSON.stringify({ bones: [{ name: "bé", head: [10, 10], tail: [20, 20] }] }));
+    const ok = run(["rig", fixturesDir + "t-rex.png", "--bones", join(dir, "utf8.json"), "--out", join(dir, "o.json")]);
+    assert.equal(ok.code, 0, ok.stderr);
+    assert.equal(JSON.parse(readFileSync(join(dir, "o.json"), "utf8")).skeleton.bones[0].name, "bé");
+  });
+
   test("a rig document with an out-of-range index, and a pose naming an unknown bone", () => {
     const dir = tmp();
     const rig = Rig.fromPng(pngBytes("cat.png"));
