@@ -46,7 +46,9 @@ pub struct JsonError {
     column: usize,
     /// Set when the value read was well-formed but over one of [`crate::limits`] (a
     /// skeleton of 1025 bones), so callers can report `LIMIT` rather than bad JSON.
-    limit: Option<crate::limits::LimitError>,
+    /// Boxed: a `JsonError` is in every reader's `Result`, and a larger one made all of
+    /// them larger (2.8 KB of the gzipped wasm).
+    limit: Option<Box<crate::limits::LimitError>>,
 }
 
 impl JsonError {
@@ -64,7 +66,7 @@ impl JsonError {
     /// The limit the value read is over, if that is why it was refused.
     #[must_use]
     pub fn limit(&self) -> Option<&crate::limits::LimitError> {
-        self.limit.as_ref()
+        self.limit.as_deref()
     }
 
     /// The message without its position.
@@ -255,7 +257,7 @@ impl<'a> Reader<'a> {
         limit: crate::limits::LimitError,
     ) -> JsonError {
         JsonError {
-            limit: Some(limit),
+            limit: Some(Box::new(limit)),
             ..self.error(message)
         }
     }

@@ -422,12 +422,24 @@ impl Rig {
     /// split layer is island `k` at that threshold, and another would count the islands
     /// differently (two islands joined by half-transparent pixels become one).
     ///
+    /// Options without a threshold take the split threshold on such a rig (elsewhere the
+    /// default, [`crate::DEFAULT_THRESHOLD`]).
+    ///
     /// # Errors
     /// [`RigError::Mesh`] or [`RigError::Image`]; [`RigError::Invalid`] for another
     /// threshold on a rig with split layers; the rig is then unchanged.
     pub fn remesh(&mut self, options: &MeshOptions) -> Result<(), RigError> {
         // Checked even when no layer has pixels to mesh: the options are kept.
         options.validate()?;
+        let split = self.doc.layers.iter().any(|l| l.island.is_some());
+        let kept;
+        let options = match options.threshold {
+            None if split => {
+                kept = options.clone().with_threshold(self.threshold());
+                &kept
+            }
+            _ => options,
+        };
         let threshold = options.threshold.unwrap_or(crate::DEFAULT_THRESHOLD);
         if threshold != self.threshold() {
             if let Some(split) = self.doc.layers.iter().find(|l| l.island.is_some()) {

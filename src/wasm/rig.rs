@@ -574,18 +574,27 @@ impl Rig {
         self.core.document().layers.len()
     }
 
-    /// Re-meshes every layer; weights are dropped and must be computed again. A rig with
-    /// layers split into islands keeps the threshold they were split at.
+    /// Re-meshes every layer; weights are dropped and must be computed again. `meshOptions`
+    /// are the options to use, as `fromPng` takes them: a field not given takes its
+    /// default, not the rig's current value. Without `meshOptions` (or `null`) the rig's
+    /// current options are used (those of its last meshing, or of the document it was
+    /// loaded from: `meshOptions` of `save()`'s `options.mesh`). A rig with layers split
+    /// into islands keeps the threshold they were split at: options without `threshold`
+    /// take it.
     ///
     /// Throws `BAD_OPTION` or `LIMIT`, `BAD_ARGUMENT` for another threshold on a rig with
     /// split layers; the rig is then unchanged.
     #[cfg(feature = "authoring")]
     pub fn remesh(
         &mut self,
-        #[wasm_bindgen(js_name = meshOptions, unchecked_optional_param_type = "MeshOptions")]
+        #[wasm_bindgen(js_name = meshOptions, unchecked_optional_param_type = "MeshOptions | null")]
         mesh_options: &JsValue,
     ) -> Result<(), JsValue> {
-        let opts = options::<MeshOptions>("meshOptions", mesh_options)?;
+        let opts = if mesh_options.is_undefined() || mesh_options.is_null() {
+            self.core.mesh_options().clone()
+        } else {
+            options::<MeshOptions>("meshOptions", mesh_options)?
+        };
         self.core.remesh(&opts).map_err(|e| rig_error(&e))
     }
 

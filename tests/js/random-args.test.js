@@ -297,7 +297,7 @@ test("the entries' .d.ts declare exactly what they export, with every options ar
     assert.deepEqual(declared.sort(), Object.keys(module).sort(), entry);
   }
   const full = readFileSync(new URL(`../../${pkg.exports["."].types}`, import.meta.url), "utf8");
-  for (const signature of ["static fromPng(png: Uint8Array, meshOptions?: MeshOptions)", "static fromRgba(rgba: Uint8Array | Uint8ClampedArray, width: number, height: number, meshOptions?: MeshOptions)", "remesh(meshOptions?: MeshOptions)", "computeWeights(weightOptions?: WeightOptions)", "suggestSkeleton(options?: SuggestOptions)"]) {
+  for (const signature of ["static fromPng(png: Uint8Array, meshOptions?: MeshOptions)", "static fromRgba(rgba: Uint8Array | Uint8ClampedArray, width: number, height: number, meshOptions?: MeshOptions)", "remesh(meshOptions?: MeshOptions | null)", "computeWeights(weightOptions?: WeightOptions)", "suggestSkeleton(options?: SuggestOptions)"]) {
     assert.ok(full.includes(signature), signature);
   }
 });

@@ -16,3 +16,31 @@ test("setLayerDisplay takes every draw order a document holds, -2147483648 inclu
   }
   assert.equal(rig.save(), before);
 });
+
+// Eleventh session's review.
+
+test("remesh() without options keeps the rig's own, and a split rig keeps its threshold", () => {
+  // Before: remesh() meshed with the defaults (a loaded rig's tolerance 3 became 1), and a
+  // rig split at threshold 100 refused remesh() and remesh({ tolerance: 2 }) alike.
+  const w = 64, h = 32;
+  const square = new Uint8Array(w * h * 4);
+  for (let y = 4; y < 28; y++) for (let x = 4; x < 60; x++) square[(y * w + x) * 4 + 3] = 255;
+  const rig = Rig.fromRgba(square, w, h, { tolerance: 3, minAngle: 15, spacing: 6 });
+  const loaded = Rig.fromJSON(rig.save());
+  loaded.remesh();
+  assert.deepEqual(loaded.mesh(0).positions, rig.mesh(0).positions);
+  assert.deepEqual(JSON.parse(loaded.save()).options.mesh, JSON.parse(rig.save()).options.mesh);
+  loaded.remesh({ tolerance: 3 });
+  assert.equal(JSON.parse(loaded.save()).options.mesh.minAngle, 25, "given options replace the rig's whole");
+
+  const bars = new Uint8Array(w * h * 4);
+  for (let y = 4; y < 28; y++) for (let x = 0; x < w; x++) if ((x >= 4 && x < 26) || (x >= 36 && x < 60)) bars[(y * w + x) * 4 + 3] = 200;
+  const split = Rig.fromRgba(bars, w, h, { threshold: 100 });
+  assert.equal(split.splitIslands(0), 2);
+  split.remesh();
+  split.remesh({ tolerance: 2 });
+  assert.equal(JSON.parse(split.save()).options.mesh.threshold, 100);
+  assert.equal(split.layerCount, 2);
+  assert.throws(() => split.remesh({ threshold: 128 }), (e) => e.code === "BAD_ARGUMENT");
+  for (const r of [rig, loaded, split]) r.free();
+});
