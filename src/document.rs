@@ -347,7 +347,7 @@ impl RigDocument {
         let mut doc: RigDocument = json::from_str(json).map_err(|e| match e.limit() {
             // Well-formed but over a limit (a skeleton of 1025 bones): `LIMIT`, as the
             // limits checked after parsing are.
-            Some(limit) => DocumentError::Limit(limit.clone()),
+            Some(limit) => DocumentError::Limit(*limit),
             None => DocumentError::Json {
                 path: json_path_at(json, e.line(), e.column(), e.message()),
                 message: e.to_string(),
@@ -585,6 +585,13 @@ impl RigDocument {
             }
         }
         if let Some(bones) = &layer.bones {
+            if bones.is_empty() {
+                // No bone could weight the layer: every weighting of the rig would fail.
+                return Err(invalid(
+                    path("bones"),
+                    "lists no bone: list at least one, or leave the field out for every bone",
+                ));
+            }
             for (b, name) in bones.iter().enumerate() {
                 if self.skeleton.index_of(name).is_none() {
                     return Err(invalid(

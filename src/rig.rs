@@ -1044,13 +1044,20 @@ impl Rig {
     /// Sets which bones may influence layer `layer` (`None` for all) and drops its weights.
     ///
     /// # Errors
-    /// [`RigError::NotFound`] for a missing layer or an unknown bone name.
+    /// [`RigError::NotFound`] for a missing layer or an unknown bone name,
+    /// [`RigError::Invalid`] for an empty list (no bone could weight the layer, and every
+    /// weighting of the rig would fail); the rig is then unchanged.
     pub fn set_layer_bones(
         &mut self,
         layer: usize,
         bones: Option<Vec<String>>,
     ) -> Result<(), RigError> {
         self.layer_at(layer)?;
+        if bones.as_ref().is_some_and(Vec::is_empty) {
+            return Err(RigError::Invalid(
+                "the list of bones is empty: list at least one, or pass none for every bone".into(),
+            ));
+        }
         if let Some(name) = bones
             .iter()
             .flatten()

@@ -44,9 +44,12 @@
 //! **Modes** ([`WeightMode`]): `Geodesic` is the rule above. `Smoothed` is geodesic bone
 //! heat: per bone, the screened Poisson problem `(c L + M H) w = M H p` over the mesh,
 //! where `p` is the geodesically nearest bone (by `d/s`, softened over about 1 px so ties
-//! split evenly), `H = 1/max(d, 1)² + 1/s²` with `d` the vertex's geodesic distance to
-//! its nearest bone and `s` that bone's smoothness, `M` the lumped mass, `L` the cotangent Laplacian with negative weights
-//! clamped to 0 and `c` = [`WeightOptions::smoothing`], solved by conjugate gradients.
+//! split evenly), `H = h(d) + c/s²` with `d` the vertex's geodesic distance to its nearest
+//! bone, `s` that bone's smoothness, `h(d) = 1/d²` beyond a pixel and `max(c, 1)` within
+//! one, `M` the lumped mass, `L` the cotangent Laplacian with negative weights clamped to 0
+//! and `c` = [`WeightOptions::smoothing`], solved by conjugate gradients. (At `c = 1`, the
+//! default, `H = 1/max(d, 1)² + 1/s²`, Baran and Popović's heat with a reach; the two ends
+//! scale with `c` so a larger `c` widens joints without loosening the pin or the reach.)
 //! Near a bone its weight is pinned to 1; in between, weights diffuse over a length
 //! comparable to the distance to the bones, as in Blender's bone heat (Baran and
 //! Popović 2007), but never much further than the smoothness (the `1/s²` term), so a
@@ -97,6 +100,11 @@ use std::fmt;
 /// Largest number of influences per vertex ([`WeightOptions::max_influences`]).
 pub const MAX_INFLUENCES: usize = 8;
 
+/// The smoothness a weighting accepts, in pixels ([`WeightOptions::smoothness`] and each
+/// bone's own): from 0.001 px (a weight of `exp(-1000)` one pixel away) to 1,000,000 px
+/// (every weight the same to within 3% across the largest image).
+pub const SMOOTHNESS_RANGE: std::ops::RangeInclusive<f32> = 1.0e-3..=1.0e6;
+
 /// Largest [`WeightOptions::smoothing`]: by 1e6 the smoothed solve has converged (on a bent
 /// arm, going from 1e5 to 1e6 moves no weight by more than 0.002), and past about 1e8 it
 /// breaks down in `f32`.
@@ -118,7 +126,8 @@ pub enum WeightMode {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct WeightOptions {
-    /// Falloff length in pixels for bones without their own smoothness. Default 16.
+    /// Falloff length in pixels for bones without their own smoothness, within
+    /// [`SMOOTHNESS_RANGE`] (as each bone's own). Default 16.
     pub smoothness: f32,
     /// Most bones influencing one vertex, `1..=8`. Default 4.
     pub max_influences: usize,
@@ -212,10 +221,15 @@ impl WeightOptions {
     fn validate(&self, bone_count: usize) -> Result<(), WeightError> {
         let bad =
             |option: &'static str, message: String| Err(WeightError::BadOption { option, message });
-        if !(self.smoothness.is_finite() && self.smoothness > 0.0) {
+        if !SMOOTHNESS_RANGE.contains(&self.smoothness) {
             return bad(
                 "smoothness",
-                format!("must be a finite number above 0, got {}", self.smoothness),
+                format!(
+                    "must be {} to {} px, got {}",
+                    SMOOTHNESS_RANGE.start(),
+                    SMOOTHNESS_RANGE.end(),
+                    self.smoothness
+                ),
             );
         }
         if !(1..=MAX_INFLUENCES).contains(&self.max_influences) {
@@ -798,6 +812,25 @@ fn check_inputs(
     options.validate(skeleton.len())?;
     if allowed.is_empty() {
         return Err(WeightError::NoBones);
+    }
+    // A bone's own smoothness, in the same range as the option's: all bones propagate in
+    // one bucket queue whose buckets are as narrow as the smallest step of the smoothest
+    // bone, and a ratio of 1e20 between two bones' smoothness saturated its bucket numbers
+    // (distances came out wrong by tens of pixels).
+    for &b in allowed {
+        if let Some(bone) = skeleton.bone(usize::from(b)) {
+            if let Some(s) = bone.smoothness.filter(|s| !SMOOTHNESS_RANGE.contains(s)) {
+                return Err(WeightError::BadOption {
+                    option: "smoothness",
+                    message: format!(
+                        "of bone \"{}\" must be {} to {} px, got {s}",
+                        bone.name,
+                        SMOOTHNESS_RANGE.start(),
+                        SMOOTHNESS_RANGE.end()
+                    ),
+                });
+            }
+        }
     }
     if let Some(index) = vertices.iter().position(|v| !v.is_finite()) {
         return Err(WeightError::NonFiniteVertex { index });
@@ -2251,11 +2284,25 @@ fn smooth_over_mesh(
 ) -> Vec<Vec<(u16, f32)>> {
     let n = vertices.len();
     let (mass, adjacency) = fem_operators(vertices, triangles);
+    // The screening `H`: the heat `1/d²` (1 within a pixel of a bone), and `1/s²`, which
+    // ends a bone's reach a few smoothness lengths away. Both ends scale with `c` where
+    // diffusion would outweigh them: the pin within a pixel of a bone is `max(c, 1)` and
+    // the reach `c/s²`, so at any `c` a vertex on a bone keeps it (at c = 1e6 a vertex on
+    // one arm of a U took half its weight from the other arm's bone) and the decay length
+    // along a corridor stays `s`. In between, `1/d²` is not scaled: there larger `c`
+    // spreads a joint wider. At c = 1 (the default) this is bone heat as it was.
+    let c = smoothing;
     let screen: Vec<f32> = (0..n)
         .map(|i| {
             let (d, s) = nearest.get(i).copied().unwrap_or((1.0, 1.0));
-            let d = if d.is_finite() { d.max(1.0) } else { 1.0e4 };
-            mass.get(i).copied().unwrap_or(1.0) * (1.0 / (d * d) + 1.0 / (s * s))
+            let heat = if !d.is_finite() {
+                1.0e-8
+            } else if d <= 1.0 {
+                c.max(1.0)
+            } else {
+                1.0 / (d * d)
+            };
+            mass.get(i).copied().unwrap_or(1.0) * (heat + c / (s * s))
         })
         .collect();
     // A = diag(screen) + c L, applied matrix-free; Jacobi preconditioner diag(A).
@@ -2739,8 +2786,10 @@ fn rebalance(weights: &Weights, v: usize, edit: &Edit<'_>) -> Option<Vec<(u16, f
         .sum();
     let rest = room - t;
     if others_sum <= 0.0 && rest > 0.0 {
-        // Nothing to rescale: hand the rest to the neighbours' bones, if any.
-        let slots = k.saturating_sub(list.len());
+        // Nothing to rescale: hand the rest to the neighbours' bones, if any. A bone going
+        // to 0 frees its slot (with one influence, it is the only one).
+        let freed = usize::from(t <= 0.0);
+        let slots = (k + freed).saturating_sub(list.len());
         let chosen: Vec<(u16, f32)> = fill
             .iter()
             .filter(|e| !list.iter().any(|l| l.0 == e.0))

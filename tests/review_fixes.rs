@@ -655,3 +655,21 @@ both_targets! {
         assert!(Skinner::new(&[0.0, 0.0, 10.0, 0.0], &influences).is_ok());
     }
 }
+
+both_targets! {
+    fn an_empty_list_of_allowed_bones_is_refused() {
+        // Before: it was accepted, and then every weighting of the rig failed ("no bone may
+        // influence the mesh"), also `move_bone` on a document that held one.
+        let mut rig = Rig::from_rgba(40, 16, two_islands(), &MeshOptions::default()).unwrap();
+        rig.set_skeleton(Skeleton::from_json(r#"{"bones":[{"name":"a","head":[4,8],"tail":[12,8]}]}"#).unwrap()).unwrap();
+        let before = rig.to_json().unwrap();
+        assert!(matches!(rig.set_layer_bones(0, Some(Vec::new())), Err(sprite_rig::rig::RigError::Invalid(_))));
+        assert_eq!(rig.to_json().unwrap(), before);
+        rig.set_layer_bones(0, Some(names(&["a"]))).unwrap();
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        let doc = rig.to_json().unwrap().replacen(r#""bones":["a"]"#, r#""bones":[]"#, 1);
+        assert!(doc.contains(r#""bones":[]"#));
+        let e = Rig::from_json(&doc).unwrap_err().to_string();
+        assert!(e.contains("layers[0].bones") && e.contains("lists no bone"), "{e}");
+    }
+}

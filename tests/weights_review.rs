@@ -565,3 +565,153 @@ fn recompute_with_locks_refuses_weights_of_another_skeleton() {
     )
     .is_ok());
 }
+
+// Eleventh session's review.
+
+#[test]
+fn with_one_influence_the_brush_can_take_a_bone_off_a_vertex() {
+    // Before: the freed weight went to the neighbours' bones only into empty slots, and the
+    // edited bone's own slot (about to be emptied) was counted as taken: with K = 1 `Set(0)`
+    // and `Subtract` changed nothing.
+    let mask = common::mask_from_fn(40, 4, |_, _| true);
+    let (vertices, triangles) = grid_mesh(&mask, 1);
+    let skeleton = Skeleton::new(vec![
+        Bone::new("a", Vec2::new(2.0, 2.0), Vec2::new(8.0, 2.0)),
+        Bone::new("b", Vec2::new(30.0, 2.0), Vec2::new(38.0, 2.0)),
+    ])
+    .unwrap();
+    let options = WeightOptions::default()
+        .with_max_influences(1)
+        .with_smoothness(4.0);
+    let v = vertices
+        .iter()
+        .position(|p| *p == Vec2::new(19.5, 1.5))
+        .unwrap();
+    for op in [BrushOp::Set(0.0), BrushOp::Subtract] {
+        let mut w = compute_weights(&mask, &skeleton, &vertices, &triangles, &options).unwrap();
+        assert_eq!(w.influences(v).collect::<Vec<_>>(), [(1, 1.0)]);
+        let brush = Brush {
+            centre: vertices[v],
+            radius: 0.5,
+            strength: 1.0,
+            falloff: Falloff::Constant,
+        };
+        let changed = w
+            .apply_brush(&vertices, &triangles, 1, op, &brush, &[])
+            .unwrap();
+        assert!(changed >= 1, "{op:?}");
+        assert_eq!(w.influences(v).collect::<Vec<_>>(), [(0, 1.0)], "{op:?}");
+    }
+}
+
+#[test]
+fn bone_smoothness_is_refused_outside_the_range_the_queue_keeps_exact() {
+    // Before: a bone of smoothness 1e20 beside bones of 2 saturated the bucket numbers, and
+    // the vertex 4 px from bone `c` got the weight of one 80 px away (2.4e-18 for 0.119).
+    use sprite_rig::distance::distance_field;
+    use sprite_rig::weights::SMOOTHNESS_RANGE;
+    let mask = common::mask_from_fn(60, 20, |x, y| !(x == 30 && y < 17));
+    let v = vec![Vec2::new(36.5, 5.5)];
+    let bones = |far: f32| {
+        Skeleton::new(vec![
+            Bone::new("far", Vec2::new(5.0, 5.0), Vec2::new(5.0, 5.0)).with_smoothness(far),
+            Bone::new("b", Vec2::new(20.5, 5.5), Vec2::new(20.5, 5.5)).with_smoothness(2.0),
+            Bone::new("c", Vec2::new(40.5, 5.5), Vec2::new(40.5, 5.5)).with_smoothness(2.0),
+        ])
+        .unwrap()
+    };
+    let options = WeightOptions::default()
+        .with_max_influences(3)
+        .with_epsilon(0.0);
+    for far in [1e20, 1.5e6, 1e-4] {
+        let e = compute_weights(&mask, &bones(far), &v, &[], &options).unwrap_err();
+        assert!(
+            matches!(&e, WeightError::BadOption { option: "smoothness", message } if message.contains("of bone \"far\"")),
+            "{far}: {e}"
+        );
+    }
+    // At the end of the range the distances are exact.
+    let at = |x: f32| {
+        let field =
+            distance_field(&mask, Vec2::new(x, 5.5), Vec2::new(x, 5.5), Metric::Chamfer).unwrap();
+        field.get(36, 5).unwrap()
+    };
+    let far = *SMOOTHNESS_RANGE.end();
+    let w = compute_weights(&mask, &bones(far), &v, &[], &options).unwrap();
+    let far_field = distance_field(
+        &mask,
+        Vec2::new(5.0, 5.0),
+        Vec2::new(5.0, 5.0),
+        Metric::Chamfer,
+    )
+    .unwrap();
+    let raw = [
+        (-far_field.get(36, 5).unwrap() / far).exp(),
+        (-at(20.5) / 2.0).exp(),
+        (-at(40.5) / 2.0).exp(),
+    ];
+    let total: f32 = raw.iter().sum();
+    for (bone, r) in raw.iter().enumerate() {
+        let got = w.weight(0, bone as u16);
+        assert!(
+            (got - r / total).abs() < 1e-4,
+            "bone {bone}: {got} against {}",
+            r / total
+        );
+    }
+    assert!(w.weight(0, 2) > 0.1, "{}", w.weight(0, 2));
+}
+
+#[test]
+fn smoothed_weights_stay_pinned_near_a_bone_and_in_reach_at_any_smoothing() {
+    // Before: diffusion `c L` outweighed the screening as `c` grew: at c = 1e6 a vertex on
+    // bone `b` got 0.49 of bone `a`, in the other arm of a U (geodesic weight there 0.048),
+    // and the reach grew as `s * sqrt(c)` (16,000 px) though the docs promise about `s`.
+    use sprite_rig::WeightMode;
+    let mask = common::mask_from_fn(40, 40, |x, y| !(18..21).contains(&x) || y > 35);
+    let (vertices, triangles) = grid_mesh(&mask, 2);
+    let skeleton = Skeleton::new(vec![
+        Bone::new("a", Vec2::new(8.0, 2.0), Vec2::new(8.0, 30.0)),
+        Bone::new("b", Vec2::new(30.0, 2.0), Vec2::new(30.0, 30.0)),
+    ])
+    .unwrap();
+    let on_b = vertices
+        .iter()
+        .position(|p| *p == Vec2::new(30.5, 4.5))
+        .unwrap();
+    let geodesic = compute_weights(
+        &mask,
+        &skeleton,
+        &vertices,
+        &triangles,
+        &WeightOptions::default(),
+    )
+    .unwrap();
+    let right_arm: Vec<usize> = (0..vertices.len())
+        .filter(|&v| vertices[v].x > 22.0 && vertices[v].y < 12.0)
+        .collect();
+    for smoothing in [1.0f32, 1e2, 1e4, 1e6] {
+        let options = WeightOptions::default()
+            .with_mode(WeightMode::Smoothed)
+            .with_smoothing(smoothing);
+        let w = compute_weights(&mask, &skeleton, &vertices, &triangles, &options).unwrap();
+        assert!(
+            w.weight(on_b, 1) > 0.99,
+            "{smoothing}: {:?}",
+            w.influences(on_b).collect::<Vec<_>>()
+        );
+        let bleed = right_arm
+            .iter()
+            .map(|&v| w.weight(v, 0))
+            .fold(0.0f32, f32::max);
+        let reach = right_arm
+            .iter()
+            .map(|&v| geodesic.weight(v, 0))
+            .fold(0.0f32, f32::max);
+        eprintln!("{smoothing}: a's largest weight in b's arm {bleed} (geodesic {reach})");
+        assert!(
+            bleed <= reach.max(0.01) * 1.5,
+            "{smoothing}: {bleed} against geodesic {reach}"
+        );
+    }
+}

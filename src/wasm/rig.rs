@@ -38,7 +38,7 @@ export interface MeshOptions {
 }
 /** Weighting options; every field optional (defaults in parentheses). */
 export interface WeightOptions {
-  /** Falloff in pixels for bones without their own smoothness (16). */ smoothness?: number;
+  /** Falloff in pixels for bones without their own smoothness, 0.001 to 1000000 (16). */ smoothness?: number;
   /** Influences kept per vertex, 1..8 (4). */ influences?: number;
   /** Weights below this are dropped (0.0001). */ epsilon?: number;
   /** Distance metric ("chamfer"); "manhattan" is the reference, "straightLine" bleeds across gaps. */
@@ -1157,7 +1157,7 @@ impl Rig {
 
     /// Sets the bones allowed to influence a layer (`null` for all); its weights are dropped.
     ///
-    /// Throws `NOT_FOUND` for an unknown layer or bone.
+    /// Throws `NOT_FOUND` for an unknown layer or bone, `BAD_ARGUMENT` for an empty list.
     #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = setLayerBones)]
     pub fn set_layer_bones(
