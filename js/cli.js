@@ -16,7 +16,14 @@ const USAGE = `usage:
                  [--quiet] [--json]
   sprite-rig info RIG.json [--json]
   sprite-rig export RIG.json --format spine|gltf|glb --out DIR [--quiet] [--json]
-  sprite-rig --help, sprite-rig COMMAND --help: this text; -h is --help, -o is --out, -j is --jobs`;
+  sprite-rig --help, sprite-rig COMMAND --help: this text; -h is --help, -o is --out, -j is --jobs
+
+defaults: rig writes IMAGE.rig.json beside each image (--out DIR: into DIR; --out FILE.json: one image);
+  --threshold 128, --tolerance 1, --min-angle 25, no --max-area or --spacing, --vertex-budget 20000,
+  --min-island-area 16, --min-hole-area 16, holes kept; no bones unless --bones or --auto-bones;
+  --smoothness 16, --influences 4, --weights geodesic; --jobs: the cores, at most 4;
+  --auto-bones: --bend-angle 30, no --bone-count (the bend angle and the shape decide);
+  pose: --time 0, --scale 1, the skinned vertices as {"layers": [{"name", "vertices"}]}`;
 
 /** Flags that cannot be used together: bad input like any other (exit code 1), one line with a pointer to --help. */
 class UsageError extends Error {}

@@ -81,7 +81,9 @@ pub struct SuggestOptions {
     /// A joint goes where a branch bends more than this many degrees (default 30).
     pub bend_angle_deg: f32,
     /// Longest bone in pixels; `None` (default) is a fifth of the island's bounding box
-    /// diagonal (at least 8 px).
+    /// diagonal (at least 8 px). A branch's last bone is then stretched toward the outline
+    /// (to about a pixel from it, by up to twice the local half-width plus 2 px), so it can
+    /// be longer.
     pub max_bone_length: Option<f32>,
     /// Islands with fewer opaque pixels get no bones (default 16, as the mesh's
     /// `min_island_area`).
@@ -130,7 +132,8 @@ impl SuggestOptions {
         self
     }
 
-    /// Sets the longest bone, in pixels (default: a fifth of the island's diagonal).
+    /// Sets the longest bone, in pixels (default: a fifth of the island's diagonal; a
+    /// branch's last bone is stretched toward the outline past it).
     #[must_use]
     pub fn with_max_bone_length(mut self, pixels: f32) -> Self {
         self.max_bone_length = Some(pixels);

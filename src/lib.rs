@@ -6,24 +6,28 @@
 //! moves the other), and skinning.
 //!
 //! The crate is a pure-Rust core with no dependency on wasm-bindgen; the WebAssembly
-//! binding layer lives in `src/wasm.rs` and is compiled for `wasm32` only.
+//! binding layer lives in `src/wasm/` and is compiled for `wasm32` only.
 //!
 //! ## Pipeline
 //!
-//! | stage | module | status |
-//! | --- | --- | --- |
-//! | image and alpha mask | [`mask`] | done |
-//! | limits shared by every stage | [`limits`] | done |
-//! | skeleton (bones, JSON, validation) | [`skeleton`] | done |
-//! | geodesic distance fields | [`distance`] | done |
-//! | bone weights (geodesic, smoothed, brush edits) | [`weights`] | done |
-//! | outline: islands, holes, tracing, simplification | [`outline`] | done |
-//! | triangle mesh and quality report | [`mesh`] | done |
-//! | pictures: posed sprites, wireframes, heat maps, PNG | [`render`] | done |
-//! | Spine JSON and glTF 2.0 export | [`export`] | done |
-//! | suggested skeletons from the shape (thinning, pruning, chains) | [`autobones`] | done |
+//! | stage | module |
+//! | --- | --- |
+//! | image and alpha mask, PNG decoding | [`mask`] |
+//! | outline: islands, holes, tracing, simplification | [`outline`] |
+//! | triangle mesh and quality report | [`mesh`] |
+//! | skeleton (bones, JSON, validation) | [`skeleton`] |
+//! | suggested skeletons from the shape (thinning, pruning, chains) | [`autobones`] |
+//! | geodesic distance fields | [`distance`] |
+//! | bone weights (geodesic, smoothed, brush edits) | [`weights`] |
+//! | poses, IK and skinning (linear blend, dual-complex) | [`skin`] |
+//! | animation clips, curves and sampling | [`animation`] |
+//! | the rig document (JSON, validation) | [`document`] |
+//! | a rig: the pipeline over a document's layers | [`rig`] |
+//! | pictures: posed sprites, wireframes, heat maps, PNG | [`render`] |
+//! | Spine JSON and glTF 2.0 export | [`export`] |
 //!
-//! See `ARCHITECTURE.md` for the stages still to come and which file owns each.
+//! Shared by the stages: [`limits`] (sizes every public entry point checks), [`json`] (the
+//! JSON reader and writer) and [`sort`]. `ARCHITECTURE.md` says which file owns each.
 //!
 //! ## Example
 //!

@@ -82,19 +82,32 @@ pub(crate) fn number_arg(name: &str, value: &JsValue) -> Result<Option<f64>, JsV
         .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{name} must be a number")))
 }
 
-/// A JS number that must be a whole number in `0..=max`.
-pub(crate) fn whole_number(name: &str, value: f64, max: f64) -> Result<f64, JsValue> {
-    if !value.is_finite() || value.fract() != 0.0 || value < 0.0 || value > max {
+/// A JS number that must be a whole number in `min..=max`.
+pub(crate) fn whole_number(name: &str, value: f64, min: f64, max: f64) -> Result<f64, JsValue> {
+    if !value.is_finite() || value.fract() != 0.0 || value < min || value > max {
         return Err(js_error(
             "BAD_ARGUMENT",
-            &format!("{name} must be a whole number from 0 to {max}, got {value}"),
+            &format!(
+                "{name} must be a whole number from {min} to {max}, got {}",
+                js_number(value)
+            ),
         ));
     }
     Ok(value)
 }
 
+/// A number as JavaScript prints it where Rust's formatting differs (`Infinity`, not
+/// `inf`), for messages.
+pub(crate) fn js_number(value: f64) -> String {
+    if value.is_infinite() {
+        if value > 0.0 { "Infinity" } else { "-Infinity" }.to_owned()
+    } else {
+        value.to_string()
+    }
+}
+
 pub(crate) fn dimension(name: &str, value: f64) -> Result<u32, JsValue> {
-    Ok(whole_number(name, value, f64::from(u32::MAX))? as u32)
+    Ok(whole_number(name, value, 0.0, f64::from(u32::MAX))? as u32)
 }
 
 pub(crate) fn threshold(value: Option<f64>) -> Result<u8, JsValue> {

@@ -95,7 +95,7 @@ export interface SuggestOptions {
   /** Leaf branches shorter than this many pixels are pruned (4). */ minBranchLength?: number;
   /** Leaf branches reaching less than this many junction radii past the junction are pruned (1). */ spurFactor?: number;
   /** A joint where a branch bends more than this many degrees, 0..180 (30). */ bendAngle?: number;
-  /** Longest bone in pixels, >= 1 (a fifth of the island's bounding-box diagonal). */ maxBoneLength?: number;
+  /** Longest bone in pixels, >= 1 (a fifth of the island's bounding-box diagonal); a branch's last bone is stretched to about a pixel from the outline, up to its width further. */ maxBoneLength?: number;
   /** Islands with fewer opaque pixels get no bones, whole number (16). */ minIslandArea?: number;
 }
 /** A distance field in image pixels; Infinity where the bone cannot reach. */
@@ -396,12 +396,13 @@ fn suggest_options(value: &JsValue) -> Result<SuggestOptions, JsValue> {
             .ok_or_else(|| bad(format!("option {name} must be a number")))?;
         if !n.is_finite() || n < 0.0 {
             return Err(bad(format!(
-                "option {name} must be a finite number >= 0, got {n}"
+                "option {name} must be a finite number >= 0, got {}",
+                super::js_number(n)
             )));
         }
         o = match name.as_str() {
             "boneCount" => {
-                let n = super::whole_number("option boneCount", n, crate::limits::MAX_BONES as f64)?;
+                let n = super::whole_number("option boneCount", n, 1.0, crate::limits::MAX_BONES as f64)?;
                 o.with_bone_count(n as usize)
             }
             "minBranchLength" => o.with_min_branch_length(n as f32),
@@ -409,7 +410,7 @@ fn suggest_options(value: &JsValue) -> Result<SuggestOptions, JsValue> {
             "bendAngle" => o.with_bend_angle_deg(n as f32),
             "maxBoneLength" => o.with_max_bone_length(n as f32),
             "minIslandArea" => {
-                let n = super::whole_number("option minIslandArea", n, 9.0e15)?;
+                let n = super::whole_number("option minIslandArea", n, 0.0, 9.0e15)?;
                 o.with_min_island_area(n as u64)
             }
             _ => {
@@ -448,7 +449,7 @@ fn metric_argument(name: Option<&str>) -> Result<Metric, JsValue> {
 /// reused). An object, a string or a boolean where a number goes is `BAD_ARGUMENT`.
 fn layer_index(layer: &JsValue) -> Result<usize, JsValue> {
     let n = super::number_arg("layer", layer)?.unwrap_or(0.0);
-    Ok(super::whole_number("layer", n, f64::from(u32::MAX))? as usize)
+    Ok(super::whole_number("layer", n, 0.0, f64::from(u32::MAX))? as usize)
 }
 
 /// An optional `out` argument; what it is gets checked where it is used
@@ -472,7 +473,10 @@ fn clip_time(time: &JsValue) -> Result<f64, JsValue> {
         Some(t) if t.is_finite() && t.abs() <= f64::from(f32::MAX) => Ok(t),
         Some(t) => Err(js_error(
             "BAD_ARGUMENT",
-            &format!("time must be a finite number of seconds, got {t}"),
+            &format!(
+                "time must be a finite number of seconds, got {}",
+                super::js_number(t)
+            ),
         )),
         None => Err(js_error("BAD_ARGUMENT", "time must be a number of seconds")),
     }
@@ -531,7 +535,8 @@ impl Rig {
 
     /// Loads a rig document (an object or its JSON text), validating all of it.
     ///
-    /// Throws `BAD_DOCUMENT` (the message names the JSON path) or `LIMIT`.
+    /// Throws `BAD_DOCUMENT` (the message names the JSON path), `LIMIT`, or `BAD_ARGUMENT`
+    /// for something that is neither an object nor a string.
     #[wasm_bindgen(js_name = fromJSON)]
     pub fn from_json(
         #[wasm_bindgen(unchecked_param_type = "object | string")] document: &JsValue,
@@ -754,6 +759,9 @@ impl Rig {
     }
 
     /// A layer's mesh (default layer 0) as typed arrays (copies).
+    ///
+    /// Throws `NOT_FOUND` for a layer the rig does not have, `BAD_ARGUMENT` for a layer that
+    /// is not a whole number.
     #[wasm_bindgen(unchecked_return_type = "RigMesh")]
     pub fn mesh(
         &self,
@@ -781,6 +789,8 @@ impl Rig {
     /// A layer's weights (default layer 0), or `null` before `computeWeights`. `unreachable`
     /// lists the vertices no bone reached at this rig's last weighting: documents do not
     /// store it, so it is empty on a rig loaded from one until it is weighted again.
+    ///
+    /// Throws as `mesh`.
     #[wasm_bindgen(unchecked_return_type = "RigWeights | null")]
     pub fn weights(
         &self,
@@ -804,6 +814,8 @@ impl Rig {
 
     /// The quality report of a layer's meshing (default layer 0), or `null` for a layer
     /// whose document has none.
+    ///
+    /// Throws as `mesh`.
     #[wasm_bindgen(unchecked_return_type = "object | null")]
     pub fn quality(
         &self,
@@ -1047,8 +1059,9 @@ impl Rig {
     }
 
     /// Exports the rig as Spine 4.x JSON with its atlas and atlas page:
-    /// `{json, atlas, png}` (`png` a `Uint8Array`). `name` (default `"skeleton"`) is the base
-    /// file name the atlas gives its page (`NAME.png`). See docs/FORMAT.md, "Exports".
+    /// `{json, atlas, page, png}` (`png` a `Uint8Array`, `page` the file name the atlas
+    /// gives it). `name` (default `"skeleton"`) is the base of that name (`NAME.png`, made
+    /// a plain file name that is valid on every system). See docs/FORMAT.md, "Exports".
     ///
     /// Throws `BAD_DOCUMENT` (a layer without an embedded image), `BAD_IMAGE` or `LIMIT`.
     #[cfg(feature = "authoring")]

@@ -74,11 +74,13 @@ impl Skinner {
         let k = whole_number(
             "influences",
             required_number("influences", influences)?,
+            1.0,
             8.0,
         )? as usize;
         let bone_count = whole_number(
             "boneCount",
             required_number("boneCount", bone_count)?,
+            0.0,
             65_536.0,
         )? as usize;
         let rest = floats("rest", rest)?;

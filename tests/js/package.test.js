@@ -3,7 +3,7 @@
 // (The Vite-built page is checked by tests/browser/package.test.js.)
 import assert from "node:assert/strict";
 import { execFileSync, spawnSync } from "node:child_process";
-import { writeFileSync } from "node:fs";
+import { readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { before, describe, test } from "node:test";
 import { fixturesDir } from "./helpers/fixtures.js";
@@ -20,7 +20,21 @@ describe("npm package", () => {
     for (const needed of ["package.json", "README.md", "LICENSE", "js/node.js", "js/browser.js", "js/cli.js", "bin/sprite-rig.js", "pkg/sprite_rig.js", "pkg/sprite_rig.d.ts", "pkg/index.d.ts", "pkg/runtime/index.d.ts", "pkg/sprite_rig_bg.wasm", "js/cli-worker.js", "js/runtime-node.js", "js/runtime-browser.js", "pkg/runtime/sprite_rig_runtime.js", "pkg/runtime/sprite_rig_runtime.d.ts", "pkg/runtime/sprite_rig_runtime_bg.wasm"]) {
       assert.ok(files.includes(needed), `${needed} is packed`);
     }
+    // What the README and the .d.ts point to (they named docs the tarball lacked).
+    for (const doc of ["docs/FORMAT.md", "docs/LIMITS.md", "docs/rig.schema.json"]) assert.ok(files.includes(doc), `${doc} is packed`);
     for (const f of files) assert.ok(!/^(src|tests|www|target|scripts|bench)\//.test(f) && !f.endsWith(".rs"), `${f} should not be packed`);
+  });
+
+  test("the .d.ts files reference esnext.disposable, and node10 resolution finds the runtime's", () => {
+    // Before: under lib ES2022 `Symbol.dispose` was unknown (TS2550), and moduleResolution
+    // node10, which ignores "exports", found no types for sprite-rig/runtime.
+    for (const dts of ["pkg/index.d.ts", "pkg/runtime/index.d.ts"]) {
+      const text = readFileSync(join(project, "node_modules/sprite-rig", dts), "utf8");
+      assert.ok(text.includes('/// <reference lib="esnext.disposable" />'), dts);
+      if (text.includes("Symbol.dispose")) assert.ok(text.indexOf("reference lib") < text.indexOf("Symbol.dispose"), dts);
+    }
+    const pkg = JSON.parse(readFileSync(join(project, "node_modules/sprite-rig/package.json"), "utf8"));
+    for (const target of pkg.typesVersions["*"].runtime) assert.ok(files.includes(target.replace(/^\.\//, "")), target);
   });
 
   test("works from node ESM", () => {

@@ -44,3 +44,17 @@ test("remesh() without options keeps the rig's own, and a split rig keeps its th
   assert.throws(() => split.remesh({ threshold: 128 }), (e) => e.code === "BAD_ARGUMENT");
   for (const r of [rig, loaded, split]) r.free();
 });
+
+test("range messages name the range that is checked, and Infinity as JavaScript writes it", async () => {
+  // Before: boneCount 1025 said "from 0 to 1024" though 0 is refused, new Skinner(..., 9)
+  // "from 0 to 8", and an infinite time "got inf".
+  const { Skinner } = await import("sprite-rig");
+  const rig = Rig.fromRgba(new Uint8Array(16 * 16 * 4).fill(255), 16, 16);
+  assert.throws(() => rig.suggestSkeleton({ boneCount: 1025 }), (e) => /from 1 to 1024, got 1025/.test(e.message));
+  assert.throws(() => new Skinner(new Float32Array(2), 9, new Uint16Array(9), new Float32Array(9), 1), (e) => /influences must be a whole number from 1 to 8, got 9/.test(e.message));
+  rig.setSkeleton({ bones: [{ name: "a", head: [2, 8], tail: [12, 8] }] });
+  rig.setClip({ name: "c", duration: 1, bones: { a: { rotate: [{ time: 0, value: 0 }] } } });
+  assert.throws(() => rig.sampleClip("c", Infinity), (e) => /got Infinity$/.test(e.message));
+  assert.throws(() => rig.mesh(Infinity), (e) => e.code === "BAD_ARGUMENT" && /got Infinity$/.test(e.message));
+  rig.free();
+});
