@@ -337,6 +337,14 @@ impl RigDocument {
     /// [`DocumentError::Json`] for malformed JSON (with the path where it failed), or the
     /// first problem [`RigDocument::validate`] finds.
     pub fn from_json(json: &str) -> Result<Self, DocumentError> {
+        let mut doc = Self::parse(json)?;
+        doc.validate()?;
+        doc.renormalize_weights();
+        Ok(doc)
+    }
+
+    /// The document's JSON read, not validated.
+    fn parse(json: &str) -> Result<Self, DocumentError> {
         if json.len() as u64 > MAX_DOCUMENT_BYTES {
             return Err(DocumentError::Limit(LimitError {
                 limit: Limit::DocumentBytes,
@@ -344,7 +352,7 @@ impl RigDocument {
                 max: MAX_DOCUMENT_BYTES,
             }));
         }
-        let mut doc: RigDocument = json::from_str(json).map_err(|e| match e.limit() {
+        json::from_str(json).map_err(|e| match e.limit() {
             // Well-formed but over a limit (a skeleton of 1025 bones): `LIMIT`, as the
             // limits checked after parsing are.
             Some(limit) => DocumentError::Limit(*limit),
@@ -352,10 +360,18 @@ impl RigDocument {
                 path: json_path_at(json, e.line(), e.column(), e.message()),
                 message: e.to_string(),
             },
-        })?;
-        doc.validate()?;
+        })
+    }
+
+    /// [`RigDocument::from_json`], also giving back the decoded images
+    /// ([`RigDocument::validate_keeping`]).
+    pub(crate) fn from_json_keeping(
+        json: &str,
+    ) -> Result<(Self, Vec<Option<RgbaImage>>), DocumentError> {
+        let mut doc = Self::parse(json)?;
+        let pixels = doc.validate_keeping(true)?;
         doc.renormalize_weights();
-        Ok(doc)
+        Ok((doc, pixels))
     }
 
     /// Scales each vertex's weights to sum to 1 where a document gave a sum off by more
@@ -440,6 +456,18 @@ impl RigDocument {
     /// # Errors
     /// The first problem found, with its JSON path.
     pub fn validate(&self) -> Result<(), DocumentError> {
+        self.validate_keeping(false).map(|_| ())
+    }
+
+    /// [`RigDocument::validate`], also giving back each image's decoded pixels when `keep`
+    /// (`None` for an image with only a `uri`, and for every image when not `keep`, so a
+    /// plain validation holds one decoded image at a time). A rig keeps them: decoding once
+    /// here instead of again after validating (a document with an 8192² image decoded it
+    /// three times on load).
+    pub(crate) fn validate_keeping(
+        &self,
+        keep: bool,
+    ) -> Result<Vec<Option<RgbaImage>>, DocumentError> {
         if self.format != FORMAT {
             return Err(invalid(
                 "format",
@@ -474,8 +502,10 @@ impl RigDocument {
         }
         crate::limits::check_image_size(self.width, self.height).map_err(DocumentError::Limit)?;
         let mut image_names = HashSet::new();
+        let mut pixels = Vec::with_capacity(self.images.len());
         for (i, image) in self.images.iter().enumerate() {
-            self.validate_image(i, image)?;
+            let decoded = self.validate_image(i, image)?;
+            pixels.push(decoded.filter(|_| keep));
             if !image_names.insert(image.name.as_str()) {
                 return Err(invalid(
                     format!("images[{i}].name"),
@@ -524,10 +554,15 @@ impl RigDocument {
                 }
             }
         }
-        Ok(())
+        Ok(pixels)
     }
 
-    fn validate_image(&self, i: usize, image: &ImageEntry) -> Result<(), DocumentError> {
+    /// Checks image `i`; its decoded pixels when it embeds a PNG.
+    fn validate_image(
+        &self,
+        i: usize,
+        image: &ImageEntry,
+    ) -> Result<Option<RgbaImage>, DocumentError> {
         let path = |field: &str| format!("images[{i}].{field}");
         if image.name.is_empty() {
             return Err(invalid(path("name"), "image name is empty"));
@@ -557,8 +592,9 @@ impl RigDocument {
                     ),
                 ));
             }
+            return Ok(Some(decoded));
         }
-        Ok(())
+        Ok(None)
     }
 
     fn validate_layer(

@@ -323,26 +323,28 @@ impl Rig {
     /// # Errors
     /// [`RigError::Document`] for any problem in the document (see [`RigDocument::from_json`]).
     pub fn from_json(json: &str) -> Result<Self, RigError> {
-        Self::from_document(RigDocument::from_json(json)?)
+        let (doc, pixels) = RigDocument::from_json_keeping(json)?;
+        Self::from_checked(doc, pixels)
     }
 
     /// Wraps a document after validating it.
     ///
     /// # Errors
-    /// [`RigError::Document`] if it does not validate, [`RigError::Image`] if an embedded
-    /// PNG cannot be decoded.
+    /// [`RigError::Document`] if it does not validate (an embedded PNG that cannot be
+    /// decoded included).
     pub fn from_document(mut doc: RigDocument) -> Result<Self, RigError> {
-        doc.validate()?;
+        let pixels = doc.validate_keeping(true)?;
         // As `RigDocument::from_json` does, so what this rig saves loads back the same.
         doc.renormalize_weights();
-        let mut pixels = Vec::with_capacity(doc.images.len());
-        for image in &doc.images {
-            let decoded = match image.png_bytes()? {
-                Some(png) => Some(RgbaImage::from_png(&png)?),
-                None => None,
-            };
-            pixels.push(decoded);
-        }
+        Self::from_checked(doc, pixels)
+    }
+
+    /// A rig of a validated document with its images decoded (each embedded PNG decoded
+    /// once, by the validation).
+    fn from_checked(
+        mut doc: RigDocument,
+        pixels: Vec<Option<RgbaImage>>,
+    ) -> Result<Self, RigError> {
         let rest = RestSkeleton::from_skeleton(&doc.skeleton)?;
         let n = doc.layers.len();
         // The options the rig was built with, so remeshing, adding a layer and moving a

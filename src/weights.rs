@@ -100,10 +100,12 @@ use std::fmt;
 /// Largest number of influences per vertex ([`WeightOptions::max_influences`]).
 pub const MAX_INFLUENCES: usize = 8;
 
-/// The smoothness a weighting accepts, in pixels ([`WeightOptions::smoothness`] and each
-/// bone's own): from 0.001 px (a weight of `exp(-1000)` one pixel away) to 1,000,000 px
-/// (every weight the same to within 3% across the largest image).
-pub const SMOOTHNESS_RANGE: std::ops::RangeInclusive<f32> = 1.0e-3..=1.0e6;
+/// Largest smoothness a weighting accepts, in pixels ([`WeightOptions::smoothness`] and
+/// each bone's own; both must be above 0): with 1,000,000 px every weight is the same to
+/// within 3% across the largest image. All bones propagate in one bucket queue whose
+/// buckets are as narrow as the smallest step of the smoothest bone, and a bone of 1e20 px
+/// beside bones of 2 px saturated the bucket numbers (distances off by tens of pixels).
+pub const MAX_SMOOTHNESS: f32 = 1.0e6;
 
 /// Largest [`WeightOptions::smoothing`]: by 1e6 the smoothed solve has converged (on a bent
 /// arm, going from 1e5 to 1e6 moves no weight by more than 0.002), and past about 1e8 it
@@ -126,8 +128,8 @@ pub enum WeightMode {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct WeightOptions {
-    /// Falloff length in pixels for bones without their own smoothness, within
-    /// [`SMOOTHNESS_RANGE`] (as each bone's own). Default 16.
+    /// Falloff length in pixels for bones without their own smoothness, above 0 and at
+    /// most [`MAX_SMOOTHNESS`] (as each bone's own). Default 16.
     pub smoothness: f32,
     /// Most bones influencing one vertex, `1..=8`. Default 4.
     pub max_influences: usize,
@@ -221,13 +223,11 @@ impl WeightOptions {
     fn validate(&self, bone_count: usize) -> Result<(), WeightError> {
         let bad =
             |option: &'static str, message: String| Err(WeightError::BadOption { option, message });
-        if !SMOOTHNESS_RANGE.contains(&self.smoothness) {
+        if !smoothness_ok(self.smoothness) {
             return bad(
                 "smoothness",
                 format!(
-                    "must be {} to {} px, got {}",
-                    SMOOTHNESS_RANGE.start(),
-                    SMOOTHNESS_RANGE.end(),
+                    "must be above 0 and at most 1e6 px, got {}",
                     self.smoothness
                 ),
             );
@@ -795,6 +795,11 @@ fn normalize(list: &mut [(u16, f32)]) {
 
 /// What [`compute_weights`] checks before weighting, in this order: the bone count, the
 /// options, that `allowed` is not empty, the vertices and the triangles.
+/// A smoothness a weighting takes: above 0, at most [`MAX_SMOOTHNESS`].
+fn smoothness_ok(s: f32) -> bool {
+    s > 0.0 && s <= MAX_SMOOTHNESS
+}
+
 fn check_inputs(
     skeleton: &Skeleton,
     vertices: &[Vec2],
@@ -813,20 +818,15 @@ fn check_inputs(
     if allowed.is_empty() {
         return Err(WeightError::NoBones);
     }
-    // A bone's own smoothness, in the same range as the option's: all bones propagate in
-    // one bucket queue whose buckets are as narrow as the smallest step of the smoothest
-    // bone, and a ratio of 1e20 between two bones' smoothness saturated its bucket numbers
-    // (distances came out wrong by tens of pixels).
+    // A bone's own smoothness, in the same range as the option's ([`MAX_SMOOTHNESS`]).
     for &b in allowed {
         if let Some(bone) = skeleton.bone(usize::from(b)) {
-            if let Some(s) = bone.smoothness.filter(|s| !SMOOTHNESS_RANGE.contains(s)) {
+            if let Some(s) = bone.smoothness.filter(|&s| !smoothness_ok(s)) {
                 return Err(WeightError::BadOption {
                     option: "smoothness",
                     message: format!(
-                        "of bone \"{}\" must be {} to {} px, got {s}",
-                        bone.name,
-                        SMOOTHNESS_RANGE.start(),
-                        SMOOTHNESS_RANGE.end()
+                        "of bone \"{}\" must be above 0 and at most 1e6 px, got {s}",
+                        bone.name
                     ),
                 });
             }

@@ -419,8 +419,8 @@ both_targets! {
         let run = |o: WeightOptions| compute_weights(&mask, &skel, &v, &[], &o).unwrap_err().to_string();
         assert_eq!(run(WeightOptions::default().with_max_influences(0)), "weight option influences must be 1 to 8, got 0");
         assert_eq!(run(WeightOptions::default().with_max_influences(MAX_INFLUENCES + 1)), "weight option influences must be 1 to 8, got 9");
-        assert_eq!(run(WeightOptions::default().with_smoothness(0.0)), "weight option smoothness must be 0.001 to 1000000 px, got 0");
-        assert_eq!(run(WeightOptions::default().with_smoothness(2e6)), "weight option smoothness must be 0.001 to 1000000 px, got 2000000");
+        assert_eq!(run(WeightOptions::default().with_smoothness(0.0)), "weight option smoothness must be above 0 and at most 1e6 px, got 0");
+        assert_eq!(run(WeightOptions::default().with_smoothness(2e6)), "weight option smoothness must be above 0 and at most 1e6 px, got 2000000");
         assert_eq!(run(WeightOptions::default().with_epsilon(0.5)), "weight option epsilon must be at least 0 and below 0.5, got 0.5");
         assert_eq!(run(WeightOptions::default().with_smoothing(f32::NAN)), "weight option smoothing must be above 0 and at most 1e6, got NaN");
         // Past 1e6 the smoothed solve has converged, and past about 1e8 f32 breaks down

@@ -609,7 +609,7 @@ fn bone_smoothness_is_refused_outside_the_range_the_queue_keeps_exact() {
     // Before: a bone of smoothness 1e20 beside bones of 2 saturated the bucket numbers, and
     // the vertex 4 px from bone `c` got the weight of one 80 px away (2.4e-18 for 0.119).
     use sprite_rig::distance::distance_field;
-    use sprite_rig::weights::SMOOTHNESS_RANGE;
+    use sprite_rig::weights::MAX_SMOOTHNESS;
     let mask = common::mask_from_fn(60, 20, |x, y| !(x == 30 && y < 17));
     let v = vec![Vec2::new(36.5, 5.5)];
     let bones = |far: f32| {
@@ -623,7 +623,7 @@ fn bone_smoothness_is_refused_outside_the_range_the_queue_keeps_exact() {
     let options = WeightOptions::default()
         .with_max_influences(3)
         .with_epsilon(0.0);
-    for far in [1e20, 1.5e6, 1e-4] {
+    for far in [1e20, 1.5e6, 1e7] {
         let e = compute_weights(&mask, &bones(far), &v, &[], &options).unwrap_err();
         assert!(
             matches!(&e, WeightError::BadOption { option: "smoothness", message } if message.contains("of bone \"far\"")),
@@ -636,7 +636,7 @@ fn bone_smoothness_is_refused_outside_the_range_the_queue_keeps_exact() {
             distance_field(&mask, Vec2::new(x, 5.5), Vec2::new(x, 5.5), Metric::Chamfer).unwrap();
         field.get(36, 5).unwrap()
     };
-    let far = *SMOOTHNESS_RANGE.end();
+    let far = MAX_SMOOTHNESS;
     let w = compute_weights(&mask, &bones(far), &v, &[], &options).unwrap();
     let far_field = distance_field(
         &mask,

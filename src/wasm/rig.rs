@@ -38,7 +38,7 @@ export interface MeshOptions {
 }
 /** Weighting options; every field optional (defaults in parentheses). */
 export interface WeightOptions {
-  /** Falloff in pixels for bones without their own smoothness, 0.001 to 1000000 (16). */ smoothness?: number;
+  /** Falloff in pixels for bones without their own smoothness, above 0 and at most 1000000 (16). */ smoothness?: number;
   /** Influences kept per vertex, 1..8 (4). */ influences?: number;
   /** Weights below this are dropped (0.0001). */ epsilon?: number;
   /** Distance metric ("chamfer"); "manhattan" is the reference, "straightLine" bleeds across gaps. */
