@@ -31,7 +31,7 @@
 
 use crate::animation::Clip;
 use crate::json::{self, read_fields, FromJson, JsonError, Reader, ToJson, Writer};
-use crate::limits::{Limit, LimitError, MAX_DOCUMENT_BYTES, MAX_VERTICES};
+use crate::limits::{Limit, LimitError, MAX_DOCUMENT_BYTES, MAX_TRIANGLES, MAX_VERTICES};
 use crate::mask::{PixelRect, RgbaImage};
 use crate::mesh::{MeshOptions, MeshQuality};
 use crate::outline::RegionKind;
@@ -809,12 +809,65 @@ impl FromJson for MeshData {
         read_fields!(r, "struct MeshData", {
             vertices: "vertices", uvs: "uvs", triangles: "triangles", loops: "loops",
         });
+        let v: VertexNumbers = r.required(vertices, "vertices")?;
+        let uv: VertexNumbers = r.required(uvs, "uvs")?;
+        let t: TriangleIndices = r.required(triangles, "triangles")?;
         Ok(Self {
-            vertices: r.required(vertices, "vertices")?,
-            uvs: r.required(uvs, "uvs")?,
-            triangles: r.required(triangles, "triangles")?,
+            vertices: v.0,
+            uvs: uv.0,
+            triangles: t.0,
             loops: loops.unwrap_or_default(),
         })
+    }
+}
+
+/// A JSON array read with a cap of `per_item * max` elements, past which the rest is only
+/// counted (read and dropped) and the whole refused as `ceil(count / per_item)` items over
+/// `limit`: a document of 125 million vertex numbers took 1.5 GB before its vertex count
+/// was checked, now no more than the limit's worth.
+fn read_capped<T: FromJson>(
+    r: &mut Reader<'_>,
+    per_item: usize,
+    max: usize,
+    limit: Limit,
+) -> Result<Vec<T>, JsonError> {
+    let cap = per_item.saturating_mul(max);
+    let mut out = Vec::new();
+    let mut count = 0usize;
+    r.array("a sequence", |r| {
+        let value = T::from_json(r)?;
+        if count < cap {
+            out.push(value);
+        }
+        count += 1;
+        Ok(())
+    })?;
+    if count > cap {
+        let e = LimitError {
+            limit,
+            value: count.div_ceil(per_item.max(1)) as u64,
+            max: max as u64,
+        };
+        return Err(r.limit_error(e.to_string(), e));
+    }
+    Ok(out)
+}
+
+/// A mesh's `vertices` or `uvs`: two numbers per vertex, at most [`MAX_VERTICES`] vertices.
+struct VertexNumbers(Vec<f32>);
+
+impl FromJson for VertexNumbers {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_capped(r, 2, MAX_VERTICES, Limit::Vertices).map(Self)
+    }
+}
+
+/// A mesh's `triangles`: three indices per triangle, at most [`MAX_TRIANGLES`] triangles.
+struct TriangleIndices(Vec<u32>);
+
+impl FromJson for TriangleIndices {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_capped(r, 3, MAX_TRIANGLES, Limit::Triangles).map(Self)
     }
 }
 
