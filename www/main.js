@@ -392,7 +392,7 @@ function frame(now) {
     const pose = currentPose();
     try {
       const visible = [];
-      for (const i of state.rig.drawOrder()) {
+      for (const i of stageOrder()) {
         if (state.layers?.[i]?.visible === false || !layerPositions[i]) continue;
         state.rig.skin(pose, i, layerPositions[i]);
         visible.push({ index: i, positions: layerPositions[i] });
@@ -416,6 +416,17 @@ function frame(now) {
     });
   }
   requestAnimationFrame(frame);
+}
+
+/**
+ * Layer indices back to front as the stage draws them: in pose mode with a clip chosen, the
+ * clip's draw order at the playhead (its draw-order keys, as the Spine export plays them);
+ * otherwise, and in bones and weights mode (the setup pose), the rig's own.
+ */
+function stageOrder() {
+  const posing = state.mode !== "bones" && state.mode !== "weights";
+  if (posing && state.clip && state.rig.clipNames.includes(state.clip)) return state.rig.clipDrawOrder(state.clip, state.time);
+  return state.rig.drawOrder();
 }
 
 /** Duration of the current clip in seconds (1 when there is none). */
@@ -955,5 +966,5 @@ if (!saved || !(await openRigText(saved.name, saved.json))) {
 requestAnimationFrame(frame);
 // For tests and the console: the loaded core and the editor state.
 globalThis.spriteRig = spriteRig;
-globalThis.editor = { state, config, renderer, view, getBones: () => bones, getPositions: () => positions, getLayerPositions: () => layerPositions };
+globalThis.editor = { state, config, renderer, view, getBones: () => bones, getPositions: () => positions, getLayerPositions: () => layerPositions, getDrawn: () => (frame.visible ?? []).map((v) => v.index) };
 document.body.dataset.ready = "true";

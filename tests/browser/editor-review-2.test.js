@@ -223,3 +223,43 @@ describe("editor review regressions, second round", () => {
     assert.ok(await get(() => globalThis.editor.state.skeleton.bones.some((b) => b.name === "arm")), "Undo did nothing: the empty key was an undo step");
   });
 });
+
+describe("editor review regressions, eleventh session", () => {
+  let editor;
+  let page;
+  beforeEach(async () => {
+    editor = await openEditor();
+    page = editor.page;
+  });
+  afterEach(async () => {
+    const errors = editor?.errors ?? [];
+    await editor?.close();
+    assert.deepEqual(errors, []);
+  });
+
+  test("a clip's draw-order keys reorder the layers on the stage at the playhead", async () => {
+    // Before: the stage always drew the rig's own order; draw-order keys only reached the
+    // Spine export.
+    await page.setInputFiles("#add-layer", `${FIX}cat.png`);
+    await page.waitForFunction(() => globalThis.editor.state.layers.length === 2, null, { timeout: 30_000 });
+    const drawnAt = (time, mode = "pose") =>
+      page.evaluate(
+        async ([time, mode]) => {
+          const { state, getDrawn } = globalThis.editor;
+          state.playing = false;
+          state.mode = mode;
+          state.clip = "swap";
+          state.time = time;
+          await new Promise((resolve) => setTimeout(resolve, 150));
+          return getDrawn();
+        },
+        [time, mode],
+      );
+    await page.evaluate(() => globalThis.editor.state.rig.setClip({ name: "swap", duration: 1, drawOrder: [{ time: 0.5, order: ["cat.png", "sprite"] }] }));
+    assert.deepEqual(await drawnAt(0.25), [0, 1]);
+    assert.deepEqual(await drawnAt(0.75), [1, 0]);
+    assert.deepEqual(await drawnAt(1.75), [1, 0]);
+    // The setup pose (weights mode) keeps the rig's own order.
+    assert.deepEqual(await drawnAt(0.75, "weights"), [0, 1]);
+  });
+});
