@@ -2040,14 +2040,35 @@ fn emitted_count(
 
 /// `scale` ([`fit_scale`]'s estimate) if the bones really made there are at most `target`,
 /// else the smallest scale found (by bisection on the real count) that makes at most
-/// `target`; the largest scale tried if none does (a shape whose bones must bend more often
-/// to stay inside than `target` allows).
+/// `target`. If none does (a shape whose bones must bend more often to stay inside than
+/// `target` allows), as for the fewest bones found at scales √2 apart from `scale` to the largest
+/// (the count is not monotone in the scale there: 650 bones at the largest, 648 below it).
 fn refit_scale(scale: f32, target: usize, emitted: &dyn Fn(f32) -> usize) -> f32 {
     if emitted(scale) <= target {
         return scale;
     }
     let (mut lo, mut hi) = (scale, 1e3f32.max(scale));
     if emitted(hi) > target {
+        let mut best = (emitted(hi), hi);
+        // Scales √2 apart (no `powf`: it would link libm's for this alone).
+        let mut s = lo;
+        while s < hi {
+            let n = emitted(s);
+            if n < best.0 {
+                best = (n, s);
+            }
+            s *= std::f32::consts::SQRT_2;
+        }
+        // Then the smallest scale below it that makes no more than that (it may make fewer).
+        let (target, mut lo, mut hi) = (best.0, scale, best.1);
+        for _ in 0..24 {
+            let mid = (lo * hi).sqrt();
+            if emitted(mid) > target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
         return hi;
     }
     for _ in 0..24 {

@@ -621,13 +621,6 @@ impl RigDocument {
             }
         }
         if let Some(bones) = &layer.bones {
-            if bones.is_empty() {
-                // No bone could weight the layer: every weighting of the rig would fail.
-                return Err(invalid(
-                    path("bones"),
-                    "lists no bone: list at least one, or leave the field out for every bone",
-                ));
-            }
             for (b, name) in bones.iter().enumerate() {
                 if self.skeleton.index_of(name).is_none() {
                     return Err(invalid(
@@ -971,7 +964,7 @@ impl FromJson for QualityReport {
         // another build wrote still loads. Unknown fields are skipped, and a missing or
         // unreadable one is 0, false or empty; it must still be JSON and an object.
         fn lenient<T: FromJson + Default>(r: &mut Reader<'_>) -> Result<T, JsonError> {
-            let v = json::Value::from_json(r)?;
+            let v = r.value_lenient()?;
             Ok(json::from_str(&json::to_string(&v)).unwrap_or_default())
         }
         let mut q = QualityReport::default();
@@ -996,7 +989,7 @@ impl FromJson for QualityReport {
                 "refinementComplete" => q.refinement_complete = lenient(r)?,
                 "warnings" => q.warnings = lenient(r)?,
                 _ => {
-                    json::Value::from_json(r)?;
+                    r.value_lenient()?;
                 }
             }
             Ok(())

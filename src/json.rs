@@ -225,6 +225,8 @@ pub struct Reader<'a> {
     depth: usize,
     /// Just past the last object key read: where key errors are reported, as serde_json does.
     key_end: usize,
+    /// Inside [`Reader::value_lenient`]: a key given twice in an object is let through.
+    lenient: bool,
 }
 
 impl<'a> Reader<'a> {
@@ -237,6 +239,7 @@ impl<'a> Reader<'a> {
             pos: 0,
             depth: 0,
             key_end: 0,
+            lenient: false,
         }
     }
 
@@ -839,7 +842,20 @@ impl<'a> Reader<'a> {
         self.error_at(pos, message)
     }
 
-    /// Reads any value (used for untyped options and to skip values).
+    /// [`Reader::value`], letting a key given twice in an object through (the last one
+    /// wins): for what is read leniently or skipped, such as a layer's quality report.
+    ///
+    /// # Errors
+    /// Syntax errors.
+    pub fn value_lenient(&mut self) -> Result<Value, JsonError> {
+        let outer = std::mem::replace(&mut self.lenient, true);
+        let v = self.value();
+        self.lenient = outer;
+        v
+    }
+
+    /// Reads any value (used for untyped options and to skip values). A key given twice in
+    /// an object is refused.
     ///
     /// # Errors
     /// Syntax errors.
@@ -886,7 +902,7 @@ impl<'a> Reader<'a> {
                 self.object("a map", |r, key| {
                     // As in every other map: a key given twice is refused (the last value
                     // won, in nested option objects of a document).
-                    if map.contains_key(key) {
+                    if !r.lenient && map.contains_key(key) {
                         return Err(r.duplicate_key(key));
                     }
                     let v = r.value()?;

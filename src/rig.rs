@@ -579,6 +579,16 @@ impl Rig {
         };
         let mask = layer_mask(image, Part::of(layer), threshold)?;
         let mut layer_options = options.clone();
+        if layer.bones.as_ref().is_some_and(Vec::is_empty) {
+            // As `NoBones`, naming the layer: the weighting failed with no hint of which.
+            return Err(RigError::Weights(crate::weights::WeightError::BadOption {
+                option: "bones",
+                message: format!(
+                    "of layer {i} (\"{}\") list no bone: give it bones, or none for every bone",
+                    layer.name
+                ),
+            }));
+        }
         if let Some(names) = &layer.bones {
             let allowed = names
                 .iter()
@@ -1046,20 +1056,14 @@ impl Rig {
     /// Sets which bones may influence layer `layer` (`None` for all) and drops its weights.
     ///
     /// # Errors
-    /// [`RigError::NotFound`] for a missing layer or an unknown bone name,
-    /// [`RigError::Invalid`] for an empty list (no bone could weight the layer, and every
-    /// weighting of the rig would fail); the rig is then unchanged.
+    /// [`RigError::NotFound`] for a missing layer or an unknown bone name. An empty list is
+    /// kept, but weighting the rig is then refused, naming the layer, until it has bones.
     pub fn set_layer_bones(
         &mut self,
         layer: usize,
         bones: Option<Vec<String>>,
     ) -> Result<(), RigError> {
         self.layer_at(layer)?;
-        if bones.as_ref().is_some_and(Vec::is_empty) {
-            return Err(RigError::Invalid(
-                "the list of bones is empty: list at least one, or pass none for every bone".into(),
-            ));
-        }
         if let Some(name) = bones
             .iter()
             .flatten()

@@ -214,16 +214,22 @@ impl WeightOptions {
     }
 
     /// Every option's value but the allowed bones (which need the skeleton): what a
-    /// document's stored `options.weights` must pass.
+    /// document's stored `options.weights` must pass. A smoothness above
+    /// [`MAX_SMOOTHNESS`] passes here (documents saved before that bound still load, their
+    /// weights are valid); weighting with it again is refused.
     pub(crate) fn check_values(&self) -> Result<(), WeightError> {
         // Every bone index is below usize::MAX: only the values are checked.
-        self.validate(usize::MAX)
+        self.validate_with(usize::MAX, f32::MAX)
     }
 
     fn validate(&self, bone_count: usize) -> Result<(), WeightError> {
+        self.validate_with(bone_count, MAX_SMOOTHNESS)
+    }
+
+    fn validate_with(&self, bone_count: usize, max_smoothness: f32) -> Result<(), WeightError> {
         let bad =
             |option: &'static str, message: String| Err(WeightError::BadOption { option, message });
-        if !smoothness_ok(self.smoothness) {
+        if !(self.smoothness > 0.0 && self.smoothness <= max_smoothness) {
             return bad(
                 "smoothness",
                 format!(

@@ -484,6 +484,11 @@ both_targets! {
         // Before: the count left out the joints added where a straight bone would leave the
         // opaque area: 871 bones for 600, and a LIMIT error for 1000 and 1024.
         let mask = spiral();
+        // Fewer than the shape's bends allow: near the fewest bones found (600 gave 650, the
+        // count at the longest bones, where 650 gave 648).
+        let fewest = suggest_skeleton(&mask, &SuggestOptions::default().with_bone_count(600)).unwrap().len();
+        let more = suggest_skeleton(&mask, &SuggestOptions::default().with_bone_count(650)).unwrap().len();
+        assert!(fewest < 650 && more <= 650, "600: {fewest}, 650: {more}");
         for target in [700, 800, 1000, 1024] {
             let skeleton = suggest_skeleton(&mask, &SuggestOptions::default().with_bone_count(target)).unwrap();
             assert!(skeleton.len() <= target, "{target}: {}", skeleton.len());

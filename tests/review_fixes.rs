@@ -657,19 +657,47 @@ both_targets! {
 }
 
 both_targets! {
-    fn an_empty_list_of_allowed_bones_is_refused() {
-        // Before: it was accepted, and then every weighting of the rig failed ("no bone may
-        // influence the mesh"), also `move_bone` on a document that held one.
+    fn an_empty_list_of_allowed_bones_names_the_layer_when_weighting() {
+        // Before: every weighting failed with "no bone may influence the mesh", naming no
+        // layer (`move_bone` on a weighted document holding one too). The list itself is
+        // kept, and documents holding one load, as they did.
         let mut rig = Rig::from_rgba(40, 16, two_islands(), &MeshOptions::default()).unwrap();
         rig.set_skeleton(Skeleton::from_json(r#"{"bones":[{"name":"a","head":[4,8],"tail":[12,8]}]}"#).unwrap()).unwrap();
-        let before = rig.to_json().unwrap();
-        assert!(matches!(rig.set_layer_bones(0, Some(Vec::new())), Err(sprite_rig::rig::RigError::Invalid(_))));
-        assert_eq!(rig.to_json().unwrap(), before);
         rig.set_layer_bones(0, Some(names(&["a"]))).unwrap();
         rig.compute_weights(&WeightOptions::default()).unwrap();
-        let doc = rig.to_json().unwrap().replacen(r#""bones":["a"]"#, r#""bones":[]"#, 1);
-        assert!(doc.contains(r#""bones":[]"#));
-        let e = Rig::from_json(&doc).unwrap_err().to_string();
-        assert!(e.contains("layers[0].bones") && e.contains("lists no bone"), "{e}");
+        let weighted = rig.to_json().unwrap().replacen(r#""bones":["a"]"#, r#""bones":[]"#, 1);
+        let mut loaded = Rig::from_json(&weighted).unwrap();
+        assert_eq!(loaded.to_json().unwrap(), weighted);
+        let e = loaded.move_bone("a", Vec2::new(4.0, 9.0), Vec2::new(12.0, 9.0)).unwrap_err().to_string();
+        assert!(e.contains("layer 0 (\"sprite\")") && e.contains("list no bone"), "{e}");
+        rig.set_layer_bones(0, Some(Vec::new())).unwrap();
+        let e = rig.compute_weights(&WeightOptions::default()).unwrap_err().to_string();
+        assert!(e.contains("layer 0 (\"sprite\")"), "{e}");
+        rig.set_layer_bones(0, None).unwrap();
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+    }
+}
+
+both_targets! {
+    fn documents_that_loaded_before_this_session_still_load() {
+        // A review of this session's changes: a stored weight smoothness above the new 1e6
+        // bound, and a key given twice inside a layer's quality report (read leniently),
+        // made documents that loaded before fail.
+        let mut rig = Rig::from_rgba(40, 16, two_islands(), &MeshOptions::default()).unwrap();
+        rig.set_skeleton(Skeleton::from_json(r#"{"bones":[{"name":"a","head":[4,8],"tail":[12,8]}]}"#).unwrap()).unwrap();
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        let saved = rig.to_json().unwrap();
+        assert!(saved.contains(r#""smoothness":16.0"#), "{saved}");
+        let big = saved.replacen(r#""smoothness":16.0"#, r#""smoothness":2000000.0"#, 1);
+        let mut loaded = Rig::from_json(&big).unwrap();
+        assert_eq!(loaded.to_json().unwrap(), big);
+        // Weighting again with it is what the bound refuses.
+        assert!(loaded.move_bone("a", Vec2::new(4.0, 9.0), Vec2::new(12.0, 9.0)).is_err());
+        assert!(saved.contains(r#""quality":{"#));
+        let quality = saved.replacen(r#""quality":{"#, r#""quality":{"later":{"n":1,"n":2},"#, 1);
+        assert!(Rig::from_json(&quality).is_ok());
+        // Elsewhere a key given twice is still refused.
+        let options = saved.replacen(r#""options":{"#, r#""options":{"editor":{"n":1,"n":2},"#, 1);
+        assert!(Rig::from_json(&options).is_err());
     }
 }

@@ -63,7 +63,7 @@ export interface RigMesh {
 export interface RigWeights { influences: number; bones: Uint16Array; values: Float32Array; unreachable: Uint32Array }
 /** An IK request: a chain of bone names from its root to its end, whose tail reaches for `target`. */
 export interface IkRequest {
-  bones: string[];
+  /** Root first: each bone a descendant of the one before (its child, or further down; bones between that are not listed keep their rotation). Two bones where the second is the first's child use the analytic two-bone solver, other chains CCD. Any other list throws `BAD_ARGUMENT`. */ bones: string[];
   /** Image pixels. */ target: [number, number];
   /** 0..1 blend from the given pose to the solution (1). */ mix?: number;
   /** Two-bone chains: joint clockwise on screen of the root-target line (true). */ bendClockwise?: boolean;
@@ -737,7 +737,8 @@ impl Rig {
     /// recomputed, so this can follow a drag; otherwise a full weighting. Same result.
     ///
     /// Throws `NOT_FOUND` (bone, or a layer whose image has no pixels here), `BAD_SKELETON`
-    /// (non-finite points), `BAD_ARGUMENT` (not two numbers each); the rig is then unchanged.
+    /// (non-finite points), `BAD_ARGUMENT` (not two numbers each), `BAD_OPTION` (a layer
+    /// whose list of allowed bones is empty); the rig is then unchanged.
     #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = moveBone)]
     pub fn move_bone(
@@ -1170,7 +1171,9 @@ impl Rig {
 
     /// Sets the bones allowed to influence a layer (`null` for all); its weights are dropped.
     ///
-    /// Throws `NOT_FOUND` for an unknown layer or bone, `BAD_ARGUMENT` for an empty list.
+    /// Throws `NOT_FOUND` for an unknown layer or bone. An empty list is kept, but
+    /// `computeWeights` and `moveBone` then throw `BAD_OPTION` naming the layer until it has
+    /// bones.
     #[cfg(feature = "authoring")]
     #[wasm_bindgen(js_name = setLayerBones)]
     pub fn set_layer_bones(

@@ -21,7 +21,7 @@ describe("npm package", () => {
       assert.ok(files.includes(needed), `${needed} is packed`);
     }
     // What the README and the .d.ts point to (they named docs the tarball lacked).
-    for (const doc of ["docs/FORMAT.md", "docs/LIMITS.md", "docs/rig.schema.json"]) assert.ok(files.includes(doc), `${doc} is packed`);
+    for (const doc of ["ARCHITECTURE.md", "docs/FORMAT.md", "docs/LIMITS.md", "docs/SIZE.md", "docs/rig.schema.json"]) assert.ok(files.includes(doc), `${doc} is packed`);
     for (const f of files) assert.ok(!/^(src|tests|www|target|scripts|bench)\//.test(f) && !f.endsWith(".rs"), `${f} should not be packed`);
   });
 
