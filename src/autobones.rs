@@ -333,15 +333,11 @@ pub fn suggest_skeleton(mask: &Mask, options: &SuggestOptions) -> Result<Skeleto
         } else {
             format!("island{}.", n + 1)
         };
-        let mut max_length = max_length * scale;
-        if let Some(cap) = options.max_bone_length {
-            max_length = max_length.min(cap);
-        }
         emit_island(
             &grid,
             &radius,
             plan,
-            max_length.max(1.0),
+            scaled_length(*max_length, scale, cap),
             &prefix,
             &mut bones,
         );
@@ -1970,11 +1966,7 @@ fn fit_scale(plans: &[IslandPlan], max_lengths: &[f32], target: usize, cap: Opti
             .iter()
             .zip(max_lengths)
             .map(|(plan, &m)| {
-                let mut m = m * scale;
-                if let Some(c) = cap {
-                    m = m.min(c);
-                }
-                let m = m.max(1.0);
+                let m = scaled_length(m, scale, cap);
                 1 + plan
                     .chains
                     .iter()
@@ -1988,16 +1980,8 @@ fn fit_scale(plans: &[IslandPlan], max_lengths: &[f32], target: usize, cap: Opti
             })
             .sum()
     };
-    let (mut lo, mut hi) = (1e-3f32, 1e3f32);
     // Count falls as the scale grows; find the scale whose count is nearest the target.
-    for _ in 0..40 {
-        let mid = (lo * hi).sqrt();
-        if count(mid) > target {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
+    let (lo, hi) = bisect_scale(1e-3, 1e3, 40, |s| count(s) > target);
     let (cl, ch) = (count(lo), count(hi));
     if cl.abs_diff(target) < ch.abs_diff(target) {
         lo
@@ -2008,7 +1992,9 @@ fn fit_scale(plans: &[IslandPlan], max_lengths: &[f32], target: usize, cap: Opti
 
 /// The bones [`emit_island`] makes for every island at `scale` times the default maximum
 /// lengths: the pieces [`split_joints`] cuts, also where a straight bone would leave the
-/// opaque area, which [`fit_scale`]'s estimate leaves out.
+/// opaque area, which [`fit_scale`]'s estimate leaves out. Not inlined: the bone-count
+/// search calls it from four places, and inlined it was 7 KB of the wasm.
+#[inline(never)]
 fn emitted_count(
     grid: &PixelGrid,
     plans: &[IslandPlan],
@@ -2020,11 +2006,7 @@ fn emitted_count(
         .iter()
         .zip(max_lengths)
         .map(|(plan, &m)| {
-            let mut m = m * scale;
-            if let Some(c) = cap {
-                m = m.min(c);
-            }
-            let m = m.max(1.0);
+            let m = scaled_length(m, scale, cap);
             1 + plan
                 .chains
                 .iter()
@@ -2047,7 +2029,7 @@ fn refit_scale(scale: f32, target: usize, emitted: &dyn Fn(f32) -> usize) -> f32
     if emitted(scale) <= target {
         return scale;
     }
-    let (mut lo, mut hi) = (scale, 1e3f32.max(scale));
+    let (lo, hi) = (scale, 1e3f32.max(scale));
     if emitted(hi) > target {
         let mut best = (emitted(hi), hi);
         // Scales √2 apart (no `powf`: it would link libm's for this alone).
@@ -2060,26 +2042,36 @@ fn refit_scale(scale: f32, target: usize, emitted: &dyn Fn(f32) -> usize) -> f32
             s *= std::f32::consts::SQRT_2;
         }
         // Then the smallest scale below it that makes no more than that (it may make fewer).
-        let (target, mut lo, mut hi) = (best.0, scale, best.1);
-        for _ in 0..24 {
-            let mid = (lo * hi).sqrt();
-            if emitted(mid) > target {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        return hi;
+        return bisect_scale(scale, best.1, 24, |s| emitted(s) > best.0).1;
     }
-    for _ in 0..24 {
+    bisect_scale(lo, hi, 24, |s| emitted(s) > target).1
+}
+
+/// A default maximum bone length scaled by `scale`, capped by `cap`, at least 1 px: the
+/// length [`emit_island`] cuts at, and the one the counts assume.
+fn scaled_length(default: f32, scale: f32, cap: Option<f32>) -> f32 {
+    let m = default * scale;
+    cap.map_or(m, |c| m.min(c)).max(1.0)
+}
+
+/// Geometric bisection of `lo..hi` in `steps` halvings, where `too_many(scale)` holds
+/// below some scale and not above it: the last `(lo, hi)`, `too_many(lo)` and not
+/// `too_many(hi)` as far as the steps went.
+fn bisect_scale(
+    mut lo: f32,
+    mut hi: f32,
+    steps: usize,
+    too_many: impl Fn(f32) -> bool,
+) -> (f32, f32) {
+    for _ in 0..steps {
         let mid = (lo * hi).sqrt();
-        if emitted(mid) > target {
+        if too_many(mid) {
             lo = mid;
         } else {
             hi = mid;
         }
     }
-    hi
+    (lo, hi)
 }
 
 fn emit_island(
