@@ -980,13 +980,10 @@ impl Rig {
         #[wasm_bindgen(js_name = "loop", unchecked_optional_param_type = "boolean | null")]
         wrap: JsValue,
     ) -> Result<Vec<u32>, JsValue> {
-        let name = string_arg("name", &name)?;
-        let time = clip_time(&time)?;
-        let wrap = clip_wrap(&wrap)?;
-        let clip = self.core.clip(&name).map_err(|e| rig_error(&e))?;
+        let (name, time, wrap) = self.clip_at(&name, &time, &wrap)?;
         let order = self
             .core
-            .clip_draw_order(&name, clip.wrap_time_f64(time, wrap), wrap)
+            .clip_draw_order(&name, time, wrap)
             .map_err(|e| rig_error(&e))?;
         Ok(order
             .into_iter()
@@ -1285,11 +1282,26 @@ impl Rig {
 impl Rig {
     /// The pose of a clip at a time, both arguments and `loop` checked (`sampleClip`).
     fn clip_pose(&self, name: &JsValue, time: &JsValue, wrap: &JsValue) -> Result<Pose, JsValue> {
+        let (name, time, wrap) = self.clip_at(name, time, wrap)?;
+        self.core
+            .sample_clip(&name, time, wrap)
+            .map_err(|e| rig_error(&e))
+    }
+
+    /// The clip methods' arguments checked: the clip's name, the time wrapped into it in
+    /// `f64` (then narrowed), and `loop`.
+    fn clip_at(
+        &self,
+        name: &JsValue,
+        time: &JsValue,
+        wrap: &JsValue,
+    ) -> Result<(String, f32, Wrap), JsValue> {
         let name = string_arg("name", name)?;
         let time = clip_time(time)?;
         let wrap = clip_wrap(wrap)?;
         let clip = self.core.clip(&name).map_err(|e| rig_error(&e))?;
-        Ok(clip.sample(clip.wrap_time_f64(time, wrap), wrap))
+        let time = clip.wrap_time_f64(time, wrap);
+        Ok((name, time, wrap))
     }
 
     fn layer(&self, i: usize) -> Result<&crate::document::Layer, JsValue> {
