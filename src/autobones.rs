@@ -1962,23 +1962,12 @@ fn split_joints(grid: &PixelGrid, path: &[usize], joints: &[usize], max_length: 
 /// Scale of the default maximum bone lengths that brings the bone count nearest `target`.
 fn fit_scale(plans: &[IslandPlan], max_lengths: &[f32], target: usize, cap: Option<f32>) -> f32 {
     let count = |scale: f32| -> usize {
-        plans
-            .iter()
-            .zip(max_lengths)
-            .map(|(plan, &m)| {
-                let m = scaled_length(m, scale, cap);
-                1 + plan
-                    .chains
-                    .iter()
-                    .map(|c| {
-                        c.pieces
-                            .iter()
-                            .map(|&l| ((l / m).ceil() as usize).max(1))
-                            .sum::<usize>()
-                    })
-                    .sum::<usize>()
-            })
-            .sum()
+        count_bones(plans, max_lengths, scale, cap, |c, m| {
+            c.pieces
+                .iter()
+                .map(|&l| ((l / m).ceil() as usize).max(1))
+                .sum::<usize>()
+        })
     };
     // Count falls as the scale grows; find the scale whose count is nearest the target.
     let (lo, hi) = bisect_scale(1e-3, 1e3, 40, |s| count(s) > target);
@@ -2002,20 +1991,28 @@ fn emitted_count(
     scale: f32,
     cap: Option<f32>,
 ) -> usize {
+    count_bones(plans, max_lengths, scale, cap, |c, m| {
+        split_joints(grid, &c.path, &c.joints, m)
+            .len()
+            .saturating_sub(1)
+    })
+}
+
+/// Bones at `scale`: a root per island plus `per_chain(chain, its island's scaled length)`
+/// for each chain.
+fn count_bones(
+    plans: &[IslandPlan],
+    max_lengths: &[f32],
+    scale: f32,
+    cap: Option<f32>,
+    per_chain: impl Fn(&ChainPlan, f32) -> usize,
+) -> usize {
     plans
         .iter()
         .zip(max_lengths)
         .map(|(plan, &m)| {
             let m = scaled_length(m, scale, cap);
-            1 + plan
-                .chains
-                .iter()
-                .map(|c| {
-                    split_joints(grid, &c.path, &c.joints, m)
-                        .len()
-                        .saturating_sub(1)
-                })
-                .sum::<usize>()
+            1 + plan.chains.iter().map(|c| per_chain(c, m)).sum::<usize>()
         })
         .sum()
 }
