@@ -1489,13 +1489,7 @@ fn components(g: &Graph) -> Vec<(Vec<usize>, Vec<usize>)> {
             k += 1;
             // The node's alive edges in edge order, as a scan of every edge met them (a scan
             // per node was quadratic in the nodes: seconds for a comb-like sprite).
-            for (i, e) in adjacency
-                .get(n)
-                .map(Vec::as_slice)
-                .unwrap_or_default()
-                .iter()
-                .filter_map(|&i| g.edges.get(i).map(|e| (i, e)))
-            {
+            for (i, e) in edges_at(g, &adjacency, n) {
                 if e.a == n {
                     edges.push(i);
                 }
@@ -1540,14 +1534,24 @@ fn edge_lengths(g: &Graph, grid: &PixelGrid) -> Vec<f32> {
 /// A node's degree from `adjacency` ([`alive_adjacency`]): a loop counts twice, as a scan of
 /// every edge would count it, without that scan.
 fn degree_in(g: &Graph, adjacency: &[Vec<usize>], node: usize) -> usize {
+    edges_at(g, adjacency, node)
+        .map(|(_, e)| 1 + usize::from(e.a == e.b))
+        .sum()
+}
+
+/// The alive edges at `node` with their indices, in edge order (`adjacency` from
+/// [`alive_adjacency`]).
+fn edges_at<'g>(
+    g: &'g Graph,
+    adjacency: &'g [Vec<usize>],
+    node: usize,
+) -> impl Iterator<Item = (usize, &'g Edge)> + 'g {
     adjacency
         .get(node)
         .map(Vec::as_slice)
         .unwrap_or_default()
         .iter()
-        .filter_map(|&i| g.edges.get(i))
-        .map(|e| 1 + usize::from(e.a == e.b))
-        .sum()
+        .filter_map(|&i| g.edges.get(i).map(|e| (i, e)))
 }
 
 /// Largest path length from `start` to any node of its tree (`lengths` from
@@ -1563,13 +1567,7 @@ fn eccentricity(g: &Graph, lengths: &[f32], adjacency: &[Vec<usize>], start: usi
         let dn = dist.get(n).copied().unwrap_or(0.0);
         far = far.max(dn);
         // The node's alive edges in edge order, as a scan of every edge met them.
-        for (i, e) in adjacency
-            .get(n)
-            .map(Vec::as_slice)
-            .unwrap_or_default()
-            .iter()
-            .filter_map(|&i| g.edges.get(i).map(|e| (i, e)))
-        {
+        for (i, e) in edges_at(g, adjacency, n) {
             let other = if e.a == n { e.b } else { e.a };
             if dist.get(other).is_some_and(|d| d.is_finite()) {
                 continue;
