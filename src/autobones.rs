@@ -284,7 +284,8 @@ pub fn suggest_skeleton(mask: &Mask, options: &SuggestOptions) -> Result<Skeleto
     let filled = grid.with_small_holes_filled(SMALL_HOLE);
     let radius = distance_transform(&filled);
     let skeleton_pixels = zhang_suen(&filled);
-    let mut graph = Graph::build(&grid, &skeleton_pixels, &radius);
+    // The filled grid's corner cuts, as the thinning saw them.
+    let mut graph = Graph::build(&filled, &skeleton_pixels, &radius);
     route_around_pinholes(&mut graph, &grid);
     let padded_labels = grid.pad_labels(&labels);
 
@@ -368,6 +369,11 @@ struct PixelGrid {
     pw: usize,
     ph: usize,
     opaque: Vec<bool>,
+    /// Per padded pixel, bit `k / 2` for each diagonal neighbour `k` of [`PixelGrid::ring`]
+    /// (NE, SE, SW, NW) it touches only at a corner where [`crate::mask`]'s corner rule
+    /// keeps them apart (two solid corners): the thinning and the skeleton's adjacency do
+    /// not link them, so no path runs from one island into the other.
+    cut: Vec<u8>,
 }
 
 impl PixelGrid {
@@ -382,7 +388,54 @@ impl PixelGrid {
                 *slot = a >= t;
             }
         }
-        Self { w, pw, ph, opaque }
+        let mut grid = Self {
+            w,
+            pw,
+            ph,
+            opaque,
+            cut: Vec::new(),
+        };
+        grid.cut = grid.cut_corners();
+        grid
+    }
+
+    /// The [`PixelGrid::cut`] bits of the opaque pixels.
+    fn cut_corners(&self) -> Vec<u8> {
+        let pw = self.pw as i64;
+        let opaque =
+            |x: i64, y: i64| x >= 0 && y >= 0 && x < pw && self.is_opaque((y * pw + x) as usize);
+        let mut cut = vec![0u8; self.opaque.len()];
+        for (i, slot) in cut.iter_mut().enumerate() {
+            if !self.is_opaque(i) {
+                continue;
+            }
+            let (x, y) = ((i % self.pw) as i64, (i / self.pw) as i64);
+            // NE, SE, SW, NW: the offset, and the corner point (top-left corner convention).
+            for (bit, (dx, dy)) in [(1, -1), (1, 1), (-1, 1), (-1, -1)].into_iter().enumerate() {
+                let saddle = opaque(x + dx, y + dy) && !opaque(x + dx, y) && !opaque(x, y + dy);
+                let (cx, cy) = (x + i64::from(dx > 0), y + i64::from(dy > 0));
+                if saddle && !crate::mask::corner_joins(opaque, cx, cy) {
+                    *slot |= 1 << bit;
+                }
+            }
+        }
+        cut
+    }
+
+    /// Which of the 8 neighbours of [`PixelGrid::ring`] are on in `on` and linked to `i`
+    /// (a diagonal one is not across a [`PixelGrid::cut`] corner).
+    fn linked_on(&self, on: &[bool], i: usize) -> [bool; 8] {
+        let cut = self.cut.get(i).copied().unwrap_or(0);
+        let ring = self.ring(i);
+        std::array::from_fn(|k| {
+            let linked = k % 2 == 0 || cut & (1 << (k / 2)) == 0;
+            linked
+                && ring
+                    .get(k)
+                    .and_then(|&j| on.get(j))
+                    .copied()
+                    .unwrap_or(false)
+        })
     }
 
     fn is_opaque(&self, i: usize) -> bool {
@@ -430,12 +483,36 @@ impl PixelGrid {
                 }
             }
         }
-        Self {
+        let mut filled = Self {
             w: self.w,
             pw: self.pw,
             ph: self.ph,
             opaque,
+            cut: self.cut.clone(),
+        };
+        // The real pixels' cut corners, less those a filled pinhole now closes (both pixels
+        // were on the island around the pinhole): filling never welds two islands.
+        let pw = filled.pw;
+        for (i, bits) in filled.cut.iter_mut().enumerate() {
+            for (bit, [side_x, side_y]) in [
+                [1, -(pw as isize)],
+                [1, pw as isize],
+                [-1, pw as isize],
+                [-1, -(pw as isize)],
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let open = |d: isize| {
+                    i.checked_add_signed(d)
+                        .is_some_and(|j| !filled.opaque.get(j).copied().unwrap_or(false))
+                };
+                if *bits & (1 << bit) != 0 && !(open(side_x) && open(side_y)) {
+                    *bits &= !(1 << bit);
+                }
+            }
         }
+        filled
     }
 
     /// Whether the image point `p` (pixels) lies on an opaque pixel.
@@ -612,7 +689,8 @@ fn edt_1d(f: &[f32], out: &mut [f32], v: &mut [usize], z: &mut [f32]) {
 }
 
 /// Zhang–Suen thinning of the opaque pixels: one-pixel-wide, 8-connected skeleton flags
-/// (padded indices).
+/// (padded indices). A diagonal neighbour across a [`PixelGrid::cut`] corner counts as
+/// off, so each island thins as if alone.
 fn zhang_suen(grid: &PixelGrid) -> Vec<bool> {
     let mut on = grid.opaque.clone();
     let is_on = |on: &[bool], j: usize| on.get(j).copied().unwrap_or(false);
@@ -666,8 +744,7 @@ fn zhang_suen(grid: &PixelGrid) -> Vec<bool> {
 }
 
 fn deletable(grid: &PixelGrid, on: &[bool], i: usize, pass: usize) -> bool {
-    let ring = grid.ring(i);
-    let p = ring.map(|j| on.get(j).copied().unwrap_or(false));
+    let p = grid.linked_on(on, i);
     let [p2, _, p4, _, p6, _, p8, _] = p;
     let b = p.iter().filter(|&&x| x).count();
     if !(2..=6).contains(&b) {
@@ -689,15 +766,12 @@ fn deletable(grid: &PixelGrid, on: &[bool], i: usize, pass: usize) -> bool {
 }
 
 /// Skeleton neighbours of `i` under m-adjacency: the 4 orthogonal neighbours, and a
-/// diagonal neighbour only when neither orthogonal pixel between them is on.
+/// diagonal neighbour only when neither orthogonal pixel between them is on (and the
+/// corner between them is not [`PixelGrid::cut`]).
 fn m_neighbours(grid: &PixelGrid, on: &[bool], i: usize) -> Vec<usize> {
     let ring = grid.ring(i);
-    let is_on = |k: usize| {
-        ring.get(k)
-            .and_then(|&j| on.get(j))
-            .copied()
-            .unwrap_or(false)
-    };
+    let linked = grid.linked_on(on, i);
+    let is_on = |k: usize| linked.get(k).copied().unwrap_or(false);
     let mut out = Vec::with_capacity(4);
     for k in 0..8 {
         if !is_on(k) {

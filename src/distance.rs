@@ -21,11 +21,15 @@
 //!   outline (it bleeds across gaps; kept for comparisons and tests).
 //!
 //! A step is allowed only when every pixel whose interior its segment crosses is opaque
-//! and, where it passes exactly through a pixel corner, at least one of the two pixels
-//! beside it there is opaque: no step squeezes between two transparent pixels, so a
-//! one-pixel diagonal gap stays closed (opaque pixels connect as 4-connected regions do),
-//! while a path may still graze the single transparent pixel of a concave corner, as the
-//! true geodesic does.
+//! and, where it passes exactly through a pixel corner with both pixels beside it there
+//! transparent, the corner rule of [`crate::mask`] connects the opaque pair: a path
+//! passes along a one-pixel diagonal stroke, but never between two solid corners (two
+//! legs that touch at a point, or the two sides of a one-pixel diagonal gap), exactly
+//! where the outline and the mesh cut them apart. A path may still graze the single
+//! transparent pixel of a concave corner, as the true geodesic does. So a pixel is
+//! reachable from a bone exactly when the outline puts it on the bone's island
+//! (`tests/corner_contacts.rs` checks it on random masks). [`Metric::Manhattan`], having
+//! no diagonal step, never passes a corner.
 //!
 //! A bone partly outside the opaque area seeds only from its opaque pixels. A bone with
 //! no opaque pixel under it seeds from the opaque pixels nearest to it (those within 1 px
@@ -447,9 +451,19 @@ impl Grid {
         self.index_checked(x, y).is_some_and(|i| self.is_opaque(i))
     }
 
+    /// Whether a path may pass the corner where the diagonal cells `a` and `b` (padded
+    /// indices) meet, between the two other cells there: always when `a` or `b` is
+    /// opaque, else where [`crate::mask`]'s corner rule connects those two.
+    pub(crate) fn passes_corner(&self, a: usize, b: usize) -> bool {
+        if self.is_opaque(a) || self.is_opaque(b) {
+            return true;
+        }
+        let ((ax, ay), (bx, by)) = (self.coords(a), self.coords(b));
+        crate::mask::corner_joins(|x, y| self.opaque_at(x, y), ax.max(bx), ay.max(by))
+    }
+
     /// Whether the straight line from `a` to `b` stays on opaque pixels, passing a pixel
-    /// corner only where at least one of its two side pixels is opaque (the rule of the
-    /// stencil steps).
+    /// corner only where [`Grid::passes_corner`] allows (the rule of the stencil steps).
     fn clear_path(&self, a: Vec2, b: Vec2) -> bool {
         let (mut x, mut y) = (a.x.floor() as i64, a.y.floor() as i64);
         let d = b - a;
@@ -498,7 +512,12 @@ impl Grid {
                 return true;
             }
             if (tx - ty).abs() <= 1e-5 {
-                if !self.opaque_at(x + sx, y) && !self.opaque_at(x, y + sy) {
+                let (Some(a), Some(b)) =
+                    (self.index_checked(x + sx, y), self.index_checked(x, y + sy))
+                else {
+                    return false; // a corner on the image's edge: the far pixel is outside
+                };
+                if !self.passes_corner(a, b) {
                     return false;
                 }
                 x += sx;
@@ -546,8 +565,9 @@ fn segment_touches_square(a: Vec2, b: Vec2, c: Vec2) -> bool {
 
 /// One stencil step: offset in the padded grid, Euclidean length, the cells (other than
 /// source and target) whose interior its segment crosses, which must all be opaque, and
-/// the pairs of cells meeting at a pixel corner the segment passes exactly through, of
-/// which at least one must be opaque (so it never squeezes between two transparent ones).
+/// the pairs of cells beside a pixel corner the segment passes exactly through, which
+/// [`Grid::passes_corner`] must allow (it squeezes between two transparent ones only
+/// where the corner rule connects the opaque ones).
 pub(crate) struct Step {
     pub(crate) offset: isize,
     pub(crate) len: f32,
@@ -925,7 +945,7 @@ pub(crate) fn step_target(grid: &Grid, i: usize, step: &Step) -> Option<usize> {
         }
     }
     for &(a, b) in &step.corners {
-        if !grid.is_opaque(i.checked_add_signed(a)?) && !grid.is_opaque(i.checked_add_signed(b)?) {
+        if !grid.passes_corner(i.checked_add_signed(a)?, i.checked_add_signed(b)?) {
             return None;
         }
     }

@@ -185,6 +185,41 @@ pub struct WeightData {
     pub values: Vec<f32>,
 }
 
+/// How a layer's [`Layer::island`] tells islands apart where two opaque pixels touch only
+/// at a corner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum IslandRule {
+    /// `"joined"`: every corner contact joins (8-connected opaque pixels). How islands were
+    /// counted before the corner rule; documents without `islandRule` are read so.
+    #[default]
+    Joined,
+    /// `"solidCorners"`: [`crate::mask`]'s corner rule, two solid corners stay apart; what
+    /// the mesh, the weights and auto-bones use. [`crate::rig::Rig::split_islands`] writes it.
+    SolidCorners,
+}
+
+/// JSON names of [`IslandRule`]'s variants, in order.
+const ISLAND_RULES: &[&str] = &["joined", "solidCorners"];
+
+impl FromJson for IslandRule {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        Ok(match r.variant("enum IslandRule", ISLAND_RULES)? {
+            0 => IslandRule::Joined,
+            _ => IslandRule::SolidCorners,
+        })
+    }
+}
+
+impl ToJson for IslandRule {
+    fn to_json(&self, w: &mut Writer) {
+        w.string(match self {
+            IslandRule::Joined => "joined",
+            IslandRule::SolidCorners => "solidCorners",
+        });
+    }
+}
+
 /// One drawable part of the rig.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layer {
@@ -194,10 +229,14 @@ pub struct Layer {
     pub image: Option<String>,
     /// The part of the image the layer uses; absent for the whole image.
     pub region: Option<PixelRect>,
-    /// Only this island of the image (after the region): islands are the 8-connected opaque
-    /// parts at the rig's threshold, numbered in raster order of their first pixel. Absent
-    /// for every island.
+    /// Only this island of the image (after the region): islands are the connected opaque
+    /// parts at the rig's threshold, told apart by [`Layer::island_rule`], numbered in raster
+    /// order of their first pixel. Absent for every island.
     pub island: Option<u32>,
+    /// How `island` counts islands where two opaque pixels touch only at a corner. JSON
+    /// `islandRule`; absent means [`IslandRule::Joined`], the counting of documents saved
+    /// before it existed.
+    pub island_rule: IslandRule,
     /// Back-to-front position: lower draws first. Default 0; ties keep list order.
     pub draw_order: i32,
     /// Whether the layer is drawn. Default `true`.
@@ -902,14 +941,15 @@ impl FromJson for Layer {
     fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
         read_fields!(r, "struct Layer", {
             name: "name", image: "image", region: "region", island: "island",
-            draw_order: "drawOrder", visible: "visible", bones: "bones", mesh: "mesh",
-            weights: "weights", quality: "quality",
+            island_rule: "islandRule", draw_order: "drawOrder", visible: "visible",
+            bones: "bones", mesh: "mesh", weights: "weights", quality: "quality",
         });
         Ok(Self {
             name: r.required(name, "name")?,
             image: image.flatten(),
             region: region.flatten(),
             island: island.flatten(),
+            island_rule: island_rule.flatten().unwrap_or_default(),
             draw_order: draw_order.unwrap_or_default(),
             visible: visible.unwrap_or(true),
             bones: bones.flatten(),
@@ -927,6 +967,11 @@ impl ToJson for Layer {
                 .field_opt("image", &self.image)
                 .field_opt("region", &self.region)
                 .field_opt("island", &self.island)
+                .field_unless(
+                    self.island_rule == IslandRule::Joined,
+                    "islandRule",
+                    &self.island_rule,
+                )
                 .field("drawOrder", &self.draw_order)
                 .field_unless(self.visible, "visible", &self.visible)
                 .field_opt("bones", &self.bones)

@@ -8,6 +8,26 @@
 //! Coordinates are image pixels: x to the right, y down, origin at the top-left corner
 //! of the image; pixel `(x, y)` covers the square `[x, x+1) x [y, y+1)` and its centre is
 //! `(x + 0.5, y + 0.5)`.
+//!
+//! ## Corner contacts
+//!
+//! Where two opaque pixels touch only at a corner (the other two pixels at that corner
+//! being transparent), one rule, used by every stage, says whether they are connected:
+//! **they are, unless both are corners of solid areas**, that is unless each has both of
+//! its side neighbours away from that corner opaque. Two bodies that meet at a point (two
+//! legs, a foot on its shadow, squares of a coarse checkerboard) are then separate pieces,
+//! and the two transparent pixels at the corner are connected instead; a one-pixel
+//! diagonal or stair-step stroke, a stroke ending at a body's corner, a one-pixel
+//! checkerboard stay one piece. The outline's islands and holes, the mesh, the distance
+//! fields (and so the weights) and auto-bones all follow it, so that a bone never reaches
+//! across a contact the mesh has cut, and the mesh never welds what the weights keep apart.
+//!
+//! ```text
+//!  # # . .    A and B touch only at a corner. A's left and upper neighbours and B's
+//!  # A . .    right and lower ones are opaque: both are solid corners, so A and B are
+//!  . . B #    not connected (and the two transparent pixels at that corner are). With
+//!  . . # #    any one of those four neighbours transparent, A and B are connected.
+//! ```
 
 use crate::limits::{self, LimitError};
 use std::fmt;
@@ -361,6 +381,23 @@ fn check_palettes(bytes: &[u8]) -> Result<(), MaskError> {
         at = next;
     }
     Ok(())
+}
+
+/// Whether the opaque pixels meeting only at the corner point `(x, y)` (the top-left
+/// corner of pixel `(x, y)`) are connected there: the rule of the module docs. `opaque`
+/// reads a pixel, `false` outside the image. Meant for a corner where exactly two diagonal
+/// pixels are opaque; which diagonal it is is read from the pixel at `(x - 1, y - 1)`.
+#[must_use]
+pub(crate) fn corner_joins(opaque: impl Fn(i64, i64) -> bool, x: i64, y: i64) -> bool {
+    // The side neighbours away from the corner of each opaque pixel of the pair.
+    let away = if opaque(x - 1, y - 1) {
+        // Top-left and bottom-right: left and up of the first, right and down of the second.
+        [(x - 2, y - 1), (x - 1, y - 2), (x + 1, y), (x, y + 1)]
+    } else {
+        // Top-right and bottom-left: right and up of the first, left and down of the second.
+        [(x + 1, y - 1), (x, y - 2), (x - 2, y), (x - 1, y + 1)]
+    };
+    !away.iter().all(|&(px, py)| opaque(px, py))
 }
 
 /// An alpha mask: the alpha channel of an image plus the threshold that makes a pixel opaque.

@@ -12,8 +12,9 @@
 //! - **Coverage**: every pixel with alpha at or above the threshold has its centre inside
 //!   a triangle, except pixels of islands dropped as specks (reported).
 //! - **Topology**: the mesh has as many boundary loops as the mask after dropping
-//!   (islands plus holes, with the corner rule of [`crate::outline`]: opaque pixels
-//!   8-connected, transparent pixels 4-connected). Gaps stay open, nothing is welded.
+//!   (islands plus holes, with [`crate::mask`]'s corner rule: two solid corners touching
+//!   at a point stay apart, a one-pixel diagonal stroke stays one piece). Gaps stay open,
+//!   nothing is welded.
 //! - **Tolerance**: the mesh outline is within `tolerance` pixels of the traced outline.
 //! - **No transparent pixel inside** either, unless a hole was filled: simplification
 //!   moves no pixel centre across the outline, so with nothing dropped the mesh covers
@@ -46,7 +47,8 @@
 //! | single opaque pixel | dropped as a speck at the default `min_island_area` 16 (reported); meshed as a small diamond with `min_island_area` 0 |
 //! | entirely opaque image | one loop along the image border; the four corners are cut by marching squares (each pixel centre is covered) |
 //! | 1xN or Nx1 image | meshed like any other |
-//! | islands touching only at a corner | one island (opaque pixels are 8-connected) with a narrow neck |
+//! | two solid areas touching only at a corner | two islands: no triangle crosses the contact, and the distance fields keep them apart too |
+//! | a one-pixel diagonal stroke, or one ending at an area's corner | one island with a narrow neck at each corner contact |
 //! | options out of range | [`MeshError`] naming the option |
 //! | refinement out of budget | `Ok`: refined again at lower angles (30, 25, 20, 15, 10, 0 degrees) until one completes, [`MeshWarning::AngleLowered`]; if none does, the one with the largest smallest angle and [`MeshWarning::RefinementIncomplete`] |
 //!

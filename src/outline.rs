@@ -15,14 +15,16 @@
 //!
 //! An *island* is a connected set of opaque pixels, a *hole* a connected set of
 //! transparent pixels that does not reach the image border (the area outside the image
-//! counts as transparent). Pixels that touch only at a corner follow one fixed rule:
-//! **opaque pixels are 8-connected, transparent pixels 4-connected.** Two opaque pixels
-//! that share only a corner belong to the same island (a one-pixel diagonal stroke, such
-//! as an anti-aliased sword, stays one piece), and the two transparent pixels at that
-//! corner are separated there. A transparent gap that is 4-connected (one pixel wide, in
-//! any straight or stair-step direction) always stays open. This pairing is the standard
-//! one for which every island has exactly one outer boundary and every hole exactly one
-//! boundary, so the number of boundary loops of a mask is `islands + holes`.
+//! counts as transparent). Pixels sharing an edge are connected. Where only two diagonal
+//! pixels at a corner are opaque, [`crate::mask`]'s corner rule decides: the two opaque
+//! pixels are connected (a one-pixel diagonal stroke, such as an anti-aliased sword, stays
+//! one piece) unless both are corners of solid areas (two legs meeting at a point are two
+//! islands), and where they are not, the two transparent pixels are. A transparent gap
+//! that is 4-connected (one pixel wide, in any straight or stair-step direction) always
+//! stays open. Resolving each such corner one way for both kinds is what makes every
+//! island have exactly one outer boundary and every hole exactly one boundary, so the
+//! number of boundary loops of a mask is `islands + holes`; the distance fields
+//! ([`crate::distance`]) and auto-bones follow the same rule.
 //!
 //! ## Tracing
 //!
@@ -32,7 +34,8 @@
 //! between 0.2 and 0.8 of the way, so the traced contour passes strictly between every
 //! opaque and every transparent pixel centre (at least 0.14 px from each). Where an
 //! opaque pixel meets the image border the crossing is on the border itself. Saddle cells
-//! follow the corner rule. Rings are oriented with the opaque side on the left *as seen
+//! follow the corner rule: the contour cuts around the two corners that are not
+//! connected, and its two pieces there stay at least 0.28 px apart. Rings are oriented with the opaque side on the left *as seen
 //! on screen* (y down): outer rings run counter-clockwise on screen, hole rings
 //! clockwise.
 //!
@@ -143,9 +146,10 @@ pub enum RegionFate {
 /// Whether a region is opaque (an island) or transparent (a hole).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum RegionKind {
-    /// A connected set of opaque pixels (8-connected).
+    /// A connected set of opaque pixels (by edges, and at corners by the corner rule).
     Island,
-    /// A connected set of transparent pixels (4-connected) not touching the image border.
+    /// A connected set of transparent pixels (by edges, and at corners where the opaque
+    /// pixels are not connected) not touching the image border.
     Hole,
 }
 
@@ -351,6 +355,8 @@ struct Grid {
     sh: usize,
     opaque: Vec<bool>,
     alpha: Vec<u8>,
+    /// Every corner contact joins its opaque pixels ([`legacy_island_labels`] only).
+    join_every_corner: bool,
 }
 
 impl Grid {
@@ -373,11 +379,23 @@ impl Grid {
             sh,
             opaque,
             alpha,
+            join_every_corner: false,
         }
     }
 
     fn is_opaque(&self, sx: usize, sy: usize) -> bool {
-        self.opaque.get(sy * self.sw + sx).copied().unwrap_or(false)
+        sx < self.sw && self.opaque.get(sy * self.sw + sx).copied().unwrap_or(false)
+    }
+
+    /// Whether the opaque samples meeting only at the top-left corner of sample
+    /// `(sx, sy)` are connected there ([`crate::mask`]'s corner rule); if not, the
+    /// transparent ones are.
+    fn corner_joins(&self, sx: usize, sy: usize) -> bool {
+        if self.join_every_corner {
+            return true;
+        }
+        let opaque = |x: i64, y: i64| x >= 0 && y >= 0 && self.is_opaque(x as usize, y as usize);
+        crate::mask::corner_joins(opaque, sx as i64, sy as i64)
     }
 
     fn alpha(&self, sx: usize, sy: usize) -> f64 {
@@ -388,12 +406,14 @@ impl Grid {
         sx == 0 || sy == 0 || sx + 1 == self.sw || sy + 1 == self.sh
     }
 
-    /// Connected-component labels: opaque 8-connected, transparent 4-connected.
+    /// Connected-component labels: samples sharing an edge connect; at a corner where
+    /// only two diagonal samples are opaque, the opaque pair connects where
+    /// [`Grid::corner_joins`] says so and the transparent pair otherwise.
     /// Label 0 is the background (the transparent component of the padding); labels
     /// follow the raster order of each component's first sample.
     ///
     /// Works on horizontal runs of equal samples: each run joins the runs of the row
-    /// above that touch it (sharing a column, or only a corner when both are opaque),
+    /// above that touch it (sharing a column, or only a corner by the rule above),
     /// with union-find over runs, so the cost is one scan of the samples plus the runs.
     fn label(&self) -> Labels {
         let (sw, sh) = (self.sw, self.sh);
@@ -433,10 +453,11 @@ impl Grid {
                 let mut k = j;
                 while k < prev_hi && runs[k].0 <= x1 + 1 {
                     let (px0, px1, po) = runs[k];
-                    let touches = if o {
-                        true // within one column either side: corner contact counts
-                    } else {
-                        px0 <= x1 && px1 >= x0
+                    // Within one column either side. Runs of a row alternate, so two
+                    // runs of one kind meeting only at a corner make it a saddle.
+                    let touches = (px0 <= x1 && px1 >= x0) || {
+                        let corner = if px1 + 1 == x0 { x0 } else { x1 + 1 };
+                        self.corner_joins(corner, y) == o
                     };
                     if po == o && touches {
                         let ra = find(&mut parent, r);
@@ -515,12 +536,14 @@ type ComponentInfo = (bool, u64, [usize; 4]);
 
 /// The falling edge a contour leaves a cell by after entering through rising edge `r`.
 /// Corners are TL, TR, BR, BL; edge k joins corner k and corner k + 1.
-fn pair_falling(c: [bool; 4], r: usize) -> usize {
+/// `joins` tells, for a saddle cell, whether its opaque corners connect.
+fn pair_falling(c: [bool; 4], r: usize, joins: impl FnOnce() -> bool) -> usize {
     let saddle = c[0] == c[2] && c[1] == c[3] && c[0] != c[1];
     if saddle {
-        // Opaque 8-connected: cut around each transparent corner, so the rising edge
-        // pairs with the falling edge just before it.
-        return (r + 3) % 4;
+        // Opaque corners connected: cut around each transparent corner, so the rising
+        // edge pairs with the falling edge just before it; else around each opaque one,
+        // the falling edge just after it.
+        return if joins() { (r + 3) % 4 } else { (r + 1) % 4 };
     }
     (0..4)
         .find(|&k| c[k] && !c[(k + 1) % 4])
@@ -528,12 +551,25 @@ fn pair_falling(c: [bool; 4], r: usize) -> usize {
 }
 
 /// The island of every pixel: for pixel `(x, y)` at index `y * width + x`, the index of its
-/// island (opaque pixels 8-connected, the same rule as [`trace`]), numbered in raster order
+/// island (by [`crate::mask`]'s corner rule, as in [`trace`]), numbered in raster order
 /// of each island's first pixel, or `u32::MAX` for a transparent pixel. Returns the labels
 /// and the number of islands.
 #[must_use]
 pub fn island_labels(mask: &Mask, threshold: u8) -> (Vec<u32>, u32) {
-    let grid = Grid::new(mask, threshold);
+    labels_of_islands(Grid::new(mask, threshold))
+}
+
+/// [`island_labels`] as documents saved before the corner rule counted islands: opaque
+/// pixels touching at any corner on one island (8-connected). The rig reads the `island`
+/// of such documents' layers with it.
+#[must_use]
+pub(crate) fn legacy_island_labels(mask: &Mask, threshold: u8) -> (Vec<u32>, u32) {
+    let mut grid = Grid::new(mask, threshold);
+    grid.join_every_corner = true;
+    labels_of_islands(grid)
+}
+
+fn labels_of_islands(grid: Grid) -> (Vec<u32>, u32) {
     let labels = grid.label();
     // Component label -> island ordinal (opaque components only, in label order).
     let mut ordinal = vec![u32::MAX; labels.info.len()];
@@ -546,7 +582,7 @@ pub fn island_labels(mask: &Mask, threshold: u8) -> (Vec<u32>, u32) {
             count += 1;
         }
     }
-    let (w, h) = (mask.width() as usize, mask.height() as usize);
+    let (w, h) = (grid.sw - 2, grid.sh - 2);
     let mut out = vec![u32::MAX; w * h];
     for (i, slot) in out.iter_mut().enumerate() {
         let (x, y) = (i % w, i / w);
@@ -664,7 +700,7 @@ pub fn trace(mask: &Mask, threshold: u8) -> Outline {
                 let (mut x, mut y, mut k, mut corners_here) = (cx, cy, k0, c);
                 for _ in 0..max_steps {
                     // Leave through the falling edge paired with rising edge k.
-                    let f = pair_falling(corners_here, k);
+                    let f = pair_falling(corners_here, k, || grid.corner_joins(x + 1, y + 1));
                     // Step into the neighbour across edge f, where it is rising.
                     let (nx, ny, nk) = match f {
                         0 if y > 0 => (x, y - 1, 2),

@@ -29,11 +29,12 @@ use crate::animation::{Clip, Wrap};
 use crate::autobones::{suggest_skeleton, SuggestError, SuggestOptions};
 use crate::distance::{bone_distance_field, DistanceField, Metric};
 use crate::document::{
-    DocumentError, ImageEntry, Layer, MeshData, MeshLoop, QualityReport, RigDocument, WeightData,
+    DocumentError, ImageEntry, IslandRule, Layer, MeshData, MeshLoop, QualityReport, RigDocument,
+    WeightData,
 };
 use crate::mask::{Mask, MaskError, PixelRect, RgbaImage};
 use crate::mesh::{build_mesh, Mesh, MeshError, MeshOptions, MeshQuality};
-use crate::outline::{island_labels, RingKind};
+use crate::outline::{island_labels, legacy_island_labels, RingKind};
 use crate::render::{scale_positions, Canvas, RenderError};
 use crate::skeleton::{Skeleton, SkeletonError};
 use crate::skin::{chain_ik, two_bone_ik, BoneTransform, IkError, IkOptions};
@@ -159,6 +160,7 @@ impl fmt::Debug for Caches {
 struct Part {
     region: Option<PixelRect>,
     island: Option<u32>,
+    island_rule: IslandRule,
 }
 
 impl Part {
@@ -166,6 +168,7 @@ impl Part {
         Self {
             region: layer.region,
             island: layer.island,
+            island_rule: layer.island_rule,
         }
     }
 }
@@ -222,7 +225,11 @@ fn layer_mask(image: &RgbaImage, part: Part, threshold: u8) -> Result<Mask, Mask
     let Some(island) = part.island else {
         return Ok(mask);
     };
-    let (labels, _) = island_labels(&mask, threshold);
+    // A document saved before the corner rule counted its islands with every corner joined.
+    let (labels, _) = match part.island_rule {
+        IslandRule::SolidCorners => island_labels(&mask, threshold),
+        _ => legacy_island_labels(&mask, threshold),
+    };
     let mut alpha = mask.alpha().to_vec();
     for (a, &label) in alpha.iter_mut().zip(&labels) {
         if label != island {
@@ -297,6 +304,7 @@ impl Rig {
             image: Some("sprite".into()),
             region: None,
             island: None,
+            island_rule: IslandRule::default(),
             draw_order: 0,
             visible: true,
             bones: None,
@@ -962,6 +970,7 @@ impl Rig {
             image: Some(name.to_owned()),
             region: None,
             island: None,
+            island_rule: IslandRule::default(),
             draw_order,
             visible: true,
             bones: None,
@@ -998,6 +1007,7 @@ impl Rig {
             let part = Part {
                 region: l.region,
                 island: Some(k),
+                island_rule: IslandRule::SolidCorners,
             };
             let (mesh, quality) = mesh_image(image, part, &self.mesh_options)?;
             // An island the mesh drops (under `min_island_area`) is no layer.
@@ -1019,6 +1029,7 @@ impl Rig {
             parts.push(Layer {
                 name,
                 island: Some(k),
+                island_rule: IslandRule::SolidCorners,
                 mesh,
                 weights: None,
                 quality: Some(QualityReport::from(&quality)),

@@ -1,5 +1,5 @@
 //! Distance fields: accuracy against analytic Euclidean distances (disc, L corridor), the
-//! Manhattan reference being measurably worse, closed diagonal gaps, seeding of bones
+//! Manhattan reference being measurably worse, corner contacts, seeding of bones
 //! partly or wholly outside the mask. Runs natively and on wasm32 (node).
 
 mod common;
@@ -133,8 +133,8 @@ both_targets! {
         assert_eq!(field.get(50, 60), Some(f32::INFINITY), "transparent pixels stay infinite");
     }
 
-    fn one_pixel_diagonal_gap_stays_closed() {
-        // Two squares touching only at a corner.
+    fn solid_corners_stay_apart_and_a_diagonal_cut_is_crossed_only_at_its_ends() {
+        // Two squares touching only at a corner: solid corners, not connected.
         let mask = mask_from_fn(20, 20, |x, y| (x < 10 && y < 10) || (x >= 10 && y >= 10));
         for metric in [Metric::Chamfer, Metric::Manhattan] {
             let f = distance_field(&mask, Vec2::new(2.5, 2.5), Vec2::new(2.5, 2.5), metric).unwrap();
@@ -142,17 +142,27 @@ both_targets! {
             assert_eq!(f.get(10, 10), Some(f32::INFINITY), "{metric:?} crossed the corner");
             assert_eq!(f.get(19, 19), Some(f32::INFINITY));
         }
-        // A square cut by a one-pixel-wide diagonal line of transparent pixels: knight
-        // steps (2,1) and (3,1) must not hop over it either.
+        // A square cut by a one-pixel-wide diagonal line of transparent pixels. Along the
+        // line both sides are solid corners, so no step crosses it (knight steps (2,1) and
+        // (3,1) do not hop over it either); at its two ends, on the image's edge, the
+        // pixels either side are thin tips, which the corner rule joins. So the far side is
+        // reached, but only around one of those ends.
         let mask = mask_from_fn(30, 30, |x, y| x != y);
-        let f = distance_field(&mask, Vec2::new(20.5, 3.5), Vec2::new(20.5, 3.5), Metric::Chamfer).unwrap();
+        let s = Vec2::new(20.5, 3.5);
+        let f = distance_field(&mask, s, s, Metric::Chamfer).unwrap();
+        let ends = [Vec2::new(1.0, 1.0), Vec2::new(29.0, 29.0)];
         for y in 0..30 {
             for x in 0..30 {
                 let v = f.get(x, y).unwrap();
-                if x > y {
-                    assert!(v.is_finite(), "({x}, {y}) on the bone's side unreachable");
-                } else {
-                    assert_eq!(v, f32::INFINITY, "({x}, {y}) reached across the diagonal line");
+                if x == y {
+                    assert_eq!(v, f32::INFINITY);
+                    continue;
+                }
+                assert!(v.is_finite(), "({x}, {y}) unreachable");
+                if x < y {
+                    let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                    let around = ends.iter().map(|&e| s.distance(e) + e.distance(p)).fold(f32::INFINITY, f32::min);
+                    assert!(v >= around * 0.999, "({x}, {y}) reached across the line: {v} < {around}");
                 }
             }
         }

@@ -45,6 +45,7 @@ fn sample() -> RigDocument {
         image: Some("t-rex".into()),
         region: None,
         island: None,
+        island_rule: Default::default(),
         draw_order: 0,
         visible: true,
         bones: None,
@@ -56,6 +57,7 @@ fn sample() -> RigDocument {
         name: "arm".into(),
         image: Some("t-rex".into()),
         island: Some(0),
+        island_rule: Default::default(),
         region: Some(sprite_rig::PixelRect {
             x: 30,
             y: 90,

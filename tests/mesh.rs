@@ -257,16 +257,23 @@ both_targets! {
     }
 
     fn diagonal_touching_pairs_follow_the_corner_rule() {
-        // Opaque 8-connected: two 6x6 squares sharing one corner are one island.
+        // Two 6x6 squares sharing one corner: solid corners, so two islands.
         let mask = shape(20, 20, |x, y| ((2..8).contains(&x) && (2..8).contains(&y)) || ((8..14).contains(&x) && (8..14).contains(&y)));
         let mesh = build_mesh(&mask, &MeshOptions::default()).unwrap();
         let rings = assert_valid_full_coverage(&mesh, &mask);
-        assert_eq!(rings.len(), 1);
-        // The two transparent pixels at that corner stay apart: neither is covered.
+        assert_eq!(rings.len(), 2);
+        // The two transparent pixels at that corner are not covered.
         let grid = TriangleGrid::new(&mesh);
         assert!(!grid.contains(centre(8, 7)) && !grid.contains(centre(7, 8)));
 
-        // Transparent 4-connected: two 4x4 holes sharing a corner are two holes.
+        // A 6x6 square and a one-pixel diagonal stroke leaving its corner: the stroke's
+        // pixel is a thin tip, so one island.
+        let mask = shape(24, 24, |x, y| ((2..8).contains(&x) && (2..8).contains(&y)) || (x == y && (8..20).contains(&x)));
+        let mesh = build_mesh(&mask, &MeshOptions::default()).unwrap();
+        assert_eq!(assert_valid_full_coverage(&mesh, &mask).len(), 1);
+
+        // Two 4x4 holes sharing a corner: the opaque pixels there are solid corners, kept
+        // apart, so the two transparent ones connect and the holes are one.
         let mask = shape(20, 20, |x, y| {
             let a = (4..8).contains(&x) && (4..8).contains(&y);
             let b = (8..12).contains(&x) && (8..12).contains(&y);
@@ -274,9 +281,16 @@ both_targets! {
         });
         let mesh = build_mesh(&mask, &MeshOptions::default()).unwrap();
         let rings = assert_valid_full_coverage(&mesh, &mask);
-        assert_eq!(rings.len(), 3);
+        assert_eq!(rings.len(), 2);
         let kinds: Vec<RingKind> = mesh.boundary_loops().iter().map(|l| l.kind).collect();
-        assert_eq!(kinds, [RingKind::Outer, RingKind::Hole, RingKind::Hole]);
+        assert_eq!(kinds, [RingKind::Outer, RingKind::Hole]);
+
+        // Three pinholes in a diagonal row: the opaque pixels between them are solid
+        // corners too, so the pinholes make one hole of 3 pixels.
+        let mask = shape(20, 20, |x, y| (2..18).contains(&x) && (2..18).contains(&y) && !(x == y && (8..11).contains(&x)));
+        let options = MeshOptions::default().with_min_hole_area(0);
+        let mesh = build_mesh(&mask, &options).unwrap();
+        assert_eq!(assert_valid_full_coverage(&mesh, &mask).len(), 2);
     }
 
     fn thin_lines_survive() {

@@ -148,6 +148,7 @@ fn document(seed: u64, lim: f32) -> RigDocument {
             image: None,
             region: None,
             island: None,
+            island_rule: Default::default(),
             draw_order: g.below(7) as i32 - 3,
             visible: g.below(4) > 0,
             bones: None,

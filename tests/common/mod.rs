@@ -235,8 +235,25 @@ pub fn outline_distance(mesh_rings: &[Vec<DVec2>], traced: &[Vec<DVec2>]) -> f64
     worst
 }
 
-/// Islands (8-connected opaque) and holes (4-connected transparent not reaching the
-/// border), each as its pixel count; a separate flood fill from the crate's.
+/// Whether the opaque pixels `p` and `q`, diagonal neighbours whose two common neighbours
+/// `n1` and `n2` are transparent, are connected: unless both are solid corners, each with
+/// the two neighbours on its far side from `n1` and `n2` opaque (the crate's corner rule,
+/// written here from its definition).
+pub fn corner_connects(mask: &Mask, p: (i64, i64), q: (i64, i64)) -> bool {
+    let (n1, n2) = ((q.0, p.1), (p.0, q.1));
+    let solid = |a: (i64, i64)| {
+        [n1, n2].iter().all(|n| {
+            // n is a side neighbour of a (same row or column): mirror it through a.
+            mask.is_opaque(2 * a.0 - n.0, 2 * a.1 - n.1)
+        })
+    };
+    !(solid(p) && solid(q))
+}
+
+/// Islands and holes (transparent, not reaching the border), each as its pixel count; a
+/// separate flood fill from the crate's. Pixels sharing an edge connect; at a corner where
+/// only two diagonal pixels are opaque, those connect where [`corner_connects`] says so,
+/// and the two transparent ones otherwise.
 pub fn components(mask: &Mask) -> (Vec<u64>, Vec<u64>) {
     let (w, h) = (mask.width() as i64, mask.height() as i64);
     let mut label = vec![false; ((w + 2) * (h + 2)) as usize];
@@ -267,17 +284,32 @@ pub fn components(mask: &Mask) -> (Vec<u64>, Vec<u64>) {
                     (-1, 1),
                     (-1, -1),
                 ] {
-                    if !opaque && dx != 0 && dy != 0 {
-                        continue;
-                    }
                     let (nx, ny) = (x + dx, y + dy);
                     if nx < -1 || ny < -1 || nx > w || ny > h || label[idx(nx, ny)] {
                         continue;
                     }
-                    if mask.is_opaque(nx, ny) == opaque {
-                        label[idx(nx, ny)] = true;
-                        stack.push((nx, ny));
+                    if mask.is_opaque(nx, ny) != opaque {
+                        continue;
                     }
+                    if dx != 0 && dy != 0 {
+                        let (s1, s2) = ((nx, y), (x, ny));
+                        let saddle = mask.is_opaque(s1.0, s1.1) != opaque
+                            && mask.is_opaque(s2.0, s2.1) != opaque;
+                        if saddle {
+                            let joined = if opaque {
+                                corner_connects(mask, (x, y), (nx, ny))
+                            } else {
+                                corner_connects(mask, s1, s2)
+                            };
+                            if joined != opaque {
+                                continue;
+                            }
+                        } else if !opaque {
+                            continue; // reached through a side neighbour, which is one of them
+                        }
+                    }
+                    label[idx(nx, ny)] = true;
+                    stack.push((nx, ny));
                 }
             }
             if opaque {
