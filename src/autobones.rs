@@ -9,8 +9,11 @@
 //! 2. **Thinning**: Zhang–Suen thinning of each island to an 8-connected pixel skeleton,
 //!    read as a graph with m-adjacency (a diagonal step only where no orthogonal one joins
 //!    the same pixels), collapsed to junctions, end points and the pixel paths between them.
-//!    Pinholes (holes under 16 pixels, which the mesh fills too) are filled for the distance
-//!    transform and the thinning, then the paths are routed around them on opaque pixels.
+//!    Islands are those of the mesh ([`crate::mask`]'s corner rule): two pixels touching at
+//!    a corner the rule cuts are no neighbours, for the thinning or the graph, and no bone
+//!    passes such a corner. Pinholes (holes under 16 pixels, counted as the outline counts
+//!    holes, which the mesh fills too) are filled for the distance transform and the
+//!    thinning, then the paths are routed around them on opaque pixels.
 //! 3. **Cycles** (around holes) are cut at their thinnest pixel, keeping a spanning tree of
 //!    the thickest paths, so the bones form a tree.
 //! 4. **Pruning**: a leaf branch is dropped, shortest first, while it reaches less than
@@ -442,8 +445,21 @@ impl PixelGrid {
         self.opaque.get(i).copied().unwrap_or(false)
     }
 
-    /// The same grid with every hole (transparent, 4-connected, not reaching the image
-    /// edge) of fewer than `max_area` pixels made opaque.
+    /// Whether opaque pixel `i` and its diagonal neighbour in direction `(dx, dy)` meet at a
+    /// [`PixelGrid::cut`] corner.
+    fn cut_towards(&self, i: usize, dx: isize, dy: isize) -> bool {
+        let bit = match (dx > 0, dy > 0) {
+            (true, false) => 0,
+            (true, true) => 1,
+            (false, true) => 2,
+            (false, false) => 3,
+        };
+        self.cut.get(i).is_some_and(|c| c & (1 << bit) != 0)
+    }
+
+    /// The same grid with every hole of fewer than `max_area` pixels made opaque. Holes are
+    /// the outline's: transparent pixels joined by an edge, or at a [`PixelGrid::cut`]
+    /// corner, that do not reach the image edge.
     fn with_small_holes_filled(&self, max_area: usize) -> Self {
         let mut opaque = self.opaque.clone();
         let mut seen = self.opaque.clone();
@@ -466,7 +482,18 @@ impl PixelGrid {
                     reaches_edge = true;
                     continue;
                 }
-                for q in [p - 1, p + 1, p - self.pw, p + self.pw] {
+                let row = self.pw as isize;
+                let diagonal =
+                    [(1, -1), (1, 1), (-1, 1), (-1, -1)].map(|(dx, dy): (isize, isize)| {
+                        // Across a cut corner: both side pixels opaque and kept apart there.
+                        let (s1, s2) = (p.wrapping_add_signed(dx), p.wrapping_add_signed(dy * row));
+                        let open = self.is_opaque(s1)
+                            && self.is_opaque(s2)
+                            && self.cut_towards(s1, -dx, dy);
+                        open.then(|| p.wrapping_add_signed(dy * row + dx))
+                    });
+                let sides = [p - 1, p + 1, p - self.pw, p + self.pw].map(Some);
+                for q in sides.into_iter().chain(diagonal).flatten() {
                     if !seen.get(q).copied().unwrap_or(true) {
                         if let Some(s) = seen.get_mut(q) {
                             *s = true;
@@ -490,8 +517,8 @@ impl PixelGrid {
             opaque,
             cut: self.cut.clone(),
         };
-        // The real pixels' cut corners, less those a filled pinhole now closes (both pixels
-        // were on the island around the pinhole): filling never welds two islands.
+        // The real pixels' cut corners, less those a filled pinhole now closes: a hole lies
+        // within one island, so both pixels were on it and filling welds no two islands.
         let pw = filled.pw;
         for (i, bits) in filled.cut.iter_mut().enumerate() {
             for (bit, [side_x, side_y]) in [
@@ -529,7 +556,8 @@ impl PixelGrid {
 
     /// Whether the segment `a`-`b` stays on opaque pixels: every pixel it passes through
     /// is checked (the piece between each pair of successive grid-line crossings, and each
-    /// crossing point itself, so a segment through a pixel corner checks that pixel too).
+    /// crossing point itself, so a segment through a pixel corner checks that pixel too),
+    /// and it never passes a [`PixelGrid::cut`] corner from one pixel to the other.
     fn segment_inside(&self, a: Vec2, b: Vec2) -> bool {
         if !a.is_finite() || !b.is_finite() {
             return false;
@@ -551,10 +579,23 @@ impl PixelGrid {
         crate::sort::sort_f32(&mut ts);
         ts.dedup();
         let at = |t: f32| a.lerp(b, t);
+        let pixel = |p: Vec2| (p.x.floor() as isize, p.y.floor() as isize);
         ts.iter().all(|&t| self.opaque_at(at(t)))
             && ts
                 .windows(2)
                 .all(|w| matches!(w, [t0, t1] if self.opaque_at(at((t0 + t1) / 2.0))))
+            // Through a pixel corner, from one pixel to its diagonal neighbour: not across a
+            // cut corner (there, the two pixels are on different islands).
+            && ts.windows(3).all(|w| {
+                let [t0, t1, t2] = [w[0], w[1], w[2]];
+                let (p, q) = (pixel(at((t0 + t1) / 2.0)), pixel(at((t1 + t2) / 2.0)));
+                let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+                if dx.abs() != 1 || dy.abs() != 1 {
+                    return true;
+                }
+                let i = (p.1 + PAD as isize) * self.pw as isize + p.0 + PAD as isize;
+                usize::try_from(i).is_ok_and(|i| !self.cut_towards(i, dx, dy))
+            })
     }
 
     /// Centre of padded pixel `i` in image pixels.

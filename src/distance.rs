@@ -26,11 +26,16 @@
 //! passes along a one-pixel diagonal stroke, but never between two solid corners (two
 //! legs that touch at a point, or the two sides of a one-pixel diagonal gap), exactly
 //! where the outline and the mesh cut them apart. A path may still graze the single
-//! transparent pixel of a concave corner, as the true geodesic does. So a pixel is
-//! reachable from a bone exactly when the outline puts it on the bone's island
-//! (`tests/corner_contacts.rs` checks it on random masks). [`Metric::Manhattan`], having
-//! no diagonal step, never passes a corner.
+//! transparent pixel of a concave corner, as the true geodesic does. So with
+//! [`Metric::Chamfer`] a pixel is reachable from a bone exactly when the outline puts it on
+//! an island under the bone (`tests/corner_contacts.rs` checks it on random masks).
+//! [`Metric::Manhattan`], having no diagonal step, never passes a corner, not even along a
+//! diagonal stroke.
 //!
+//! A pixel the bone touches only at a corner point where the corner rule keeps it apart
+//! from the pixel across (a bone ending exactly where two legs meet) is not seeded, and
+//! the exact band is seeded only from lines that reach the bone on a seeded pixel, unless
+//! the bone has nothing else under it (a point bone on that corner seeds both).
 //! A bone partly outside the opaque area seeds only from its opaque pixels. A bone with
 //! no opaque pixel under it seeds from the opaque pixels nearest to it (those within 1 px
 //! of the nearest one), each starting at its straight-line distance.
@@ -386,6 +391,9 @@ impl Grid {
         let y1 = (hi.y.min(self.h as f32 - 1.0) as i64).max(-1);
         let mut seeds = Vec::new();
         let mut band = Vec::new();
+        // Pixels the segment touches only at a corner where the corner rule keeps them apart
+        // from the pixel across it: another island, unless nothing else is under the bone.
+        let mut across = Vec::new();
         for y in y0..=y1 {
             for x in x0..=x1 {
                 let i = self.index(x, y);
@@ -395,17 +403,25 @@ impl Grid {
                 let c = Self::centre(x, y);
                 let d = segment_distance(head, tail, c);
                 if d <= 0.5 || segment_touches_square(head, tail, c) {
-                    seeds.push((i, d));
+                    match touches_only_at_corner(head, tail, c) {
+                        Some((kx, ky)) if !self.joined_at(x, y, kx, ky) => across.push((i, d)),
+                        _ => seeds.push((i, d)),
+                    }
                 } else if d <= SEED_BAND {
                     band.push((i, d, c));
                 }
             }
         }
+        if seeds.is_empty() {
+            seeds = std::mem::take(&mut across);
+        }
         if !seeds.is_empty() {
             // Pixels near the bone with a clear straight line to it start at their exact
             // distance, which keeps the propagated distance within 2% close to the bone.
+            // The line must reach the bone on a pixel under it, not one across a cut corner.
             for (i, d, c) in band {
-                if self.clear_path(c, nearest_on_segment(head, tail, c)) {
+                let last = self.clear_path(c, nearest_on_segment(head, tail, c));
+                if last.is_some_and(|(x, y)| !across.iter().any(|&(j, _)| j == self.index(x, y))) {
                     seeds.push((i, d));
                 }
             }
@@ -462,9 +478,18 @@ impl Grid {
         crate::mask::corner_joins(|x, y| self.opaque_at(x, y), ax.max(bx), ay.max(by))
     }
 
+    /// Whether opaque pixel `(x, y)` connects at its corner point `(kx, ky)` with the pixel
+    /// diagonally across it: not where that corner is a saddle the corner rule cuts.
+    fn joined_at(&self, x: i64, y: i64, kx: i64, ky: i64) -> bool {
+        let (px, py) = (2 * kx - x - 1, 2 * ky - y - 1);
+        let saddle = self.opaque_at(px, py) && !self.opaque_at(px, y) && !self.opaque_at(x, py);
+        !saddle || crate::mask::corner_joins(|x, y| self.opaque_at(x, y), kx, ky)
+    }
+
     /// Whether the straight line from `a` to `b` stays on opaque pixels, passing a pixel
-    /// corner only where [`Grid::passes_corner`] allows (the rule of the stencil steps).
-    fn clear_path(&self, a: Vec2, b: Vec2) -> bool {
+    /// corner only where [`Grid::passes_corner`] allows (the rule of the stencil steps):
+    /// the last pixel it is in when it reaches `b` if so.
+    fn clear_path(&self, a: Vec2, b: Vec2) -> Option<(i64, i64)> {
         let (mut x, mut y) = (a.x.floor() as i64, a.y.floor() as i64);
         let d = b - a;
         let sx: i64 = if d.x > 0.0 {
@@ -505,20 +530,20 @@ impl Grid {
         let max_steps = (d.x.abs() + d.y.abs()) as usize + 4;
         for _ in 0..max_steps {
             if !self.opaque_at(x, y) {
-                return false;
+                return None;
             }
             let t = tx.min(ty);
             if t >= 1.0 {
-                return true;
+                return Some((x, y));
             }
             if (tx - ty).abs() <= 1e-5 {
                 let (Some(a), Some(b)) =
                     (self.index_checked(x + sx, y), self.index_checked(x, y + sy))
                 else {
-                    return false; // a corner on the image's edge: the far pixel is outside
+                    return None; // a corner on the image's edge: the far pixel is outside
                 };
                 if !self.passes_corner(a, b) {
-                    return false;
+                    return None;
                 }
                 x += sx;
                 y += sy;
@@ -532,12 +557,17 @@ impl Grid {
                 ty += dty;
             }
         }
-        self.opaque_at(x, y)
+        self.opaque_at(x, y).then_some((x, y))
     }
 }
 
 /// Whether the segment touches the closed unit square centred on `c`.
 fn segment_touches_square(a: Vec2, b: Vec2, c: Vec2) -> bool {
+    segment_in_square(a, b, c).is_some()
+}
+
+/// The part of the segment in the closed unit square centred on `c`, as `(t0, t1)`.
+fn segment_in_square(a: Vec2, b: Vec2, c: Vec2) -> Option<(f32, f32)> {
     // Liang-Barsky clipping of a-b against [c - 0.5, c + 0.5].
     let d = b - a;
     let (mut t0, mut t1) = (0.0f32, 1.0f32);
@@ -549,7 +579,7 @@ fn segment_touches_square(a: Vec2, b: Vec2, c: Vec2) -> bool {
     ] {
         if p == 0.0 {
             if q < 0.0 {
-                return false;
+                return None;
             }
         } else {
             let r = q / p;
@@ -560,7 +590,18 @@ fn segment_touches_square(a: Vec2, b: Vec2, c: Vec2) -> bool {
             }
         }
     }
-    t0 <= t1
+    (t0 <= t1).then_some((t0, t1))
+}
+
+/// The corner point of the unit square centred on `c` that is all the segment has of that
+/// square, if the segment touches it only there.
+fn touches_only_at_corner(a: Vec2, b: Vec2, c: Vec2) -> Option<(i64, i64)> {
+    let (t0, t1) = segment_in_square(a, b, c)?;
+    let (p0, p1) = (a.lerp(b, t0), a.lerp(b, t1));
+    let k = p0.round();
+    let corner = (k - c).abs() == Vec2::splat(0.5);
+    (p0.distance(p1) <= 1e-4 && p0.distance(k) <= 1e-4 && corner)
+        .then_some((k.x as i64, k.y as i64))
 }
 
 /// One stencil step: offset in the padded grid, Euclidean length, the cells (other than

@@ -118,7 +118,9 @@ pub struct MeshOptions {
     /// [`MeshWarning::RefinementIncomplete`]); an outline that alone has more vertices is
     /// still meshed, unrefined, with [`MeshWarning::OutlineOverBudget`].
     pub vertex_budget: usize,
-    /// Islands with fewer opaque pixels are dropped (reported). Default 16.
+    /// Islands with fewer opaque pixels are dropped (reported). Default 16. An island
+    /// touching others at a corner where [`crate::mask`]'s corner rule keeps them apart is
+    /// measured with them, so a small part touching a larger one at a point is kept.
     pub min_island_area: u64,
     /// Holes with fewer transparent pixels are filled (reported). Default 16.
     pub min_hole_area: u64,
@@ -582,12 +584,27 @@ pub fn build_mesh(mask: &Mask, options: &MeshOptions) -> Result<Mesh, MeshError>
     let traced = outline::trace(mask, threshold);
     let mask_loops = traced.loop_count();
 
-    // Drop small islands and small (or all) holes with what is nested in them.
+    // Drop small islands and small (or all) holes with what is nested in them. An island is
+    // small when its corner group is: a small part touching a larger one at a point stays.
     let regions = traced.regions();
+    let speck = |r: &outline::Region| {
+        r.kind == RegionKind::Island && r.pixel_area < options.min_island_area
+    };
+    let groups = if regions.iter().any(speck) {
+        outline::corner_group_areas(mask, threshold)
+    } else {
+        Vec::new()
+    };
+    let mut island = 0usize;
     let dropped_set: Vec<bool> = regions
         .iter()
         .map(|r| match r.kind {
-            RegionKind::Island => r.pixel_area < options.min_island_area,
+            RegionKind::Island => {
+                // Islands come in the same order as `island_labels` numbers them.
+                let group = groups.get(island).copied().unwrap_or(r.pixel_area);
+                island += 1;
+                r.pixel_area.max(group) < options.min_island_area
+            }
             RegionKind::Hole => !options.keep_holes || r.pixel_area < options.min_hole_area,
         })
         .collect();

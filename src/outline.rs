@@ -569,6 +569,29 @@ pub(crate) fn legacy_island_labels(mask: &Mask, threshold: u8) -> (Vec<u32>, u32
     labels_of_islands(grid)
 }
 
+/// For each island of [`island_labels`], in its order, the pixel area of its *corner
+/// group*: the island with every island it touches at a corner the corner rule keeps apart,
+/// and so on (one island with every corner joined). The mesh drops an island as a speck
+/// only when its group is small, so a small part touching a larger one at a point stays.
+#[must_use]
+pub(crate) fn corner_group_areas(mask: &Mask, threshold: u8) -> Vec<u64> {
+    let (labels, count) = island_labels(mask, threshold);
+    let (joined, joined_count) = legacy_island_labels(mask, threshold);
+    let mut joined_area = vec![0u64; joined_count as usize];
+    for &j in &joined {
+        if let Some(a) = joined_area.get_mut(j as usize) {
+            *a += 1;
+        }
+    }
+    let mut out = vec![0u64; count as usize];
+    for (&k, &j) in labels.iter().zip(&joined) {
+        if let (Some(slot), Some(&a)) = (out.get_mut(k as usize), joined_area.get(j as usize)) {
+            *slot = a;
+        }
+    }
+    out
+}
+
 fn labels_of_islands(grid: Grid) -> (Vec<u32>, u32) {
     let labels = grid.label();
     // Component label -> island ordinal (opaque components only, in label order).

@@ -988,22 +988,48 @@ impl Rig {
     /// with the rig's mesh options, keeping the layer's region, draw order, visibility and
     /// allowed bones; in clips' draw-order keys the parts take the layer's place, in order.
     /// Weights are dropped. Returns the number of layers it became (1 when
-    /// the layer has one island, and then nothing changes).
+    /// the layer has one island, and then nothing changes). A layer already split is one
+    /// island, except one of a document saved before the corner rule
+    /// ([`crate::document::IslandRule::Joined`]) whose island is several under that rule:
+    /// it splits into those.
     ///
     /// # Errors
     /// [`RigError::NotFound`] for a missing layer or one without pixels,
     /// [`RigError::Invalid`] for names already taken; [`RigError::Mesh`]; the rig is then unchanged.
     pub fn split_islands(&mut self, layer: usize) -> Result<usize, RigError> {
-        let (_, count) = island_labels(&self.mask_at(layer)?, self.threshold());
+        let (labels, count) = island_labels(&self.mask_at(layer)?, self.threshold());
         let l = self.layer_at(layer)?;
         let image = self
             .layer_image(l)
             .ok_or_else(|| RigError::NotFound(format!("layer {layer} has no pixels")))?;
-        if count <= 1 || l.island.is_some() {
+        if count <= 1 || (l.island.is_some() && l.island_rule != IslandRule::Joined) {
             return Ok(1);
         }
-        let mut meshed = Vec::with_capacity(count as usize);
-        for k in 0..count {
+        let islands: Vec<u32> = if l.island.is_some() {
+            // A layer of a document saved before the corner rule: its island, counted with
+            // every corner joined, is now several. They are islands of the whole region.
+            let whole = Part {
+                island: None,
+                ..Part::of(l)
+            };
+            let (all, _) = island_labels(
+                &layer_mask(image, whole, self.threshold())?,
+                self.threshold(),
+            );
+            let mut ks: Vec<u32> = labels
+                .iter()
+                .zip(&all)
+                .filter(|&(&own, _)| own != u32::MAX)
+                .map(|(_, &k)| k)
+                .collect();
+            crate::sort::sort_u32(&mut ks);
+            ks.dedup();
+            ks
+        } else {
+            (0..count).collect()
+        };
+        let mut meshed = Vec::with_capacity(islands.len());
+        for k in islands {
             let part = Part {
                 region: l.region,
                 island: Some(k),

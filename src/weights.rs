@@ -19,10 +19,17 @@
 //! triangles); never simply the nearest opaque pixel, which may belong to the neighbouring
 //! leg one pixel away.
 //!
-//! **Unreachable vertices.** A vertex whose pixels no bone reaches (an island without a
-//! bone, or a vertex with no opaque pixel on its triangles' side) falls back to the
-//! straight-line distance; such vertices are listed in [`Weights::unreachable_vertices`]
-//! and grouped by mesh connectivity in [`Weights::unreachable_islands`].
+//! **Vertices on thin necks.** A vertex with no opaque pixel on its triangles' side (a
+//! neck a pixel wide, where its nudges and its triangles' centres fall on transparent
+//! pixels) takes the distances of the nearest vertex, along mesh edges, whose pixels a
+//! bone reaches, each plus that path's length: the mesh lies inside the shape, so the
+//! path is one a bone could take, and it never leaves the vertex's mesh part (so never
+//! reaches another island's bones).
+//!
+//! **Unreachable vertices.** A vertex of a mesh part that no bone reaches (an island
+//! without a bone) falls back to the straight-line distance; such vertices are listed in
+//! [`Weights::unreachable_vertices`] and grouped by mesh connectivity in
+//! [`Weights::unreachable_islands`].
 //!
 //! **Cost.** All bones propagate in one Dijkstra that keeps, per pixel, only the bones
 //! that can still matter: a bone stops spreading at a pixel where `K` bones of at least its
@@ -1946,8 +1953,31 @@ impl Propagation {
     }
 
     /// Every vertex's scaled distances; vertices no bone reaches get straight-line ones
-    /// and are marked in `reached`.
+    /// and are marked in `reached`. A vertex whose own pixels no bone reaches but whose mesh
+    /// leads to a vertex that one does (a thin neck, where its nudges and its triangles'
+    /// centres fall on transparent pixels) takes that vertex's distances plus the path over
+    /// mesh edges, which stays inside the shape ([`extend_over_mesh`]).
     fn vertex_keys(
+        &self,
+        vertices: &[Vec2],
+        triangles: &[[u32; 3]],
+        incident: &[Vec<u32>],
+        reached: &mut [bool],
+    ) -> Vec<Vec<(u16, f32)>> {
+        let mut keys = self.vertex_keys_at_pixels(vertices, triangles, incident, reached);
+        extend_over_mesh(
+            &mut keys,
+            reached,
+            &self.bones,
+            vertices,
+            triangles,
+            incident,
+        );
+        keys
+    }
+
+    /// [`Propagation::vertex_keys`] from each vertex's own pixels only.
+    fn vertex_keys_at_pixels(
         &self,
         vertices: &[Vec2],
         triangles: &[[u32; 3]],
@@ -2230,6 +2260,88 @@ fn lookup_vertex(
         }
     }
     None
+}
+
+/// Gives each vertex not `reached` that a reached one leads to over mesh edges the scaled
+/// distances of the nearest such vertex (by path length over the edges, `L`), each plus
+/// `L / s` for its bone's smoothness `s`, and marks it reached. One Dijkstra from every
+/// reached vertex at once; vertices of a mesh part no bone reaches keep their keys.
+fn extend_over_mesh(
+    keys: &mut [Vec<(u16, f32)>],
+    reached: &mut [bool],
+    bones: &[LocalBone],
+    vertices: &[Vec2],
+    triangles: &[[u32; 3]],
+    incident: &[Vec<u32>],
+) {
+    if reached.iter().all(|&r| r) {
+        return;
+    }
+    let n = vertices.len().min(reached.len()).min(keys.len());
+    // Per vertex: (path length, source); the heap pops the shortest first.
+    let mut best: Vec<(f32, usize)> = reached
+        .iter()
+        .take(n)
+        .enumerate()
+        .map(|(v, &r)| {
+            if r {
+                (0.0, v)
+            } else {
+                (f32::INFINITY, usize::MAX)
+            }
+        })
+        .collect();
+    let mut heap: std::collections::BinaryHeap<_> = (0..n)
+        .filter(|&v| reached.get(v) == Some(&true))
+        .map(|v| std::cmp::Reverse((crate::sort::f32_key(0.0), v)))
+        .collect();
+    while let Some(std::cmp::Reverse((key, v))) = heap.pop() {
+        let Some(&(l, source)) = best.get(v) else {
+            continue;
+        };
+        if key > crate::sort::f32_key(l) {
+            continue;
+        }
+        let around = incident.get(v).map(Vec::as_slice).unwrap_or_default();
+        for &t in around {
+            let Some(tri) = triangles.get(t as usize) else {
+                continue;
+            };
+            for &u in tri {
+                let u = u as usize;
+                if u >= n || reached.get(u) == Some(&true) {
+                    continue;
+                }
+                let (Some(&pv), Some(&pu)) = (vertices.get(v), vertices.get(u)) else {
+                    continue;
+                };
+                let lu = l + pv.distance(pu);
+                if let Some(slot) = best.get_mut(u).filter(|slot| lu < slot.0) {
+                    *slot = (lu, source);
+                    heap.push(std::cmp::Reverse((crate::sort::f32_key(lu), u)));
+                }
+            }
+        }
+    }
+    for (v, &(l, source)) in best.iter().enumerate() {
+        if reached.get(v) == Some(&true) || source == usize::MAX || !l.is_finite() {
+            continue;
+        }
+        let Some(from) = keys.get(source) else {
+            continue;
+        };
+        let extended: Vec<(u16, f32)> = from
+            .iter()
+            .map(|&(b, k)| {
+                let s = bones.get(usize::from(b)).map_or(1.0, |lb| lb.smoothness);
+                (b, k + l / s)
+            })
+            .collect();
+        if let (Some(slot), Some(r)) = (keys.get_mut(v), reached.get_mut(v)) {
+            *slot = extended;
+            *r = true;
+        }
+    }
 }
 
 /// Connected components of the unreachable vertices over mesh edges.

@@ -15,7 +15,8 @@ use sprite_rig::outline::island_labels;
 use sprite_rig::rig::Rig;
 use sprite_rig::weights::compute_weights;
 use sprite_rig::{
-    both_targets, build_mesh, json, Bone, Mask, MeshOptions, Metric, Skeleton, WeightOptions,
+    both_targets, build_mesh, json, Bone, Mask, MeshOptions, Metric, Skeleton, WeightMode,
+    WeightOptions,
 };
 
 /// A pixel's `(x, y)`.
@@ -77,6 +78,44 @@ fn random_mask(rng: &mut Rng) -> Mask {
         alpha[i] = 255 - alpha[i];
     }
     Mask::from_alpha(w, h, alpha, 128).unwrap()
+}
+
+/// Bones with opaque points on more than one island (points within 0.01 px of a pixel
+/// corner are skipped: a bone may end exactly on a contact point).
+fn bones_across_islands(mask: &Mask, skeleton: &Skeleton) -> Vec<String> {
+    let (labels, _) = island_labels(mask, mask.threshold());
+    let (w, h) = (i64::from(mask.width()), i64::from(mask.height()));
+    let mut out = Vec::new();
+    for bone in skeleton.bones() {
+        let mut seen: Vec<u32> = Vec::new();
+        for k in 0..=2000 {
+            let p = bone.head.lerp(bone.tail, k as f32 / 2000.0);
+            if (p.x - p.x.round()).abs() < 0.01 && (p.y - p.y.round()).abs() < 0.01 {
+                continue;
+            }
+            let (x, y) = (p.x.floor() as i64, p.y.floor() as i64);
+            if x < 0 || y < 0 || x >= w || y >= h {
+                continue;
+            }
+            let l = labels[(y * w + x) as usize];
+            if l != u32::MAX && !seen.contains(&l) {
+                seen.push(l);
+            }
+        }
+        if seen.len() > 1 {
+            out.push(format!(
+                "{} {:?}->{:?} islands {seen:?}",
+                bone.name, bone.head, bone.tail
+            ));
+        }
+    }
+    out
+}
+
+/// A mask from rows of `#` (opaque) and `.`.
+fn from_art(art: &[&str]) -> Mask {
+    let (w, h) = (art[0].len() as u32, art.len() as u32);
+    mask_from_fn(w, h, |x, y| art[y as usize].as_bytes()[x as usize] == b'#')
 }
 
 both_targets! {
@@ -267,5 +306,251 @@ both_targets! {
         let bad = saved.replacen(r#""islandRule":"solidCorners""#, r#""islandRule":"nearest""#, 1);
         let e = Rig::from_json(&bad).unwrap_err().to_string();
         assert!(e.contains("nearest") && e.contains("joined"), "{e}");
+    }
+
+    // The rest came from a review of the corner rule; each failed before its fix.
+
+    fn auto_bones_count_pinholes_as_the_outline_does() {
+        // Two squares touching at solid corners, with a little staircase that closes one of
+        // the two transparent pixels at the contact by edges only. It is no hole (it meets
+        // the background across the cut corner); auto-bones filled it as a pinhole, welded
+        // the squares and ran a chain from one into the other.
+        let mask = mask_from_fn(64, 64, |x, y| {
+            ((4..32).contains(&x) && (4..32).contains(&y))
+                || ((32..60).contains(&x) && (32..60).contains(&y))
+                || (x == 32 && (y == 29 || y == 30))
+                || (y == 31 && (x == 33 || x == 34))
+        });
+        assert_eq!(island_labels(&mask, 128).1, 2);
+        let skeleton = suggest_skeleton(&mask, &SuggestOptions::default()).unwrap();
+        let roots = skeleton.bones().iter().filter(|b| b.parent.is_none()).count();
+        let across = bones_across_islands(&mask, &skeleton);
+        assert!(across.is_empty() && roots == 2, "roots {roots}, bones across: {across:#?}");
+
+        // A diagonal slit of 16 pixels is one hole of 16 for the outline, kept by the mesh
+        // at its default `min_hole_area` 16; auto-bones saw 16 pinholes and laid bones on it.
+        let slit = |x: i64, y: i64| (0..16).contains(&(x - 30)) && y - 6 == x - 30;
+        let mask = mask_from_fn(68, 28, |x, y| (4..64).contains(&x) && (4..24).contains(&y) && !slit(x, y));
+        let mesh = build_mesh(&mask, &MeshOptions::default()).unwrap();
+        assert_eq!(mesh.boundary_loops().len(), 2);
+        let skeleton = suggest_skeleton(&mask, &SuggestOptions::default()).unwrap();
+        for b in skeleton.bones() {
+            for k in 0..=1000 {
+                let p = b.head.lerp(b.tail, k as f32 / 1000.0);
+                assert!(!slit(p.x.floor() as i64, p.y.floor() as i64), "{} lies over the hole", b.name);
+            }
+        }
+    }
+
+    fn a_bone_tip_never_extends_through_a_cut_corner() {
+        // A leaf bone's tip is stretched toward the outline along a 45° line; every sample
+        // of that line fell on one of the two diagonal pixels, so it ran into the island
+        // across the contact at (14, 14).
+        let mask = from_art(&[
+            "............................",
+            "......#.....................",
+            "......##########.#..........",
+            "......############..........",
+            "......############..........",
+            "......############......#...",
+            "..########..................",
+            "..########...........#......",
+            "..########..................",
+            "..########..................",
+            "......########..............",
+            "......####.###..............",
+            "......########..............",
+            "......########..............",
+            "......####....########......",
+            "......####....########......",
+            "......####....########......",
+            "......####....########......",
+            "............................",
+            ".......#...........#........",
+        ]);
+        let skeleton = suggest_skeleton(&mask, &SuggestOptions::default()).unwrap();
+        let across = bones_across_islands(&mask, &skeleton);
+        assert!(across.is_empty(), "{across:#?}");
+    }
+
+    fn auto_bones_stay_on_their_islands_on_random_block_masks() {
+        let mut rng = Rng(0xfeed_beef_1234_5678);
+        let mut bad = Vec::new();
+        for case in 0..200 {
+            let block = 4 + rng.below(10) as u32;
+            let (bw, bh) = (2 + rng.below(5) as u32, 2 + rng.below(5) as u32);
+            let blocks: Vec<bool> = (0..bw * bh).map(|_| rng.below(100) < 45).collect();
+            let (w, h) = (bw * block + 4, bh * block + 4);
+            let mut alpha: Vec<u8> = (0..w * h)
+                .map(|i| {
+                    let (x, y) = (i % w, i / w);
+                    let inside = x >= 2 && y >= 2 && x < w - 2 && y < h - 2;
+                    if inside && blocks[(((y - 2) / block) * bw + (x - 2) / block) as usize] {
+                        255
+                    } else {
+                        0
+                    }
+                })
+                .collect();
+            for _ in 0..rng.below(10) {
+                let i = rng.below(u64::from(w * h)) as usize;
+                alpha[i] = 255 - alpha[i];
+            }
+            let mask = Mask::from_alpha(w, h, alpha, 128).unwrap();
+            if let Ok(skeleton) = suggest_skeleton(&mask, &SuggestOptions::default()) {
+                let across = bones_across_islands(&mask, &skeleton);
+                if !across.is_empty() {
+                    bad.push(format!("case {case}: {across:?}"));
+                }
+            }
+        }
+        assert!(bad.is_empty(), "{} cases: {:#?}", bad.len(), &bad[..bad.len().min(4)]);
+    }
+
+    fn a_bone_ending_on_a_contact_point_seeds_only_its_own_island() {
+        // Integer bone ends are common; one ending exactly where two solid corners meet
+        // touched the other square's pixel at that point and seeded it.
+        for flip in [false, true] {
+            let mask = touching_squares(flip);
+            let head = if flip { Vec2::new(22.0, 6.0) } else { Vec2::new(6.0, 6.0) };
+            let f = distance_field(&mask, head, Vec2::new(14.0, 14.0), Metric::Chamfer).unwrap();
+            let (own, other) = if flip { ((14, 13), (8, 20)) } else { ((13, 13), (20, 20)) };
+            assert!(f.get(own.0, own.1).unwrap() < 1.0, "flip {flip}");
+            assert_eq!(f.get(other.0, other.1), Some(f32::INFINITY), "flip {flip}: the other square is reached");
+        }
+        // A point bone on the contact point has nothing else under it: both squares start.
+        let mask = touching_squares(false);
+        let p = Vec2::new(14.0, 14.0);
+        let f = distance_field(&mask, p, p, Metric::Chamfer).unwrap();
+        assert!(f.get(13, 13).unwrap() < 1.0 && f.get(14, 14).unwrap() < 1.0);
+    }
+
+    fn a_small_part_touching_a_body_at_a_point_is_not_dropped_as_a_speck() {
+        // A 3x3 detail at a 20x20 body's corner is an island of its own now, of 9 pixels:
+        // the default `min_island_area` 16 dropped it, 9 opaque pixels out of the mesh.
+        let mask = mask_from_fn(30, 30, |x, y| ((2..22).contains(&x) && (2..22).contains(&y)) || ((22..25).contains(&x) && (22..25).contains(&y)));
+        let mesh = build_mesh(&mask, &MeshOptions::default()).unwrap();
+        assert_eq!(mesh.quality().opaque_pixels_outside, 0);
+        assert_eq!(assert_valid_full_coverage(&mesh, &mask).len(), 2);
+        // Alone it is a speck.
+        let alone = mask_from_fn(30, 30, |x, y| (22..25).contains(&x) && (22..25).contains(&y));
+        assert!(build_mesh(&alone, &MeshOptions::default()).unwrap().triangles().is_empty());
+    }
+
+    fn a_layer_of_an_older_document_whose_island_is_now_two_can_be_split() {
+        let (w, h) = (48u32, 28u32);
+        let mut rgba = vec![0u8; (w * h * 4) as usize];
+        for y in 0..h {
+            for x in 0..w {
+                let square = ((4..14).contains(&x) && (4..14).contains(&y)) || ((14..24).contains(&x) && (14..24).contains(&y));
+                if square || ((32..44).contains(&x) && (4..24).contains(&y)) {
+                    let i = ((y * w + x) * 4) as usize;
+                    rgba[i..i + 4].copy_from_slice(&[90, 60, 30, 255]);
+                }
+            }
+        }
+        let mut rig = Rig::from_rgba(w, h, rgba, &MeshOptions::default()).unwrap();
+        assert_eq!(rig.split_islands(0).unwrap(), 3);
+        let mut doc: RigDocument = json::from_str(&rig.to_json().unwrap()).unwrap();
+        doc.layers.truncate(2);
+        doc.layers[1].island = Some(1);
+        for layer in &mut doc.layers {
+            layer.island_rule = IslandRule::Joined;
+        }
+        let mut rig = Rig::from_json(&json::to_string(&doc)).unwrap();
+        // The bar is one island either way: nothing to split.
+        assert_eq!(rig.split_islands(1).unwrap(), 1);
+        // Layer 0 (both squares, counted joined) becomes the two squares, islands 0 and 2
+        // of the image under the corner rule (the bar, first seen on row 4, is island 1).
+        assert_eq!(rig.split_islands(0).unwrap(), 2);
+        let layers = &rig.document().layers;
+        let names: Vec<&str> = layers.iter().map(|l| l.name.as_str()).collect();
+        assert_eq!(names, ["sprite.1.1", "sprite.1.2", "sprite.2"]);
+        assert_eq!((layers[0].island, layers[1].island), (Some(0), Some(2)));
+        assert!(layers[..2].iter().all(|l| l.island_rule == IslandRule::SolidCorners));
+        assert_eq!(layers[2].island_rule, IslandRule::Joined);
+        // Saved and loaded, each part keeps its square.
+        let again = Rig::from_json(&rig.to_json().unwrap()).unwrap();
+        assert_eq!(again.to_json().unwrap(), rig.to_json().unwrap());
+    }
+
+    fn a_bone_per_island_weights_only_its_island_on_random_masks() {
+        // A vertex of a thin neck whose pixels all lie outside (its nudges and its
+        // triangles' centres on transparent pixels) fell back to straight-line distance to
+        // every bone, other islands' bones too. It now takes the distances of the nearest
+        // vertex a bone reaches over its mesh's edges, plus that path.
+        let mut rng = Rng(0x00ab_cdef_0123_4567);
+        let mut bad = Vec::new();
+        for case in 0..300 {
+            let (w, h) = (10 + rng.below(30) as u32, 10 + rng.below(30) as u32);
+            let block = 1 + rng.below(5) as u32;
+            let (bw, bh) = (w.div_ceil(block), h.div_ceil(block));
+            let blocks: Vec<bool> = (0..bw * bh).map(|_| rng.below(100) < 45).collect();
+            let mut alpha: Vec<u8> = (0..w * h)
+                .map(|i| if blocks[((i / w / block) * bw + i % w / block) as usize] { 255 } else { 0 })
+                .collect();
+            for _ in 0..rng.below(8) {
+                let i = rng.below(u64::from(w * h)) as usize;
+                alpha[i] = 255 - alpha[i];
+            }
+            let mask = Mask::from_alpha(w, h, alpha, 128).unwrap();
+            let (labels, count) = island_labels(&mask, 128);
+            if count == 0 || count > 60 {
+                continue;
+            }
+            let mesh = build_mesh(&mask, &keep_all()).unwrap();
+            // A point bone on the first pixel of each island.
+            let bones: Vec<Bone> = (0..count)
+                .map(|k| {
+                    let i = labels.iter().position(|&l| l == k).unwrap() as u32;
+                    let c = Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
+                    Bone::new(format!("b{k}"), c, c)
+                })
+                .collect();
+            let skeleton = Skeleton::new(bones).unwrap();
+            let vertices: Vec<Vec2> = mesh.positions_px().iter().map(|p| p.as_vec2()).collect();
+            // Each vertex's island: that of its mesh component, whose triangles' centroid
+            // pixels lie on one island (or outside, on a thin neck).
+            let mut root: Vec<usize> = (0..vertices.len()).collect();
+            fn find(root: &mut [usize], mut x: usize) -> usize {
+                while root[x] != x {
+                    root[x] = root[root[x]];
+                    x = root[x];
+                }
+                x
+            }
+            for t in mesh.triangles() {
+                let a = find(&mut root, t[0] as usize);
+                for &v in &t[1..] {
+                    let b = find(&mut root, v as usize);
+                    root[b] = a;
+                }
+            }
+            let mut component_island = std::collections::HashMap::new();
+            for t in mesh.triangles() {
+                let c = (vertices[t[0] as usize] + vertices[t[1] as usize] + vertices[t[2] as usize]) / 3.0;
+                let l = labels[(c.y.floor() as u32 * w + c.x.floor() as u32) as usize];
+                if l != u32::MAX {
+                    let r = find(&mut root, t[0] as usize);
+                    let old = component_island.insert(r, l);
+                    assert!(old.is_none_or(|o| o == l), "case {case}: a mesh component on islands {old:?} and {l}");
+                }
+            }
+            let island_of: Vec<u32> = (0..vertices.len())
+                .map(|v| component_island.get(&find(&mut root, v)).copied().unwrap_or(u32::MAX))
+                .collect();
+            for mode in [WeightMode::Geodesic, WeightMode::Smoothed] {
+                let options = WeightOptions::default().with_smoothness(200.0).with_epsilon(0.0).with_mode(mode);
+                let weights = compute_weights(&mask, &skeleton, &vertices, mesh.triangles(), &options).unwrap();
+                for (v, &isl) in island_of.iter().enumerate() {
+                    for (b, wt) in weights.influences(v) {
+                        if isl != u32::MAX && u32::from(b) != isl && wt > 0.0 {
+                            bad.push(format!("case {case} {mode:?}: vertex {v} at {} of island {isl}: {wt} from bone {b}", vertices[v]));
+                        }
+                    }
+                }
+            }
+        }
+        assert!(bad.is_empty(), "{} weights from other islands: {:#?}", bad.len(), &bad[..bad.len().min(6)]);
     }
 }
