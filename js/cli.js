@@ -1,5 +1,5 @@
 // The command line's logic, separate from process handling so tests can drive it.
-import { existsSync, linkSync, lstatSync, mkdirSync, readFileSync, realpathSync, renameSync, statSync, unlinkSync, writeFileSync } from "node:fs";
+import { existsSync, linkSync, lstatSync, mkdirSync, readFileSync, realpathSync, renameSync, rmdirSync, statSync, unlinkSync, writeFileSync } from "node:fs";
 import { basename, dirname, extname, join, resolve, sep } from "node:path";
 import { availableParallelism } from "node:os";
 import { parseArgs } from "node:util";
@@ -244,12 +244,14 @@ function keepOld(path) {
  * next to it, then all are renamed into place, keeping the files they replace until the last
  * is in place; when one fails, the ones already renamed are taken back and the old files put
  * back. A refusal of the file system (a bad --out, permissions, a full disk) is bad input: one
- * line naming the file and why, no new file left behind and the existing ones as they were.
- * Exported for the tests.
+ * line naming the file and why, no new file or folder left behind and the existing ones as
+ * they were. Exported for the tests.
  */
 export function writeAll(files) {
   const temps = [];
   const placed = [];
+  // Folders this call created, each parent before its children, to take back on failure.
+  const made = [];
   let current = null;
   try {
     for (const [path] of files) {
@@ -258,7 +260,8 @@ export function writeAll(files) {
     }
     for (const [path, data] of files) {
       current = path;
-      mkdirSync(dirname(path), { recursive: true });
+      const first = mkdirSync(dirname(path), { recursive: true });
+      if (first !== undefined) made.push(...foldersFrom(first, dirname(path)));
       temps.push([writeTemp(path, data), path]);
     }
     for (const [temp, path] of temps) {
@@ -283,6 +286,13 @@ export function writeAll(files) {
       }
     }
     for (const [temp] of temps) if (existsSync(temp)) unlinkSync(temp);
+    for (const folder of made.reverse()) {
+      try {
+        rmdirSync(folder); // empty by now; one that is not stays
+      } catch {
+        // Best effort, as above.
+      }
+    }
     if (typeof error?.code === "string" && typeof error?.syscall === "string") {
       throw new InputError(current, `cannot write: ${WRITE_ERRORS[error.code] ?? error.message}`);
     }
@@ -294,6 +304,15 @@ export function writeAll(files) {
     } catch {
       // Every file is in place; a kept old one that cannot be removed does not undo that.
     }
+  }
+}
+
+/** The folders from `first` down to `last` (one inside the other), `first` first. */
+function foldersFrom(first, last) {
+  const out = [];
+  for (let p = last; ; p = dirname(p)) {
+    out.unshift(p);
+    if (p === first || dirname(p) === p) return out;
   }
 }
 

@@ -55,29 +55,46 @@ impl Rng {
     }
 }
 
-/// A random mask rich in corner contacts: blocks of 1 to 3 pixels set at random, then a
-/// few single pixels flipped.
-fn random_mask(rng: &mut Rng) -> Mask {
-    let (w, h) = (18 + rng.below(14) as u32, 18 + rng.below(14) as u32);
-    let block = 1 + rng.below(3) as u32;
-    let density = 35 + rng.below(30);
-    let (bw, bh) = (w.div_ceil(block), h.div_ceil(block));
+/// A `w` x `h` mask of `block`-pixel squares inside a transparent margin, each opaque at
+/// odds of `density` in 100, then fewer than `flips` single pixels flipped.
+fn block_mask(
+    rng: &mut Rng,
+    (w, h): (u32, u32),
+    block: u32,
+    margin: u32,
+    density: u64,
+    flips: u64,
+) -> Mask {
+    let (bw, bh) = (
+        (w - 2 * margin).div_ceil(block),
+        (h - 2 * margin).div_ceil(block),
+    );
     let blocks: Vec<bool> = (0..bw * bh).map(|_| rng.below(100) < density).collect();
     let mut alpha: Vec<u8> = (0..w * h)
         .map(|i| {
-            let (x, y) = (i % w / block, i / w / block);
-            if blocks[(y * bw + x) as usize] {
+            let (x, y) = (i % w, i / w);
+            let inside = x >= margin && y >= margin && x < w - margin && y < h - margin;
+            if inside && blocks[(((y - margin) / block) * bw + (x - margin) / block) as usize] {
                 255
             } else {
                 0
             }
         })
         .collect();
-    for _ in 0..rng.below(8) {
+    for _ in 0..rng.below(flips) {
         let i = rng.below(u64::from(w * h)) as usize;
         alpha[i] = 255 - alpha[i];
     }
     Mask::from_alpha(w, h, alpha, 128).unwrap()
+}
+
+/// A random mask rich in corner contacts: blocks of 1 to 3 pixels set at random, then a
+/// few single pixels flipped.
+fn random_mask(rng: &mut Rng) -> Mask {
+    let (w, h) = (18 + rng.below(14) as u32, 18 + rng.below(14) as u32);
+    let block = 1 + rng.below(3) as u32;
+    let density = 35 + rng.below(30);
+    block_mask(rng, (w, h), block, 0, density, 8)
 }
 
 /// Bones with opaque points on more than one island (points within 0.01 px of a pixel
@@ -379,24 +396,7 @@ both_targets! {
         for case in 0..200 {
             let block = 4 + rng.below(10) as u32;
             let (bw, bh) = (2 + rng.below(5) as u32, 2 + rng.below(5) as u32);
-            let blocks: Vec<bool> = (0..bw * bh).map(|_| rng.below(100) < 45).collect();
-            let (w, h) = (bw * block + 4, bh * block + 4);
-            let mut alpha: Vec<u8> = (0..w * h)
-                .map(|i| {
-                    let (x, y) = (i % w, i / w);
-                    let inside = x >= 2 && y >= 2 && x < w - 2 && y < h - 2;
-                    if inside && blocks[(((y - 2) / block) * bw + (x - 2) / block) as usize] {
-                        255
-                    } else {
-                        0
-                    }
-                })
-                .collect();
-            for _ in 0..rng.below(10) {
-                let i = rng.below(u64::from(w * h)) as usize;
-                alpha[i] = 255 - alpha[i];
-            }
-            let mask = Mask::from_alpha(w, h, alpha, 128).unwrap();
+            let mask = block_mask(&mut rng, (bw * block + 4, bh * block + 4), block, 2, 45, 10);
             if let Ok(skeleton) = suggest_skeleton(&mask, &SuggestOptions::default()) {
                 let across = bones_across_islands(&mask, &skeleton);
                 if !across.is_empty() {
@@ -484,16 +484,7 @@ both_targets! {
         for case in 0..300 {
             let (w, h) = (10 + rng.below(30) as u32, 10 + rng.below(30) as u32);
             let block = 1 + rng.below(5) as u32;
-            let (bw, bh) = (w.div_ceil(block), h.div_ceil(block));
-            let blocks: Vec<bool> = (0..bw * bh).map(|_| rng.below(100) < 45).collect();
-            let mut alpha: Vec<u8> = (0..w * h)
-                .map(|i| if blocks[((i / w / block) * bw + i % w / block) as usize] { 255 } else { 0 })
-                .collect();
-            for _ in 0..rng.below(8) {
-                let i = rng.below(u64::from(w * h)) as usize;
-                alpha[i] = 255 - alpha[i];
-            }
-            let mask = Mask::from_alpha(w, h, alpha, 128).unwrap();
+            let mask = block_mask(&mut rng, (w, h), block, 0, 45, 8);
             let (labels, count) = island_labels(&mask, 128);
             if count == 0 || count > 60 {
                 continue;

@@ -291,6 +291,34 @@ describe("sprite-rig writes all of a command's files or none", () => {
   });
 });
 
+describe("sprite-rig takes back the folders it made when a write fails", () => {
+  test("folders made for the outputs of a failed write are removed, folders that were there stay", async () => {
+    const { writeAll } = await import("../../js/cli.js");
+    const fs = (await import("node:fs")).default;
+    const { syncBuiltinESMExports } = await import("node:module");
+    const realRename = fs.renameSync;
+    const dir = tmp();
+    mkdirSync(join(dir, "kept"));
+    const [a, b] = [join(dir, "new", "deep", "a.json"), join(dir, "kept", "more", "b.png")];
+    fs.renameSync = (from, to) => {
+      if (to === b && from.endsWith(".tmp")) throw Object.assign(new Error("EACCES: refused"), { code: "EACCES", syscall: "rename" });
+      return realRename(from, to);
+    };
+    syncBuiltinESMExports();
+    try {
+      // Before: new/deep and kept/more stayed behind, empty.
+      assert.throws(() => writeAll([[a, "a"], [b, "b"]]), { message: `${b}: cannot write: permission denied` });
+      assert.deepEqual(readdirSync(dir), ["kept"]);
+      assert.deepEqual(readdirSync(join(dir, "kept")), []);
+    } finally {
+      fs.renameSync = realRename;
+      syncBuiltinESMExports();
+    }
+    writeAll([[a, "a"], [b, "b"]]);
+    assert.deepEqual([a, b].map((f) => readFileSync(f, "utf8")), ["a", "b"]);
+  });
+});
+
 describe("sprite-rig never writes over one of its input files", () => {
   /** Every entry of `dir` -> its bytes (a file) or its kind. */
   const contents = (dir) => Object.fromEntries(readdirSync(dir, { withFileTypes: true }).map((e) => [e.name, e.isFile() ? readFileSync(join(dir, e.name), "base64") : e.isSymbolicLink() ? "link" : "folder"]));
