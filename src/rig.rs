@@ -182,12 +182,32 @@ fn mesh_image(
     options: &MeshOptions,
 ) -> Result<(MeshData, MeshQuality), RigError> {
     options.validate()?;
-    let mask = layer_mask(
-        image,
-        part,
-        options.threshold.unwrap_or(crate::DEFAULT_THRESHOLD),
-    )?;
-    let mesh = build_mesh(&mask, options)?;
+    let threshold = options.threshold.unwrap_or(crate::DEFAULT_THRESHOLD);
+    let mask = layer_mask(image, part, threshold)?;
+    // An island meshed alone is measured for speck dropping as in the whole image: with the
+    // islands it touches at cut corners (`MeshOptions::min_island_area`).
+    let small = part.island.is_some()
+        && part.island_rule == IslandRule::SolidCorners
+        && mask.opaque_count() < options.min_island_area;
+    let mesh = if small {
+        let whole = layer_mask(
+            image,
+            Part {
+                island: None,
+                ..part
+            },
+            threshold,
+        )?;
+        let groups = crate::outline::corner_group_areas(&whole, threshold);
+        let group = part.island.and_then(|k| groups.get(k as usize).copied());
+        if group.unwrap_or(0) >= options.min_island_area {
+            build_mesh(&mask, &options.clone().with_min_island_area(0))?
+        } else {
+            build_mesh(&mask, options)?
+        }
+    } else {
+        build_mesh(&mask, options)?
+    };
     Ok((mesh_data(&mesh), mesh.quality().clone()))
 }
 
@@ -983,7 +1003,9 @@ impl Rig {
     }
 
     /// Splits layer `layer` into one layer per island of its image that the mesh keeps
-    /// (islands under `min_island_area` are left out; named `name.1`, `name.2`, ... in
+    /// (islands under `min_island_area` are left out, an island measured with those it
+    /// touches at a corner the corner rule cuts, as in the whole image's mesh; named
+    /// `name.1`, `name.2`, ... in
     /// raster order of each island's first pixel), each meshed on its own
     /// with the rig's mesh options, keeping the layer's region, draw order, visibility and
     /// allowed bones; in clips' draw-order keys the parts take the layer's place, in order.

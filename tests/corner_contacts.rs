@@ -544,4 +544,33 @@ both_targets! {
         }
         assert!(bad.is_empty(), "{} weights from other islands: {:#?}", bad.len(), &bad[..bad.len().min(6)]);
     }
+
+    fn splitting_keeps_a_small_part_that_touches_a_body_at_a_point() {
+        // A 3x3 detail at a 20x20 body's corner, and a bar apart. The whole image's mesh
+        // keeps the detail (its corner group is large); split, it was an island of 9 pixels
+        // meshed alone, dropped as a speck, and no layer had its pixels.
+        let (w, h) = (48u32, 30u32);
+        let mut rgba = vec![0u8; (w * h * 4) as usize];
+        for y in 0..h {
+            for x in 0..w {
+                let body = (2..22).contains(&x) && (2..22).contains(&y);
+                let detail = (22..25).contains(&x) && (22..25).contains(&y);
+                if body || detail || ((32..44).contains(&x) && (2..22).contains(&y)) {
+                    let i = ((y * w + x) * 4) as usize;
+                    rgba[i..i + 4].copy_from_slice(&[90, 60, 30, 255]);
+                }
+            }
+        }
+        let mut rig = Rig::from_rgba(w, h, rgba, &MeshOptions::default()).unwrap();
+        assert_eq!(rig.document().layers[0].mesh.loops.len(), 3);
+        assert_eq!(rig.split_islands(0).unwrap(), 3);
+        let in_detail = |layer: &sprite_rig::document::Layer| {
+            layer.mesh.vertices.chunks(2).all(|p| (21.5..25.5).contains(&p[0]) && (21.5..25.5).contains(&p[1]))
+        };
+        assert_eq!(rig.document().layers.iter().filter(|l| in_detail(l)).count(), 1);
+        // Remeshing keeps it too.
+        rig.remesh(&MeshOptions::default().with_tolerance(0.75)).unwrap();
+        assert!(rig.document().layers.iter().all(|l| !l.mesh.triangles.is_empty()));
+        assert_eq!(rig.document().layers.iter().filter(|l| in_detail(l)).count(), 1);
+    }
 }
