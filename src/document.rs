@@ -885,6 +885,16 @@ fn read_capped<T: FromJson>(
     Ok(out)
 }
 
+/// A layer's `weights.bones` or `values`: at most 8 (the most influences) per vertex of
+/// [`MAX_VERTICES`].
+struct WeightNumbers<T>(Vec<T>);
+
+impl<T: FromJson> FromJson for WeightNumbers<T> {
+    fn from_json(r: &mut Reader<'_>) -> Result<Self, JsonError> {
+        read_capped(r, 8, MAX_VERTICES, Limit::Vertices).map(Self)
+    }
+}
+
 /// A mesh's `vertices` or `uvs`: two numbers per vertex, at most [`MAX_VERTICES`] vertices.
 struct VertexNumbers(Vec<f32>);
 
@@ -919,10 +929,14 @@ impl FromJson for WeightData {
         read_fields!(r, "struct WeightData", {
             influences: "influences", bones: "bones", values: "values",
         });
+        // Capped at the most influences for the vertex limit while reading: `influences`
+        // may come after the arrays, so their exact length is checked on validation.
+        let b: WeightNumbers<u16> = r.required(bones, "bones")?;
+        let v: WeightNumbers<f32> = r.required(values, "values")?;
         Ok(Self {
             influences: r.required(influences, "influences")?,
-            bones: r.required(bones, "bones")?,
-            values: r.required(values, "values")?,
+            bones: b.0,
+            values: v.0,
         })
     }
 }

@@ -139,6 +139,31 @@ both_targets! {
         }
     }
 
+    fn weight_arrays_over_the_vertex_limit_are_refused_while_parsing() {
+        // `weights.bones` and `values` were read whole before their length was checked
+        // (their length depends on `influences`, which may come later in the object): a
+        // document of 125 million weight numbers took gigabytes before its error. Past
+        // 8 entries (the most influences) per vertex of the limit, the rest is only counted.
+        let over = 8 * MAX_VERTICES + 1;
+        for field in ["values", "bones"] {
+            let mut numbers = "0,".repeat(over);
+            numbers.pop();
+            let other = if field == "values" { "bones" } else { "values" };
+            let json = format!(
+                r#"{{"format":"sprite-rig","version":1,"width":4,"height":4,"skeleton":{{"bones":[]}},
+                "layers":[{{"name":"a","mesh":{{"vertices":[],"uvs":[],"triangles":[]}},
+                "weights":{{"{field}":[{numbers}],"{other}":[],"influences":8}}}}]}}"#
+            );
+            match RigDocument::from_json(&json) {
+                Err(DocumentError::Limit(l)) => {
+                    assert_eq!(l.limit, Limit::Vertices, "{field}");
+                    assert_eq!(l.value, MAX_VERTICES as u64 + 1, "{field}");
+                }
+                other => panic!("{field}: expected a vertices limit, got {other:?}"),
+            }
+        }
+    }
+
     fn a_huge_png_header_is_refused_at_once_through_the_rig() {
         // Signature, IHDR of 100000x100000 RGBA8, then nothing: refused from the header.
         let mut png = vec![0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n', 0, 0, 0, 13];
