@@ -169,7 +169,9 @@ impl RgbaImage {
     ///
     /// The size is read from the PNG header and checked against the limits before
     /// anything is decoded, so a header that claims 100000x100000 pixels is refused at
-    /// once whatever follows it. The decoder may use 12 bytes per pixel plus 1 MiB. Text
+    /// once whatever follows it, and so is one whose image data is too short to hold its
+    /// pixels (under 1/1032 of them, deflate's largest expansion), before the decoder
+    /// allocates them. The decoder may use 12 bytes per pixel plus 1 MiB. Text
     /// chunks (`tEXt`, `zTXt`, `iTXt`) and ICC profiles (`iCCP`) are skipped unread, so
     /// metadata of any size neither counts against that nor changes the pixels (no colour
     /// management is done).
@@ -180,7 +182,7 @@ impl RgbaImage {
     pub fn from_png(bytes: &[u8]) -> Result<Self, MaskError> {
         let (width, height) = png_header_size(bytes)?;
         let pixels = checked_pixels(width, height)?;
-        check_palettes(bytes)?;
+        check_chunks(bytes, width, height)?;
         // Room for a 16-bit RGBA decode of the largest image plus the RGBA8 copy.
         let max_bytes = usize::try_from(pixels.saturating_mul(8 + 4).saturating_add(1 << 20))
             .unwrap_or(usize::MAX);
@@ -358,19 +360,31 @@ fn png_header_size(bytes: &[u8]) -> Result<(u32, u32), MaskError> {
     Ok((be(&header[8..12]), be(&header[12..16])))
 }
 
-/// Refuses a `PLTE` chunk that is not 1 to 256 RGB triples. `png` 0.18.1 checks only that
-/// its length is 3 to 768 and then panics expanding one whose length is not a multiple of
-/// 3 (image-rs/image-png#694, found here by `tests/mutations.rs`); the PNG standard allows
-/// only whole triples. Walks the chunk headers only; a file cut short is left for the
-/// decoder to report.
-fn check_palettes(bytes: &[u8]) -> Result<(), MaskError> {
+/// Most bytes deflate can expand one byte of its stream to: a length-258 match in 2 bits.
+const DEFLATE_MAX_RATIO: u64 = 1032;
+
+/// Walks the chunk headers before any decoding (a file cut short is left for the decoder
+/// to report) and refuses:
+/// - a `PLTE` chunk that is not 1 to 256 RGB triples. `png` 0.18.1 checks only that its
+///   length is 3 to 768 and then panics expanding one whose length is not a multiple of 3
+///   (image-rs/image-png#694, found here by `tests/mutations.rs`); the PNG standard allows
+///   only whole triples;
+/// - image data (`IDAT`) too short to hold the header's pixels even at deflate's largest
+///   expansion ([`DEFLATE_MAX_RATIO`]). The decoder allocates the whole image before it
+///   reads the data: a 69-byte file saying 8192x8192 took 313 MB, which wasm memory keeps.
+fn check_chunks(bytes: &[u8], width: u32, height: u32) -> Result<(), MaskError> {
     let mut at = 8usize;
+    let mut idat = 0u64;
     while let Some(header) = bytes.get(at..at.saturating_add(8)) {
         let len = u32::from_be_bytes([header[0], header[1], header[2], header[3]]);
         if &header[4..8] == b"PLTE" && (len == 0 || len % 3 != 0 || len > 768) {
             return Err(MaskError::Png {
                 message: format!("PLTE chunk of {len} bytes is not 1 to 256 RGB entries"),
             });
+        }
+        if &header[4..8] == b"IDAT" {
+            let present = bytes.len().saturating_sub(at + 8) as u64;
+            idat = idat.saturating_add(u64::from(len).min(present));
         }
         let Some(next) = usize::try_from(len)
             .ok()
@@ -379,6 +393,28 @@ fn check_palettes(bytes: &[u8]) -> Result<(), MaskError> {
             break;
         };
         at = next;
+    }
+    // IHDR's bit depth and colour type follow the width and height.
+    let channels = match bytes.get(25) {
+        Some(0 | 3) => 1,
+        Some(4) => 2,
+        Some(2) => 3,
+        Some(6) => 4,
+        _ => return Ok(()), // the decoder names what is wrong
+    };
+    let depth = u64::from(bytes.get(24).copied().unwrap_or(8));
+    // The pixel bits without the rows' filter bytes: less than any layout holds.
+    let least = u64::from(height).saturating_mul((u64::from(width) * channels * depth).div_ceil(8));
+    if idat
+        .saturating_mul(DEFLATE_MAX_RATIO)
+        .saturating_add(1 << 16)
+        < least
+    {
+        return Err(MaskError::Png {
+            message: format!(
+                "image data of {idat} bytes cannot hold {width}x{height} pixels (deflate expands at most {DEFLATE_MAX_RATIO} times)"
+            ),
+        });
     }
     Ok(())
 }

@@ -76,6 +76,19 @@ fn assert_same_as_image_crate(png_bytes: &[u8], what: &str) {
     );
 }
 
+/// A PNG whose header says `width` x `height` RGBA8 and whose image data is `data`
+/// (zlib bytes, whole or not), written by the `png` crate's chunk writer.
+fn png_with_idat(width: u32, height: u32, data: &[u8]) -> Vec<u8> {
+    let mut out = Vec::new();
+    let mut encoder = png::Encoder::new(&mut out, width, height);
+    encoder.set_color(png::ColorType::Rgba);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().unwrap();
+    writer.write_chunk(png::chunk::IDAT, data).unwrap();
+    drop(writer);
+    out
+}
+
 both_targets! {
     fn decodes_every_colour_type_and_depth_as_the_image_crate() {
         use png::{BitDepth as D, ColorType as C};
@@ -234,5 +247,34 @@ both_targets! {
             assert_eq!(streamed.finalize(), reference(&data), "streamed at {split}");
         }
         assert_eq!(crc32fast::hash(b"123456789"), 0xCBF4_3926);
+    }
+
+    fn image_data_too_short_for_its_size_is_refused_before_decoding() {
+        // A 69-byte PNG saying 8192x8192 took 313 MB (268 MB of output buffer) before its
+        // truncated data was refused, and wasm memory never shrinks. Deflate cannot expand
+        // more than 1032 times, so such data cannot hold the image: refused from the chunks.
+        for data in [&[][..], &[0x78, 0x9c, 0x03, 0x00][..], &[0x78, 0x01, 0xed, 0xc1, 0x01, 0x01][..]] {
+            let png = png_with_idat(8192, 8192, data);
+            assert!(png.len() < 100);
+            let e = RgbaImage::from_png(&png).unwrap_err().to_string();
+            assert!(e.contains("cannot hold") && e.contains("8192x8192"), "{e}");
+        }
+        // The most compressible image there is still decodes: all zeros, at the best
+        // compression of the png crate's encoder.
+        let (w, h) = (1024u32, 1024u32);
+        let mut png = Vec::new();
+        let mut encoder = png::Encoder::new(&mut png, w, h);
+        encoder.set_color(png::ColorType::Rgba);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_compression(png::Compression::High);
+        let mut writer = encoder.write_header().unwrap();
+        writer.write_image_data(&vec![0u8; (w * h * 4) as usize]).unwrap();
+        writer.finish().unwrap();
+        let image = RgbaImage::from_png(&png).unwrap();
+        assert_eq!((image.width(), image.height()), (w, h));
+        // So does every fixture and every encoder output above (the other tests).
+        for bytes in FIXTURES {
+            RgbaImage::from_png(bytes).unwrap();
+        }
     }
 }
