@@ -248,6 +248,8 @@ function keepOld(path) {
  * they were. Exported for the tests.
  */
 export function writeAll(files) {
+  // Normalized (`a/new/../b` is `a/b`), so the folders made are the ones the files go in.
+  files = files.map(([path, data]) => [resolve(path), data]);
   const temps = [];
   const placed = [];
   // Folders this call created, each parent before its children, to take back on failure.

@@ -377,6 +377,8 @@ struct PixelGrid {
     /// keeps them apart (two solid corners): the thinning and the skeleton's adjacency do
     /// not link them, so no path runs from one island into the other.
     cut: Vec<u8>,
+    /// Whether any [`PixelGrid::cut`] bit is set (most masks have none).
+    any_cut: bool,
 }
 
 impl PixelGrid {
@@ -397,8 +399,10 @@ impl PixelGrid {
             ph,
             opaque,
             cut: Vec::new(),
+            any_cut: false,
         };
         grid.cut = grid.cut_corners();
+        grid.any_cut = grid.cut.iter().any(|&c| c != 0);
         grid
     }
 
@@ -408,16 +412,27 @@ impl PixelGrid {
         let opaque =
             |x: i64, y: i64| x >= 0 && y >= 0 && x < pw && self.is_opaque((y * pw + x) as usize);
         let mut cut = vec![0u8; self.opaque.len()];
+        let (w, h) = (
+            self.pw.saturating_sub(2 * PAD),
+            self.ph.saturating_sub(2 * PAD),
+        );
         for (i, slot) in cut.iter_mut().enumerate() {
-            if !self.is_opaque(i) {
+            let (x, y) = (i % self.pw, i / self.pw);
+            // Image pixels only (the padding is transparent), so the ring is in the grid.
+            if x < PAD || y < PAD || x >= w + PAD || y >= h + PAD || !self.is_opaque(i) {
                 continue;
             }
-            let (x, y) = ((i % self.pw) as i64, (i / self.pw) as i64);
-            // NE, SE, SW, NW: the offset, and the corner point (top-left corner convention).
+            let ring = self.ring(i).map(|j| self.is_opaque(j));
+            // NE, SE, SW, NW are ring[1], [3], [5], [7], each between two side neighbours.
             for (bit, (dx, dy)) in [(1, -1), (1, 1), (-1, 1), (-1, -1)].into_iter().enumerate() {
-                let saddle = opaque(x + dx, y + dy) && !opaque(x + dx, y) && !opaque(x, y + dy);
+                let k = 2 * bit + 1;
+                let saddle = ring[k] && !ring[k - 1] && !ring[(k + 1) % 8];
+                if !saddle {
+                    continue;
+                }
+                let (x, y) = (x as i64, y as i64);
                 let (cx, cy) = (x + i64::from(dx > 0), y + i64::from(dy > 0));
-                if saddle && !crate::mask::corner_joins(opaque, cx, cy) {
+                if !crate::mask::corner_joins(opaque, cx, cy) {
                     *slot |= 1 << bit;
                 }
             }
@@ -430,6 +445,9 @@ impl PixelGrid {
     fn linked_on(&self, on: &[bool], i: usize) -> [bool; 8] {
         let cut = self.cut.get(i).copied().unwrap_or(0);
         let ring = self.ring(i);
+        if cut == 0 {
+            return ring.map(|j| on.get(j).copied().unwrap_or(false));
+        }
         std::array::from_fn(|k| {
             let linked = k % 2 == 0 || cut & (1 << (k / 2)) == 0;
             linked
@@ -461,6 +479,8 @@ impl PixelGrid {
     /// the outline's: transparent pixels joined by an edge, or at a [`PixelGrid::cut`]
     /// corner, that do not reach the image edge.
     fn with_small_holes_filled(&self, max_area: usize) -> Self {
+        // Most masks have no cut corner: then holes are joined by edges only.
+        let any_cut = self.any_cut;
         let mut opaque = self.opaque.clone();
         let mut seen = self.opaque.clone();
         let mut component = Vec::new();
@@ -482,18 +502,24 @@ impl PixelGrid {
                     reaches_edge = true;
                     continue;
                 }
-                let row = self.pw as isize;
-                let diagonal =
-                    [(1, -1), (1, 1), (-1, 1), (-1, -1)].map(|(dx, dy): (isize, isize)| {
+                let mut next = [p - 1, p + 1, p - self.pw, p + self.pw, p, p, p, p];
+                if any_cut {
+                    let row = self.pw as isize;
+                    for (slot, (dx, dy)) in
+                        next[4..]
+                            .iter_mut()
+                            .zip([(1, -1), (1, 1), (-1, 1), (-1, -1)])
+                    {
                         // Across a cut corner: both side pixels opaque and kept apart there.
                         let (s1, s2) = (p.wrapping_add_signed(dx), p.wrapping_add_signed(dy * row));
-                        let open = self.is_opaque(s1)
-                            && self.is_opaque(s2)
-                            && self.cut_towards(s1, -dx, dy);
-                        open.then(|| p.wrapping_add_signed(dy * row + dx))
-                    });
-                let sides = [p - 1, p + 1, p - self.pw, p + self.pw].map(Some);
-                for q in sides.into_iter().chain(diagonal).flatten() {
+                        if self.is_opaque(s1) && self.is_opaque(s2) && self.cut_towards(s1, -dx, dy)
+                        {
+                            *slot = p.wrapping_add_signed(dy * row + dx);
+                        }
+                    }
+                }
+                // `p` itself (the unused diagonal slots) is seen already.
+                for q in next {
                     if !seen.get(q).copied().unwrap_or(true) {
                         if let Some(s) = seen.get_mut(q) {
                             *s = true;
@@ -516,11 +542,17 @@ impl PixelGrid {
             ph: self.ph,
             opaque,
             cut: self.cut.clone(),
+            any_cut,
         };
         // The real pixels' cut corners, less those a filled pinhole now closes: a hole lies
         // within one island, so both pixels were on it and filling welds no two islands.
         let pw = filled.pw;
-        for (i, bits) in filled.cut.iter_mut().enumerate() {
+        for (i, bits) in filled
+            .cut
+            .iter_mut()
+            .enumerate()
+            .filter(|(_, b)| any_cut && **b != 0)
+        {
             for (bit, [side_x, side_y]) in [
                 [1, -(pw as isize)],
                 [1, pw as isize],
@@ -586,7 +618,7 @@ impl PixelGrid {
                 .all(|w| matches!(w, [t0, t1] if self.opaque_at(at((t0 + t1) / 2.0))))
             // Through a pixel corner, from one pixel to its diagonal neighbour: not across a
             // cut corner (there, the two pixels are on different islands).
-            && ts.windows(3).all(|w| {
+            && (!self.any_cut || ts.windows(3).all(|w| {
                 let [t0, t1, t2] = [w[0], w[1], w[2]];
                 let (p, q) = (pixel(at((t0 + t1) / 2.0)), pixel(at((t1 + t2) / 2.0)));
                 let (dx, dy) = (q.0 - p.0, q.1 - p.1);
@@ -595,7 +627,7 @@ impl PixelGrid {
                 }
                 let i = (p.1 + PAD as isize) * self.pw as isize + p.0 + PAD as isize;
                 usize::try_from(i).is_ok_and(|i| !self.cut_towards(i, dx, dy))
-            })
+            }))
     }
 
     /// Centre of padded pixel `i` in image pixels.

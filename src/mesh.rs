@@ -590,7 +590,7 @@ pub fn build_mesh(mask: &Mask, options: &MeshOptions) -> Result<Mesh, MeshError>
     let speck = |r: &outline::Region| {
         r.kind == RegionKind::Island && r.pixel_area < options.min_island_area
     };
-    let groups = if regions.iter().any(speck) {
+    let groups = if traced.has_cut_corners() && regions.iter().any(speck) {
         outline::corner_group_areas(mask, threshold)
     } else {
         Vec::new()

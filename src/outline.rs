@@ -196,6 +196,8 @@ pub struct Outline {
     height: u32,
     regions: Vec<Region>,
     rings: Vec<Ring>,
+    /// Whether the corner rule cut some corner contact (so two islands may touch there).
+    cut_corners: bool,
 }
 
 impl Outline {
@@ -227,6 +229,13 @@ impl Outline {
     #[must_use]
     pub fn loop_count(&self) -> usize {
         self.rings.len()
+    }
+
+    /// Whether [`crate::mask`]'s corner rule kept two opaque pixels apart somewhere, so
+    /// that islands may touch at a corner (see [`crate::mesh::MeshOptions::min_island_area`]).
+    #[must_use]
+    pub fn has_cut_corners(&self) -> bool {
+        self.cut_corners
     }
 
     /// What dropping the regions `dropped` (by index) does to each region.
@@ -342,6 +351,7 @@ impl Outline {
                 height: self.height,
                 regions,
                 rings,
+                cut_corners: self.cut_corners,
             },
             kept,
         )
@@ -433,6 +443,7 @@ impl Grid {
         }
         row_start.push(runs.len());
         // parent[i] <= i always, so each root is its component's first run.
+        let mut cut_corners = false;
         let mut parent: Vec<u32> = (0..runs.len() as u32).collect();
         fn find(parent: &mut [u32], mut x: usize) -> usize {
             while parent[x] as usize != x {
@@ -457,7 +468,9 @@ impl Grid {
                     // runs of one kind meeting only at a corner make it a saddle.
                     let touches = (px0 <= x1 && px1 >= x0) || {
                         let corner = if px1 + 1 == x0 { x0 } else { x1 + 1 };
-                        self.corner_joins(corner, y) == o
+                        let joins = self.corner_joins(corner, y);
+                        cut_corners |= !joins;
+                        joins == o
                     };
                     if po == o && touches {
                         let ra = find(&mut parent, r);
@@ -503,6 +516,7 @@ impl Grid {
             row_start,
             run_label,
             info,
+            cut_corners,
         }
     }
 }
@@ -514,6 +528,8 @@ struct Labels {
     row_start: Vec<usize>,
     run_label: Vec<u32>,
     info: Vec<ComponentInfo>,
+    /// Whether some corner contact was cut (its opaque pixels kept apart).
+    cut_corners: bool,
 }
 
 impl Labels {
@@ -607,12 +623,21 @@ fn labels_of_islands(grid: Grid) -> (Vec<u32>, u32) {
     }
     let (w, h) = (grid.sw - 2, grid.sh - 2);
     let mut out = vec![u32::MAX; w * h];
-    for (i, slot) in out.iter_mut().enumerate() {
-        let (x, y) = (i % w, i / w);
-        // Samples are padded by one on every side.
-        let label = labels.at((y + 1) * grid.sw + x + 1);
-        if grid.is_opaque(x + 1, y + 1) {
-            *slot = ordinal.get(label).copied().unwrap_or(u32::MAX);
+    // Run by run: samples are padded by one on every side, so sample row y + 1 is pixel
+    // row y and sample column x + 1 pixel column x.
+    for (y, rows) in labels.row_start.windows(2).enumerate().skip(1).take(h) {
+        let runs = labels.runs.get(rows[0]..rows[1]).unwrap_or_default();
+        let run_labels = labels.run_label.get(rows[0]..rows[1]).unwrap_or_default();
+        for (&(x0, x1, opaque), &label) in runs.iter().zip(run_labels) {
+            let (x0, x1) = (x0.max(1), x1.min(w));
+            if !opaque || x0 > x1 {
+                continue;
+            }
+            let island = ordinal.get(label as usize).copied().unwrap_or(u32::MAX);
+            let row = (y - 1) * w;
+            if let Some(pixels) = out.get_mut(row + x0 - 1..row + x1) {
+                pixels.fill(island);
+            }
         }
     }
     (out, count)
@@ -809,6 +834,7 @@ pub fn trace(mask: &Mask, threshold: u8) -> Outline {
         height: mask.height(),
         regions,
         rings: Vec::new(),
+        cut_corners: labels.cut_corners,
     };
     if keep.len() != outline.regions.len() {
         let all: Vec<usize> = (0..outline.regions.len())

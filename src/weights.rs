@@ -19,15 +19,16 @@
 //! triangles); never simply the nearest opaque pixel, which may belong to the neighbouring
 //! leg one pixel away.
 //!
-//! **Vertices on thin necks.** A vertex with no opaque pixel on its triangles' side (a
-//! neck a pixel wide, where its nudges and its triangles' centres fall on transparent
-//! pixels) takes the distances of the nearest vertex, along mesh edges, whose pixels a
-//! bone reaches, each plus that path's length: the mesh lies inside the shape, so the
-//! path is one a bone could take, and it never leaves the vertex's mesh part (so never
-//! reaches another island's bones).
+//! **Vertices off the pixels.** A vertex with no opaque pixel on its triangles' side (on a
+//! neck a pixel wide, or an outline vertex over a stair step, where its nudges and its
+//! triangles' centres all fall on transparent pixels) takes the distances of the nearest
+//! vertex, along mesh edges through such vertices, whose pixels a bone reaches, each plus
+//! that path's length: the mesh lies inside the shape, so the path is one a bone could
+//! take. A vertex on opaque pixels that no bone reaches is never given another's distances
+//! this way, even where a mesh (a loaded one, say) spans a gap to reached vertices.
 //!
-//! **Unreachable vertices.** A vertex of a mesh part that no bone reaches (an island
-//! without a bone) falls back to the straight-line distance; such vertices are listed in
+//! **Unreachable vertices.** Any other vertex no bone reaches (an island without a bone)
+//! falls back to the straight-line distance; such vertices are listed in
 //! [`Weights::unreachable_vertices`] and grouped by mesh connectivity in
 //! [`Weights::unreachable_islands`].
 //!
@@ -1964,32 +1965,34 @@ impl Propagation {
         incident: &[Vec<u32>],
         reached: &mut [bool],
     ) -> Vec<Vec<(u16, f32)>> {
-        let mut keys = self.vertex_keys_at_pixels(vertices, triangles, incident, reached);
-        extend_over_mesh(
-            &mut keys,
-            reached,
-            &self.bones,
+        let mut off_pixels = vec![false; vertices.len()];
+        let mut keys =
+            self.vertex_keys_at_pixels(vertices, triangles, incident, reached, &mut off_pixels);
+        let mesh = MeshRef {
             vertices,
             triangles,
             incident,
-        );
+        };
+        extend_over_mesh(&mut keys, reached, &off_pixels, &self.bones, mesh);
         keys
     }
 
-    /// [`Propagation::vertex_keys`] from each vertex's own pixels only.
+    /// [`Propagation::vertex_keys`] from each vertex's own pixels only; `off_pixels` marks
+    /// the vertices none of whose pixels is opaque.
     fn vertex_keys_at_pixels(
         &self,
         vertices: &[Vec2],
         triangles: &[[u32; 3]],
         incident: &[Vec<u32>],
         reached: &mut [bool],
+        off_pixels: &mut [bool],
     ) -> Vec<Vec<(u16, f32)>> {
         vertices
             .iter()
             .enumerate()
             .map(|(vi, &v)| {
                 let tris = incident.get(vi).map(Vec::as_slice).unwrap_or_default();
-                match lookup_vertex(
+                let found = lookup_vertex(
                     &self.grid,
                     &self.labels,
                     &self.bones,
@@ -1997,19 +2000,16 @@ impl Propagation {
                     triangles,
                     tris,
                     v,
-                ) {
-                    Some(keys) => {
-                        if let Some(r) = reached.get_mut(vi) {
-                            *r = true;
-                        }
-                        keys
-                    }
-                    None => {
-                        if let Some(r) = reached.get_mut(vi) {
-                            *r = false;
-                        }
-                        straight_keys(&self.bones, v)
-                    }
+                );
+                if let Some(r) = reached.get_mut(vi) {
+                    *r = matches!(found, Lookup::Keys(_));
+                }
+                if let Some(o) = off_pixels.get_mut(vi) {
+                    *o = matches!(found, Lookup::OffPixels);
+                }
+                match found {
+                    Lookup::Keys(keys) => keys,
+                    _ => straight_keys(&self.bones, v),
                 }
             })
             .collect()
@@ -2204,6 +2204,24 @@ fn spread_uniform_in<const N: usize>(
 }
 
 /// The scaled distances a vertex reads, from a pixel on its own triangles' side.
+/// What a vertex reads from its pixels.
+enum Lookup {
+    /// The scaled distances of its best pixel.
+    Keys(Vec<(u16, f32)>),
+    /// It has opaque pixels, and no bone reaches them.
+    Unreached,
+    /// None of its pixels is opaque.
+    OffPixels,
+}
+
+/// The mesh as slices, with each vertex's incident triangles.
+#[derive(Clone, Copy)]
+struct MeshRef<'a> {
+    vertices: &'a [Vec2],
+    triangles: &'a [[u32; 3]],
+    incident: &'a [Vec<u32>],
+}
+
 fn lookup_vertex(
     grid: &Grid,
     labels: &Labels,
@@ -2212,7 +2230,8 @@ fn lookup_vertex(
     triangles: &[[u32; 3]],
     incident: &[u32],
     v: Vec2,
-) -> Option<Vec<(u16, f32)>> {
+) -> Lookup {
+    let mut any_opaque = false;
     let mut nudged = Vec::with_capacity(incident.len() + 1);
     let mut centroids = Vec::with_capacity(incident.len());
     for &t in incident {
@@ -2240,6 +2259,7 @@ fn lookup_vertex(
             if !grid.is_opaque(i) {
                 continue;
             }
+            any_opaque = true;
             let mut min = f32::INFINITY;
             labels.for_each_settled(i, |_, key| min = min.min(key));
             if min.is_finite() && best.is_none_or(|(m, _)| min < m) {
@@ -2256,27 +2276,36 @@ fn lookup_vertex(
                     keys.push((b, key + offset / lb.smoothness));
                 }
             });
-            return Some(keys);
+            return Lookup::Keys(keys);
         }
     }
-    None
+    if any_opaque {
+        Lookup::Unreached
+    } else {
+        Lookup::OffPixels
+    }
 }
 
-/// Gives each vertex not `reached` that a reached one leads to over mesh edges the scaled
-/// distances of the nearest such vertex (by path length over the edges, `L`), each plus
-/// `L / s` for its bone's smoothness `s`, and marks it reached. One Dijkstra from every
-/// reached vertex at once; vertices of a mesh part no bone reaches keep their keys.
+/// Gives each vertex with no opaque pixel (`off_pixels`) that a reached one leads to over
+/// mesh edges (through such vertices only) the scaled distances of the nearest such vertex
+/// (by path length over the edges, `L`), each plus `L / s` for its bone's smoothness `s`,
+/// and marks it reached. One Dijkstra from every reached vertex at once. A vertex on opaque
+/// pixels no bone reaches is another island's (a mesh may span a gap): it keeps its keys.
 fn extend_over_mesh(
     keys: &mut [Vec<(u16, f32)>],
     reached: &mut [bool],
+    off_pixels: &[bool],
     bones: &[LocalBone],
-    vertices: &[Vec2],
-    triangles: &[[u32; 3]],
-    incident: &[Vec<u32>],
+    mesh: MeshRef<'_>,
 ) {
-    if reached.iter().all(|&r| r) {
+    if !off_pixels.iter().any(|&o| o) {
         return;
     }
+    let MeshRef {
+        vertices,
+        triangles,
+        incident,
+    } = mesh;
     let n = vertices.len().min(reached.len()).min(keys.len());
     // Per vertex: (path length, source); the heap pops the shortest first.
     let mut best: Vec<(f32, usize)> = reached
@@ -2309,7 +2338,7 @@ fn extend_over_mesh(
             };
             for &u in tri {
                 let u = u as usize;
-                if u >= n || reached.get(u) == Some(&true) {
+                if u >= n || reached.get(u) == Some(&true) || off_pixels.get(u) != Some(&true) {
                     continue;
                 }
                 let (Some(&pv), Some(&pu)) = (vertices.get(v), vertices.get(u)) else {

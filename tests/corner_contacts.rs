@@ -573,4 +573,22 @@ both_targets! {
         assert!(rig.document().layers.iter().all(|l| !l.mesh.triangles.is_empty()));
         assert_eq!(rig.document().layers.iter().filter(|l| in_detail(l)).count(), 1);
     }
+
+    fn a_mesh_across_a_gap_does_not_carry_weights_to_an_island_no_bone_reaches() {
+        // Two squares 2 px apart, a hand-made mesh with a quad bridging the gap (a loaded
+        // document's mesh may), both bones in the left square. The right square's vertices
+        // lie on opaque pixels no bone reaches: they stay unreachable (the editor marks
+        // them), and are not given the left square's weights over the bridge.
+        let mask = mask_from_fn(30, 14, |x, y| (2..12).contains(&y) && ((2..12).contains(&x) || (14..24).contains(&x)));
+        let vertices = [(2.5, 2.5), (11.5, 2.5), (11.5, 11.5), (2.5, 11.5), (14.5, 2.5), (23.5, 2.5), (23.5, 11.5), (14.5, 11.5)]
+            .map(|(x, y)| Vec2::new(x, y));
+        let triangles = [[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7], [1, 4, 7], [1, 7, 2]];
+        let skeleton = Skeleton::new(vec![
+            Bone::new("l", Vec2::new(4.0, 7.0), Vec2::new(10.0, 7.0)),
+            Bone::new("l2", Vec2::new(4.0, 3.0), Vec2::new(10.0, 3.0)),
+        ])
+        .unwrap();
+        let weights = compute_weights(&mask, &skeleton, &vertices, &triangles, &WeightOptions::default()).unwrap();
+        assert_eq!(weights.unreachable_vertices(), [4, 5, 6, 7]);
+    }
 }

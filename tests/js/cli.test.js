@@ -316,6 +316,24 @@ describe("sprite-rig takes back the folders it made when a write fails", () => {
     }
     writeAll([[a, "a"], [b, "b"]]);
     assert.deepEqual([a, b].map((f) => readFileSync(f, "utf8")), ["a", "b"]);
+    // A path through `..` is the path without it: no folder `new2` is made, and the
+    // user's empty `kept2` stays. Before, `new2` was made and `kept2` removed.
+    mkdirSync(join(dir, "kept2"));
+    const c = `${dir}/new2/../kept2/c.json`;
+    fs.renameSync = (from, to) => {
+      if (to === join(dir, "kept2", "c.json") && from.endsWith(".tmp")) throw Object.assign(new Error("EACCES: refused"), { code: "EACCES", syscall: "rename" });
+      return realRename(from, to);
+    };
+    syncBuiltinESMExports();
+    try {
+      assert.throws(() => writeAll([[c, "c"]]), { message: `${join(dir, "kept2", "c.json")}: cannot write: permission denied` });
+    } finally {
+      fs.renameSync = realRename;
+      syncBuiltinESMExports();
+    }
+    assert.deepEqual(readdirSync(dir).sort(), ["kept", "kept2", "new"]);
+    writeAll([[c, "c"]]);
+    assert.equal(readFileSync(join(dir, "kept2", "c.json"), "utf8"), "c");
   });
 });
 
