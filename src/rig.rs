@@ -186,28 +186,28 @@ fn mesh_image(
     let mask = layer_mask(image, part, threshold)?;
     // An island meshed alone is measured for speck dropping as in the whole image: with the
     // islands it touches at cut corners (`MeshOptions::min_island_area`).
-    let small = part.island.is_some()
-        && part.island_rule == IslandRule::SolidCorners
-        && mask.opaque_count() < options.min_island_area;
-    let mesh = if small {
-        let whole = layer_mask(
-            image,
-            Part {
+    let relaxed;
+    let mut options = options;
+    if let (Some(k), IslandRule::SolidCorners) = (part.island, part.island_rule) {
+        if mask.opaque_count() < options.min_island_area {
+            let whole = Part {
                 island: None,
                 ..part
-            },
-            threshold,
-        )?;
-        let groups = crate::outline::corner_group_areas(&whole, threshold);
-        let group = part.island.and_then(|k| groups.get(k as usize).copied());
-        if group.unwrap_or(0) >= options.min_island_area {
-            build_mesh(&mask, &options.clone().with_min_island_area(0))?
-        } else {
-            build_mesh(&mask, options)?
+            };
+            let groups = crate::outline::corner_group_areas(
+                &layer_mask(image, whole, threshold)?,
+                threshold,
+            );
+            if groups
+                .get(k as usize)
+                .is_some_and(|&g| g >= options.min_island_area)
+            {
+                relaxed = options.clone().with_min_island_area(0);
+                options = &relaxed;
+            }
         }
-    } else {
-        build_mesh(&mask, options)?
-    };
+    }
+    let mesh = build_mesh(&mask, options)?;
     Ok((mesh_data(&mesh), mesh.quality().clone()))
 }
 
