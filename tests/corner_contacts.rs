@@ -135,6 +135,39 @@ fn from_art(art: &[&str]) -> Mask {
     mask_from_fn(w, h, |x, y| art[y as usize].as_bytes()[x as usize] == b'#')
 }
 
+/// A rig of a `w` x `h` image, opaque (alpha 255) where `f(x, y)`, default mesh options.
+fn rig_from_fn(w: u32, h: u32, f: impl Fn(u32, u32) -> bool) -> Rig {
+    let mut rgba = vec![0u8; (w * h * 4) as usize];
+    for (i, px) in rgba.chunks_exact_mut(4).enumerate() {
+        if f(i as u32 % w, i as u32 / w) {
+            px.copy_from_slice(&[90, 60, 30, 255]);
+        }
+    }
+    Rig::from_rgba(w, h, rgba, &MeshOptions::default()).unwrap()
+}
+
+/// Two squares touching at solid corners and a bar apart: islands 0 (the first square),
+/// 1 (the bar, first seen on row 4) and 2 now; 0 (both squares) and 1 counted joined.
+fn squares_and_bar() -> Rig {
+    rig_from_fn(48, 28, |x, y| {
+        let square = ((4..14).contains(&x) && (4..14).contains(&y))
+            || ((14..24).contains(&x) && (14..24).contains(&y));
+        square || ((32..44).contains(&x) && (4..24).contains(&y))
+    })
+}
+
+/// `saved`, the three-layer split of [`squares_and_bar`], as an older version saved it:
+/// two layers, islands 0 (both squares) and 1 (the bar), no `islandRule`.
+fn as_saved_before_the_corner_rule(saved: &str) -> String {
+    let mut doc: RigDocument = json::from_str(saved).unwrap();
+    doc.layers.truncate(2);
+    doc.layers[1].island = Some(1);
+    for layer in &mut doc.layers {
+        layer.island_rule = IslandRule::Joined;
+    }
+    json::to_string(&doc)
+}
+
 both_targets! {
     fn solid_squares_meeting_at_a_corner_are_two_islands_in_the_mesh() {
         for flip in [false, true] {
@@ -274,19 +307,7 @@ both_targets! {
     fn split_layers_name_their_island_rule_and_documents_without_it_keep_their_islands() {
         // Two squares touching at solid corners, and a bar apart: three islands now, two
         // (the squares joined) for documents saved before the corner rule.
-        let (w, h) = (48u32, 28u32);
-        let mut rgba = vec![0u8; (w * h * 4) as usize];
-        for y in 0..h {
-            for x in 0..w {
-                let square = ((4..14).contains(&x) && (4..14).contains(&y)) || ((14..24).contains(&x) && (14..24).contains(&y));
-                let bar = (32..44).contains(&x) && (4..24).contains(&y);
-                if square || bar {
-                    let i = ((y * w + x) * 4) as usize;
-                    rgba[i..i + 4].copy_from_slice(&[90, 60, 30, 255]);
-                }
-            }
-        }
-        let mut rig = Rig::from_rgba(w, h, rgba, &MeshOptions::default()).unwrap();
+        let mut rig = squares_and_bar();
         assert_eq!(rig.split_islands(0).unwrap(), 3);
         let saved = rig.to_json().unwrap();
         assert_eq!(saved.matches(r#""islandRule":"solidCorners""#).count(), 3, "{saved}");
@@ -302,13 +323,7 @@ both_targets! {
 
         // The same rig as an older version saved it: islands 0 (both squares) and 1 (the
         // bar), no `islandRule`. Remeshing must keep those islands.
-        let mut doc: RigDocument = json::from_str(&saved).unwrap();
-        doc.layers.truncate(2);
-        doc.layers[1].island = Some(1);
-        for layer in &mut doc.layers {
-            layer.island_rule = IslandRule::Joined;
-        }
-        let old = json::to_string(&doc);
+        let old = as_saved_before_the_corner_rule(&saved);
         assert!(!old.contains("islandRule"));
         let mut rig = Rig::from_json(&old).unwrap();
         rig.remesh(&MeshOptions::default().with_tolerance(0.75)).unwrap();
@@ -438,26 +453,9 @@ both_targets! {
     }
 
     fn a_layer_of_an_older_document_whose_island_is_now_two_can_be_split() {
-        let (w, h) = (48u32, 28u32);
-        let mut rgba = vec![0u8; (w * h * 4) as usize];
-        for y in 0..h {
-            for x in 0..w {
-                let square = ((4..14).contains(&x) && (4..14).contains(&y)) || ((14..24).contains(&x) && (14..24).contains(&y));
-                if square || ((32..44).contains(&x) && (4..24).contains(&y)) {
-                    let i = ((y * w + x) * 4) as usize;
-                    rgba[i..i + 4].copy_from_slice(&[90, 60, 30, 255]);
-                }
-            }
-        }
-        let mut rig = Rig::from_rgba(w, h, rgba, &MeshOptions::default()).unwrap();
+        let mut rig = squares_and_bar();
         assert_eq!(rig.split_islands(0).unwrap(), 3);
-        let mut doc: RigDocument = json::from_str(&rig.to_json().unwrap()).unwrap();
-        doc.layers.truncate(2);
-        doc.layers[1].island = Some(1);
-        for layer in &mut doc.layers {
-            layer.island_rule = IslandRule::Joined;
-        }
-        let mut rig = Rig::from_json(&json::to_string(&doc)).unwrap();
+        let mut rig = Rig::from_json(&as_saved_before_the_corner_rule(&rig.to_json().unwrap())).unwrap();
         // The bar is one island either way: nothing to split.
         assert_eq!(rig.split_islands(1).unwrap(), 1);
         // Layer 0 (both squares, counted joined) becomes the two squares, islands 0 and 2
@@ -549,19 +547,11 @@ both_targets! {
         // A 3x3 detail at a 20x20 body's corner, and a bar apart. The whole image's mesh
         // keeps the detail (its corner group is large); split, it was an island of 9 pixels
         // meshed alone, dropped as a speck, and no layer had its pixels.
-        let (w, h) = (48u32, 30u32);
-        let mut rgba = vec![0u8; (w * h * 4) as usize];
-        for y in 0..h {
-            for x in 0..w {
-                let body = (2..22).contains(&x) && (2..22).contains(&y);
-                let detail = (22..25).contains(&x) && (22..25).contains(&y);
-                if body || detail || ((32..44).contains(&x) && (2..22).contains(&y)) {
-                    let i = ((y * w + x) * 4) as usize;
-                    rgba[i..i + 4].copy_from_slice(&[90, 60, 30, 255]);
-                }
-            }
-        }
-        let mut rig = Rig::from_rgba(w, h, rgba, &MeshOptions::default()).unwrap();
+        let mut rig = rig_from_fn(48, 30, |x, y| {
+            let body = (2..22).contains(&x) && (2..22).contains(&y);
+            let detail = (22..25).contains(&x) && (22..25).contains(&y);
+            body || detail || ((32..44).contains(&x) && (2..22).contains(&y))
+        });
         assert_eq!(rig.document().layers[0].mesh.loops.len(), 3);
         assert_eq!(rig.split_islands(0).unwrap(), 3);
         let in_detail = |layer: &sprite_rig::document::Layer| {
