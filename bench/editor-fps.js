@@ -5,7 +5,7 @@
 // 95th percentile) over 3 s and the share of each frame spent in the editor's own work.
 //   node bench/editor-fps.js [--json out.json]
 import { execFileSync } from "node:child_process";
-import { mkdtempSync, readFileSync, writeFileSync } from "node:fs";
+import { mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { chromium } from "playwright-core";
@@ -42,6 +42,7 @@ rig.setSkeleton(skeleton);
 for (const clip of JSON.parse(readFileSync(new URL("www/assets/t-rex.clips.json", root), "utf8"))) rig.setClip(clip);
 rig.computeWeights({ smoothness: 16 * k });
 const dir = mkdtempSync(join(tmpdir(), "sprite-rig-fps-"));
+process.on("exit", () => rmSync(dir, { recursive: true, force: true }));
 const file = join(dir, "t-rex-10k.rig.json");
 writeFileSync(file, rig.save());
 rig.free();

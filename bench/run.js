@@ -3,7 +3,7 @@
 // (with the machine they ran on). Every figure with a baseline is a ratio to that baseline
 // timed in the same process: the machines are shared and noisy.
 import { execFileSync } from "node:child_process";
-import { existsSync, mkdtempSync, readdirSync, readFileSync, statSync, writeFileSync } from "node:fs";
+import { existsSync, mkdtempSync, readdirSync, readFileSync, rmSync, statSync, writeFileSync } from "node:fs";
 import { cpus, tmpdir, totalmem } from "node:os";
 import { join } from "node:path";
 import { gzipSync } from "node:zlib";
@@ -11,6 +11,7 @@ import { gzipSync } from "node:zlib";
 const here = new URL(".", import.meta.url);
 const repo = new URL("..", here).pathname;
 const dir = mkdtempSync(join(tmpdir(), "sprite-rig-bench-"));
+process.on("exit", () => rmSync(dir, { recursive: true, force: true }));
 const runStarted = performance.now();
 
 /** Wall time of each part, in the order run. */

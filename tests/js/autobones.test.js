@@ -3,19 +3,19 @@
 // options are coded errors, and `sprite-rig rig --auto-bones` writes a weighted rig.
 import assert from "node:assert/strict";
 import { execFileSync, spawnSync } from "node:child_process";
-import { mkdtempSync, readdirSync, readFileSync } from "node:fs";
-import { tmpdir } from "node:os";
+import { readdirSync, readFileSync } from "node:fs";
 import { join } from "node:path";
 import { describe, test } from "node:test";
 import { Rig } from "sprite-rig";
 import { fixturesDir, pngBytes, root, spriteNames } from "./helpers/fixtures.js";
+import { tempDir } from "./helpers/tmp.js";
 
 const bin = join(root, "bin/sprite-rig.js");
 const run = (args) => {
   const r = spawnSync(process.execPath, [bin, ...args], { encoding: "utf8" });
   return { code: r.status, stdout: r.stdout, stderr: r.stderr };
 };
-const tmp = () => mkdtempSync(join(tmpdir(), "sprite-rig-autobones-"));
+const tmp = () => tempDir("sprite-rig-autobones-");
 
 /** Native suggestions keyed by sprite name, from `cargo run --example autobones -- --bones`. */
 function nativeSuggestions() {

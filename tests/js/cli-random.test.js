@@ -6,16 +6,16 @@
 import assert from "node:assert/strict";
 import { spawnSync } from "node:child_process";
 import { mkdirSync, mkdtempSync, readdirSync, readFileSync, writeFileSync } from "node:fs";
-import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { test } from "node:test";
 import { root } from "./helpers/fixtures.js";
+import { tempDir } from "./helpers/tmp.js";
 
 const bin = join(root, "bin/sprite-rig.js");
 const run = (args) => spawnSync(process.execPath, [bin, ...args], { encoding: "utf8", timeout: 120_000 });
 
 test("random argument lists exit 0 or 1 with clear lines and no partial output", () => {
-  const base = mkdtempSync(join(tmpdir(), "sprite-rig-cli-random-"));
+  const base = tempDir("sprite-rig-cli-random-");
   const inputs = join(base, "in");
   mkdirSync(inputs);
   const cat = readFileSync(join(root, "tests/fixtures/cat.png"));

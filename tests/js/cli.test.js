@@ -2,13 +2,13 @@
 // and each bad input named in the issue gives exit code 1, one clear line, and no output file.
 import assert from "node:assert/strict";
 import { spawnSync } from "node:child_process";
-import { existsSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, symlinkSync, writeFileSync } from "node:fs";
-import { tmpdir } from "node:os";
+import { existsSync, mkdirSync, readdirSync, readFileSync, symlinkSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { describe, test } from "node:test";
 import { Rig } from "sprite-rig";
 import { PNG } from "pngjs";
 import { fixturesDir, pngBytes, root, spriteNames } from "./helpers/fixtures.js";
+import { tempDir } from "./helpers/tmp.js";
 
 const bin = join(root, "bin/sprite-rig.js");
 const skeleton = join(root, "tests/skeletons/t-rex.json");
@@ -18,7 +18,7 @@ function run(args, cwd) {
   return { code: r.status, stdout: r.stdout, stderr: r.stderr };
 }
 
-const tmp = () => mkdtempSync(join(tmpdir(), "sprite-rig-cli-"));
+const tmp = () => tempDir("sprite-rig-cli-");
 
 /** Asserts exit 1 with exactly one stderr line matching `pattern`, and nothing written in `dir`. */
 function assertBadInput(result, pattern, dir, allowed = []) {

@@ -9,8 +9,7 @@
 // - the command line `sprite-rig export` writes the files, all or nothing.
 import assert from "node:assert/strict";
 import { spawnSync } from "node:child_process";
-import { existsSync, mkdtempSync, readdirSync, readFileSync, writeFileSync } from "node:fs";
-import { tmpdir } from "node:os";
+import { existsSync, readdirSync, readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { describe, test } from "node:test";
 import { Rig } from "sprite-rig";
@@ -19,6 +18,7 @@ import { GLTFLoader } from "three/examples/jsm/loaders/GLTFLoader.js";
 import validator from "gltf-validator";
 import { PNG } from "pngjs";
 import { fixturesDir, pngBytes, root, spriteNames } from "./helpers/fixtures.js";
+import { tempDir } from "./helpers/tmp.js";
 
 const TOLERANCE_PX = 0.01;
 const DURATION = 2;
@@ -394,7 +394,7 @@ const bin = join(root, "bin/sprite-rig.js");
 const run = (args) => spawnSync(process.execPath, [bin, ...args], { encoding: "utf8" });
 
 describe("sprite-rig export", () => {
-  const dir = mkdtempSync(join(tmpdir(), "sprite-rig-export-"));
+  const dir = tempDir("sprite-rig-export-");
   const rigFile = join(dir, "t-rex.rig.json");
   writeFileSync(rigFile, rigged("t-rex.png").save());
 
@@ -480,7 +480,7 @@ describe("export limits and atlas-safe names (review regressions)", () => {
     assert.ok(lines.includes(mesh.path), `the attachment's path ${mesh.path} is a region`);
     rig.free();
     // The command line writes the page under that name.
-    const dir = mkdtempSync(join(tmpdir(), "sprite-rig-colon-"));
+    const dir = tempDir("sprite-rig-colon-");
     const file = join(dir, "hero:v2.rig.json");
     const again = rigged();
     writeFileSync(file, again.save());

@@ -1,13 +1,13 @@
 // Packs sprite-rig with `npm pack` and installs the tarball into a fresh project, as a user would.
 import { execFileSync } from "node:child_process";
-import { mkdirSync, mkdtempSync, writeFileSync } from "node:fs";
-import { tmpdir } from "node:os";
+import { mkdirSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { root } from "./fixtures.js";
+import { tempDir } from "./tmp.js";
 
 /** Packs the package and installs it into a fresh project; returns the project folder. */
 export function installPackedPackage() {
-  const dir = mkdtempSync(join(tmpdir(), "sprite-rig-pack-"));
+  const dir = tempDir("sprite-rig-pack-");
   const [info] = JSON.parse(execFileSync("npm", ["pack", "--json", "--pack-destination", dir], { cwd: root, encoding: "utf8" }));
   const project = join(dir, "app");
   mkdirSync(project, { recursive: true });
