@@ -3,8 +3,18 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n=== %s\n' "$*"; }
 started=$(date +%s)
+last=$started
+# Each step's heading also says how long the one before it took, so a slow CI run shows where
+# its time went.
+step() {
+  local now
+  now=$(date +%s)
+  if [ -n "${current:-}" ]; then printf '(%s: %ss)\n' "$current" "$(( now - last ))"; fi
+  current=$1
+  last=$now
+  printf '\n=== %s\n' "$*"
+}
 
 step "setup"
 bash scripts/setup.sh --browser
@@ -32,4 +42,5 @@ node --test tests/js/
 step "browser tests (tests/browser, headless chromium)"
 node --test tests/browser/
 
-printf '\nall suites passed in %ss\n' "$(( $(date +%s) - started ))"
+step "done"
+printf 'all suites passed in %ss\n' "$(( $(date +%s) - started ))"
