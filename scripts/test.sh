@@ -25,7 +25,7 @@ cargo fmt --check
 step "cargo clippy (native, all targets; wasm32 library and binding layer, also without the authoring feature)"
 cargo clippy --all-targets -- -D warnings
 cargo clippy --target wasm32-unknown-unknown --lib --tests -- -D warnings
-cargo clippy --target wasm32-unknown-unknown --lib --no-default-features --target-dir target/runtime -- -D warnings
+cargo clippy --target wasm32-unknown-unknown --lib --no-default-features -- -D warnings
 
 step "cargo test (native)"
 cargo test
