@@ -35,15 +35,15 @@ const busy = new WeakSet();
 
 /**
  * A method or accessor of `Class.prototype`, guarded as `guardFunction`, and also refused
- * (`BAD_ARGUMENT`) on an object that is not an instance of `Class` (the glue would take any
+ * (`BAD_ARGUMENT`) on an object the glue did not make as a `Class` (`genuine`; it would take any
  * object's `__wbg_ptr`: `Rig.prototype.save.call(skinner)` read a Skinner as a Rig) and on an
  * object that one of its own calls is still running on: a getter, `toJSON` or `valueOf` of
  * an argument that calls back into the same object (the glue's "recursive use of an object",
  * uncoded, or a `free()` that marked the object freed while Rust still held it).
  */
-function guardMethod(raw, Class, fn, name) {
+function guardMethod(raw, Class, genuine, fn, name) {
   return function guarded(...args) {
-    if (!(this instanceof Class)) {
+    if (!genuine.has(this)) {
       throw Object.assign(new TypeError(`${Class.name}.${name} called on something that is not a ${Class.name}`), { code: "BAD_ARGUMENT" });
     }
     if (busy.has(this)) {
@@ -61,8 +61,25 @@ function guardMethod(raw, Class, fn, name) {
 }
 
 /** Wraps the methods, accessors and static methods of the generated classes in place, and
- * `new Class(...)` through a proxy (`instanceof`, statics and the prototype are the class's). */
+ * `new Class(...)` through a proxy (`instanceof`, statics and the prototype are the class's).
+ * The objects the glue really made (`new`, and its `__wrap` for those a static method or
+ * another object returns) are recorded, and a method runs only on one of them: `instanceof`
+ * only reads the prototype chain, so a Skinner given `Rig.prototype` passed it, and the glue
+ * read its pointer as a Rig's ("memory access out of bounds"). */
 function guardClass(raw, Class) {
+  const genuine = new WeakSet();
+  const wrap = Object.getOwnPropertyDescriptor(Class, "__wrap");
+  if (typeof wrap?.value === "function") {
+    const made = wrap.value;
+    Object.defineProperty(Class, "__wrap", {
+      ...wrap,
+      value(ptr) {
+        const object = made.call(this, ptr);
+        genuine.add(object);
+        return object;
+      },
+    });
+  }
   for (const target of [Class.prototype, Class]) {
     // Symbol keys too: `[Symbol.dispose]` is the glue's `free`, which `using` calls.
     for (const key of Reflect.ownKeys(target)) {
@@ -70,7 +87,7 @@ function guardClass(raw, Class) {
       const name = typeof key === "symbol" ? `[${key.description}]` : key;
       // The glue's own helpers (`__destroy_into_raw`, which `free` calls) are not checked.
       const internal = typeof key === "string" && key.startsWith("__");
-      const guard = target === Class || internal ? (fn) => guardFunction(raw, fn) : (fn) => guardMethod(raw, Class, fn, name);
+      const guard = target === Class || internal ? (fn) => guardFunction(raw, fn) : (fn) => guardMethod(raw, Class, genuine, fn, name);
       const d = Object.getOwnPropertyDescriptor(target, key);
       if (typeof d.value === "function") {
         Object.defineProperty(target, key, { ...d, value: guard(d.value) });
@@ -82,7 +99,9 @@ function guardClass(raw, Class) {
   return new Proxy(Class, {
     construct(target, args, newTarget) {
       try {
-        return Reflect.construct(target, args, newTarget);
+        const object = Reflect.construct(target, args, newTarget);
+        genuine.add(object);
+        return object;
       } catch (error) {
         throw translate(raw, error);
       }
@@ -97,9 +116,19 @@ function guardClass(raw, Class) {
  * JSON would write as null (read as "absent"), is refused with its key. Plain JS, so no call
  * crosses into wasm per value. */
 function finiteOnly(key, value) {
-  if (typeof value === "number" && !Number.isFinite(value)) throw { nonFiniteKey: key, nonFiniteValue: value };
+  let number = value;
+  // A boxed number (`new Number(NaN)`), which JSON.stringify unboxes after this call.
+  if (value instanceof Number) {
+    try {
+      number = numberValueOf.call(value);
+    } catch {
+      return value; // Number.prototype without a number inside: JSON writes it as an object
+    }
+  }
+  if (typeof number === "number" && !Number.isFinite(number)) throw { nonFiniteKey: key, nonFiniteValue: number };
   return value;
 }
+const numberValueOf = Number.prototype.valueOf;
 
 /** The public API of the generated bindings, guarded: the classes and functions `raw` has (the
  * playback runtime's bindings have no `maskFromRgba` or `maskFromPng`). */

@@ -446,7 +446,7 @@ impl Rig {
         self.pixels.get(index)?.as_ref()
     }
 
-    /// Re-meshes every layer that has pixels with `options`. Weights are dropped (the
+    /// Re-meshes every layer with `options`. Weights are dropped (the
     /// vertices changed); call [`Rig::compute_weights`] again. A rig with layers split
     /// into islands ([`Rig::split_islands`]) keeps the threshold they were split at: a
     /// split layer is island `k` at that threshold, and another would count the islands
@@ -457,7 +457,8 @@ impl Rig {
     ///
     /// # Errors
     /// [`RigError::Mesh`] or [`RigError::Image`]; [`RigError::Invalid`] for another
-    /// threshold on a rig with split layers; the rig is then unchanged.
+    /// threshold on a rig with split layers; [`RigError::NotFound`] for a layer without
+    /// pixels (no image, or an image given only by `uri`); the rig is then unchanged.
     pub fn remesh(&mut self, options: &MeshOptions) -> Result<(), RigError> {
         // Checked even when no layer has pixels to mesh: the options are kept.
         options.validate()?;
@@ -482,21 +483,27 @@ impl Rig {
             }
         }
         let mut meshed = Vec::with_capacity(self.doc.layers.len());
-        for layer in &self.doc.layers {
-            meshed.push(match self.layer_image(layer) {
-                Some(image) => Some(mesh_image(image, Part::of(layer), options)?),
-                None => None,
-            });
+        for (i, layer) in self.doc.layers.iter().enumerate() {
+            // Every layer or none: a layer whose image is only a `uri` cannot be meshed, and
+            // remeshing the others would drop their weights for good, since weighting
+            // refuses a rig with such a layer (`weighting_inputs`).
+            let Some(image) = self.layer_image(layer) else {
+                return Err(RigError::NotFound(format!(
+                    "layer {i} (\"{}\") has no pixels to mesh (its image is only a uri)",
+                    layer.name
+                )));
+            };
+            meshed.push(mesh_image(image, Part::of(layer), options)?);
         }
-        for (i, result) in meshed.into_iter().enumerate() {
-            if let (Some((mesh, quality)), Some(layer)) = (result, self.doc.layers.get_mut(i)) {
-                layer.mesh = mesh;
-                layer.weights = None;
-                layer.quality = Some(QualityReport::from(&quality));
-                // Indices into the old mesh, of weights that are gone.
-                if let Some(u) = self.unreachable.get_mut(i) {
-                    u.clear();
-                }
+        for (i, ((mesh, quality), layer)) in
+            meshed.into_iter().zip(&mut self.doc.layers).enumerate()
+        {
+            layer.mesh = mesh;
+            layer.weights = None;
+            layer.quality = Some(QualityReport::from(&quality));
+            // Indices into the old mesh, of weights that are gone.
+            if let Some(u) = self.unreachable.get_mut(i) {
+                u.clear();
             }
         }
         self.mesh_options = options.clone();
@@ -1402,7 +1409,7 @@ impl Rig {
     pub fn posed_bones(&self, pose: &Pose) -> Result<Vec<[Vec2; 2]>, RigError> {
         let transforms = pose.transforms_for(&self.doc.skeleton)?;
         let world = self.rest.world_pose(&transforms)?;
-        Ok(self
+        let ends: Vec<[Vec2; 2]> = self
             .doc
             .skeleton
             .bones()
@@ -1414,7 +1421,15 @@ impl Rig {
                     w.transform_point2(Vec2::new((b.tail - b.head).length(), 0.0)),
                 ]
             })
-            .collect())
+            .collect();
+        // A finite world transform can still carry a long bone's tail past the float range.
+        if let Some(bone) = ends
+            .iter()
+            .position(|[h, t]| !(h.is_finite() && t.is_finite()))
+        {
+            return Err(PoseError::WorldOverflow(bone).into());
+        }
+        Ok(ends)
     }
 
     /// Every layer's vertices under `pose`, `[x0, y0, ...]` in image pixels, with the rig's
@@ -1427,7 +1442,8 @@ impl Rig {
         self.doc
             .layers
             .iter()
-            .map(|layer| self.skin_with(layer, &matrices))
+            .enumerate()
+            .map(|(i, layer)| self.skin_with(i, layer, &matrices))
             .collect()
     }
 
@@ -1437,18 +1453,33 @@ impl Rig {
     /// # Errors
     /// [`RigError::NotFound`] for a missing layer, or as [`Rig::skin`].
     pub fn skin_layer(&self, pose: &Pose, layer: usize) -> Result<Vec<f32>, RigError> {
-        let layer = self.layer_at(layer)?;
+        let index = layer;
+        let layer = self.layer_at(index)?;
         let matrices = SkinMatrices::new(&self.skin_transforms(pose)?)?;
-        self.skin_with(layer, &matrices)
+        self.skin_with(index, layer, &matrices)
     }
 
-    fn skin_with(&self, layer: &Layer, matrices: &SkinMatrices) -> Result<Vec<f32>, RigError> {
+    /// Layer `index`'s vertices skinned by `matrices`; [`PoseError::VertexOverflow`] when one
+    /// leaves the float range (finite matrices can still carry a vertex there).
+    fn skin_with(
+        &self,
+        index: usize,
+        layer: &Layer,
+        matrices: &SkinMatrices,
+    ) -> Result<Vec<f32>, RigError> {
         let rest = &layer.mesh.vertices;
         let mut posed = rest.clone();
         if let Some(w) = &layer.weights {
             let influences =
                 Influences::new(w.influences as usize, &w.bones, &w.values, matrices.len())?;
             skin(self.doc.skinning, rest, &influences, matrices, &mut posed)?;
+            if let Some(vertex) = posed.iter().position(|v| !v.is_finite()) {
+                return Err(PoseError::VertexOverflow {
+                    layer: index,
+                    vertex: vertex / 2,
+                }
+                .into());
+            }
         }
         Ok(posed)
     }

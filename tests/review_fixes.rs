@@ -597,6 +597,35 @@ both_targets! {
         assert!(rig.skin(&huge).is_err());
     }
 
+    fn finite_bone_transforms_that_carry_vertices_past_f32_are_refused() {
+        // The thirteenth session's review: a root at the origin scaled by 3e38 has a finite
+        // matrix, but a vertex 2 px away skins to 6e38; `skin` returned Infinity (and the
+        // command line wrote nulls), and a long bone's tail did the same in `posed_bones`.
+        let mut rig = Rig::from_rgba(40, 16, two_islands(), &MeshOptions::default()).unwrap();
+        rig.set_skeleton(Skeleton::from_json(r#"{"bones":[{"name":"root","head":[0,0],"tail":[10,0]}]}"#).unwrap())
+            .unwrap();
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        let huge = Pose::from_json(r#"{"bones":{"root":{"scale":[3e38,3e38]}}}"#).unwrap();
+        let refused = rig.skin(&huge).unwrap_err();
+        assert!(
+            matches!(
+                refused,
+                sprite_rig::rig::RigError::Pose(sprite_rig::skin::PoseError::VertexOverflow { layer: 0, .. })
+            ),
+            "{refused:?}"
+        );
+        assert!(rig.skin_layer(&huge, 0).is_err());
+        assert!(rig.render_pose(&huge, 1.0).is_err());
+        let tail = Pose::from_json(r#"{"bones":{"root":{"scale":[1e38,1]}}}"#).unwrap();
+        assert_eq!(
+            rig.posed_bones(&tail),
+            Err(sprite_rig::rig::RigError::Pose(sprite_rig::skin::PoseError::WorldOverflow(0)))
+        );
+        // Large but representable scales still skin.
+        let big = Pose::from_json(r#"{"bones":{"root":{"scale":[1e30,1e30]}}}"#).unwrap();
+        assert!(rig.skin(&big).unwrap().iter().flatten().all(|v| v.is_finite()));
+    }
+
     fn clip_time_in_f64_loops_without_losing_precision() {
         // Before: the time was narrowed to f32 before looping, so a clock of 1.7e9 s sampled
         // time 0 of every clip.

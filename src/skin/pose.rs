@@ -148,6 +148,15 @@ pub enum PoseError {
     /// A bone's world transform under the pose is not finite: finite numbers whose product
     /// overflows (a scale of 1e20 on a bone and on its child).
     WorldOverflow(usize),
+    /// A skinned vertex under the pose is not finite, though every bone's world transform
+    /// is: finite transforms whose product with the vertex overflows (a scale of 3e38 on a
+    /// vertex 2 px from the origin).
+    VertexOverflow {
+        /// The layer, in document order.
+        layer: usize,
+        /// The vertex of that layer.
+        vertex: usize,
+    },
     /// The pose has a different number of transforms than the skeleton has bones.
     PoseLength {
         /// Bones in the skeleton.
@@ -178,6 +187,10 @@ impl fmt::Display for PoseError {
             PoseError::WorldOverflow(bone) => write!(
                 f,
                 "world transform of bone {bone} under the pose is not finite (its scales or translations overflow)"
+            ),
+            PoseError::VertexOverflow { layer, vertex } => write!(
+                f,
+                "vertex {vertex} of layer {layer} under the pose is not finite (the bones' scales or translations overflow)"
             ),
             PoseError::PoseLength { bones, transforms } => {
                 write!(f, "pose has {transforms} transforms for {bones} bones")

@@ -45,9 +45,10 @@ fn mask_info(mask: &Mask) -> Result<JsValue, JsValue> {
 #[wasm_bindgen(js_name = maskFromRgba, unchecked_return_type = "MaskInfo")]
 pub fn mask_from_rgba(
     #[wasm_bindgen(unchecked_param_type = "Uint8Array | Uint8ClampedArray")] rgba: &JsValue,
-    width: f64,
-    height: f64,
-    threshold_value: Option<f64>,
+    #[wasm_bindgen(unchecked_param_type = "number")] width: &JsValue,
+    #[wasm_bindgen(unchecked_param_type = "number")] height: &JsValue,
+    #[wasm_bindgen(js_name = threshold, unchecked_optional_param_type = "number")]
+    threshold_value: &JsValue,
 ) -> Result<JsValue, JsValue> {
     let width = dimension("width", width)?;
     let height = dimension("height", height)?;
@@ -64,7 +65,8 @@ pub fn mask_from_rgba(
 #[wasm_bindgen(js_name = maskFromPng, unchecked_return_type = "MaskInfo")]
 pub fn mask_from_png(
     #[wasm_bindgen(unchecked_param_type = "Uint8Array")] png: &JsValue,
-    threshold_value: Option<f64>,
+    #[wasm_bindgen(js_name = threshold, unchecked_optional_param_type = "number")]
+    threshold_value: &JsValue,
 ) -> Result<JsValue, JsValue> {
     let threshold = threshold(threshold_value)?;
     let png = bytes("png", png)?;

@@ -106,12 +106,19 @@ pub(crate) fn js_number(value: f64) -> String {
     }
 }
 
-pub(crate) fn dimension(name: &str, value: f64) -> Result<u32, JsValue> {
-    Ok(whole_number(name, value, 0.0, f64::from(u32::MAX))? as u32)
+/// An image dimension: a JS number (never coerced: a string, an array or an object with
+/// `valueOf` is `BAD_ARGUMENT`, as for every number argument) that is a whole number.
+pub(crate) fn dimension(name: &str, value: &JsValue) -> Result<u32, JsValue> {
+    let n = value
+        .as_f64()
+        .ok_or_else(|| js_error("BAD_ARGUMENT", &format!("{name} must be a number")))?;
+    Ok(whole_number(name, n, 0.0, f64::from(u32::MAX))? as u32)
 }
 
-pub(crate) fn threshold(value: Option<f64>) -> Result<u8, JsValue> {
-    match value {
+/// The optional alpha threshold (a JS number, not coerced; default 128): `BAD_OPTION`
+/// unless a whole number from 1 to 255.
+pub(crate) fn threshold(value: &JsValue) -> Result<u8, JsValue> {
+    match number_arg("threshold", value)? {
         None => Ok(DEFAULT_THRESHOLD),
         Some(v) => {
             if !v.is_finite() || v.fract() != 0.0 || !(1.0..=255.0).contains(&v) {
@@ -180,6 +187,9 @@ struct Intrinsics {
     buffer: js_sys::Function,
     byte_offset: js_sys::Function,
     length: js_sys::Function,
+    /// `Array.isArray`, called through `Reflect.apply`: on a revoked proxy it throws, and
+    /// js-sys's own binding of it does not catch.
+    is_array: js_sys::Function,
 }
 
 impl Intrinsics {
@@ -199,8 +209,37 @@ impl Intrinsics {
             buffer: getter(&JsValue::from_str("buffer"))?,
             byte_offset: getter(&JsValue::from_str("byteOffset"))?,
             length: getter(&JsValue::from_str("length"))?,
+            is_array: js_sys::Reflect::get(
+                &js_sys::Array::new().constructor(),
+                &JsValue::from_str("isArray"),
+            )
+            .ok()?
+            .dyn_into()
+            .ok()?,
         })
     }
+}
+
+/// Whether `value` is a JS array (`Array.isArray`), through a call that catches: a revoked
+/// proxy makes `Array.isArray` throw, and an exception escaping a method would leave its rig
+/// or skinner borrowed for good ([`float32_view`]). `BAD_ARGUMENT` naming `name` then.
+pub(crate) fn is_array(name: &str, value: &JsValue) -> Result<bool, JsValue> {
+    if !value.is_object() {
+        return Ok(false);
+    }
+    INTRINSICS.with(|intrinsics| {
+        let i = intrinsics
+            .as_ref()
+            .ok_or_else(|| js_error("INTERNAL", "typed array intrinsics not found"))?;
+        js_sys::Reflect::apply(&i.is_array, &JsValue::UNDEFINED, &js_sys::Array::of1(value))
+            .map(|v| v.is_truthy())
+            .map_err(|_| {
+                js_error(
+                    "BAD_ARGUMENT",
+                    &format!("{name} cannot be read (a revoked proxy?)"),
+                )
+            })
+    })
 }
 
 thread_local! {
@@ -253,6 +292,18 @@ fn typed_copy(value: &JsValue, kind: TypedKind) -> Option<JsValue> {
         let i = intrinsics.as_ref()?;
         if !is_kind(i, value, kind) {
             return None;
+        }
+        // The constructor below is no catching binding, and it throws on a detached array or
+        // a view out of its shrunk resizable buffer: both read as length 0 through the
+        // intrinsic getter, so they are copied as the empty array they now are.
+        let length = js_sys::Reflect::apply(&i.length, value, &i.no_arguments).ok()?;
+        if length.as_f64() == Some(0.0) {
+            return Some(match kind {
+                TypedKind::F32 => js_sys::Float32Array::new_with_length(0).into(),
+                TypedKind::U16 => js_sys::Uint16Array::new_with_length(0).into(),
+                TypedKind::U8 => Uint8Array::new_with_length(0).into(),
+                TypedKind::U8Clamped => Uint8ClampedArray::new_with_length(0).into(),
+            });
         }
         let source = value.unchecked_ref::<js_sys::Object>();
         Some(match kind {

@@ -96,7 +96,7 @@ export interface SuggestOptions {
   /** Leaf branches reaching less than this many junction radii past the junction are pruned (1). */ spurFactor?: number;
   /** A joint where a branch bends more than this many degrees, 0..180 (30). */ bendAngle?: number;
   /** Longest bone in pixels, >= 1 (a fifth of the island's bounding-box diagonal); a branch's last bone is stretched to about a pixel from the outline, up to its width further. */ maxBoneLength?: number;
-  /** Islands with fewer opaque pixels get no bones, whole number (16). */ minIslandArea?: number;
+  /** Islands with fewer opaque pixels get no bones, whole number (the rig's mesh option `minIslandArea`, itself 16 by default, so islands the mesh dropped get no bones). */ minIslandArea?: number;
 }
 /** A distance field in image pixels; Infinity where the bone cannot reach. */
 export interface DistanceFieldData { width: number; height: number; values: Float32Array }
@@ -371,13 +371,13 @@ enum JsFalloff {
 
 /// Reads `suggestSkeleton`'s options object field by field, so `NaN`, negative numbers,
 /// wrong types and unknown names are refused (`BAD_ARGUMENT`) instead of being lost in JSON.
-fn suggest_options(value: &JsValue) -> Result<SuggestOptions, JsValue> {
-    let mut o = SuggestOptions::default();
+fn suggest_options(value: &JsValue, defaults: SuggestOptions) -> Result<SuggestOptions, JsValue> {
+    let mut o = defaults;
     if value.is_undefined() || value.is_null() {
         return Ok(o);
     }
     let bad = |message: String| js_error("BAD_ARGUMENT", &message);
-    if !value.is_object() || js_sys::Array::is_array(value) {
+    if !value.is_object() || super::is_array("suggestSkeleton options", value)? {
         return Err(bad("suggestSkeleton options must be an object".into()));
     }
     // Only calls that catch what a proxy or a getter throws: an exception that escaped
@@ -505,8 +505,8 @@ impl Rig {
     #[wasm_bindgen(js_name = fromRgba)]
     pub fn from_rgba(
         #[wasm_bindgen(unchecked_param_type = "Uint8Array | Uint8ClampedArray")] rgba: &JsValue,
-        width: f64,
-        height: f64,
+        #[wasm_bindgen(unchecked_param_type = "number")] width: &JsValue,
+        #[wasm_bindgen(unchecked_param_type = "number")] height: &JsValue,
         #[wasm_bindgen(js_name = meshOptions, unchecked_optional_param_type = "MeshOptions")]
         mesh_options: &JsValue,
     ) -> Result<Rig, JsValue> {
@@ -588,7 +588,8 @@ impl Rig {
     /// take it.
     ///
     /// Throws `BAD_OPTION` or `LIMIT`, `BAD_ARGUMENT` for another threshold on a rig with
-    /// split layers; the rig is then unchanged.
+    /// split layers, `NOT_FOUND` when a layer has no pixels (an image given only by `uri`,
+    /// which `computeWeights` refuses too); the rig is then unchanged.
     #[cfg(feature = "authoring")]
     pub fn remesh(
         &mut self,
@@ -634,7 +635,10 @@ impl Rig {
         &self,
         #[wasm_bindgen(unchecked_optional_param_type = "SuggestOptions")] options: &JsValue,
     ) -> Result<JsValue, JsValue> {
-        let opts = suggest_options(options)?;
+        // Islands the mesh dropped get no bones unless the options say otherwise.
+        let defaults = SuggestOptions::default()
+            .with_min_island_area(self.core.mesh_options().min_island_area);
+        let opts = suggest_options(options, defaults)?;
         let skeleton = self
             .core
             .suggest_skeleton(&opts)
@@ -1351,7 +1355,7 @@ impl Rig {
 /// checks finiteness), or `None`. Read through `Reflect`, which catches what a proxy's trap
 /// throws (see [`super::float32_out`]).
 fn point(v: &JsValue) -> Option<[f32; 2]> {
-    if !js_sys::Array::is_array(v) {
+    if !super::is_array("a point", v).ok()? {
         return None;
     }
     let len = js_sys::Reflect::get(v, &JsValue::from_str("length")).ok()?;
