@@ -29,7 +29,13 @@ fn mask_info_has_camel_case_fields_and_matches_the_core() {
     let image = sprite_rig::RgbaImage::from_png(T_REX).unwrap();
     let core = sprite_rig::Mask::from_image(&image, 128).unwrap();
     let rgba: JsValue = Uint8ClampedArray::from(image.as_rgba()).into();
-    let info = mask_from_rgba(&rgba, 256.0, 256.0, Some(128.0)).unwrap();
+    let info = mask_from_rgba(
+        &rgba,
+        &JsValue::from(256.0),
+        &JsValue::from(256.0),
+        &JsValue::from(128.0),
+    )
+    .unwrap();
     assert_eq!(get_f64(&info, "opaqueCount"), core.opaque_count() as f64);
     let bbox = Reflect::get(&info, &"bbox".into()).unwrap();
     assert_eq!(
@@ -43,37 +49,67 @@ fn errors_carry_codes_and_messages() {
     let rgba: JsValue = Uint8Array::from(&[0u8; 16][..]).into();
     let cases = [
         (
-            mask_from_rgba(&rgba, 2.0, 3.0, None),
+            mask_from_rgba(
+                &rgba,
+                &JsValue::from(2.0),
+                &JsValue::from(3.0),
+                &JsValue::UNDEFINED,
+            ),
             "BAD_IMAGE",
             "buffer length 16 does not match the image size: expected 24 bytes",
         ),
         (
-            mask_from_rgba(&rgba, 0.0, 3.0, None),
+            mask_from_rgba(
+                &rgba,
+                &JsValue::from(0.0),
+                &JsValue::from(3.0),
+                &JsValue::UNDEFINED,
+            ),
             "BAD_IMAGE",
             "image size 0x3 is empty: width and height must be at least 1",
         ),
         (
-            mask_from_rgba(&rgba, 1e5, 1e5, None),
+            mask_from_rgba(
+                &rgba,
+                &JsValue::from(1e5),
+                &JsValue::from(1e5),
+                &JsValue::UNDEFINED,
+            ),
             "LIMIT",
             "image too large: image side limit exceeded: 100000 is over the maximum of 16384",
         ),
         (
-            mask_from_rgba(&rgba, 2.0, 2.0, Some(0.0)),
+            mask_from_rgba(
+                &rgba,
+                &JsValue::from(2.0),
+                &JsValue::from(2.0),
+                &JsValue::from(0.0),
+            ),
             "BAD_OPTION",
             "threshold must be a whole number from 1 to 255, got 0",
         ),
         (
-            mask_from_rgba(&JsValue::from_str("x"), 2.0, 2.0, None),
+            mask_from_rgba(
+                &JsValue::from_str("x"),
+                &JsValue::from(2.0),
+                &JsValue::from(2.0),
+                &JsValue::UNDEFINED,
+            ),
             "BAD_ARGUMENT",
             "rgba must be a Uint8Array or Uint8ClampedArray",
         ),
         (
-            mask_from_rgba(&rgba, f64::NAN, 2.0, None),
+            mask_from_rgba(
+                &rgba,
+                &JsValue::from(f64::NAN),
+                &JsValue::from(2.0),
+                &JsValue::UNDEFINED,
+            ),
             "BAD_ARGUMENT",
             "width must be a whole number from 0 to 4294967295, got NaN",
         ),
         (
-            mask_from_png(&Uint8Array::from(&T_REX[..20]).into(), None),
+            mask_from_png(&Uint8Array::from(&T_REX[..20]).into(), &JsValue::UNDEFINED),
             "BAD_IMAGE",
             "not a readable PNG: file ends inside the IHDR header",
         ),
