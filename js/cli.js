@@ -1,5 +1,5 @@
 // The command line's logic, separate from process handling so tests can drive it.
-import { existsSync, linkSync, lstatSync, mkdirSync, readFileSync, realpathSync, renameSync, rmdirSync, statSync, unlinkSync, writeFileSync } from "node:fs";
+import { closeSync, constants as fsConstants, existsSync, linkSync, lstatSync, mkdirSync, openSync, readFileSync, readlinkSync, realpathSync, renameSync, rmdirSync, statSync, unlinkSync, writeFileSync, writeSync } from "node:fs";
 import { basename, dirname, extname, join, resolve, sep } from "node:path";
 import { availableParallelism } from "node:os";
 import { parseArgs } from "node:util";
@@ -73,6 +73,9 @@ function numberFlag(values, flag) {
 /** The largest float32: the core keeps times in f32, so a larger --time would overflow there. */
 const F32_MAX = 3.4028234663852886e38;
 
+/** The smallest float32 above 0 (2^-149): a smaller --scale would be 0 in the core. */
+const F32_MIN = 2 ** -149;
+
 /** The --time flag of `pose --clip`: a number within the float32 range, 0 when not given. */
 function timeFlag(values) {
   const t = numberFlag(values, "time") ?? 0;
@@ -126,7 +129,9 @@ function suggestOptions(values) {
   if (!values["auto-bones"] && (values["bone-count"] !== undefined || values["bend-angle"] !== undefined)) {
     throw new UsageError("--bone-count and --bend-angle need --auto-bones");
   }
-  const o = { boneCount: numberFlag(values, "bone-count"), bendAngle: numberFlag(values, "bend-angle") };
+  // The mesh's --min-island-area too: an island the mesh drops must get no bones (they would
+  // weight no vertex), and one it keeps must get them (the suggestion's default is the mesh's).
+  const o = { boneCount: numberFlag(values, "bone-count"), bendAngle: numberFlag(values, "bend-angle"), minIslandArea: numberFlag(values, "min-island-area") };
   return Object.fromEntries(Object.entries(o).filter(([, v]) => v !== undefined));
 }
 
@@ -171,6 +176,11 @@ const WRITE_ERRORS = {
   EDQUOT: "disk quota exceeded",
   ENAMETOOLONG: "file name too long",
   EEXIST: "part of the path is a file, not a folder",
+  // A folder of the path removed while the command ran (by another program), or a FIFO or
+  // device (`writeInPlace`) gone before it was opened.
+  ENOENT: "no such folder or file (was part of the path removed while writing?)",
+  // A FIFO whose reader stopped reading before the end.
+  EPIPE: "the reader of the pipe closed it before the end",
 };
 
 let scratchCount = 0;
@@ -201,13 +211,80 @@ function writeTemp(path, data) {
 }
 
 /**
- * Refuses a destination that cannot take a file before any file is put in place: a folder
- * there (EISDIR), and from lstat a file where a folder of the path should be (ENOTDIR) or a
- * name too long. A folder missing from the path is made later.
+ * Refuses a destination that cannot take a file before any file is put in place, and says how
+ * the file goes there: "staged" (a temporary file beside it, renamed over it) or "direct"
+ * (`writeInPlace`). Refused: a folder there (EISDIR), also through a symbolic link; from lstat
+ * a file where a folder of the path should be (ENOTDIR) or a name too long; a block device
+ * (a disk: a rig document written over its first bytes would be no output but a broken disk)
+ * and a socket file, which cannot be opened. A folder missing from the path is made later.
  */
 function checkDestination(path) {
-  if (lstatSync(path, { throwIfNoEntry: false })?.isDirectory()) {
-    throw Object.assign(new Error(`EISDIR: ${path} is a folder`), { code: "EISDIR", syscall: "rename" });
+  const link = lstatSync(path, { throwIfNoEntry: false });
+  if (!link) return "staged";
+  let stat = link;
+  if (link.isSymbolicLink()) {
+    try {
+      stat = statSync(path);
+    } catch {
+      return "staged"; // a link to nothing (or a loop of links): the link is replaced, as a file is
+    }
+  }
+  if (stat.isDirectory()) throw Object.assign(new Error(`EISDIR: ${path} is a folder`), { code: "EISDIR", syscall: "rename" });
+  if (stat.isBlockDevice()) throw Object.assign(new Error("is a block device (a disk), not a file"), { code: "EBLOCKDEVICE", syscall: "open" });
+  if (link.isSymbolicLink() && descriptorOf(path) !== null) return "direct";
+  if (stat.isSocket()) throw Object.assign(new Error("is a socket, not a file"), { code: "ESOCKET", syscall: "open" });
+  return stat.isFile() ? "staged" : "direct";
+}
+
+/**
+ * The descriptor of this process that `path` leads to through symbolic links, when it does:
+ * `/dev/stdout` is `/proc/self/fd/1`, `/dev/fd/N` is `/proc/self/fd/N`. Else null.
+ */
+function descriptorOf(path) {
+  const self = realPath("/proc/self");
+  if (self === null) return null;
+  let p = path;
+  for (let hops = 0; hops < 40; hops++) {
+    const dir = realPath(dirname(p));
+    if (dir === null) return null;
+    if (/^\/proc\/\d+(?:\/task\/\d+)?\/fd$/.test(dir)) return dir.startsWith(`${self}/`) && /^\d+$/.test(basename(p)) ? Number(basename(p)) : null;
+    const at = join(dir, basename(p));
+    if (!lstatSync(at, { throwIfNoEntry: false })?.isSymbolicLink()) return null;
+    p = resolve(dir, readlinkSync(at));
+  }
+  return null;
+}
+
+/**
+ * Writes `data` in place at an existing destination that is no regular file once symbolic
+ * links are followed (a FIFO, a character device such as /dev/null or a terminal), or that is
+ * one of this process's descriptors (`/dev/stdout`, whatever the shell opened there: a pipe,
+ * a socket, `> out.json`): as a shell's `>` would, without a temporary file, a rename or a
+ * file kept aside. Staged and renamed like a regular file, such a node was replaced by a
+ * regular file (as root, /dev/null itself; /dev/stdout by a file in /dev), or the command was
+ * refused (no room for temporary files in /dev). A descriptor is written itself, at its
+ * offset (a socket, as node's pipes to a child are, cannot be opened again, and a file opened
+ * again would start at 0); anything else is opened for writing, never created. What such a
+ * write put there cannot be taken back, so `writeAll` does these last, after every regular
+ * file is in place, and takes those back when one of these fails.
+ */
+function writeInPlace(path, data) {
+  const bytes = typeof data === "string" ? Buffer.from(data) : data;
+  const own = descriptorOf(path);
+  const fd = own ?? openSync(path, fsConstants.O_WRONLY | (fsConstants.O_NOCTTY ?? 0));
+  try {
+    const pause = new Int32Array(new SharedArrayBuffer(4));
+    for (let at = 0; at < bytes.length; ) {
+      try {
+        at += writeSync(fd, bytes, at, bytes.length - at);
+      } catch (error) {
+        // node makes its own stdout, a pipe or socket, non-blocking: wait for the reader.
+        if (error?.code !== "EAGAIN") throw error;
+        Atomics.wait(pause, 0, 0, 5);
+      }
+    }
+  } finally {
+    if (own === null) closeSync(fd);
   }
 }
 
@@ -243,27 +320,39 @@ function keepOld(path) {
  * Writes all files or none: every destination is checked, each file goes to a temporary name
  * next to it, then all are renamed into place, keeping the files they replace until the last
  * is in place; when one fails, the ones already renamed are taken back and the old files put
- * back. A refusal of the file system (a bad --out, permissions, a full disk) is bad input: one
- * line naming the file and why, no new file or folder left behind and the existing ones as
- * they were. Exported for the tests.
+ * back. A destination that is no regular file (a FIFO, /dev/null, /dev/stdout: `writeInPlace`)
+ * is written in place, after all the others are in place: when that write fails, they are
+ * taken back too (what the FIFO or device already took cannot be). A refusal of the file
+ * system (a bad --out, permissions, a full disk) is bad input: one line naming the file and
+ * why, no new file or folder left behind and the existing ones as they were.
+ *
+ * `options.takeBackFolders` (default true): remove the folders this call made when it fails.
+ * `rig` passes false: its main thread makes the output folders before any image and removes
+ * those left empty at the end, because a worker of `--jobs` that removed "its" folder on
+ * failure took it from under another worker writing there. Exported for the tests.
  */
-export function writeAll(files) {
+export function writeAll(files, { takeBackFolders = true } = {}) {
   // Normalized (`a/new/../b` is `a/b`), so the folders made are the ones the files go in.
   files = files.map(([path, data]) => [resolve(path), data]);
   const temps = [];
   const placed = [];
+  const direct = [];
   // Folders this call created, each parent before its children, to take back on failure.
   const made = [];
   let current = null;
   try {
-    for (const [path] of files) {
+    const kinds = files.map(([path]) => {
       current = path;
-      checkDestination(path);
-    }
-    for (const [path, data] of files) {
+      return checkDestination(path);
+    });
+    for (const [i, [path, data]] of files.entries()) {
       current = path;
+      if (kinds[i] === "direct") {
+        direct.push([path, data]);
+        continue;
+      }
       const first = mkdirSync(dirname(path), { recursive: true });
-      if (first !== undefined) made.push(...foldersFrom(first, dirname(path)));
+      if (first !== undefined && takeBackFolders) made.push(...foldersFrom(first, dirname(path)));
       temps.push([writeTemp(path, data), path]);
     }
     for (const [temp, path] of temps) {
@@ -272,6 +361,10 @@ export function writeAll(files) {
       placed.push(entry);
       renameSync(temp, path);
       entry.renamed = true;
+    }
+    for (const [path, data] of direct) {
+      current = path;
+      writeInPlace(path, data);
     }
   } catch (error) {
     for (const { path, old, renamed } of placed.reverse()) {
@@ -305,6 +398,40 @@ export function writeAll(files) {
       if (old) unlinkSync(old);
     } catch {
       // Every file is in place; a kept old one that cannot be removed does not undo that.
+    }
+  }
+}
+
+/**
+ * Makes the folders `dirs` (absolute) and their missing parents before `rig` writes into them;
+ * returns the folders made, for `removeEmptyFolders`. One that cannot be made is left to the
+ * images that write there: each one's own write then fails, with its line naming its file and
+ * why (as without this step).
+ */
+function makeFolders(dirs) {
+  const made = [];
+  for (const dir of new Set(dirs)) {
+    try {
+      const first = mkdirSync(dir, { recursive: true });
+      if (first !== undefined) made.push(...foldersFrom(first, dir));
+    } catch {
+      // Reported by the images, as above.
+    }
+  }
+  return made;
+}
+
+/**
+ * Removes those of the folders `made` (by `makeFolders`) that are empty, deepest first so a
+ * parent made for them goes once they have: one where anything was written stays.
+ */
+function removeEmptyFolders(made) {
+  const depth = (p) => p.split(sep).length;
+  for (const folder of [...made].sort((a, b) => depth(b) - depth(a))) {
+    try {
+      rmdirSync(folder);
+    } catch {
+      // Not empty (an output, or a file someone else put there), or already gone: it stays.
     }
   }
 }
@@ -445,7 +572,9 @@ export function rigImage(plan, image, stage) {
       if (plan.preview) {
         files.push([previewPath(out), wrap(image, () => rig.renderPreview())]);
       }
-      writeAll(files);
+      // The output folders are the main thread's (rigCommand makes them and removes those
+      // left empty): an image whose write fails takes back its files, never a folder.
+      writeAll(files, { takeBackFolders: false });
       const q = rig.quality();
       return { image, ok: true, out: files.map(([p]) => p), vertices: q.vertexCount, triangles: q.triangleCount, minAngle: q.minAngle, bones: rig.skeleton().bones.length };
     } finally {
@@ -524,19 +653,6 @@ async function rigCommand(positionals, values, io) {
   if (!hasBones && !values["auto-bones"] && Object.keys(weights).length) throw new UsageError("--smoothness, --influences and --weights need --bones or --auto-bones");
   const suggest = suggestOptions(values);
   const jobs = jobsFlag(values, positionals.length);
-  if (values["auto-bones"]) {
-    // Checked once up front so bad suggestion options fail before any image is read.
-    const probe = core.Rig.fromRgba(new Uint8Array([0, 0, 0, 255]), 1, 1);
-    try {
-      probe.suggestSkeleton(suggest);
-    } catch (error) {
-      // The probe's one pixel is too small to get bones; only option errors matter here.
-      if (error?.code === "BAD_ARGUMENT") throw new InputError(null, error.message);
-      if (error?.code !== "BAD_IMAGE") throw error;
-    } finally {
-      probe.free();
-    }
-  }
   {
     // Checked once up front on a small square, so a bad mesh or weight flag is one line (not
     // one per image, each blaming the image). Only option errors count here: what else the
@@ -563,14 +679,39 @@ async function rigCommand(positionals, values, io) {
       probe.free();
     }
   }
+  if (values["auto-bones"]) {
+    // Checked once up front so bad suggestion options fail before any image is read; after
+    // the mesh flags, so a bad --min-island-area (which the suggestion takes too) is refused
+    // with the mesh's words whether or not --auto-bones is given.
+    const probe = core.Rig.fromRgba(new Uint8Array([0, 0, 0, 255]), 1, 1);
+    try {
+      probe.suggestSkeleton(suggest);
+    } catch (error) {
+      // The probe's one pixel is too small to get bones; only option errors matter here.
+      if (error?.code === "BAD_ARGUMENT") throw new InputError(null, error.message);
+      if (error?.code !== "BAD_IMAGE") throw error;
+    } finally {
+      probe.free();
+    }
+  }
   const skeleton = hasBones ? readJson(values.bones) : null;
   if (skeleton) {
     // Checked once up front so a bad skeleton names its own file.
-    const probe = wrap(values.bones, () => core.Rig.fromRgba(new Uint8Array(4), 1, 1));
+    const probe = wrap(values.bones, () => core.Rig.fromRgba(new Uint8Array(16 * 16 * 4).fill(255), 16, 16));
     try {
       wrap(values.bones, () => probe.setSkeleton(skeleton));
       // Valid, but nothing to weight with: every image would fail on its own line.
       if (probe.skeleton().bones.length === 0) throw new InputError(values.bones, "the skeleton has no bones to weight with");
+      // What weighting refuses in a skeleton that setSkeleton takes (a bone's smoothness past
+      // 1e6): weighted once here, with the weight flags, so it is one line naming the
+      // skeleton, not one per image blaming the image. The flags passed the probe above, so
+      // an option error here is the skeleton's; anything else is the probe's own (a 16 x 16
+      // square, bones anywhere), for the images to meet or not.
+      try {
+        probe.computeWeights(weights);
+      } catch (error) {
+        if (["BAD_OPTION", "BAD_ARGUMENT", "LIMIT"].includes(error?.code)) throw new InputError(values.bones, error.message);
+      }
     } finally {
       probe.free();
     }
@@ -595,14 +736,25 @@ async function rigCommand(positionals, values, io) {
     stages[i] = k;
     progress(io, values.quiet, stagesDone / (3 * positionals.length), `${i + 1}/${positionals.length} ${basename(positionals[i])}: ${what}`);
   };
-  const results =
-    jobs > 1
-      ? await rigInWorkers(plan, positionals, jobs, stage)
-      : positionals.map((image, i) => {
-          const result = rigImage(plan, image, (k, what) => stage(i, k, what));
-          stage(i, 3, "done");
-          return result;
-        });
+  // The output folders are made here, before any image, and only here are they removed: at
+  // the end, those left empty. A worker of --jobs that made a folder and removed it when its
+  // own write failed took it from under another worker writing there (ENOENT, a good image
+  // failed and the folder was gone). Workers make none that this did not (mkdir -p is a no-op
+  // then), and take back only their own files.
+  const made = makeFolders(outputs.map((out) => dirname(out)));
+  let results;
+  try {
+    results =
+      jobs > 1
+        ? await rigInWorkers(plan, positionals, jobs, stage)
+        : positionals.map((image, i) => {
+            const result = rigImage(plan, image, (k, what) => stage(i, k, what));
+            stage(i, 3, "done");
+            return result;
+          });
+  } finally {
+    removeEmptyFolders(made);
+  }
   progress(io, values.quiet, null, "");
   const failed = results.filter((r) => !r.ok);
   if (values.json) {
@@ -636,6 +788,9 @@ function poseCommand(positionals, values, io) {
   const time = values.clip !== undefined ? timeFlag(values) : 0;
   const scale = numberFlag(values, "scale") ?? 1;
   if (!(scale > 0)) throw new InputError(null, `--scale must be above 0, got ${values.scale}`);
+  // The core takes the scale as a float32: past the largest one it is infinite there, below
+  // the smallest it is 0, and either was refused as the rig document's fault.
+  if (scale > F32_MAX || scale < F32_MIN) throw new InputError(null, `--scale must be a float32 above 0, from ${F32_MIN} to ${F32_MAX}, got "${values.scale}"`);
   const out = values.out && resolve(values.out);
   const png = values.png && resolve(values.png);
   refuseOverwritingInputs(values.pose ? [file, values.pose] : [file], [out, png].filter(Boolean));
@@ -724,7 +879,12 @@ function infoCommand(positionals, values, io) {
         triangles: layer.mesh.triangles.length / 3,
         loops: layer.mesh.loops?.length ?? 0,
         quality: rig.quality(i),
-        weights: w ? { influences: w.influences, verticesByInfluencesUsed: used, unreached: rig.weights(i)?.unreachable.length ?? 0 } : null,
+        // `unreached` (the vertices no bone reached, which weighting gives straight-line
+        // weights) is null: a document does not store which they are, and their weights,
+        // like every vertex's, sum to 1, so nothing in it tells them apart (and on a rig
+        // loaded from one, weights().unreachable is empty, which read as a wrong 0). The field
+        // stays: the JSON's fields are a contract.
+        weights: w ? { influences: w.influences, verticesByInfluencesUsed: used, unreached: null } : null,
       };
     });
     const info = { file, width: doc.width, height: doc.height, bones: doc.skeleton.bones.length, clips: (doc.clips ?? []).map((c) => c.name), skinning: doc.skinning, layers };

@@ -1,8 +1,8 @@
 // The sprite-rig command line, run as a real process: every command on the fixture sprites,
 // and each bad input named in the issue gives exit code 1, one clear line, and no output file.
 import assert from "node:assert/strict";
-import { spawnSync } from "node:child_process";
-import { existsSync, mkdirSync, readdirSync, readFileSync, symlinkSync, writeFileSync } from "node:fs";
+import { spawn, spawnSync } from "node:child_process";
+import { closeSync, existsSync, lstatSync, mkdirSync, openSync, readdirSync, readFileSync, statSync, symlinkSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { describe, test } from "node:test";
 import { Rig } from "sprite-rig";
@@ -715,5 +715,258 @@ describe("sprite-rig: the tenth session's review", () => {
     // A folder name (existing, or ending in /) still takes several.
     assert.equal(run(["rig", fixturesDir + "cat.png", fixturesDir + "crab.png", "--out", join(dir, "many") + "/", "--quiet"]).code, 0);
     assert.deepEqual(walk(join(dir, "many")), ["cat.rig.json", "crab.rig.json"]);
+  });
+});
+
+describe("sprite-rig: the CLI review (special files, --jobs folders, probes, info, --scale)", () => {
+  /** A 90 x 64 PNG with a 56 x 56 island and, when `small`, a 10 x 10 one (100 px) beside it. */
+  function twoIslands(file, small = true) {
+    const png = new PNG({ width: 90, height: 64 });
+    for (let y = 0; y < 64; y++) {
+      for (let x = 0; x < 90; x++) {
+        const on = (x >= 4 && x < 60 && y >= 4 && y < 60) || (small && x >= 70 && x < 80 && y >= 30 && y < 40);
+        png.data.set([200, 100, 50, on ? 255 : 0], 4 * (y * 90 + x));
+      }
+    }
+    writeFileSync(file, PNG.sync.write(png));
+  }
+
+  test("--out onto a FIFO, a link to /dev/null or to a descriptor (/dev/stdout) is written in place: the node stays what it was", async () => {
+    // Regression: the destination was staged and renamed over, so the FIFO (and, as root,
+    // /dev/null itself) became a regular file, and the reader of the FIFO got nothing.
+    const { dir, rigFile, pose } = clipRig();
+    const expected = join(dir, "expected.json");
+    assert.equal(run(["pose", rigFile, "--pose", pose, "--out", expected, "--quiet"]).code, 0);
+    const want = readFileSync(expected, "utf8");
+    const fifo = join(dir, "fifo.json");
+    assert.equal(spawnSync("mkfifo", [fifo]).status, 0);
+    const drained = join(dir, "drained");
+    const reader = spawn("sh", ["-c", 'cat "$0" > "$1"', fifo, drained], { stdio: "ignore" });
+    const exited = new Promise((done) => reader.once("exit", done));
+    let r;
+    try {
+      // With --png: the regular file is staged and put in place, the FIFO written after it.
+      r = run(["pose", rigFile, "--pose", pose, "--out", fifo, "--png", join(dir, "p.png"), "--quiet"]);
+    } finally {
+      // A reader still waiting means the FIFO was never opened: end it (the assertions say why).
+      if (!lstatSync(fifo).isFIFO()) reader.kill();
+    }
+    await exited;
+    assert.equal(r.code, 0, r.stderr);
+    assert.ok(lstatSync(fifo).isFIFO(), "still a FIFO");
+    assert.equal(readFileSync(drained, "utf8"), want, "the reader got the skinned vertices");
+    assert.ok(existsSync(join(dir, "p.png")));
+    // A symbolic link to /dev/null: the link and /dev/null stay.
+    const devNull = join(dir, "null.json");
+    symlinkSync("/dev/null", devNull);
+    const n = run(["pose", rigFile, "--pose", pose, "--out", devNull, "--quiet"]);
+    assert.equal(n.code, 0, n.stderr);
+    assert.ok(lstatSync(devNull).isSymbolicLink(), "still a link");
+    assert.ok(statSync("/dev/null").isCharacterDevice());
+    if (existsSync("/proc/self/fd")) {
+      // What /dev/stdout is, in the test's folder: a link to /proc/self/fd/1. Onto a pipe...
+      const out = join(dir, "stdout.json");
+      symlinkSync("/proc/self/fd/1", out);
+      const p = run(["pose", rigFile, "--pose", pose, "--out", out, "--quiet"]);
+      assert.equal(p.code, 0, p.stderr);
+      assert.equal(p.stdout, want);
+      assert.ok(lstatSync(out).isSymbolicLink(), "still a link");
+      // ... and onto a regular file (`> file`): that file gets it, the link stays.
+      const file = join(dir, "redirected.json");
+      const fd = openSync(file, "w");
+      const f = spawnSync(process.execPath, [bin, "pose", rigFile, "--pose", pose, "--out", out, "--quiet"], { stdio: ["ignore", fd, "pipe"], encoding: "utf8" });
+      closeSync(fd);
+      assert.equal(f.status, 0, f.stderr);
+      assert.equal(readFileSync(file, "utf8"), want);
+      assert.ok(lstatSync(out).isSymbolicLink(), "still a link");
+    }
+    assert.deepEqual(readdirSync(dir).filter((e) => e.startsWith(".sprite-rig-")), [], "no temporary or kept file");
+  });
+
+  test("--out onto a link to a folder is refused; the link stays", () => {
+    // Before, the link was replaced by a regular file.
+    const { dir, rigFile, pose, inputs } = clipRig();
+    mkdirSync(join(dir, "folder"));
+    symlinkSync(join(dir, "folder"), join(dir, "to-folder"));
+    const allowed = [...inputs, "folder", "to-folder"];
+    assertBadInput(run(["pose", rigFile, "--pose", pose, "--out", join(dir, "to-folder")]), /to-folder: cannot write: is a folder$/, dir, allowed);
+    assert.ok(lstatSync(join(dir, "to-folder")).isSymbolicLink());
+    // Block devices are refused too (`checkDestination`), but not tested here: a regression
+    // that wrote in place would write over a real disk of the machine running the tests.
+  });
+
+  test("rig --jobs: a worker whose write fails does not remove the folder another worker writes in", async () => {
+    // Regression (the interleaving forced): worker A makes out/, B finds it there; A's rename
+    // fails (a name too long) and its rollback removed out/; B then wrote its temporary file
+    // into the removed folder: ENOENT for a good image. Each worker runs rigImage, as
+    // js/cli-worker.js does, with fs calls wrapped only to pause at these points.
+    const { Worker } = await import("node:worker_threads");
+    const dir = tmp();
+    const long = join(dir, `${"L".repeat(250)}.png`);
+    writeFileSync(long, readFileSync(fixturesDir + "crab.png"));
+    writeFileSync(join(dir, "good.png"), readFileSync(fixturesDir + "crab.png"));
+    const plan = { mesh: {}, weights: {}, suggest: {}, skeleton: null, autoBones: false, out: `${dir}/out/`, preview: false, count: 2 };
+    const flag = new Int32Array(new SharedArrayBuffer(4));
+    const code = `
+      const { workerData: { role, image, plan, flag, cli }, parentPort } = require("node:worker_threads");
+      const fs = require("node:fs");
+      const { syncBuiltinESMExports } = require("node:module");
+      const signal = (v) => { Atomics.store(flag, 0, v); Atomics.notify(flag, 0); };
+      // Waits at most 10 s, so that an interleaving that never comes fails the test, not hangs it.
+      const waitFor = (v) => { const end = Date.now() + 10000; while (Atomics.load(flag, 0) < v && Date.now() < end) Atomics.wait(flag, 0, Atomics.load(flag, 0), 50); };
+      const { mkdirSync, writeFileSync } = fs;
+      if (role === "A") {
+        fs.mkdirSync = (...a) => { const r = mkdirSync(...a); signal(1); waitFor(2); return r; };
+      } else {
+        fs.mkdirSync = (...a) => { waitFor(1); return mkdirSync(...a); };
+        fs.writeFileSync = (p, ...a) => { if (String(p).endsWith(".tmp")) { signal(2); waitFor(3); } return writeFileSync(p, ...a); };
+      }
+      syncBuiltinESMExports();
+      import(cli).then(({ rigImage }) => {
+        const result = rigImage(plan, image, () => {});
+        if (role === "A") signal(3);
+        parentPort.postMessage(result);
+      });`;
+    const cli = new URL("../../js/cli.js", import.meta.url).href;
+    const rigIn = (role, image) => new Promise((done, fail) => {
+      const w = new Worker(code, { eval: true, workerData: { role, image, plan, flag, cli } });
+      w.once("message", done);
+      w.once("error", fail);
+    });
+    const [a, b] = await Promise.all([rigIn("A", long), rigIn("B", join(dir, "good.png"))]);
+    assert.equal(a.ok, false);
+    assert.match(a.error, /L\.rig\.json: cannot write: file name too long$/);
+    assert.equal(b.ok, true, b.error);
+    assert.ok(existsSync(join(dir, "out", "good.rig.json")));
+  });
+
+  test("a folder removed while writing is one clear line, not node's ENOENT text", async () => {
+    const { writeAll } = await import("../../js/cli.js");
+    const fs = (await import("node:fs")).default;
+    const { syncBuiltinESMExports } = await import("node:module");
+    const realMkdir = fs.mkdirSync;
+    const dir = tmp();
+    const file = join(dir, "gone", "a.json");
+    // Another program removes the folder as soon as it is made.
+    fs.mkdirSync = (path, options) => {
+      const first = realMkdir(path, options);
+      fs.rmdirSync(path);
+      return first;
+    };
+    syncBuiltinESMExports();
+    try {
+      assert.throws(() => writeAll([[file, "a"]]), { message: `${file}: cannot write: no such folder or file (was part of the path removed while writing?)` });
+    } finally {
+      fs.mkdirSync = realMkdir;
+      syncBuiltinESMExports();
+    }
+    assert.deepEqual(readdirSync(dir), []);
+  });
+
+  test("rig in a batch: the main thread makes the output folders and removes only those left empty", () => {
+    const dir = tmp();
+    const [longL, longM] = ["L", "M"].map((c) => join(dir, `${c.repeat(250)}.png`));
+    for (const f of [longL, longM, join(dir, "good.png")]) writeFileSync(f, readFileSync(fixturesDir + "crab.png"));
+    const inputs = readdirSync(dir);
+    for (const jobs of ["1", "2"]) {
+      // One fails after the folder is made, one is written: the folder and the good rig stay.
+      const out = join(dir, `mixed${jobs}`, "deep");
+      const r = run(["rig", longL, join(dir, "good.png"), "--out", `${out}/`, "--jobs", jobs, "--quiet"]);
+      assert.equal(r.code, 1, r.stderr);
+      const lines = r.stderr.split("\n").filter(Boolean);
+      assert.equal(lines.length, 2, r.stderr);
+      assert.match(lines[0], /^sprite-rig: .*\/deep\/L+\.rig\.json: cannot write: file name too long$/);
+      assert.match(lines[1], /^sprite-rig: 1 of 2 rigged; failed: .*L\.png$/);
+      assert.ok(!r.stderr.includes("good"), r.stderr);
+      assert.deepEqual(readdirSync(out), ["good.rig.json"]);
+      // All fail: the folders made for them are removed, deepest first; one that was there stays.
+      const none = run(["rig", longL, longM, "--out", `${join(dir, `none${jobs}`, "deep")}/`, "--jobs", jobs, "--quiet"]);
+      assert.equal(none.code, 1, none.stderr);
+      assert.equal(existsSync(join(dir, `none${jobs}`)), false, "no folder left");
+      mkdirSync(join(dir, `kept${jobs}`));
+      assert.equal(run(["rig", longL, longM, "--out", `${join(dir, `kept${jobs}`, "new")}/`, "--jobs", jobs, "--quiet"]).code, 1);
+      assert.deepEqual(readdirSync(join(dir, `kept${jobs}`)), []);
+    }
+    assert.deepEqual(readdirSync(dir).filter((e) => !inputs.includes(e)).sort(), ["kept1", "kept2", "mixed1", "mixed2"]);
+  });
+
+  test("a skeleton that weighting refuses (a bone smoothness over 1e6) is one line naming the skeleton, before any image", () => {
+    // Regression: the probe only set the skeleton; each image then failed on its own line.
+    const dir = tmp();
+    const bones = join(dir, "skel.json");
+    writeFileSync(bones, JSON.stringify({ bones: [{ name: "a", head: [10, 30], tail: [50, 30], smoothness: 2000000 }] }));
+    for (const jobs of ["1", "2"]) {
+      const r = run(["rig", fixturesDir + "crab.png", fixturesDir + "cat.png", fixturesDir + "horse.png", "--bones", bones, "--out", join(dir, "out/"), "--jobs", jobs]);
+      assertBadInput(r, /^sprite-rig: .*skel\.json: weight option smoothness of bone "a" must be above 0 and at most 1e6 px, got 2000000$/, dir, ["skel.json"]);
+    }
+    // With the weight flags: still the skeleton's line.
+    assertBadInput(run(["rig", fixturesDir + "crab.png", "--bones", bones, "--weights", "smoothed", "--influences", "2", "--out", join(dir, "o.json")]), /skel\.json: .*smoothness of bone "a"/, dir, ["skel.json"]);
+    // A bone smoothness of 1e6 is allowed.
+    writeFileSync(bones, JSON.stringify({ bones: [{ name: "a", head: [10, 30], tail: [50, 30], smoothness: 1e6 }] }));
+    assert.equal(run(["rig", fixturesDir + "crab.png", "--bones", bones, "--out", join(dir, "o.json"), "--quiet"]).code, 0);
+  });
+
+  test("--auto-bones takes --min-island-area: an island the mesh drops gets no bones", () => {
+    // Regression: the suggestion used its default (16 px), so the 100 px island the mesh
+    // dropped got a root bone that weighted no vertex.
+    const dir = tmp();
+    const image = join(dir, "two.png");
+    twoIslands(image);
+    const rigWith = (flags) => {
+      const out = join(dir, "two.rig.json");
+      const r = run(["rig", image, "--auto-bones", ...flags, "--out", out, "--quiet"]);
+      assert.equal(r.code, 0, r.stderr);
+      const doc = JSON.parse(readFileSync(out, "utf8"));
+      const islands = new Set(doc.layers[0].mesh.loops.map((l) => l.island)).size;
+      const { bones, values } = doc.layers[0].weights;
+      const used = new Set(Array.from(bones).filter((_, i) => values[i] > 0));
+      return { islands, bones: doc.skeleton.bones.length, idle: doc.skeleton.bones.filter((_, b) => !used.has(b)).map((b) => b.name) };
+    };
+    assert.deepEqual(rigWith(["--min-island-area", "200"]), { islands: 1, bones: 1, idle: [] });
+    // Kept by the mesh (the default, and a smaller area): both islands get bones, each used.
+    for (const flags of [[], ["--min-island-area", "50"]]) {
+      const r = rigWith(flags);
+      assert.equal(r.islands, 2);
+      assert.ok(r.bones >= 2);
+      assert.deepEqual(r.idle, []);
+    }
+    // A bad value is refused once, with the mesh's words, with or without --auto-bones.
+    const lines = [[], ["--auto-bones"]].map((extra) => run(["rig", image, "--min-island-area", "1.5", ...extra, "--out", join(dir, "x.json")]).stderr);
+    assert.match(lines[0], /^sprite-rig: bad meshOptions: .*1\.5/);
+    assert.equal(lines[1], lines[0]);
+  });
+
+  test("info --json: weights.unreached is null for a loaded rig, not a wrong 0", () => {
+    // Regression: 0 for a rig whose small island no bone reaches (4 vertices unreached when
+    // rigged): a document does not say which vertices no bone reached.
+    const dir = tmp();
+    const image = join(dir, "two.png");
+    twoIslands(image);
+    writeFileSync(join(dir, "skel.json"), JSON.stringify({ bones: [{ name: "a", head: [10, 30], tail: [50, 30] }] }));
+    const out = join(dir, "two.rig.json");
+    assert.equal(run(["rig", image, "--bones", join(dir, "skel.json"), "--out", out, "--quiet"]).code, 0);
+    const rig = Rig.fromPng(new Uint8Array(readFileSync(image)));
+    rig.setSkeleton(JSON.parse(readFileSync(join(dir, "skel.json"), "utf8")));
+    rig.computeWeights();
+    assert.ok(rig.weights().unreachable.length > 0, "the small island is out of the bone's reach");
+    rig.free();
+    const info = run(["info", out, "--json"]);
+    assert.equal(info.code, 0, info.stderr);
+    const { weights } = JSON.parse(info.stdout).layers[0];
+    assert.equal(weights.unreached, null);
+    assert.equal(weights.verticesByInfluencesUsed.reduce((a, b) => a + b, 0), JSON.parse(readFileSync(out, "utf8")).layers[0].mesh.vertices.length / 2);
+  });
+
+  test("pose --scale past the float32 range (or 0 as a float32) names the flag, not the rig document", () => {
+    // Regression: 1e40 is infinite as a float32, 1e-50 is 0; both were blamed on R.json.
+    const { dir, rigFile, inputs } = clipRig();
+    for (const scale of ["1e40", "3.5e38", "1e-50"]) {
+      const r = run(["pose", rigFile, "--clip", "c", "--png", join(dir, "s.png"), `--scale=${scale}`]);
+      assertBadInput(r, new RegExp(`^sprite-rig: --scale must be a float32 above 0, .*3\\.4028234663852886e\\+?38, got "${scale.replace(".", "\\.")}"$`), dir, inputs);
+      assert.ok(!r.stderr.includes("R.json"), r.stderr);
+    }
+    // A small scale that is a float32 still renders (a canvas of 1 x 1 px).
+    const r = run(["pose", rigFile, "--clip", "c", "--png", join(dir, "s.png"), "--scale=1e-40", "--quiet"]);
+    assert.equal(r.code, 0, r.stderr);
   });
 });
