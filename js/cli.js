@@ -436,6 +436,15 @@ function removeEmptyFolders(made) {
   }
 }
 
+/**
+ * Where a command's summary (the files written, or `--json`'s line) goes: standard error when
+ * one of the outputs is this process's standard output (`--out /dev/stdout`), so the data
+ * piped on is not followed by the list of files; else standard output.
+ */
+function summaryTo(io, paths) {
+  return paths.some((p) => descriptorOf(p) === 1) ? io.stderr : io.stdout;
+}
+
 /** The folders from `first` down to `last` (one inside the other), `first` first. */
 function foldersFrom(first, last) {
   const out = [];
@@ -757,11 +766,12 @@ async function rigCommand(positionals, values, io) {
   }
   progress(io, values.quiet, null, "");
   const failed = results.filter((r) => !r.ok);
+  const report = summaryTo(io, results.flatMap((r) => r.out ?? []));
   if (values.json) {
-    io.stdout.write(`${JSON.stringify({ results })}\n`);
+    report.write(`${JSON.stringify({ results })}\n`);
   } else {
     for (const r of results) {
-      if (r.ok && !values.quiet) io.stdout.write(`${r.out.join(", ")}: ${r.vertices} vertices, ${r.triangles} triangles, min angle ${r.minAngle.toFixed(1)}°${values["auto-bones"] ? `, ${r.bones} suggested bones` : ""}\n`);
+      if (r.ok && !values.quiet) report.write(`${r.out.join(", ")}: ${r.vertices} vertices, ${r.triangles} triangles, min angle ${r.minAngle.toFixed(1)}°${values["auto-bones"] ? `, ${r.bones} suggested bones` : ""}\n`);
     }
     for (const r of failed) errorLine(io, r.error);
     if (positionals.length > 1 && failed.length) {
@@ -814,8 +824,9 @@ function poseCommand(positionals, values, io) {
       files.push([png, bytes]);
     }
     writeAll(files);
-    if (values.json) io.stdout.write(`${JSON.stringify({ written: files.map(([p]) => p) })}\n`);
-    else if (!values.quiet) io.stdout.write(`${files.map(([p]) => p).join(", ")}\n`);
+    const report = summaryTo(io, files.map(([p]) => p));
+    if (values.json) report.write(`${JSON.stringify({ written: files.map(([p]) => p) })}\n`);
+    else if (!values.quiet) report.write(`${files.map(([p]) => p).join(", ")}\n`);
   } finally {
     rig.free();
   }
@@ -855,8 +866,9 @@ function exportCommand(positionals, values, io) {
     }
     refuseOverwritingInputs([file], files.map(([path]) => path));
     writeAll(files);
-    if (values.json) io.stdout.write(`${JSON.stringify({ written: files.map(([p]) => p) })}\n`);
-    else if (!values.quiet) io.stdout.write(`${files.map(([p]) => p).join(", ")}\n`);
+    const report = summaryTo(io, files.map(([p]) => p));
+    if (values.json) report.write(`${JSON.stringify({ written: files.map(([p]) => p) })}\n`);
+    else if (!values.quiet) report.write(`${files.map(([p]) => p).join(", ")}\n`);
   } finally {
     rig.free();
   }

@@ -771,6 +771,12 @@ describe("sprite-rig: the CLI review (special files, --jobs folders, probes, inf
       assert.equal(p.code, 0, p.stderr);
       assert.equal(p.stdout, want);
       assert.ok(lstatSync(out).isSymbolicLink(), "still a link");
+      // Without --quiet the list of files written goes to stderr: stdout holds the data only
+      // (it used to be followed by the file's name).
+      const loud = run(["pose", rigFile, "--pose", pose, "--out", out]);
+      assert.equal(loud.code, 0, loud.stderr);
+      assert.equal(loud.stdout, want);
+      assert.match(loud.stderr, /stdout\.json/);
       // ... and onto a regular file (`> file`): that file gets it, the link stays.
       const file = join(dir, "redirected.json");
       const fd = openSync(file, "w");
