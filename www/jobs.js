@@ -3,9 +3,9 @@
 
 let current = null;
 
-/** Starts `job` (see worker.js); a job still running is cancelled first. */
+/** Starts `job` (see worker.js); a job still running is cancelled first (superseded). */
 export function runJob(job, onProgress) {
-  cancelJob();
+  cancelJob({ superseded: true });
   const worker = new Worker(new URL("./worker.js", import.meta.url), { type: "module" });
   let settle;
   const promise = new Promise((resolve, reject) => {
@@ -36,11 +36,12 @@ export function runJob(job, onProgress) {
   return promise;
 }
 
-/** Cancels the running job, if any: its promise rejects with code `CANCELLED`. */
-export function cancelJob() {
+/** Cancels the running job, if any: its promise rejects with code `CANCELLED`, and with
+ * `superseded: true` when newer work replaced it (not the user's Cancel). */
+export function cancelJob({ superseded = false } = {}) {
   if (!current) return false;
   current.worker.terminate();
-  current.reject(Object.assign(new Error("cancelled"), { code: "CANCELLED" }));
+  current.reject(Object.assign(new Error(superseded ? "replaced by newer work" : "cancelled"), { code: "CANCELLED", superseded }));
   current = null;
   return true;
 }

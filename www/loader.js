@@ -18,7 +18,18 @@ export async function decodeUrl(url) {
   return decodeBlob(await response.blob());
 }
 
-/** Calls `onImage(file)` for images chosen in `input`, dropped on `zone`, or pasted. */
+/** Inputs that take no typed text: a paste while one of them has the focus is the page's. */
+const NOT_TEXT = new Set(["checkbox", "radio", "range", "button", "submit", "reset", "file", "color", "image"]);
+
+/** Whether `target` takes typed text (a paste there is the field's, not a new sprite). */
+function isTextField(target) {
+  if (!(target instanceof Element)) return false;
+  if (target instanceof HTMLInputElement) return !NOT_TEXT.has(target.type);
+  return target instanceof HTMLTextAreaElement || (target instanceof HTMLElement && target.isContentEditable);
+}
+
+/** Calls `onImage(file)` for images chosen in `input`, dropped on `zone`, or pasted (except
+ * into a text field: an image on the clipboard with its text must not replace the rig). */
 export function watchImageSources({ input, zone, onImage }) {
   const first = (files) => [...(files ?? [])].find((f) => f.type.startsWith("image/"));
   input.addEventListener("change", () => {
@@ -38,6 +49,7 @@ export function watchImageSources({ input, zone, onImage }) {
     if (file) onImage(file);
   });
   window.addEventListener("paste", (event) => {
+    if (isTextField(event.target)) return;
     const file = first(event.clipboardData?.files);
     if (file) onImage(file);
   });

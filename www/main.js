@@ -43,23 +43,35 @@ const history = createHistory();
 const config = { workerPixels: 1 << 20 };
 const big = (sprite) => Boolean(sprite) && sprite.width * sprite.height > config.workerPixels;
 
-/** Runs `job` in the worker with progress on the status line; rejects `CANCELLED` when cancelled. */
+/** Worker jobs started, to tell the newest. */
+let workerJobs = 0;
+
+/** Runs `job` in the worker with progress on the status line; rejects `CANCELLED` when
+ * cancelled. A job that newer work replaced leaves the progress (and Cancel) to that. */
 async function inWorker(job) {
+  const n = ++workerJobs;
   update({ progress: 0, progressStage: "starting", error: null });
   try {
-    return await runJob(job, (progress, progressStage) => update({ progress, progressStage }));
+    return await runJob(job, (progress, progressStage) => {
+      if (n === workerJobs) update({ progress, progressStage });
+    });
   } finally {
-    update({ progress: null, progressStage: null });
+    if (n === workerJobs) update({ progress: null, progressStage: null });
   }
 }
 
-/** Runs the rig edit `fn` as one undoable step; on error shows it and keeps the state. */
-function attempt(fn) {
+/** Runs the rig edit `fn` as one undoable step (edits of one `group` in a row, one slider
+ * drag, as one step: see history.js); on error shows it and keeps the state. */
+function attempt(fn, group = null) {
   const before = state.rig?.save();
   try {
     fn();
     // An edit that changed nothing (a key of an unposed pose) is no undo step.
-    if (before !== undefined && state.rig.save() !== before) history.push(before);
+    const after = before === undefined ? undefined : state.rig.save();
+    if (after !== before) {
+      history.push(before, group, after);
+      dropGoneLocks(before);
+    }
     autosave();
     return true;
   } catch (error) {
@@ -89,7 +101,7 @@ function settleMeshSliders() {
 
 /** Remeshes (and re-weights) a large sprite's rig in the worker; a newer slider move
  * cancels an older job, and a result for a rig edited meanwhile is dropped. */
-async function remeshInWorker(meshOptions) {
+async function remeshInWorker(meshOptions, group) {
   const job = ++remeshJobs;
   pendingMeshOptions = meshOptions;
   const before = state.rig.save();
@@ -104,20 +116,21 @@ async function remeshInWorker(meshOptions) {
     return;
   }
   if (job === remeshJobs) pendingMeshOptions = null;
-  if (state.rig.save() !== before) {
+  // Edited meanwhile (the result is dropped), or a remesh that changed nothing (a slider
+  // moved there and back): no undo step.
+  if (state.rig.save() !== before || json === before) {
     if (job === remeshJobs) showMeshOptions(state.meshOptions);
     return;
   }
   rememberMeshOptions(before, state.meshOptions);
   rememberMeshOptions(json, meshOptions);
-  history.push(before);
+  history.push(before, group, json);
   const s = state.sprite;
   update({ meshOptions, mask: maskFromRgba(s.rgba, s.width, s.height, meshOptions.threshold) });
   restore(json);
   autosave();
 }
 
-/** Replaces the rig by the document `json` (an undo or redo snapshot). */
 /** The mesh options each recent document was meshed with (documents do not record them),
  * so undo and redo put the sliders back too. */
 const meshOptionsOf = new Map();
@@ -148,7 +161,33 @@ function showMeshOptions(meshOptions) {
 /** Renames of locked bones to apply when a document is restored: undoing a rename (or
  * redoing it) moves its lock with it, as locks are not in documents. */
 const lockRenames = new Map();
-function restore(json) {
+/** Locks to give back when a document is restored: those of its bones that went (deleted,
+ * replaced, or undone) while they were locked. */
+const lockReturns = new Map();
+
+/** Drops the locks of bones the rig no longer has (a new bone of the same name is not
+ * locked); coming back to the document `left` (by undo or redo) locks them again. */
+function dropGoneLocks(left) {
+  if (!state.locked.length || !state.rig) return;
+  const names = new Set(state.rig.skeleton().bones.map((b) => b.name));
+  const gone = state.locked.filter((b) => !names.has(b));
+  if (!gone.length) return;
+  lockReturns.delete(left);
+  lockReturns.set(left, gone);
+  while (lockReturns.size > 240) lockReturns.delete(lockReturns.keys().next().value);
+  update({ locked: state.locked.filter((b) => names.has(b)) });
+}
+
+/** A new sprite or rig: no locks, and none to give back. */
+function resetLocks() {
+  lockRenames.clear();
+  lockReturns.clear();
+  update({ locked: [] });
+}
+
+/** Replaces the rig by the document `json` (an undo or redo snapshot; `left`, the document
+ * it replaces, gets the locks of bones that `json` does not have when it comes back). */
+function restore(json, left = null) {
   const rename = lockRenames.get(json);
   if (rename) update({ locked: state.locked.map((b) => (b === rename[0] ? rename[1] : b)) });
   const rig = Rig.fromJSON(json);
@@ -161,6 +200,9 @@ function restore(json) {
   }
   update({ rig, playing: false });
   refreshRig(rig);
+  if (left !== null) dropGoneLocks(left);
+  const returning = lockReturns.get(json)?.filter((b) => state.skeleton.bones.some((bone) => bone.name === b) && !state.locked.includes(b));
+  if (returning?.length) update({ locked: [...state.locked, ...returning] });
   // A bone renamed or deleted by the step undone is no longer there to stay selected.
   if (state.selected && !state.skeleton.bones.some((b) => b.name === state.selected)) update({ selected: null });
   previous?.free();
@@ -170,9 +212,10 @@ function undoRedo(direction) {
   if (!state.rig) return;
   // A focused slider is not refreshed by the panels (not to fight a drag): let go of it.
   if (document.activeElement?.type === "range") document.activeElement.blur();
-  const json = direction === "undo" ? history.undo(state.rig.save()) : history.redo(state.rig.save());
+  const current = state.rig.save();
+  const json = direction === "undo" ? history.undo(current) : history.redo(current);
   if (json) {
-    restore(json);
+    restore(json, current);
     autosave();
   }
 }
@@ -321,16 +364,53 @@ function paintAt([x, y]) {
   }
 }
 
-async function loadSprite(name, decoded, { sample = false } = {}) {
+/** Loads (sprites and rig documents) asked for and begun: the newest one asked for wins,
+ * and one that a newer load overtook while it awaited something is dropped. */
+let loadsAsked = 0;
+let loadsBegun = 0;
+const askLoad = () => ++loadsAsked;
+
+/** Begins the load asked for as `asked` once its input is read: 0 when a newer load was
+ * asked for meanwhile, else its number. Work still running for the rig it replaces (a
+ * large sprite meshing, a remesh) is cancelled, and the mesh sliders settle. */
+function beginLoad(asked) {
+  if (asked !== loadsAsked) return 0;
+  cancelJob({ superseded: true });
+  remeshJobs++; // a remesh cancelled here leaves the sliders alone
+  settleMeshSliders();
+  update({ loading: null });
+  return ++loadsBegun;
+}
+/** Whether a newer load has begun since `load`. */
+const overtaken = (load) => load !== loadsBegun;
+
+/** Loads a sprite as load `load` (see beginLoad); false when a newer load overtook it. */
+async function loadSprite(name, decoded, { sample = false, load = beginLoad(askLoad()) } = {}) {
   const sprite = { name, ...decoded };
-  // A large sprite is meshed in the worker; the page keeps drawing meanwhile.
-  const rig = big(sprite)
-    ? Rig.fromJSON(await inWorker({ kind: "load", rgba: sprite.rgba, width: sprite.width, height: sprite.height, meshOptions: state.meshOptions }))
-    : Rig.fromRgba(sprite.rgba, sprite.width, sprite.height, state.meshOptions);
+  if (overtaken(load)) return false;
+  // A large sprite is meshed in the worker; the page keeps drawing meanwhile (the mesh
+  // sliders wait: a remesh of the rig on screen would cancel the load).
+  let rig;
+  if (big(sprite)) {
+    update({ loading: name });
+    let json;
+    try {
+      json = await inWorker({ kind: "load", rgba: sprite.rgba, width: sprite.width, height: sprite.height, meshOptions: state.meshOptions });
+    } finally {
+      if (!overtaken(load)) update({ loading: null });
+    }
+    if (overtaken(load)) return false;
+    rig = Rig.fromJSON(json);
+  } else rig = Rig.fromRgba(sprite.rgba, sprite.width, sprite.height, state.meshOptions);
   if (sample) {
     rig.setSkeleton(await (await fetch(asset("t-rex.skeleton.json"))).json());
     for (const clip of await (await fetch(asset("t-rex.clips.json"))).json()) rig.setClip(clip);
+    if (overtaken(load)) {
+      rig.free();
+      return false;
+    }
   }
+  resetLocks();
   reweight(rig);
   history.clear();
   const previous = state.rig;
@@ -341,12 +421,20 @@ async function loadSprite(name, decoded, { sample = false } = {}) {
   // Freed only once nothing refers to it any more.
   previous?.free();
   autosave();
+  return true;
 }
 
-function remesh(changes) {
+/** Remeshes with the mesh options `changes`; the edits of one `group` (a slider drag) in a
+ * row are one undo step. */
+function remesh(changes, group = null) {
+  // A large sprite still loading replaces this rig: the move would only cancel the load.
+  if (state.loading) {
+    showMeshOptions(pendingMeshOptions ?? state.meshOptions);
+    return;
+  }
   const meshOptions = { ...(pendingMeshOptions ?? state.meshOptions), ...changes };
   if (big(state.sprite)) {
-    remeshInWorker(meshOptions);
+    remeshInWorker(meshOptions, group);
     return;
   }
   rememberMeshOptions(state.rig.save(), state.meshOptions);
@@ -356,17 +444,55 @@ function remesh(changes) {
     const s = state.sprite;
     update({ meshOptions, mask: maskFromRgba(s.rgba, s.width, s.height, meshOptions.threshold) });
     refreshRig(state.rig);
-  });
+  }, group);
   if (done) rememberMeshOptions(state.rig.save(), meshOptions);
   else showMeshOptions(state.meshOptions); // refused (e.g. too many vertices): as before
 }
 
 function setSkeleton(skeleton) {
   attempt(() => {
+    const limits = subtreeLimits(skeleton);
     state.rig.setSkeleton(skeleton);
+    for (const [i, bones] of limits) state.rig.setLayerBones(i, bones);
     reweight(state.rig);
     refreshRig(state.rig);
   });
+}
+
+/** The layers limited to one bone and below (the Layers panel's choice: the bone first,
+ * as boneAndBelow lists them) whose bones differ under `skeleton`, each as
+ * `[layer, bones]`: a bone added below that bone, or moved in or out by a new parent,
+ * moves the layer or stops moving it as the panel says. */
+function subtreeLimits(skeleton) {
+  const same = (a, b) => a.length === b.length && a.every((n) => b.includes(n));
+  const out = [];
+  state.layers.forEach((layer, i) => {
+    const root = layer.bones?.[0];
+    if (!root || !skeleton.bones.some((b) => b.name === root) || !same(layer.bones, boneAndBelow(root))) return;
+    const bones = boneAndBelow(root, skeleton);
+    if (!same(bones, layer.bones)) out.push([i, bones]);
+  });
+  return out;
+}
+
+/** Re-weights the layers `layers` (indices) of the rig; every other layer keeps its weights,
+ * painted ones included (the core weights every layer at once). */
+function reweightLayers(layers) {
+  const kept = state.rig.toJSON().layers.map((l, i) => (layers.includes(i) ? null : (l.weights ?? null)));
+  reweight(state.rig);
+  if (!kept.some(Boolean)) return;
+  const doc = state.rig.toJSON();
+  kept.forEach((w, i) => {
+    if (w) doc.layers[i].weights = w;
+  });
+  replaceRig(doc);
+}
+
+/** Replaces the rig by the edited document `doc` (an object), through the core's checks. */
+function replaceRig(doc) {
+  const previous = state.rig;
+  update({ rig: Rig.fromJSON(JSON.stringify(doc)) });
+  previous.free();
 }
 
 /** The pose on screen: the clip at the playhead, or the edited pose. */
@@ -383,16 +509,19 @@ function frame(now) {
   frame.last = now;
   if (state.rig && state.mesh) {
     if (state.playing && state.clip) {
-      state.time += dt;
+      // Playing loops: the time stays in [0, duration), so a pause keeps it as shown.
       const d = duration();
-      const t = ((state.time % d) + d) % d;
-      $("scrub").value = String(t / d);
-      $("time").value = `${t.toFixed(2)} s`;
+      state.time = (((state.time + dt) % d) + d) % d;
+      $("scrub").value = String(state.time / d);
+      $("time").value = `${state.time.toFixed(2)} s`;
     }
     const pose = currentPose();
     try {
       const visible = [];
-      for (const i of stageOrder()) {
+      const order = stageOrder();
+      // While the clip plays its draw-order keys reorder the layers: the panel follows.
+      if (order.join() !== renderLayers.shown) renderLayers(state);
+      for (const i of order) {
         if (state.layers?.[i]?.visible === false || !layerPositions[i]) continue;
         state.rig.skin(pose, i, layerPositions[i]);
         visible.push({ index: i, positions: layerPositions[i] });
@@ -424,18 +553,35 @@ function frame(now) {
  * otherwise, and in bones and weights mode (the setup pose), the rig's own.
  */
 function stageOrder() {
-  const posing = state.mode !== "bones" && state.mode !== "weights";
-  if (posing && state.clip && state.rig.clipNames.includes(state.clip)) return state.rig.clipDrawOrder(state.clip, state.time);
+  if (clipOrders()) return state.rig.clipDrawOrder(state.clip, playhead(), state.playing);
   return state.rig.drawOrder();
 }
 
-/** Duration of the current clip in seconds (1 when there is none). */
-const duration = () => (state.clip && clipOf(state.rig, state.clip)?.duration) || 1;
+/** Whether the stage draws the clip's draw order (pose mode with a clip chosen). */
+const clipOrders = () => state.mode !== "bones" && state.mode !== "weights" && Boolean(state.clip) && state.rig.clipNames.includes(state.clip);
+
+/** Duration of the current clip in seconds (1 when there is none). The rig's own count, not
+ * the clip JSON: the stage asks every frame, and the document is large. */
+const duration = () => (state.clip && state.rig.clipNames.includes(state.clip) && state.rig.clipDuration(state.clip)) || 1;
+
+/** The playhead in [0, duration]: playing, the clip loops; paused, it stays where it was
+ * put (clamped: the key at the clip's end is at its end, not at its start). */
+function playhead() {
+  const d = duration();
+  return state.playing ? ((state.time % d) + d) % d : Math.min(d, Math.max(0, state.time));
+}
 
 /** Pauses at `time` with the clip's pose there, ready to edit and key. */
 function scrub(time) {
-  const pose = state.clip ? state.rig.sampleClip(state.clip, time) : state.pose;
+  const pose = state.clip ? state.rig.sampleClip(state.clip, time, false) : state.pose;
   update({ time, pose, playing: false });
+}
+
+/** Pauses with the frame on screen as the pose edits (and keys) build on. */
+function pause() {
+  if (!state.playing || !state.clip) return;
+  const time = playhead();
+  update({ playing: false, time, pose: state.rig.sampleClip(state.clip, time) });
 }
 
 function replaceClip(clip) {
@@ -454,26 +600,21 @@ function renderTimeline(s) {
     select.replaceChildren(...wanted.map((n) => Object.assign(document.createElement("option"), { value: n, textContent: n || "no clip", disabled: !n })));
   }
   select.value = s.clip ?? "";
-  const d = duration();
-  const t = ((s.time % d) + d) % d;
-  if (document.activeElement !== $("scrub")) $("scrub").value = String(t / d);
+  const t = s.rig ? playhead() : 0;
+  if (document.activeElement !== $("scrub")) $("scrub").value = String(t / duration());
   $("time").value = `${t.toFixed(2)} s`;
   if (s.rig && s.clip) renderKeys($("keys"), clipOf(s.rig, s.clip), {
       onScrub: scrub,
       onDelete: (time) => replaceClip(deleteKeysAt(clipOf(state.rig, state.clip), time)),
-      onMove: (time) => {
-        const d = duration();
-        const to = Number((((state.time % d) + d) % d).toFixed(3));
-        replaceClip(moveKeys(clipOf(state.rig, state.clip), time, to));
-      },
+      onMove: (time) => replaceClip(moveKeys(clipOf(state.rig, state.clip), time, Number(playhead().toFixed(3)))),
     });
   else $("keys").replaceChildren();
 }
 
-/** A bone and every bone below it, by name. */
-function boneAndBelow(name) {
+/** A bone and every bone below it in `skeleton`, by name. */
+function boneAndBelow(name, skeleton = state.skeleton) {
   const out = [name];
-  for (let i = 0; i < out.length; i++) for (const b of state.skeleton.bones) if (b.parent === out[i]) out.push(b.name);
+  for (let i = 0; i < out.length; i++) for (const b of skeleton.bones) if (b.parent === out[i]) out.push(b.name);
   return out;
 }
 
@@ -483,7 +624,9 @@ const layerHandlers = {
       state.rig.setLayerDisplay(i, state.layers[i].drawOrder, visible);
       refreshRig(state.rig);
     }),
-  onMove: (i, direction) =>
+  onMove: (i, direction) => {
+    // The panel disables this while the clip's draw-order keys decide the order.
+    if (clipKeysOrder()) return;
     attempt(() => {
       // Draw order back to front; swap the layer with its neighbour, then number them.
       const order = Array.from(state.rig.drawOrder());
@@ -493,21 +636,47 @@ const layerHandlers = {
       [order[p], order[q]] = [order[q], order[p]];
       order.forEach((layer, rank) => state.rig.setLayerDisplay(layer, rank, state.layers[layer].visible));
       refreshRig(state.rig);
-    }),
+    });
+  },
   onBones: (i, bone) =>
     attempt(() => {
       state.rig.setLayerBones(i, bone ? boneAndBelow(bone) : null);
-      reweight(state.rig);
+      // Only this layer needs weights: the others keep theirs, painted ones included.
+      reweightLayers([i]);
       refreshRig(state.rig);
     }),
 };
+
+/** Whether the stage draws a clip with draw-order keys: they, not the layers' own order,
+ * decide the order (pose mode). Read once per rig, clip and clip edit (documents are large). */
+function clipKeysOrder() {
+  if (!clipOrders()) return false;
+  const at = [state.rig, state.clip, state.clipVersion];
+  const known = clipKeysOrder.known;
+  if (!known || at.some((v, i) => v !== known.at[i])) clipKeysOrder.known = { at, keyed: (clipOf(state.rig, state.clip)?.drawOrder?.length ?? 0) > 0 };
+  return clipKeysOrder.known.keyed;
+}
+
+/** The Layers panel, in the order the stage draws (see stageOrder). */
+function renderLayers(s) {
+  const order = s.rig ? Array.from(stageOrder()) : [];
+  renderLayersPanel($("layers"), s, { order, keyed: s.rig ? clipKeysOrder() : false }, layerHandlers);
+  renderLayers.shown = order.join();
+}
+
+const MESH_SLIDERS = ["threshold", "tolerance", "min-angle", "spacing"];
 
 subscribe((s) => {
   renderTimeline(s);
   renderMaskPanel($("mask-info"), s);
   renderMeshPanel($("mesh-info"), $("warnings"), s);
   renderBonePanel($("bones"), s, (name) => select(name));
-  renderLayersPanel($("layers"), s, layerHandlers);
+  renderLayers(s);
+  for (const id of MESH_SLIDERS) {
+    $(id).disabled = Boolean(s.loading);
+    if (s.loading) $(id).title = `waits for ${s.loading} to load`;
+    else $(id).removeAttribute("title");
+  }
   renderBoneDetails({ box: $("bone-details"), name: $("bone-name"), parent: $("bone-parent"), smoothness: $("bone-smoothness"), smoothnessValue: $("bone-smoothness-value"), lock: $("brush-lock") }, s);
   renderStatus($("status"), s);
   $("play").textContent = s.playing ? "Pause" : "Play";
@@ -611,14 +780,25 @@ watchImageSources({
   input: $("file"),
   zone: $("drop-zone"),
   onImage: async (file) => {
+    const asked = askLoad();
+    let load = 0;
     try {
-      await loadSprite(file.name, await decodeBlob(file));
+      const decoded = await decodeBlob(file);
+      load = beginLoad(asked);
+      if (load) await loadSprite(file.name, decoded, { load });
     } catch (error) {
-      if (error.code === "CANCELLED") return; // the previous rig stays
+      if (load && overtaken(load)) return; // a newer sprite or rig replaced this one
+      if (error.code === "CANCELLED" && !error.superseded) return; // the user's Cancel: the previous rig stays
       update({ error: error.code ? error : Object.assign(new Error(`could not open ${file.name}: ${error.message}`), { code: "BAD_IMAGE" }) });
     }
   },
 });
+
+/** Mesh slider drags ended (change events): the input events of one drag share a number,
+ * and so make one undo step. */
+let sliderDrags = 0;
+const dragGroup = (id) => `${id}#${sliderDrags}`;
+for (const id of MESH_SLIDERS) $(id).addEventListener("change", () => sliderDrags++);
 
 for (const [id, key, parse] of [
   ["threshold", "threshold", Number],
@@ -627,7 +807,7 @@ for (const [id, key, parse] of [
 ]) {
   $(id).addEventListener("input", (event) => {
     $(`${id}-value`).value = event.target.value;
-    if (state.rig) remesh({ [key]: parse(event.target.value) });
+    if (state.rig) remesh({ [key]: parse(event.target.value) }, dragGroup(id));
   });
 }
 
@@ -649,19 +829,8 @@ $("add-layer").addEventListener("change", async (e) => {
     let name = file.name;
     for (let n = 2; taken.has(name); n++) name = `${file.name} (${n})`;
     attempt(() => {
-      const kept = state.rig.toJSON().layers.map((l) => l.weights ?? null);
-      state.rig.addLayerPng(name, bytes);
-      reweight(state.rig);
-      // Only the new layer needed weights: the others keep theirs, painted ones included.
-      if (kept.some(Boolean)) {
-        const doc = state.rig.toJSON();
-        kept.forEach((w, i) => {
-          if (w) doc.layers[i].weights = w;
-        });
-        const previous = state.rig;
-        update({ rig: Rig.fromJSON(JSON.stringify(doc)) });
-        previous.free();
-      }
+      // Only the new layer needs weights: the others keep theirs, painted ones included.
+      reweightLayers([state.rig.addLayerPng(name, bytes)]);
       refreshRig(state.rig);
     });
   } catch (error) {
@@ -673,7 +842,7 @@ $("spacing").addEventListener("input", (event) => {
   const value = Number(event.target.value);
   $("spacing-value").value = value > 0 ? `${value} px` : "auto";
   // 0 means automatic interior spacing (the core's default).
-  if (state.rig) remesh({ spacing: value > 0 ? value : undefined });
+  if (state.rig) remesh({ spacing: value > 0 ? value : undefined }, dragGroup("spacing"));
 });
 
 $("wireframe").addEventListener("change", (e) => update({ showWireframe: e.target.checked }));
@@ -800,7 +969,26 @@ $("bone-parent").addEventListener("change", (e) => {
   const name = state.selected;
   if (!name) return;
   const parent = e.target.value;
-  setSkeleton({ bones: state.skeleton.bones.map((b) => (b.name !== name ? b : parent ? { ...b, parent } : (({ parent: _, ...rest }) => rest)(b))) });
+  const skeleton = { bones: state.skeleton.bones.map((b) => (b.name !== name ? b : parent ? { ...b, parent } : (({ parent: _, ...rest }) => rest)(b))) };
+  // Weights do not depend on parents (and stay by bone index, the order unchanged): a
+  // document edit keeps them, painted ones included. Only a layer limited to a bone and
+  // below whose bones the new parent changes is weighted again.
+  attempt(() => {
+    const limits = subtreeLimits(skeleton);
+    const doc = JSON.parse(state.rig.save());
+    for (const b of doc.skeleton.bones) {
+      if (b.name !== name) continue;
+      if (parent) b.parent = parent;
+      else delete b.parent;
+    }
+    for (const [i, bones] of limits) {
+      doc.layers[i].bones = bones;
+      delete doc.layers[i].weights;
+    }
+    replaceRig(doc);
+    if (limits.length) reweightLayers(limits.map(([i]) => i));
+    refreshRig(state.rig);
+  });
 });
 $("bone-smoothness").addEventListener("change", (e) => {
   const name = state.selected;
@@ -812,26 +1000,32 @@ $("bone-smoothness").addEventListener("input", (e) => {
   $("bone-smoothness-value").value = Number(e.target.value) > 0 ? `${e.target.value} px` : "default";
 });
 
+/** The name of the work without its extension: `dino.png` and `dino.rig.json` are `dino`. */
+const baseName = () => (state.sprite?.name ?? "sprite").replace(/\.[^.]*$/, "").replace(/\.rig$/, "");
+
 $("save-rig").addEventListener("click", () => {
   if (!state.rig) return;
   const blob = new Blob([state.rig.save()], { type: "application/json" });
-  const link = Object.assign(document.createElement("a"), { href: URL.createObjectURL(blob), download: `${(state.sprite?.name ?? "sprite").replace(/\.[^.]*$/, "")}.rig.json` });
+  const link = Object.assign(document.createElement("a"), { href: URL.createObjectURL(blob), download: `${baseName()}.rig.json` });
   link.click();
   URL.revokeObjectURL(link.href);
 });
 
 installExportMenu($("export"), {
   getRig: () => state.rig,
-  getName: () => (state.sprite?.name ?? "sprite").replace(/\.[^.]*$/, "").replace(/\.rig$/, ""),
+  getName: baseName,
   onError: (error) => update({ error }),
 });
 
 /** Opens a rig document: validated by the core first; on any error nothing changes. */
 async function openRig(file) {
-  return openRigText(file.name, await file.text());
+  const asked = askLoad();
+  return openRigText(file.name, await file.text(), asked);
 }
 
-async function openRigText(name, text) {
+/** Opens the rig document `text` (load `asked`, see beginLoad); false when it is refused or
+ * a newer load overtook it. */
+async function openRigText(name, text, asked = askLoad()) {
   const file = { name };
   let rig;
   try {
@@ -847,9 +1041,15 @@ async function openRigText(name, text) {
     update({ error: Object.assign(new Error(`${file.name}: the rig has no embedded image to show`), { code: "BAD_DOCUMENT" }) });
     return false;
   }
-  history.clear();
+  const load = beginLoad(asked);
   const bytes = Uint8Array.from(atob(image.png), (c) => c.charCodeAt(0));
-  const decoded = await decodeBlob(new Blob([bytes], { type: "image/png" }));
+  const decoded = load ? await decodeBlob(new Blob([bytes], { type: "image/png" })) : null;
+  if (!load || overtaken(load)) {
+    rig.free();
+    return false;
+  }
+  history.clear();
+  resetLocks();
   const previous = state.rig;
   bitmaps.clear();
   renderer.setImage(decoded.bitmap);
@@ -882,13 +1082,13 @@ $("clip").addEventListener("change", (e) => {
 $("scrub").addEventListener("input", (e) => scrub(Number(e.target.value) * duration()));
 $("key").addEventListener("click", () => {
   if (!state.clip) return;
-  const d = duration();
-  const time = Math.min(d, ((state.time % d) + d) % d);
-  replaceClip(keyPose(clipOf(state.rig, state.clip), state.pose, Number(time.toFixed(3)), $("interpolation").value));
+  // While playing, the pose on screen is keyed (and stays, paused, as Pause leaves it).
+  pause();
+  replaceClip(keyPose(clipOf(state.rig, state.clip), state.pose, Number(playhead().toFixed(3)), $("interpolation").value));
 });
 $("play").addEventListener("click", () => {
   // Paused, the frame at the playhead stays on screen and is the pose edits build on.
-  if (state.playing && state.clip) update({ playing: false, pose: state.rig.sampleClip(state.clip, state.time) });
+  if (state.playing && state.clip) pause();
   else update({ playing: Boolean(state.clip) });
 });
 $("reset-pose").addEventListener("click", () => update({ pose: { bones: {} }, playing: false }));

@@ -111,12 +111,15 @@ export function renderBoneDetails({ box, name, parent, smoothness, smoothnessVal
   }
 }
 
-/** The layers, front first: visibility, name (as text), draw order up/down, and which
- * bones may move the layer (all, or one bone and its descendants). */
-export function renderLayersPanel(list, state, { onVisible, onMove, onBones }) {
+/** The layers, front first in `drawn` (layer indices back to front, as the stage draws
+ * them): visibility, name (as text), draw order up/down, and which bones may move the layer
+ * (all, or one bone and its descendants). When `keyed` (a clip's draw-order keys decide the
+ * order on the stage), up and down are off: they edit the layers' own order. */
+export function renderLayersPanel(list, state, { order: drawn, keyed }, { onVisible, onMove, onBones }) {
   const layers = state.layers ?? [];
   // Between a new rig and its refresh, the layer list may lag behind: show what both know.
-  const order = state.rig ? Array.from(state.rig.drawOrder()).reverse().filter((i) => layers[i]) : [];
+  const order = [...drawn].reverse().filter((i) => layers[i]);
+  const why = "this clip's draw-order keys decide the order here; the layers' own order is changed in Bones or Weights mode";
   list.replaceChildren(
     ...order.map((i, rank) => {
       const layer = layers[i];
@@ -125,10 +128,10 @@ export function renderLayersPanel(list, state, { onVisible, onMove, onBones }) {
       const visible = Object.assign(document.createElement("input"), { type: "checkbox", checked: layer.visible, title: "visible" });
       visible.addEventListener("change", () => onVisible(i, visible.checked));
       const name = Object.assign(document.createElement("span"), { className: "name", textContent: layer.name, title: layer.name });
-      const up = Object.assign(document.createElement("button"), { type: "button", textContent: "↑", title: "draw in front of the next layer", disabled: rank === 0 });
+      const up = Object.assign(document.createElement("button"), { type: "button", textContent: "↑", title: keyed ? why : "draw in front of the next layer", disabled: keyed || rank === 0 });
       up.dataset.up = String(i);
       up.addEventListener("click", () => onMove(i, 1));
-      const down = Object.assign(document.createElement("button"), { type: "button", textContent: "↓", title: "draw behind the next layer", disabled: rank === order.length - 1 });
+      const down = Object.assign(document.createElement("button"), { type: "button", textContent: "↓", title: keyed ? why : "draw behind the next layer", disabled: keyed || rank === order.length - 1 });
       down.dataset.down = String(i);
       down.addEventListener("click", () => onMove(i, -1));
       const bones = document.createElement("select");

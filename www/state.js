@@ -40,6 +40,8 @@ export const state = {
   progress: null,
   /** What the long work is doing ("meshing", "weighting", ...). */
   progressStage: null,
+  /** The name of the sprite being meshed in the worker, or null: the mesh sliders wait. */
+  loading: null,
   /** The last error shown to the user, or null. */
   error: null,
 };
