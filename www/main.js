@@ -201,7 +201,11 @@ function restore(json, left = null) {
   update({ rig, playing: false });
   refreshRig(rig);
   if (left !== null) dropGoneLocks(left);
-  const returning = lockReturns.get(json)?.filter((b) => state.skeleton.bones.some((bone) => bone.name === b) && !state.locked.includes(b));
+  // Used once: a later return to this document (the user unlocked the bone since) must not
+  // lock it again; going away from it again records what to give back anew (dropGoneLocks).
+  const returns = lockReturns.get(json);
+  lockReturns.delete(json);
+  const returning = returns?.filter((b) => state.skeleton.bones.some((bone) => bone.name === b) && !state.locked.includes(b));
   if (returning?.length) update({ locked: [...state.locked, ...returning] });
   // A bone renamed or deleted by the step undone is no longer there to stay selected.
   if (state.selected && !state.skeleton.bones.some((b) => b.name === state.selected)) update({ selected: null });
@@ -383,6 +387,8 @@ function beginLoad(asked) {
 }
 /** Whether a newer load has begun since `load`. */
 const overtaken = (load) => load !== loadsBegun;
+/** Whether load ticket `ticket` is still the newest asked for. */
+const isNewest = (ticket) => ticket === loadsAsked;
 
 /** Loads a sprite as load `load` (see beginLoad); false when a newer load overtook it. */
 async function loadSprite(name, decoded, { sample = false, load = beginLoad(askLoad()) } = {}) {
@@ -421,7 +427,7 @@ async function loadSprite(name, decoded, { sample = false, load = beginLoad(askL
   // Freed only once nothing refers to it any more.
   previous?.free();
   autosave();
-  return true;
+  return "opened";
 }
 
 /** Remeshes with the mesh options `changes`; the edits of one `group` (a slider drag) in a
@@ -519,8 +525,10 @@ function frame(now) {
     try {
       const visible = [];
       const order = stageOrder();
-      // While the clip plays its draw-order keys reorder the layers: the panel follows.
-      if (order.join() !== renderLayers.shown) renderLayers(state);
+      // While the clip plays its draw-order keys reorder the layers: the panel follows, but
+      // not while one of its controls has the focus (a rebuild would take it away, and close
+      // an open bones list); it catches up on the first frame after.
+      if (order.join() !== renderLayers.shown && !$("layers").contains(document.activeElement)) renderLayers(state);
       for (const i of order) {
         if (state.layers?.[i]?.visible === false || !layerPositions[i]) continue;
         state.rig.skin(pose, i, layerPositions[i]);
@@ -566,6 +574,15 @@ const duration = () => (state.clip && state.rig.clipNames.includes(state.clip) &
 
 /** The playhead in [0, duration]: playing, the clip loops; paused, it stays where it was
  * put (clamped: the key at the clip's end is at its end, not at its start). */
+/** The playhead rounded to the millisecond keys are written at, never past the clip's end:
+ * the duration the core reports is an f32 (2.0006 rounds up to 2.001, which the clip refuses
+ * as a key time), so the clip document's own duration bounds it. */
+function keyTime() {
+  const t = Number(playhead().toFixed(3));
+  const end = clipOf(state.rig, state.clip)?.duration;
+  return Number.isFinite(end) ? Math.min(end, t) : t;
+}
+
 function playhead() {
   const d = duration();
   return state.playing ? ((state.time % d) + d) % d : Math.min(d, Math.max(0, state.time));
@@ -606,7 +623,7 @@ function renderTimeline(s) {
   if (s.rig && s.clip) renderKeys($("keys"), clipOf(s.rig, s.clip), {
       onScrub: scrub,
       onDelete: (time) => replaceClip(deleteKeysAt(clipOf(state.rig, state.clip), time)),
-      onMove: (time) => replaceClip(moveKeys(clipOf(state.rig, state.clip), time, Number(playhead().toFixed(3)))),
+      onMove: (time) => replaceClip(moveKeys(clipOf(state.rig, state.clip), time, keyTime())),
     });
   else $("keys").replaceChildren();
 }
@@ -614,7 +631,16 @@ function renderTimeline(s) {
 /** A bone and every bone below it in `skeleton`, by name. */
 function boneAndBelow(name, skeleton = state.skeleton) {
   const out = [name];
-  for (let i = 0; i < out.length; i++) for (const b of skeleton.bones) if (b.parent === out[i]) out.push(b.name);
+  // Each bone once: a parent loop in a skeleton the core has not checked yet ends here.
+  const seen = new Set(out);
+  for (let i = 0; i < out.length; i++) {
+    for (const b of skeleton.bones) {
+      if (b.parent === out[i] && !seen.has(b.name)) {
+        seen.add(b.name);
+        out.push(b.name);
+      }
+    }
+  }
   return out;
 }
 
@@ -787,18 +813,23 @@ watchImageSources({
       load = beginLoad(asked);
       if (load) await loadSprite(file.name, decoded, { load });
     } catch (error) {
-      if (load && overtaken(load)) return; // a newer sprite or rig replaced this one
+      // A newer sprite or rig was asked for (or replaced this one): its outcome is what counts.
+      if (asked !== loadsAsked || (load && overtaken(load))) return;
       if (error.code === "CANCELLED" && !error.superseded) return; // the user's Cancel: the previous rig stays
       update({ error: error.code ? error : Object.assign(new Error(`could not open ${file.name}: ${error.message}`), { code: "BAD_IMAGE" }) });
     }
   },
 });
 
-/** Mesh slider drags ended (change events): the input events of one drag share a number,
- * and so make one undo step. */
+/** Mesh slider gestures (a change event ends one, a pointer or key press starts one): the
+ * input events of one drag share a number, and so make one undo step. */
 let sliderDrags = 0;
 const dragGroup = (id) => `${id}#${sliderDrags}`;
-for (const id of MESH_SLIDERS) $(id).addEventListener("change", () => sliderDrags++);
+// A gesture's start opens a group too: a drag that ends where it began fires no change, and
+// its steps would otherwise merge with the next drag's.
+for (const id of MESH_SLIDERS) {
+  for (const type of ["change", "pointerdown", "keydown"]) $(id).addEventListener(type, () => sliderDrags++);
+}
 
 for (const [id, key, parse] of [
   ["threshold", "threshold", Number],
@@ -1023,30 +1054,40 @@ async function openRig(file) {
   return openRigText(file.name, await file.text(), asked);
 }
 
-/** Opens the rig document `text` (load `asked`, see beginLoad); false when it is refused or
- * a newer load overtook it. */
+/** Opens the rig document `text` (load `asked`, see beginLoad): "opened", "refused" (shown
+ * as the error; nothing changes) or "overtaken" (a newer load was asked for: silently
+ * dropped, its refusal too). */
 async function openRigText(name, text, asked = askLoad()) {
   const file = { name };
+  const refuse = (error) => {
+    if (asked !== loadsAsked) return "overtaken";
+    update({ error });
+    return "refused";
+  };
   let rig;
   try {
     rig = Rig.fromJSON(text);
   } catch (error) {
-    update({ error });
-    return false;
+    return refuse(error);
   }
   const doc = rig.toJSON();
   const image = doc.images?.find((i) => i.name === doc.layers[0]?.image);
   if (!image?.png) {
     rig.free();
-    update({ error: Object.assign(new Error(`${file.name}: the rig has no embedded image to show`), { code: "BAD_DOCUMENT" }) });
-    return false;
+    return refuse(Object.assign(new Error(`${file.name}: the rig has no embedded image to show`), { code: "BAD_DOCUMENT" }));
   }
   const load = beginLoad(asked);
   const bytes = Uint8Array.from(atob(image.png), (c) => c.charCodeAt(0));
-  const decoded = load ? await decodeBlob(new Blob([bytes], { type: "image/png" })) : null;
+  let decoded = null;
+  try {
+    decoded = load ? await decodeBlob(new Blob([bytes], { type: "image/png" })) : null;
+  } catch (error) {
+    rig.free();
+    return load && !overtaken(load) ? refuse(Object.assign(new Error(`${file.name}: its image cannot be shown: ${error.message}`), { code: "BAD_IMAGE" })) : "overtaken";
+  }
   if (!load || overtaken(load)) {
     rig.free();
-    return false;
+    return "overtaken";
   }
   history.clear();
   resetLocks();
@@ -1061,7 +1102,7 @@ async function openRigText(name, text, asked = askLoad()) {
   refreshRig(rig);
   previous?.free();
   autosave();
-  return true;
+  return "opened";
 }
 $("open-rig").addEventListener("change", async (e) => {
   const file = e.target.files?.[0];
@@ -1084,7 +1125,7 @@ $("key").addEventListener("click", () => {
   if (!state.clip) return;
   // While playing, the pose on screen is keyed (and stays, paused, as Pause leaves it).
   pause();
-  replaceClip(keyPose(clipOf(state.rig, state.clip), state.pose, Number(playhead().toFixed(3)), $("interpolation").value));
+  replaceClip(keyPose(clipOf(state.rig, state.clip), state.pose, keyTime(), $("interpolation").value));
 });
 $("play").addEventListener("click", () => {
   // Paused, the frame at the playhead stays on screen and is the pose edits build on.
@@ -1158,10 +1199,17 @@ $("suggest-bones").addEventListener("click", () => {
 });
 
 // A reload restores the autosaved work; the first visit opens the sample rig.
+// Its load ticket is taken first: a file the user opens while these load is newer and wins.
+const startup = askLoad();
 const saved = await loadWork().catch(() => undefined);
-if (!saved || !(await openRigText(saved.name, saved.json))) {
-  await loadSprite("t-rex.png", await decodeUrl(asset("t-rex.png")), { sample: true });
-  update({ error: null });
+const restored = saved && isNewest(startup) ? await openRigText(saved.name, saved.json, startup) : "refused";
+if (restored === "refused" && isNewest(startup)) {
+  const sample = await decodeUrl(asset("t-rex.png"));
+  const load = beginLoad(startup);
+  if (load) {
+    await loadSprite("t-rex.png", sample, { sample: true, load });
+    update({ error: null });
+  }
 }
 requestAnimationFrame(frame);
 // For tests and the console: the loaded core and the editor state.

@@ -55,3 +55,16 @@ export async function dragImage(page, from, to, steps = 2) {
   for (let t = 1; t <= steps; t++) await page.mouse.move(a[0] + ((b[0] - a[0]) * t) / steps, a[1] + ((b[1] - a[1]) * t) / steps);
   await page.mouse.up();
 }
+
+/** Sets range input `id` to `value` and sends one `type` event ("input" or "change"), as a
+ * drag of the slider does, without moving the mouse. */
+export function setSlider(page, id, value, type = "input") {
+  return page.evaluate(
+    ([id, value, type]) => {
+      const input = document.getElementById(id);
+      input.value = String(value);
+      input.dispatchEvent(new Event(type, { bubbles: true }));
+    },
+    [id, value, type],
+  );
+}

@@ -3,7 +3,7 @@
 import assert from "node:assert/strict";
 import { afterEach, beforeEach, describe, test } from "node:test";
 import { PNG } from "pngjs";
-import { dragImage, openEditor } from "./editor-page.js";
+import { dragImage, openEditor, setSlider } from "./editor-page.js";
 import { root } from "../js/helpers/fixtures.js";
 
 const FIX = `${root}tests/fixtures/`;
@@ -19,12 +19,7 @@ describe("editor review regressions, second round", () => {
   let page;
   const get = (fn, arg) => page.evaluate(fn, arg);
   const save = () => get(() => globalThis.editor.state.rig.save());
-  const slide = (id, value, type = "input") =>
-    get(([id, value, type]) => {
-      const input = document.getElementById(id);
-      input.value = String(value);
-      input.dispatchEvent(new Event(type, { bubbles: true }));
-    }, [id, value, type]);
+  const slide = (id, value, type = "input") => setSlider(page, id, value, type);
   const layer0Weights = () => get(() => Array.from(globalThis.editor.state.rig.weights(0).values));
   /** Weights mode, leg_l selected, brush "set to 1" at full strength, painted once at (150, 150). */
   async function paintLegOnBody() {

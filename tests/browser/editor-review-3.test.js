@@ -8,7 +8,7 @@ import { after, afterEach, before, beforeEach, describe, test } from "node:test"
 import { PNG } from "pngjs";
 import { Rig } from "../../js/node.js";
 import { root } from "../js/helpers/fixtures.js";
-import { dragImage, openEditor } from "./editor-page.js";
+import { dragImage, openEditor, setSlider } from "./editor-page.js";
 
 const FIX = `${root}tests/fixtures/`;
 
@@ -55,12 +55,7 @@ describe("editor review regressions, third round", () => {
   const spriteName = () => get(() => globalThis.editor.state.sprite?.name);
   const error = () => get(() => globalThis.editor.state.error?.message ?? null);
   const click = (id) => get((id) => document.getElementById(id).click(), id); // no scrolling
-  const slide = (id, value, type = "input") =>
-    get(([id, value, type]) => {
-      const input = document.getElementById(id);
-      input.value = String(value);
-      input.dispatchEvent(new Event(type, { bubbles: true }));
-    }, [id, value, type]);
+  const slide = (id, value, type = "input") => setSlider(page, id, value, type);
   const idle = () => page.waitForFunction(() => globalThis.editor.state.progress === null, null, { timeout: 60_000 });
   const layerWeights = (i) => get((i) => Array.from(globalThis.editor.state.rig.weights(i).values), i);
   const changed = (a, b) => a.filter((v, i) => Math.abs(v - b[i]) > 1e-6).length;

@@ -1,0 +1,173 @@
+// A review of the third round's editor fixes (editor-review-3.test.js) found these; each test
+// failed before its fix: a lock given back twice, a slider drag merged with the next, a key
+// time rounded past the clip's end, the Layers panel taking the focus while a clip plays, and
+// the sample replacing a sprite opened while the page started.
+import assert from "node:assert/strict";
+import { readFileSync } from "node:fs";
+import { after, before, beforeEach, describe, test } from "node:test";
+import { chromium } from "playwright-core";
+import { Rig } from "sprite-rig";
+import { startEditorServer } from "../../scripts/server.js";
+import { root } from "../js/helpers/fixtures.js";
+import { chromiumPath, dragImage, openEditor, setSlider } from "./editor-page.js";
+
+/** The default sprite with a second layer and a clip whose draw-order keys swap them. */
+function layeredDoc() {
+  const rig = Rig.fromPng(readFileSync(`${root}www/assets/t-rex.png`));
+  rig.setSkeleton(JSON.parse(readFileSync(`${root}www/assets/t-rex.skeleton.json`, "utf8")));
+  rig.addLayerPng("cat", readFileSync(`${root}tests/fixtures/cat.png`));
+  rig.computeWeights();
+  rig.setClip({
+    name: "swap",
+    duration: 2,
+    bones: { arm: { rotate: [{ time: 0, value: 0 }, { time: 1, value: 30 }] } },
+    drawOrder: [{ time: 0, order: ["cat", "sprite"] }, { time: 1, order: ["sprite", "cat"] }],
+  });
+  const json = rig.save();
+  rig.free();
+  return json;
+}
+
+describe("editor review regressions, fourth round", () => {
+  let editor;
+  let page;
+  const get = (fn, arg) => page.evaluate(fn, arg);
+  const save = () => get(() => globalThis.editor.state.rig.save());
+  const click = (id) => get((id) => document.getElementById(id).click(), id);
+  const locked = () => get(() => globalThis.editor.state.locked.slice());
+
+  before(async () => {
+    editor = await openEditor();
+    page = editor.page;
+  });
+  after(async () => {
+    assert.deepEqual(editor.errors, [], "no console or page errors");
+    await editor?.close();
+  });
+  beforeEach(async () => {
+    await get(() => indexedDB.deleteDatabase("sprite-rig"));
+    await page.reload();
+    await page.waitForSelector("body[data-ready=true]", { timeout: 60_000 });
+    await click("play");
+    await click("reset-pose");
+  });
+
+  /** Page coordinates of slider `id`'s thumb at value `v`. */
+  const thumb = (id, v) =>
+    get(([id, v]) => {
+      const el = document.getElementById(id);
+      const r = el.getBoundingClientRect();
+      const [min, max, size] = [Number(el.min), Number(el.max), 16];
+      return { x: r.left + size / 2 + ((r.width - size) * (v - min)) / (max - min), y: r.top + r.height / 2 };
+    }, [id, v]);
+
+  /** Drags slider `id`'s thumb with the mouse through the values `path`. */
+  async function dragSlider(id, path) {
+    await page.locator(`#${id}`).scrollIntoViewIfNeeded();
+    const points = [];
+    for (const v of path) points.push(await thumb(id, v));
+    await page.mouse.move(points[0].x, points[0].y);
+    await page.mouse.down();
+    for (let k = 1; k < points.length; k++) {
+      for (let i = 1; i <= 6; i++) await page.mouse.move(points[k - 1].x + ((points[k].x - points[k - 1].x) * i) / 6, points[k].y);
+    }
+    await page.mouse.up();
+  }
+
+  test("a lock given back by undo is given once: unlocked since, a redo and undo leave it unlocked", async () => {
+    await page.click("button[data-bone=arm]");
+    await page.check("#brush-lock");
+    await click("delete-bone");
+    await click("undo");
+    assert.deepEqual(await locked(), ["arm"], "undo gives the deleted bone's lock back");
+    await page.click("button[data-bone=arm]");
+    await page.uncheck("#brush-lock");
+    assert.deepEqual(await locked(), []);
+    await click("redo");
+    await click("undo");
+    assert.deepEqual(await locked(), [], "the user's unlock stays");
+  });
+
+  test("a slider drag that ends where it began is its own undo step, not merged with the next drag", async () => {
+    // Paint, so that a drag out and back (no change event) still changes the document: the
+    // remesh drops the painted weights.
+    await page.check("input[name=mode][value=weights]");
+    await page.click("button[data-bone=leg_l]");
+    await page.selectOption("#brush-op", "set");
+    await setSlider(page, "brush-strength", 1);
+    await setSlider(page, "brush-radius", 20);
+    await page.locator("#overlay").scrollIntoViewIfNeeded();
+    await dragImage(page, [150, 150], [152, 150], 2);
+    await page.check("input[name=mode][value=pose]");
+    const painted = await save();
+    await dragSlider("threshold", [128, 170, 128]);
+    await page.waitForFunction(() => globalThis.editor.state.progress === null);
+    const unpainted = await save();
+    assert.notEqual(unpainted, painted);
+    await dragSlider("threshold", [Number(await get(() => document.getElementById("threshold").value)), 150]);
+    await page.waitForFunction(() => globalThis.editor.state.progress === null);
+    await click("undo");
+    assert.equal(await save(), unpainted, "one undo goes back to before the second drag only");
+    await click("undo");
+    assert.equal(await save(), painted);
+  });
+
+  test("Key pose at the end of a clip whose duration is no whole millisecond keys its end", async () => {
+    const doc = JSON.parse(await save());
+    doc.clips[0].duration = 2.0006;
+    await page.setInputFiles("#open-rig", { name: "odd.rig.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(doc)) });
+    await page.waitForFunction(() => globalThis.editor.state.sprite?.name === "odd.rig.json");
+    await click("play");
+    await setSlider(page, "scrub", 1);
+    await click("key");
+    assert.equal(await get(() => globalThis.editor.state.error?.message ?? null), null);
+    const clip = JSON.parse(await save()).clips[0];
+    const times = Object.values(clip.bones).flatMap((t) => Object.values(t).flatMap((keys) => (Array.isArray(keys) ? keys.map((k) => k.time) : [])));
+    assert.ok(times.includes(2.0006), `a key at the clip's end: ${times}`);
+  });
+
+  test("a control of the Layers panel keeps the focus while a clip's draw-order keys reorder the layers", async () => {
+    await page.setInputFiles("#open-rig", { name: "layered.rig.json", mimeType: "application/json", buffer: Buffer.from(layeredDoc()) });
+    await page.waitForFunction(() => globalThis.editor.state.layers.length === 2 && globalThis.editor.state.playing);
+    await page.focus("#layers li[data-layer='1'] select");
+    await page.waitForTimeout(1300); // past the key at 1 s
+    assert.equal(await get(() => document.activeElement?.tagName), "SELECT");
+    // Once the focus leaves, the panel catches up with the order drawn.
+    await get(() => document.activeElement.blur());
+    await page.waitForFunction(() => {
+      const shown = [...document.querySelectorAll("#layers li[data-layer]")].map((li) => Number(li.dataset.layer));
+      const drawn = globalThis.editor.getDrawn();
+      return shown.length === 2 && shown.join() === [...drawn].reverse().join();
+    }, null, { timeout: 5000 });
+  });
+});
+
+test("a sprite opened while the page starts is kept: the sample loading meanwhile does not replace it", async () => {
+  const { server, url } = await startEditorServer({ port: 0 });
+  const browser = await chromium.launch({ executablePath: chromiumPath, args: ["--no-sandbox", "--disable-gpu"] });
+  try {
+    const page = await (await browser.newContext({ viewport: { width: 1100, height: 700 } })).newPage();
+    let release;
+    const held = new Promise((r) => (release = r));
+    let asked = false;
+    await page.route("**/assets/t-rex.png", async (route) => {
+      asked = true;
+      await held;
+      await route.continue();
+    });
+    await page.goto(url);
+    for (let i = 0; i < 300 && !asked; i++) await new Promise((r) => setTimeout(r, 50));
+    assert.ok(asked, "the sample was fetched");
+    // The file is asked for after the page's start, so it is the newest load whatever
+    // finishes first; the sample is let through right after.
+    await page.setInputFiles("#file", `${root}tests/fixtures/cat.png`);
+    release();
+    await page.waitForSelector("body[data-ready=true]", { timeout: 60_000 });
+    await page.waitForFunction(() => globalThis.editor.state.sprite?.name === "cat.png", null, { timeout: 20_000 });
+    await page.waitForTimeout(500);
+    assert.equal(await page.evaluate(() => globalThis.editor.state.sprite?.name), "cat.png");
+  } finally {
+    await browser.close();
+    await server.close();
+  }
+});
