@@ -511,8 +511,11 @@ impl Rig {
         Ok(())
     }
 
-    /// Replaces the skeleton. Weights are dropped (bone indices changed). Refused when a
-    /// clip or a layer's allowed bones name a bone the new skeleton lacks.
+    /// Replaces the skeleton. Weights are dropped (bone indices changed), unless only
+    /// parents changed: the same bones in the same order, with the same ends and
+    /// smoothness, weight the same (weights do not depend on the hierarchy), so a reparent
+    /// keeps every weight, painted ones included. Refused when a clip or a layer's allowed
+    /// bones name a bone the new skeleton lacks.
     ///
     /// # Errors
     /// [`RigError::Invalid`] naming the clip or layer; the rig is then unchanged.
@@ -538,8 +541,26 @@ impl Rig {
                 )));
             }
         }
-        self.rest = RestSkeleton::from_skeleton(&skeleton)?;
+        let rest = RestSkeleton::from_skeleton(&skeleton)?;
+        let old = self.doc.skeleton.bones();
+        let only_parents = old.len() == skeleton.bones().len()
+            && old.iter().zip(skeleton.bones()).all(|(a, b)| {
+                a.name == b.name
+                    && a.head == b.head
+                    && a.tail == b.tail
+                    && a.smoothness == b.smoothness
+            });
+        self.rest = rest;
         self.locked.retain(|name| skeleton.index_of(name).is_some());
+        if only_parents {
+            // The weights, the unreachable vertices and the cache that moves a bone stay
+            // valid: they describe the same bones.
+            if self.caches.skeleton.as_ref() == Some(&self.doc.skeleton) {
+                self.caches.skeleton = Some(skeleton.clone());
+            }
+            self.doc.skeleton = skeleton;
+            return Ok(());
+        }
         self.doc.skeleton = skeleton;
         for layer in &mut self.doc.layers {
             layer.weights = None;

@@ -597,6 +597,38 @@ both_targets! {
         assert!(rig.skin(&huge).is_err());
     }
 
+    fn a_skeleton_that_changes_only_parents_keeps_weights_and_unreachable_vertices() {
+        // The thirteenth session: the editor's reparent kept painted weights by a document
+        // round trip, which lost the unreachable vertices and the cache that moves a bone.
+        let bones = |parent: &str| {
+            Skeleton::from_json(&format!(
+                r#"{{"bones":[{{"name":"a","head":[4,8],"tail":[12,8]}},{{"name":"b","head":[12,8],"tail":[13,8]{parent}}}]}}"#
+            ))
+            .unwrap()
+        };
+        let mut rig = Rig::from_rgba(40, 16, two_islands(), &MeshOptions::default()).unwrap();
+        rig.set_skeleton(bones(r#","parent":"a""#)).unwrap();
+        rig.compute_weights(&WeightOptions::default()).unwrap();
+        let weights = rig.document().layers[0].weights.clone();
+        let unreachable = rig.unreachable_vertices(0).to_vec();
+        assert!(weights.is_some());
+        assert!(!unreachable.is_empty(), "the right square has no bone");
+        rig.set_skeleton(bones("")).unwrap();
+        assert_eq!(rig.document().layers[0].weights, weights);
+        assert_eq!(rig.unreachable_vertices(0), unreachable.as_slice());
+        assert_eq!(rig.document().skeleton.bones()[1].parent, None);
+        // Moving a bone afterwards still equals a full weighting.
+        rig.move_bone("b", glam::Vec2::new(6.0, 4.0), glam::Vec2::new(10.0, 10.0)).unwrap();
+        let mut full = rig.clone();
+        full.compute_weights(&WeightOptions::default()).unwrap();
+        assert_eq!(rig.document().layers[0].weights, full.document().layers[0].weights);
+        // A bone moved, renamed or given another smoothness drops them, as before.
+        let moved = Skeleton::from_json(r#"{"bones":[{"name":"a","head":[4,8],"tail":[12,9]},{"name":"b","head":[6,4],"tail":[10,10]}]}"#).unwrap();
+        rig.set_skeleton(moved).unwrap();
+        assert!(rig.document().layers[0].weights.is_none());
+        assert!(rig.unreachable_vertices(0).is_empty());
+    }
+
     fn finite_bone_transforms_that_carry_vertices_past_f32_are_refused() {
         // The thirteenth session's review: a root at the origin scaled by 3e38 has a finite
         // matrix, but a vertex 2 px away skins to 6e38; `skin` returned Infinity (and the

@@ -1001,22 +1001,14 @@ $("bone-parent").addEventListener("change", (e) => {
   if (!name) return;
   const parent = e.target.value;
   const skeleton = { bones: state.skeleton.bones.map((b) => (b.name !== name ? b : parent ? { ...b, parent } : (({ parent: _, ...rest }) => rest)(b))) };
-  // Weights do not depend on parents (and stay by bone index, the order unchanged): a
-  // document edit keeps them, painted ones included. Only a layer limited to a bone and
-  // below whose bones the new parent changes is weighted again.
+  // Weights do not depend on parents: the core keeps them when only a parent changes,
+  // painted ones included, with the vertices no bone reaches and the cache that moves a bone.
+  // Only a layer limited to a bone and below whose bones the new parent changes is weighted
+  // again.
   attempt(() => {
     const limits = subtreeLimits(skeleton);
-    const doc = JSON.parse(state.rig.save());
-    for (const b of doc.skeleton.bones) {
-      if (b.name !== name) continue;
-      if (parent) b.parent = parent;
-      else delete b.parent;
-    }
-    for (const [i, bones] of limits) {
-      doc.layers[i].bones = bones;
-      delete doc.layers[i].weights;
-    }
-    replaceRig(doc);
+    state.rig.setSkeleton(skeleton);
+    for (const [i, bones] of limits) state.rig.setLayerBones(i, bones);
     if (limits.length) reweightLayers(limits.map(([i]) => i));
     refreshRig(state.rig);
   });

@@ -604,7 +604,9 @@ impl Rig {
         self.core.remesh(&opts).map_err(|e| rig_error(&e))
     }
 
-    /// Sets the skeleton (skeleton JSON, as an object or text); weights are dropped.
+    /// Sets the skeleton (skeleton JSON, as an object or text); weights are dropped, unless
+    /// only bones' parents changed (same bones in the same order, same ends and smoothness:
+    /// weights do not depend on the hierarchy, so a reparent keeps them, painted ones too).
     ///
     /// Throws `BAD_SKELETON`, `LIMIT` or `BAD_ARGUMENT` (a clip animates a removed bone).
     #[wasm_bindgen(js_name = setSkeleton)]

@@ -6,6 +6,7 @@ import assert from "node:assert/strict";
 import { readFileSync } from "node:fs";
 import { after, before, beforeEach, describe, test } from "node:test";
 import { chromium } from "playwright-core";
+import { PNG } from "pngjs";
 import { Rig } from "sprite-rig";
 import { startEditorServer } from "../../scripts/server.js";
 import { root } from "../js/helpers/fixtures.js";
@@ -73,6 +74,34 @@ describe("editor review regressions, fourth round", () => {
     }
     await page.mouse.up();
   }
+
+  test("reparenting keeps the vertices no bone reaches (and their warning)", async () => {
+    // Two squares, bones in the left one only: the right one's vertices are unreachable. The
+    // reparent went through a document round trip, which lost them.
+    const png = new PNG({ width: 128, height: 128 });
+    for (let y = 40; y < 88; y++) {
+      for (const x0 of [8, 72]) {
+        for (let x = x0; x < x0 + 48; x++) png.data.set([200, 120, 60, 255], (y * 128 + x) * 4);
+      }
+    }
+    await page.setInputFiles("#file", { name: "twoblobs.png", mimeType: "image/png", buffer: PNG.sync.write(png) });
+    await page.waitForFunction(() => globalThis.editor.state.sprite?.name === "twoblobs.png");
+    await page.check("input[name=mode][value=bones]");
+    await page.locator("#overlay").scrollIntoViewIfNeeded();
+    await dragImage(page, [20, 64], [44, 64], 4);
+    await dragImage(page, [32, 56], [32, 44], 4);
+    const read = () => get(() => ({ parents: globalThis.editor.state.skeleton.bones.map((b) => b.parent ?? null), unreachable: globalThis.editor.state.weights?.unreachable?.length ?? 0, warning: document.getElementById("warnings").textContent }));
+    const before = await read();
+    assert.equal(before.parents.length, 2, JSON.stringify(before));
+    assert.ok(before.unreachable > 0, JSON.stringify(before));
+    const child = before.parents[1] === null ? 0 : 1;
+    await page.click(`button[data-bone=${await get((i) => globalThis.editor.state.skeleton.bones[i].name, child)}]`);
+    await page.selectOption("#bone-parent", "");
+    const after = await read();
+    assert.deepEqual(after.parents, [null, null]);
+    assert.equal(after.unreachable, before.unreachable);
+    assert.match(after.warning, /reached by no bone/);
+  });
 
   test("a lock given back by undo is given once: unlocked since, a redo and undo leave it unlocked", async () => {
     await page.click("button[data-bone=arm]");
