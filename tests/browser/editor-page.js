@@ -2,8 +2,11 @@
 // chromium headless (playwright-core), with every console error, page error and failed
 // request collected; and a helper that maps image pixels to page coordinates.
 import { execFileSync } from "node:child_process";
+import { readFileSync } from "node:fs";
 import { chromium } from "playwright-core";
+import { Rig } from "../../js/node.js";
 import { startEditorServer } from "../../scripts/server.js";
+import { root } from "../js/helpers/fixtures.js";
 
 export const chromiumPath = execFileSync("bash", ["-c", "command -v chromium || command -v chromium-browser"], { encoding: "utf8" }).trim();
 
@@ -67,4 +70,39 @@ export function setSlider(page, id, value, type = "input") {
     },
     [id, value, type],
   );
+}
+
+/** The sample t-rex with a second layer "cat" (drawn in front by the rig's own order) and a
+ * clip "swap" whose draw-order keys put "cat" behind from 0 s and in front again from 1 s;
+ * the saved document. */
+export function layeredRigJson() {
+  const rig = Rig.fromPng(readFileSync(`${root}www/assets/t-rex.png`));
+  rig.setSkeleton(JSON.parse(readFileSync(`${root}www/assets/t-rex.skeleton.json`, "utf8")));
+  rig.addLayerPng("cat", readFileSync(`${root}tests/fixtures/cat.png`));
+  rig.computeWeights();
+  rig.setClip({
+    name: "swap",
+    duration: 2,
+    bones: { arm: { rotate: [{ time: 0, value: 0 }, { time: 1, value: 30 }] } },
+    drawOrder: [
+      { time: 0, order: ["cat", "sprite"] },
+      { time: 1, order: ["sprite", "cat"] },
+    ],
+  });
+  const json = rig.save();
+  rig.free();
+  return json;
+}
+
+/** Weights mode, leg_l selected, brush "set to 1" at full strength and radius 20, one dab on
+ * the body at image pixel (150, 150); back in pose mode unless `stay`. */
+export async function paintLegOnBody(page, { stay = false } = {}) {
+  await page.check("input[name=mode][value=weights]");
+  await page.click("button[data-bone=leg_l]");
+  await page.selectOption("#brush-op", "set");
+  await setSlider(page, "brush-strength", 1);
+  await setSlider(page, "brush-radius", 20);
+  await page.locator("#overlay").scrollIntoViewIfNeeded();
+  await dragImage(page, [150, 150], [152, 150], 2);
+  if (!stay) await page.check("input[name=mode][value=pose]");
 }

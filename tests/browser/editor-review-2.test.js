@@ -3,7 +3,7 @@
 import assert from "node:assert/strict";
 import { afterEach, beforeEach, describe, test } from "node:test";
 import { PNG } from "pngjs";
-import { dragImage, openEditor, setSlider } from "./editor-page.js";
+import { dragImage, openEditor, paintLegOnBody, setSlider } from "./editor-page.js";
 import { root } from "../js/helpers/fixtures.js";
 
 const FIX = `${root}tests/fixtures/`;
@@ -21,15 +21,6 @@ describe("editor review regressions, second round", () => {
   const save = () => get(() => globalThis.editor.state.rig.save());
   const slide = (id, value, type = "input") => setSlider(page, id, value, type);
   const layer0Weights = () => get(() => Array.from(globalThis.editor.state.rig.weights(0).values));
-  /** Weights mode, leg_l selected, brush "set to 1" at full strength, painted once at (150, 150). */
-  async function paintLegOnBody() {
-    await page.check("input[name=mode][value=weights]");
-    await page.click("button[data-bone=leg_l]");
-    await page.selectOption("#brush-op", "set");
-    await slide("brush-strength", 1);
-    await slide("brush-radius", 20);
-    await dragImage(page, [150, 150], [152, 150], 2);
-  }
 
   beforeEach(async () => {
     editor = await openEditor({ acceptDownloads: true });
@@ -72,7 +63,7 @@ describe("editor review regressions, second round", () => {
 
   test("renaming a bone keeps painted weights", async () => {
     await page.click("#play");
-    await paintLegOnBody();
+    await paintLegOnBody(page, { stay: true });
     const painted = await layer0Weights();
     await page.click("button[data-bone=arm]");
     await page.fill("#bone-name", "claw");
@@ -85,7 +76,7 @@ describe("editor review regressions, second round", () => {
 
   test("adding a layer keeps layer 0's painted weights", async () => {
     await page.click("#play");
-    await paintLegOnBody();
+    await paintLegOnBody(page, { stay: true });
     const painted = await layer0Weights();
     await page.setInputFiles("#add-layer", `${FIX}cat.png`);
     await page.waitForFunction(() => globalThis.editor.state.layers.length === 2, null, { timeout: 30_000 });

@@ -6,9 +6,8 @@ import assert from "node:assert/strict";
 import { readFileSync } from "node:fs";
 import { after, afterEach, before, beforeEach, describe, test } from "node:test";
 import { PNG } from "pngjs";
-import { Rig } from "../../js/node.js";
 import { root } from "../js/helpers/fixtures.js";
-import { dragImage, openEditor, setSlider } from "./editor-page.js";
+import { dragImage, layeredRigJson, openEditor, paintLegOnBody, setSlider } from "./editor-page.js";
 
 const FIX = `${root}tests/fixtures/`;
 
@@ -24,27 +23,6 @@ function bigPng(n, k = 7) {
     }
   }
   return PNG.sync.write(png);
-}
-
-/** The sample t-rex with a second layer "cat" (drawn in front by the rig's own order) and a
- * clip "swap" whose draw-order keys put "cat" behind from 0 s and in front again from 1 s. */
-function layeredDoc() {
-  const rig = Rig.fromPng(readFileSync(`${root}www/assets/t-rex.png`));
-  rig.setSkeleton(JSON.parse(readFileSync(`${root}www/assets/t-rex.skeleton.json`, "utf8")));
-  rig.addLayerPng("cat", readFileSync(`${FIX}cat.png`));
-  rig.computeWeights();
-  rig.setClip({
-    name: "swap",
-    duration: 2,
-    bones: { arm: { rotate: [{ time: 0, value: 0 }, { time: 1, value: 30 }] } },
-    drawOrder: [
-      { time: 0, order: ["cat", "sprite"] },
-      { time: 1, order: ["sprite", "cat"] },
-    ],
-  });
-  const json = rig.save();
-  rig.free();
-  return json;
 }
 
 describe("editor review regressions, third round", () => {
@@ -67,17 +45,6 @@ describe("editor review regressions, third round", () => {
       const posed = rig.skin({ bones: { [bone]: { rotate: 90 } } }, layer);
       return rest.reduce((m, v, i) => Math.max(m, Math.abs(v - posed[i])), 0);
     }, [bone, layer]);
-  /** Weights mode, leg_l selected, brush "set to 1" at full strength, one dab on the body. */
-  async function paintLegOnBody() {
-    await page.check("input[name=mode][value=weights]");
-    await page.click("button[data-bone=leg_l]");
-    await page.selectOption("#brush-op", "set");
-    await slide("brush-strength", 1);
-    await slide("brush-radius", 20);
-    await page.locator("#overlay").scrollIntoViewIfNeeded();
-    await dragImage(page, [150, 150], [152, 150], 2);
-    await page.check("input[name=mode][value=pose]");
-  }
   async function addCatLayer() {
     await page.setInputFiles("#add-layer", `${FIX}cat.png`);
     await page.waitForFunction(() => globalThis.editor.state.layers.length === 2, null, { timeout: 30_000 });
@@ -230,7 +197,7 @@ describe("editor review regressions, third round", () => {
   });
 
   test("changing a bone's parent keeps painted weights", async () => {
-    await paintLegOnBody();
+    await paintLegOnBody(page);
     const painted = await layerWeights(0);
     await page.click("button[data-bone=arm]");
     await page.selectOption("#bone-parent", "neck");
@@ -242,7 +209,7 @@ describe("editor review regressions, third round", () => {
   });
 
   test("choosing a layer's bones re-weights only that layer: layer 0's painted weights stay", async () => {
-    await paintLegOnBody();
+    await paintLegOnBody(page);
     const painted = await layerWeights(0);
     await addCatLayer();
     await page.selectOption("#layers li[data-layer='1'] select", "arm");
@@ -282,7 +249,7 @@ describe("editor review regressions, third round", () => {
   });
 
   test("the Layers panel lists the layers as the stage draws them; a clip's draw-order keys turn up/down off in pose mode", async () => {
-    await page.setInputFiles("#open-rig", { name: "layered.rig.json", mimeType: "application/json", buffer: Buffer.from(layeredDoc()) });
+    await page.setInputFiles("#open-rig", { name: "layered.rig.json", mimeType: "application/json", buffer: Buffer.from(layeredRigJson()) });
     await page.waitForFunction(() => globalThis.editor.state.layers.length === 2);
     const read = () =>
       get(() => ({

@@ -1,33 +1,15 @@
 // A review of the third round's editor fixes (editor-review-3.test.js) found these; each test
-// failed before its fix: a lock given back twice, a slider drag merged with the next, a key
-// time rounded past the clip's end, the Layers panel taking the focus while a clip plays, and
-// the sample replacing a sprite opened while the page started.
+// failed before its fix: a reparent losing the vertices no bone reaches, a lock given back
+// twice, a slider drag merged with the next, a key time rounded past the clip's end, the
+// Layers panel taking the focus while a clip plays, and the sample replacing a sprite opened
+// while the page started.
 import assert from "node:assert/strict";
-import { readFileSync } from "node:fs";
 import { after, before, beforeEach, describe, test } from "node:test";
 import { chromium } from "playwright-core";
 import { PNG } from "pngjs";
-import { Rig } from "sprite-rig";
 import { startEditorServer } from "../../scripts/server.js";
 import { root } from "../js/helpers/fixtures.js";
-import { chromiumPath, dragImage, openEditor, setSlider } from "./editor-page.js";
-
-/** The default sprite with a second layer and a clip whose draw-order keys swap them. */
-function layeredDoc() {
-  const rig = Rig.fromPng(readFileSync(`${root}www/assets/t-rex.png`));
-  rig.setSkeleton(JSON.parse(readFileSync(`${root}www/assets/t-rex.skeleton.json`, "utf8")));
-  rig.addLayerPng("cat", readFileSync(`${root}tests/fixtures/cat.png`));
-  rig.computeWeights();
-  rig.setClip({
-    name: "swap",
-    duration: 2,
-    bones: { arm: { rotate: [{ time: 0, value: 0 }, { time: 1, value: 30 }] } },
-    drawOrder: [{ time: 0, order: ["cat", "sprite"] }, { time: 1, order: ["sprite", "cat"] }],
-  });
-  const json = rig.save();
-  rig.free();
-  return json;
-}
+import { chromiumPath, dragImage, layeredRigJson, openEditor, paintLegOnBody, setSlider } from "./editor-page.js";
 
 describe("editor review regressions, fourth round", () => {
   let editor;
@@ -120,14 +102,7 @@ describe("editor review regressions, fourth round", () => {
   test("a slider drag that ends where it began is its own undo step, not merged with the next drag", async () => {
     // Paint, so that a drag out and back (no change event) still changes the document: the
     // remesh drops the painted weights.
-    await page.check("input[name=mode][value=weights]");
-    await page.click("button[data-bone=leg_l]");
-    await page.selectOption("#brush-op", "set");
-    await setSlider(page, "brush-strength", 1);
-    await setSlider(page, "brush-radius", 20);
-    await page.locator("#overlay").scrollIntoViewIfNeeded();
-    await dragImage(page, [150, 150], [152, 150], 2);
-    await page.check("input[name=mode][value=pose]");
+    await paintLegOnBody(page);
     const painted = await save();
     await dragSlider("threshold", [128, 170, 128]);
     await page.waitForFunction(() => globalThis.editor.state.progress === null);
@@ -156,7 +131,7 @@ describe("editor review regressions, fourth round", () => {
   });
 
   test("a control of the Layers panel keeps the focus while a clip's draw-order keys reorder the layers", async () => {
-    await page.setInputFiles("#open-rig", { name: "layered.rig.json", mimeType: "application/json", buffer: Buffer.from(layeredDoc()) });
+    await page.setInputFiles("#open-rig", { name: "layered.rig.json", mimeType: "application/json", buffer: Buffer.from(layeredRigJson()) });
     await page.waitForFunction(() => globalThis.editor.state.layers.length === 2 && globalThis.editor.state.playing);
     await page.focus("#layers li[data-layer='1'] select");
     await page.waitForTimeout(1300); // past the key at 1 s
