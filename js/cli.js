@@ -585,7 +585,11 @@ export function rigImage(plan, image, stage) {
       // left empty): an image whose write fails takes back its files, never a folder.
       writeAll(files, { takeBackFolders: false });
       const q = rig.quality();
-      return { image, ok: true, out: files.map(([p]) => p), vertices: q.vertexCount, triangles: q.triangleCount, minAngle: q.minAngle, bones: rig.skeleton().bones.length };
+      // Vertices no bone reached (they take straight-line weights): known here, where the
+      // rig was weighted; a saved document does not record them (`info` reports null).
+      const weighted = rig.skeleton().bones.length > 0;
+      const unreached = weighted ? Array.from({ length: rig.layerCount }, (_, i) => rig.weights(i)?.unreachable.length ?? 0).reduce((a, b) => a + b, 0) : null;
+      return { image, ok: true, out: files.map(([p]) => p), vertices: q.vertexCount, triangles: q.triangleCount, minAngle: q.minAngle, bones: rig.skeleton().bones.length, unreached };
     } finally {
       rig.free();
     }
@@ -734,6 +738,19 @@ async function rigCommand(positionals, values, io) {
     if (other !== undefined && resolve(other) !== resolve(image)) throw new InputError(null, `${other} and ${image} would both write ${out}`);
     writers.set(out, image);
   }
+  if (values.preview) {
+    // The preview is named after the rig document: beside a FIFO or a device (`--out
+    // /dev/stdout`) that would be a new file in /dev.
+    for (const out of writers.keys()) {
+      let kind = "staged";
+      try {
+        kind = checkDestination(out);
+      } catch {
+        // A destination that cannot take a file is reported by its image.
+      }
+      if (kind === "direct") throw new InputError(null, `--preview needs an --out that is a file or a folder, not ${out} (its preview would be ${previewPath(out)})`);
+    }
+  }
   const outputs = [...writers.keys()].flatMap((out) => (values.preview ? [out, previewPath(out)] : [out]));
   refuseOverwritingInputs(hasBones ? [...positionals, values.bones] : positionals, outputs);
   const plan = { mesh, weights, suggest, skeleton, autoBones: values["auto-bones"], out: values.out, preview: values.preview, count: positionals.length };
@@ -771,7 +788,7 @@ async function rigCommand(positionals, values, io) {
     report.write(`${JSON.stringify({ results })}\n`);
   } else {
     for (const r of results) {
-      if (r.ok && !values.quiet) report.write(`${r.out.join(", ")}: ${r.vertices} vertices, ${r.triangles} triangles, min angle ${r.minAngle.toFixed(1)}°${values["auto-bones"] ? `, ${r.bones} suggested bones` : ""}\n`);
+      if (r.ok && !values.quiet) report.write(`${r.out.join(", ")}: ${r.vertices} vertices, ${r.triangles} triangles, min angle ${r.minAngle.toFixed(1)}°${values["auto-bones"] ? `, ${r.bones} suggested bones` : ""}${r.unreached ? `, ${r.unreached} vertices reached by no bone (straight-line weights)` : ""}\n`);
     }
     for (const r of failed) errorLine(io, r.error);
     if (positionals.length > 1 && failed.length) {

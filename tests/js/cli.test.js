@@ -963,6 +963,39 @@ describe("sprite-rig: the CLI review (special files, --jobs folders, probes, inf
     assert.equal(weights.verticesByInfluencesUsed.reduce((a, b) => a + b, 0), JSON.parse(readFileSync(out, "utf8")).layers[0].mesh.vertices.length / 2);
   });
 
+  test("rig reports the vertices no bone reached, in its line and in --json (null without bones)", () => {
+    // Known while rigging, lost in the saved document: `rig` is where a user can be told.
+    const dir = tmp();
+    const image = join(dir, "two.png");
+    twoIslands(image);
+    writeFileSync(join(dir, "skel.json"), JSON.stringify({ bones: [{ name: "a", head: [10, 30], tail: [50, 30] }] }));
+    const json = run(["rig", image, "--bones", join(dir, "skel.json"), "--out", join(dir, "a.rig.json"), "--json"]);
+    assert.equal(json.code, 0, json.stderr);
+    const [result] = JSON.parse(json.stdout).results;
+    assert.ok(result.unreached > 0, JSON.stringify(result));
+    const text = run(["rig", image, "--bones", join(dir, "skel.json"), "--out", join(dir, "b.rig.json")]);
+    assert.equal(text.code, 0, text.stderr);
+    assert.match(text.stdout, new RegExp(`, ${result.unreached} vertices reached by no bone \\(straight-line weights\\)\n$`));
+    const bare = run(["rig", image, "--out", join(dir, "c.rig.json"), "--json"]);
+    assert.equal(JSON.parse(bare.stdout).results[0].unreached, null);
+    // A rig every vertex of which a bone reaches says nothing more.
+    const crab = run(["rig", join(fixturesDir, "crab.png"), "--bones", join(root, "tests/skeletons/crab.json"), "--out", join(dir, "crab.rig.json")]);
+    assert.equal(crab.code, 0, crab.stderr);
+    assert.doesNotMatch(crab.stdout, /reached by no bone/);
+  });
+
+  test("rig --preview with an --out that is a FIFO or a device is refused before any image", () => {
+    // Its preview, named after the rig document, would have been a new file in /dev.
+    const dir = tmp();
+    const devNull = join(dir, "null.json");
+    symlinkSync("/dev/null", devNull);
+    assertBadInput(run(["rig", join(fixturesDir, "crab.png"), "--out", devNull, "--preview"]), /^sprite-rig: --preview needs an --out that is a file or a folder, not .*null\.json/, dir, ["null.json"]);
+    // Without --preview it is written in place, as any output.
+    const r = run(["rig", join(fixturesDir, "crab.png"), "--out", devNull, "--quiet"]);
+    assert.equal(r.code, 0, r.stderr);
+    assert.ok(lstatSync(devNull).isSymbolicLink());
+  });
+
   test("pose --scale past the float32 range (or 0 as a float32) names the flag, not the rig document", () => {
     // Regression: 1e40 is infinite as a float32, 1e-50 is 0; both were blamed on R.json.
     const { dir, rigFile, inputs } = clipRig();
