@@ -846,6 +846,9 @@ $("add-layer").addEventListener("change", async (e) => {
   const file = e.target.files?.[0];
   e.target.value = "";
   if (!file || !state.rig) return;
+  // A sprite or rig opened while the file is read replaces the rig the layer was asked for:
+  // the layer is not added to that one (an undo meanwhile is the same work: it is).
+  const load = loadsBegun;
   try {
     // PNG bytes as they are; anything else the browser decodes is re-encoded as PNG.
     let bytes = new Uint8Array(await file.arrayBuffer());
@@ -856,6 +859,7 @@ $("add-layer").addEventListener("change", async (e) => {
       canvas.getContext("2d").drawImage(bitmap, 0, 0);
       bytes = new Uint8Array(await (await new Promise((done) => canvas.toBlob(done, "image/png"))).arrayBuffer());
     }
+    if (overtaken(load)) return;
     const taken = new Set(state.layers.map((l) => l.name));
     let name = file.name;
     for (let n = 2; taken.has(name); n++) name = `${file.name} (${n})`;
@@ -865,6 +869,7 @@ $("add-layer").addEventListener("change", async (e) => {
       refreshRig(state.rig);
     });
   } catch (error) {
+    if (overtaken(load)) return;
     update({ error: error.code ? error : Object.assign(new Error(`could not open ${file.name}: ${error.message}`), { code: "BAD_IMAGE" }) });
   }
 });

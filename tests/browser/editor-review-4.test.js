@@ -1,8 +1,8 @@
 // A review of the third round's editor fixes (editor-review-3.test.js) found these; each test
 // failed before its fix: a reparent losing the vertices no bone reaches, a lock given back
 // twice, a slider drag merged with the next, a key time rounded past the clip's end, the
-// Layers panel taking the focus while a clip plays, and the sample replacing a sprite opened
-// while the page started.
+// Layers panel taking the focus while a clip plays, a layer added to a sprite opened while its
+// file was read, and the sample replacing a sprite opened while the page started.
 import assert from "node:assert/strict";
 import { after, before, beforeEach, describe, test } from "node:test";
 import { chromium } from "playwright-core";
@@ -83,6 +83,32 @@ describe("editor review regressions, fourth round", () => {
     assert.deepEqual(after.parents, [null, null]);
     assert.equal(after.unreachable, before.unreachable);
     assert.match(after.warning, /reached by no bone/);
+  });
+
+  test("a layer added while another sprite opens is not added to that sprite", async () => {
+    // Add layer read its file, then added it to whatever rig was current by then.
+    await get(() => {
+      const read = Blob.prototype.arrayBuffer;
+      globalThis.releaseLayer = null;
+      Blob.prototype.arrayBuffer = function () {
+        if (this.name !== "cat.png") return read.call(this);
+        return new Promise((done) => (globalThis.releaseLayer = () => done(read.call(this))));
+      };
+    });
+    await page.setInputFiles("#add-layer", `${root}tests/fixtures/cat.png`);
+    await page.waitForFunction(() => globalThis.releaseLayer !== null);
+    await page.setInputFiles("#file", `${root}tests/fixtures/crab.png`);
+    await page.waitForFunction(() => globalThis.editor.state.sprite?.name === "crab.png");
+    await get(() => globalThis.releaseLayer());
+    await page.waitForTimeout(500);
+    assert.equal(await get(() => globalThis.editor.state.layers.length), 1);
+    assert.equal(await get(() => globalThis.editor.state.error?.message ?? null), null);
+    // Without a load between, the layer is added.
+    await get(() => (globalThis.releaseLayer = null));
+    await page.setInputFiles("#add-layer", `${root}tests/fixtures/cat.png`);
+    await page.waitForFunction(() => globalThis.releaseLayer !== null);
+    await get(() => globalThis.releaseLayer());
+    await page.waitForFunction(() => globalThis.editor.state.layers.length === 2);
   });
 
   test("a lock given back by undo is given once: unlocked since, a redo and undo leave it unlocked", async () => {
