@@ -558,16 +558,15 @@ impl Rig {
             if self.caches.skeleton.as_ref() == Some(&self.doc.skeleton) {
                 self.caches.skeleton = Some(skeleton.clone());
             }
-            self.doc.skeleton = skeleton;
-            return Ok(());
+        } else {
+            for layer in &mut self.doc.layers {
+                layer.weights = None;
+            }
+            for u in &mut self.unreachable {
+                u.clear();
+            }
         }
         self.doc.skeleton = skeleton;
-        for layer in &mut self.doc.layers {
-            layer.weights = None;
-        }
-        for u in &mut self.unreachable {
-            u.clear();
-        }
         Ok(())
     }
 
@@ -1474,10 +1473,9 @@ impl Rig {
     /// # Errors
     /// [`RigError::NotFound`] for a missing layer, or as [`Rig::skin`].
     pub fn skin_layer(&self, pose: &Pose, layer: usize) -> Result<Vec<f32>, RigError> {
-        let index = layer;
-        let layer = self.layer_at(index)?;
+        let found = self.layer_at(layer)?;
         let matrices = SkinMatrices::new(&self.skin_transforms(pose)?)?;
-        self.skin_with(index, layer, &matrices)
+        self.skin_with(layer, found, &matrices)
     }
 
     /// Layer `index`'s vertices skinned by `matrices`; [`PoseError::VertexOverflow`] when one
