@@ -226,7 +226,17 @@ pub fn distance_field_within(
             let stencil = Stencil::new(&grid, metric);
             let seeds = grid.seeds(head, tail);
             let mut dist = vec![f32::INFINITY; grid.len()];
-            propagate(&grid, &stencil, &seeds, max_distance, &mut dist);
+            // The Manhattan field is the seed's reference algorithm (issue 9's baseline): it
+            // keeps every step.
+            let forward = (metric == Metric::Chamfer).then(|| Forward::new(&stencil));
+            propagate(
+                &grid,
+                &stencil,
+                forward.as_ref(),
+                &seeds,
+                max_distance,
+                &mut dist,
+            );
             grid.unpad(&dist)
         }
     };
@@ -610,6 +620,8 @@ fn touches_only_at_corner(a: Vec2, b: Vec2, c: Vec2) -> Option<(i64, i64)> {
 /// [`Grid::passes_corner`] must allow (it squeezes between two transparent ones only
 /// where the corner rule connects the opaque ones).
 pub(crate) struct Step {
+    /// The step in image pixels, `(dx, dy)`.
+    pub(crate) delta: (i32, i32),
     pub(crate) offset: isize,
     pub(crate) len: f32,
     pub(crate) via: Vec<isize>,
@@ -652,6 +664,7 @@ impl Stencil {
             .map(|(dx, dy)| {
                 let (via, corners) = step_cells(dx, dy);
                 Step {
+                    delta: (dx, dy),
                     offset: off((dx, dy)),
                     len: ((dx * dx + dy * dy) as f32).sqrt(),
                     via: via.into_iter().map(off).collect(),
@@ -704,6 +717,106 @@ fn step_cells(dx: i32, dy: i32) -> (Vec<(i32, i32)>, Vec<((i32, i32), (i32, i32)
         }
     }
     (via, corners)
+}
+
+/// Which steps a label settled at a deep pixel spreads along, by the step it came by.
+///
+/// A label of bone `b` settles at pixel `i` with key `d(i) = d(p) + |s|`, having come from
+/// `p = i - s` by step `s`. Its offer to `j = i + t` is useless when the stencil has a
+/// route from `p` to `j` shorter than `|s| + |t|`: then `d(j) < d(i) + |t|`, whatever
+/// else happens. In a region where every pixel is opaque every route of stencil steps is
+/// open, so at a pixel whose neighbourhood of [`Forward::radius`] is opaque the offer is
+/// skipped for every such `t`. That leaves `s` and its two neighbouring directions (the
+/// shortest route from `p` to `p + s + t` for any other `t`, through the two directions
+/// bounding `s + t`, is at least 0.044 px shorter). The result is exactly the same: the
+/// offer on a shortest path to `j` is never skipped (it would contradict that path being
+/// shortest), and every other offer is refused anyway. A deep pixel thus makes 3 offers a
+/// label instead of 32.
+///
+/// Float keys: the skipped offer is larger by the margin times `1/s`, against a rounding
+/// error of a few units in the last place of the key; the margin is at least about
+/// 0.044 px against `1.2e-7` times the distance per addition, so this holds for paths
+/// up to tens of thousands of pixels.
+pub(crate) struct Forward {
+    /// Per step `n` (the step a label came by), a bit for each step worth taking next.
+    pub(crate) sets: Vec<u32>,
+    /// How far (Chebyshev, pixels) from the pixel the skipping routes reach: a pixel is
+    /// deep when every pixel this close is opaque.
+    pub(crate) radius: usize,
+}
+
+/// A skipped step must be at least this much longer (pixels) than the route replacing it.
+const FORWARD_MARGIN: f32 = 0.02;
+
+impl Forward {
+    pub(crate) fn new(stencil: &Stencil) -> Self {
+        let deltas: Vec<(i32, i32)> = stencil.steps.iter().map(|s| s.delta).collect();
+        let lens: Vec<f32> = stencil.steps.iter().map(|s| s.len).collect();
+        let all = (0..stencil.steps.len().min(32)).fold(0u32, |m, n| m | (1 << n));
+        let mut radius = 0usize;
+        let mut sets = Vec::with_capacity(deltas.len());
+        for (&s, &ls) in deltas.iter().zip(&lens) {
+            let mut set = 0u32;
+            for (m, (&t, &lt)) in deltas.iter().zip(&lens).enumerate().take(32) {
+                let v = (s.0 + t.0, s.1 + t.1);
+                match shortest_route(&deltas, &lens, v) {
+                    Some((len, reach)) if len + FORWARD_MARGIN < ls + lt => {
+                        // The route starts at `p = i - s`: its cells lie within `reach` of
+                        // `p`, so within `reach + |s|` of `i`.
+                        let from_i = reach + s.0.unsigned_abs().max(s.1.unsigned_abs()) as usize;
+                        radius = radius.max(from_i);
+                    }
+                    _ => set |= 1 << m,
+                }
+            }
+            sets.push(set & all);
+        }
+        Self { sets, radius }
+    }
+
+    /// The steps to take from a deep pixel after coming by step `n`.
+    #[inline(always)]
+    pub(crate) fn after(&self, n: usize) -> u32 {
+        self.sets.get(n).copied().unwrap_or(u32::MAX)
+    }
+}
+
+/// The shortest route of stencil steps from a pixel to the one `v` away, through the two
+/// neighbouring step directions whose cone holds `v` (integer counts: the cones are
+/// unimodular): its length and how far (Chebyshev) its cells, the cells its steps cross
+/// included, get from the start. `None` only if no such pair exists.
+fn shortest_route(deltas: &[(i32, i32)], lens: &[f32], v: (i32, i32)) -> Option<(f32, usize)> {
+    if v == (0, 0) {
+        return Some((0.0, 0));
+    }
+    let mut best: Option<(f32, usize)> = None;
+    for (&a, &la) in deltas.iter().zip(lens) {
+        for (&b, &lb) in deltas.iter().zip(lens) {
+            let det = a.0 * b.1 - a.1 * b.0;
+            if det.abs() != 1 {
+                continue;
+            }
+            // v = alpha a + beta b, exactly (det = ±1).
+            let alpha = (v.0 * b.1 - v.1 * b.0) * det;
+            let beta = (a.0 * v.1 - a.1 * v.0) * det;
+            if alpha < 0 || beta < 0 {
+                continue;
+            }
+            let len = alpha as f32 * la + beta as f32 * lb;
+            // Every cell a step crosses lies in the box of its two ends, so the route's
+            // cells lie in the boxes of its corners: 0, alpha a, alpha a + beta b = v.
+            let corner = (alpha * a.0, alpha * a.1);
+            let reach = [corner, v]
+                .iter()
+                .map(|c| c.0.unsigned_abs().max(c.1.unsigned_abs()) as usize)
+                .max()
+                .unwrap_or(0);
+            if best.is_none_or(|(l, _)| len < l) {
+                best = Some((len, reach));
+            }
+        }
+    }
+    best
 }
 
 /// A heap entry ordered by smallest key first.
@@ -840,9 +953,11 @@ impl BucketQueue {
     }
 
     /// Lowers, in place, the key of the entry [`BucketQueue::push_tracked`] put at `pos`
-    /// (`node`, `tag`, key `old`) to `new`, when `new` falls in the same bucket and that
-    /// bucket is still to come: the same order of pops as pushing `new` afterwards, minus
-    /// the outdated entry. Returns whether it did; otherwise nothing changed.
+    /// (`node`, a tag with the same low 16 bits as `tag`, key `old`) to `new`, and gives it
+    /// `tag`, when `new` falls in the same bucket and that bucket is still to come: the
+    /// same order of pops as pushing `new` afterwards, minus the outdated entry. (The low
+    /// 16 bits name the label; the weighting keeps the step it came by above them.)
+    /// Returns whether it did; otherwise nothing changed.
     pub(crate) fn decrease(&mut self, pos: u32, node: u32, tag: u32, old: f32, new: f32) -> bool {
         let a = self.bucket(old);
         if !self.started || a <= self.cur || self.bucket(new) != a || new > old {
@@ -858,8 +973,13 @@ impl BucketQueue {
             .get_mut(at)
             .and_then(|bucket| bucket.get_mut(pos as usize));
         match entry {
-            Some(e) if e.node == node && e.tag == tag && e.key.to_bits() == old.to_bits() => {
+            Some(e)
+                if e.node == node
+                    && e.tag & 0xffff == tag & 0xffff
+                    && e.key.to_bits() == old.to_bits() =>
+            {
                 e.key = new;
+                e.tag = tag;
                 true
             }
             _ => false,
@@ -1009,6 +1129,7 @@ pub(crate) fn step_target(grid: &Grid, i: usize, step: &Step) -> Option<usize> {
 pub(crate) fn propagate(
     grid: &Grid,
     stencil: &Stencil,
+    forward: Option<&Forward>,
     seeds: &[(usize, f32)],
     cutoff: f32,
     dist: &mut [f32],
@@ -1029,14 +1150,27 @@ pub(crate) fn propagate(
     let longest = stencil.steps.iter().map(|s| s.len).fold(1.0, f32::max);
     let mut heap = BucketQueue::new(1.0, longest, initial);
     let interior = grid.interior(stencil.reach);
-    while let Some(Entry { key, node, .. }) = heap.pop() {
+    // With `forward`, a pixel whose neighbourhood is opaque that far spreads only along
+    // the forward steps of the step it was reached by (the entry's tag: step + 1, 0 for a
+    // seed); the same field to the bit ([`Forward`]).
+    let deep = forward.map(|f| grid.interior(f.radius.max(stencil.reach)));
+    while let Some(Entry { key, node, tag }) = heap.pop() {
         let i = node as usize;
         if dist.get(i).is_none_or(|&d| key > d) {
             continue;
         }
-        let deep = interior.get(i) == Some(&true);
-        for step in &stencil.steps {
-            let target = if deep {
+        let unchecked = interior.get(i) == Some(&true);
+        let take = match (forward, &deep) {
+            (Some(f), Some(deep)) if tag > 0 && deep.get(i) == Some(&true) => {
+                f.after(tag as usize - 1)
+            }
+            _ => u32::MAX,
+        };
+        for (n, step) in stencil.steps.iter().enumerate() {
+            if n < 32 && take & (1 << n) == 0 {
+                continue;
+            }
+            let target = if unchecked {
                 i.checked_add_signed(step.offset)
             } else {
                 step_target(grid, i, step)
@@ -1054,7 +1188,7 @@ pub(crate) fn propagate(
                     heap.push(Entry {
                         key: nd,
                         node: j as u32,
-                        tag: 0,
+                        tag: n as u32 + 1,
                     });
                 }
             }
@@ -1087,6 +1221,44 @@ mod tests {
     }
 
     crate::both_targets! {
+        /// A chamfer field spreading along forward steps only from deep pixels equals the
+        /// field spreading along every step from every pixel, to the bit, on fixed-seed
+        /// blobs with holes, bars and single-pixel specks.
+        fn forward_steps_give_the_same_chamfer_field() {
+            use super::{propagate, Forward, Grid, Metric, Stencil};
+            use crate::mask::Mask;
+            for seed in 1..=40u64 {
+                let mut rng = Rng(seed.wrapping_mul(0x2545_f491_4f6c_dd1d) | 1);
+                let (w, h) = (40 + rng.below(80) as u32, 40 + rng.below(80) as u32);
+                let mut alpha = vec![255u8; (w * h) as usize];
+                for _ in 0..rng.below(10) {
+                    let (cx, cy) = (rng.below(u64::from(w)), rng.below(u64::from(h)));
+                    let (rx, ry) = (1 + rng.below(10), 1 + rng.below(10));
+                    for y in cy.saturating_sub(ry)..(cy + ry).min(u64::from(h)) {
+                        for x in cx.saturating_sub(rx)..(cx + rx).min(u64::from(w)) {
+                            alpha[(y * u64::from(w) + x) as usize] = 0;
+                        }
+                    }
+                }
+                for _ in 0..rng.below(3) * u64::from(w * h) / 300 {
+                    alpha[rng.below(u64::from(w * h)) as usize] = 0;
+                }
+                let mask = Mask::from_alpha(w, h, alpha, 128).unwrap();
+                let grid = Grid::new(&mask);
+                let stencil = Stencil::new(&grid, Metric::Chamfer);
+                let forward = Forward::new(&stencil);
+                let (x, y) = (rng.below(u64::from(w)) as f32, rng.below(u64::from(h)) as f32);
+                let seeds = grid.seeds(glam::Vec2::new(x, y), glam::Vec2::new(x + 5.0, y + 2.0));
+                let mut all = vec![f32::INFINITY; grid.len()];
+                let mut fewer = all.clone();
+                propagate(&grid, &stencil, None, &seeds, f32::INFINITY, &mut all);
+                propagate(&grid, &stencil, Some(&forward), &seeds, f32::INFINITY, &mut fewer);
+                for (i, (a, b)) in all.iter().zip(&fewer).enumerate() {
+                    assert_eq!(a.to_bits(), b.to_bits(), "seed {seed}, cell {i}: {a} vs {b}");
+                }
+            }
+        }
+
         /// Drives the queue as the Dijkstras do (every push at least one `width` after the key
         /// just popped, at most `span` after it, some pushes lowered in place) and checks what
         /// it promises: buckets come in increasing order, a pixel's entries in increasing key

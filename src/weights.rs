@@ -97,7 +97,7 @@
 //! # }
 //! ```
 
-use crate::distance::{step_target, BucketQueue, Entry, Grid, Metric, Stencil};
+use crate::distance::{step_target, BucketQueue, Entry, Forward, Grid, Metric, Stencil};
 use crate::limits::{LimitError, MAX_BONES};
 use crate::mask::Mask;
 use crate::skeleton::{segment_distance, Skeleton};
@@ -1288,6 +1288,9 @@ struct Pixel {
     /// Whether every stencil step from here is open (see [`step_masks`]): read with the
     /// header a settle has just loaded, so such pixels need not read their step mask.
     inside: bool,
+    /// Whether every pixel within [`Forward::radius`] is opaque: a label settled here
+    /// spreads only along its [`Forward`] steps.
+    deep: bool,
 }
 
 /// What [`Labels::scan`] needs besides the pixel and the label.
@@ -1302,7 +1305,14 @@ struct Pruning<'a> {
 impl Labels {
     /// Empty labels for `grid`, whose [`step_masks`] are `masks` (`all` when every step is
     /// open).
-    fn new(grid: &Grid, masks: &[u32], all: u32, cap: usize, bone_count: usize) -> Self {
+    fn new(
+        grid: &Grid,
+        masks: &[u32],
+        all: u32,
+        deep: &[bool],
+        cap: usize,
+        bone_count: usize,
+    ) -> Self {
         let mut pixels = vec![
             Pixel {
                 cell: u32::MAX,
@@ -1312,6 +1322,7 @@ impl Labels {
                 pushed_bone: NONE,
                 pushed_at: u32::MAX,
                 inside: false,
+                deep: false,
             };
             grid.len()
         ];
@@ -1321,6 +1332,7 @@ impl Labels {
                 px.cell = n;
                 px.limit = f32::INFINITY;
                 px.inside = masks.get(i) == Some(&all);
+                px.deep = deep.get(i) == Some(&true);
                 n += 1;
             }
         }
@@ -1671,8 +1683,17 @@ impl<const N: usize> Fast<'_, N> {
     /// of ten such offers; one offer in three that passes), instead of pushing another.
     /// The checks are written out again: sharing them with [`Fast::offer_fast_bit`] through
     /// one function returning the header cost 2% more instructions (cachegrind, 512²/32).
+    /// `tag` is `b` with the step of the offer above it ([`step_tag`]).
     #[inline(always)]
-    fn offer_into(&mut self, queue: &mut BucketQueue, i: usize, b: u16, bit: u32, key: f32) {
+    fn offer_into(
+        &mut self,
+        queue: &mut BucketQueue,
+        i: usize,
+        b: u16,
+        bit: u32,
+        key: f32,
+        tag: u32,
+    ) {
         let Some(px) = self.pixels.get_mut(i) else {
             return;
         };
@@ -1687,7 +1708,7 @@ impl<const N: usize> Fast<'_, N> {
         if !Labels::offer_slots(slots, b, key) {
             return;
         }
-        let (node, tag) = (i as u32, u32::from(b));
+        let node = i as u32;
         if px.pushed_bone != b || !queue.decrease(px.pushed_at, node, tag, px.pushed_key, key) {
             px.pushed_at = queue.push_tracked(Entry { key, node, tag });
         }
@@ -1750,6 +1771,13 @@ impl<const N: usize> Fast<'_, N> {
         px.limit = kth.min(smallest + log_cut);
         true
     }
+}
+
+/// The tag of a queue entry: bone `b`, with `n + 1` above it for the step `n` the label
+/// came by (0: none, a seed or a refilled label, which spreads along every step).
+#[inline(always)]
+fn step_tag(b: u16, n: usize) -> u32 {
+    u32::from(b) | ((n as u32 + 1) << 16)
 }
 
 /// The step mask with every step of `stencil` open (its first 32 steps).
@@ -1816,6 +1844,7 @@ struct Propagation {
     labels: Labels,
     masks: Vec<u32>,
     steps: Vec<(isize, f32)>,
+    forward: Forward,
     /// Longest stencil step, pixels.
     longest: f32,
     bones: Vec<LocalBone>,
@@ -1838,7 +1867,16 @@ impl Propagation {
         // exactly (`Propagation::move_bone`). With `K` slots a dropped `K`-th label's
         // distance is lost and the refill gets it wrong; the cache test catches that.
         let masks = step_masks(&grid, &stencil);
-        let labels = Labels::new(&grid, &masks, all_steps(&stencil), k + 1, bones.len());
+        let forward = Forward::new(&stencil);
+        let deep = grid.interior(forward.radius.max(stencil.reach));
+        let labels = Labels::new(
+            &grid,
+            &masks,
+            all_steps(&stencil),
+            &deep,
+            k + 1,
+            bones.len(),
+        );
         let steps: Vec<(isize, f32)> = stencil.steps.iter().map(|s| (s.offset, s.len)).collect();
         let longest = stencil.steps.iter().map(|s| s.len).fold(1.0, f32::max);
         let mut prop = Self {
@@ -1846,6 +1884,7 @@ impl Propagation {
             labels,
             masks,
             steps,
+            forward,
             longest,
             seeds: vec![Vec::new(); bones.len()],
             bones,
@@ -1947,9 +1986,11 @@ impl Propagation {
             .collect();
         let mut queue = BucketQueue::new(inv_s, self.longest * inv_s, initial).alternating();
         let (k, log_cut, bone_count) = (self.k, self.log_cut, self.bones.len());
-        let masks = &self.masks;
+        let (masks, forward) = (&self.masks, &self.forward);
         with_fast!(&mut self.labels, |fast| {
-            spread_uniform_in(&mut fast, &mut queue, masks, &steps, bone_count, k, log_cut)
+            spread_uniform_in(
+                &mut fast, &mut queue, masks, &steps, forward, bone_count, k, log_cut,
+            )
         });
     }
 
@@ -2171,33 +2212,59 @@ impl Propagation {
 }
 
 /// The loop of [`Propagation::spread_uniform`] over one slot layout; `steps` in key units.
+#[allow(clippy::too_many_arguments)]
 fn spread_uniform_in<const N: usize>(
     labels: &mut Fast<'_, N>,
     queue: &mut BucketQueue,
     masks: &[u32],
     steps: &[(isize, f32)],
+    forward: &Forward,
     bone_count: usize,
     k: usize,
     log_cut: f32,
 ) {
     while let Some(Entry { key, node, tag }) = queue.pop() {
         let i = node as usize;
-        if tag as usize >= bone_count {
+        let (b, came_by) = ((tag & 0xffff) as usize, (tag >> 16) as usize);
+        if b >= bone_count {
             continue;
         }
-        let b = tag as u16;
+        let b = b as u16;
         if !labels.settle_fast(i, b, key, k, log_cut) {
             continue;
         }
         let bit = labels.settled_bit(b);
-        // Pixels deep inside take every step unchecked: the hot loop.
-        if labels.pixels.get(i).is_some_and(|px| px.inside) {
-            for &(offset, len) in steps {
-                labels.offer_into(queue, i.wrapping_add_signed(offset), b, bit, key + len);
+        let (inside, deep) = labels
+            .pixels
+            .get(i)
+            .map_or((false, false), |px| (px.inside, px.deep));
+        if deep && came_by > 0 {
+            // The hot loop: three steps, unchecked (see `Forward`).
+            let mut next = forward.after(came_by - 1);
+            while next != 0 {
+                let n = next.trailing_zeros() as usize;
+                next &= next - 1;
+                if let Some(&(offset, len)) = steps.get(n) {
+                    let j = i.wrapping_add_signed(offset);
+                    labels.offer_into(queue, j, b, bit, key + len, step_tag(b, n));
+                }
+            }
+        } else if inside {
+            // Every step open: unchecked.
+            for (n, &(offset, len)) in steps.iter().enumerate() {
+                let j = i.wrapping_add_signed(offset);
+                labels.offer_into(queue, j, b, bit, key + len, step_tag(b, n));
             }
         } else {
-            for (j, len) in open_steps(masks, steps, i) {
-                labels.offer_into(queue, j, b, bit, key + len);
+            let mut open = masks.get(i).copied().unwrap_or(0);
+            while open != 0 {
+                let n = open.trailing_zeros() as usize;
+                open &= open - 1;
+                if let Some(&(offset, len)) = steps.get(n) {
+                    if let Some(j) = i.checked_add_signed(offset) {
+                        labels.offer_into(queue, j, b, bit, key + len, step_tag(b, n));
+                    }
+                }
             }
         }
     }
@@ -3052,5 +3119,141 @@ impl crate::json::FromJson for ModeName {
             0 => WeightMode::Geodesic,
             _ => WeightMode::Smoothed,
         }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{LocalBone, Propagation};
+    use crate::distance::{distance_field, Forward, Grid, Metric, Stencil};
+    use crate::mask::Mask;
+    use glam::Vec2;
+
+    /// xorshift64: fixed seeds, the same stream on every target.
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+
+        fn below(&mut self, n: u64) -> u64 {
+            self.next() % n
+        }
+    }
+
+    crate::both_targets! {
+        /// The chamfer stencil's forward steps: each direction and its two neighbours.
+        fn forward_steps_are_a_direction_and_its_neighbours() {
+            let mask = Mask::from_alpha(8, 8, vec![255; 64], 128).unwrap();
+            let grid = Grid::new(&mask);
+            let stencil = Stencil::new(&grid, Metric::Chamfer);
+            let forward = Forward::new(&stencil);
+            assert_eq!(forward.sets.len(), 32);
+            let angle = |n: usize| {
+                let (dx, dy) = stencil.steps[n].delta;
+                f64::from(dy).atan2(f64::from(dx))
+            };
+            for (n, &set) in forward.sets.iter().enumerate() {
+                assert_eq!(set.count_ones(), 3, "step {n}: {set:#034b}");
+                assert!(set & (1 << n) != 0, "step {n} keeps itself");
+                // The other two are the nearest directions on either side.
+                let mut others: Vec<f64> = (0..32)
+                    .filter(|&m| m != n && set & (1 << m) != 0)
+                    .map(|m| (angle(m) - angle(n) + 3.0 * std::f64::consts::PI) % (2.0 * std::f64::consts::PI) - std::f64::consts::PI)
+                    .collect();
+                others.sort_by(f64::total_cmp);
+                assert!(others[0] < 0.0 && others[1] > 0.0, "step {n}: {others:?}");
+                let nearest = |sign: f64| {
+                    (0..32)
+                        .filter(|&m| m != n)
+                        .map(|m| (angle(m) - angle(n) + 3.0 * std::f64::consts::PI) % (2.0 * std::f64::consts::PI) - std::f64::consts::PI)
+                        .filter(|d| d * sign > 0.0)
+                        .map(f64::abs)
+                        .fold(f64::INFINITY, f64::min)
+                };
+                assert!((others[1] - nearest(1.0)).abs() < 1e-12 && (-others[0] - nearest(-1.0)).abs() < 1e-12);
+            }
+            assert!((3..=12).contains(&forward.radius), "{}", forward.radius);
+        }
+
+        /// Without pruning (every bone kept at every pixel), the all-bones propagation, which
+        /// spreads a label at a deep pixel along three steps only, gives every pixel every
+        /// bone's distance to the bit, as one full pass per bone (every step from every
+        /// pixel) does. Blobs with holes and notches, so labels bend round corners and deep
+        /// pixels lie next to shallow ones.
+        fn forward_steps_give_the_full_fields_to_the_bit() {
+            let mut deep_pixels = 0usize;
+            for seed in 1..=40u64 {
+                let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
+                let (w, h) = (48 + rng.below(60) as u32, 48 + rng.below(60) as u32);
+                let mut alpha = vec![255u8; (w * h) as usize];
+                for _ in 0..rng.below(9) {
+                    // Transparent discs and bars: holes, notches and narrow passages.
+                    let (cx, cy) = (rng.below(u64::from(w)) as i64, rng.below(u64::from(h)) as i64);
+                    let (rx, ry) = (1 + rng.below(12) as i64, 1 + rng.below(12) as i64);
+                    let disc = rng.below(2) == 0;
+                    for y in (cy - ry).max(0)..(cy + ry).min(i64::from(h)) {
+                        for x in (cx - rx).max(0)..(cx + rx).min(i64::from(w)) {
+                            let (dx, dy) = ((x - cx) as f32 / rx as f32, (y - cy) as f32 / ry as f32);
+                            if !disc || dx * dx + dy * dy <= 1.0 {
+                                alpha[(y * i64::from(w) + x) as usize] = 0;
+                            }
+                        }
+                    }
+                }
+                // Specks: single transparent pixels that block some routes near a pixel
+                // and not others.
+                let specks = rng.below(3) * u64::from(w * h) / 300;
+                for _ in 0..specks {
+                    let at = rng.below(u64::from(w * h)) as usize;
+                    alpha[at] = 0;
+                }
+                let mask = Mask::from_alpha(w, h, alpha, 128).unwrap();
+                let n = 2 + rng.below(4) as usize;
+                let bones: Vec<LocalBone> = (0..n)
+                    .map(|b| {
+                        let p = |rng: &mut Rng, side: u32| rng.below(u64::from(side)) as f32 + 0.5;
+                        LocalBone {
+                            index: b as u16,
+                            head: Vec2::new(p(&mut rng, w), p(&mut rng, h)),
+                            tail: Vec2::new(p(&mut rng, w), p(&mut rng, h)),
+                            smoothness: 1.0,
+                        }
+                    })
+                    .collect();
+                let fields: Vec<_> = bones
+                    .iter()
+                    .map(|b| distance_field(&mask, b.head, b.tail, Metric::Chamfer).unwrap())
+                    .collect();
+                let prop = Propagation::run(&mask, Metric::Chamfer, bones, n, f32::INFINITY);
+                for y in 0..i64::from(h) {
+                    for x in 0..i64::from(w) {
+                        let i = prop.grid.index(x, y);
+                        if !mask.is_opaque(x, y) {
+                            continue;
+                        }
+                        if prop.labels.pixels[i].deep {
+                            deep_pixels += 1;
+                        }
+                        let mut got = vec![f32::INFINITY; n];
+                        prop.labels.for_each_settled(i, |b, key| got[usize::from(b)] = key);
+                        for (b, field) in fields.iter().enumerate() {
+                            let want = field.get(x, y).unwrap();
+                            assert_eq!(
+                                got[b].to_bits(),
+                                want.to_bits(),
+                                "seed {seed} ({w}x{h}), bone {b} at ({x}, {y}): {} vs {want}",
+                                got[b]
+                            );
+                        }
+                    }
+                }
+            }
+            assert!(deep_pixels > 10_000, "{deep_pixels} deep pixels");
+        }
     }
 }
