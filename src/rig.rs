@@ -579,8 +579,7 @@ impl Rig {
     /// unchanged.
     pub fn compute_weights(&mut self, options: &WeightOptions) -> Result<(), RigError> {
         if !self.locked.is_empty() {
-            let locked = self.locked.clone();
-            return self.compute_weights_with_locks(options, &locked);
+            return self.compute_weights_with_locks(options);
         }
         let threshold = self
             .mesh_options
@@ -602,7 +601,7 @@ impl Rig {
             skeleton: Some(self.doc.skeleton.clone()),
             ..Caches::default()
         };
-        self.remember_weight_options(options);
+        self.remember_weight_options(options, None);
         for (i, (w, cache)) in results.into_iter().enumerate() {
             let data = weight_data(&w);
             caches.weights.push(Some(data.clone()));
@@ -616,6 +615,148 @@ impl Rig {
         }
         self.caches = caches;
         Ok(())
+    }
+
+    /// [`Rig::compute_weights`] for the layers listed in `layers` only: every other layer
+    /// keeps its weights (painted ones included) and its list of vertices no bone reaches.
+    /// Locked bones ([`Rig::set_locked_bones`]) keep their weights in the listed layers as
+    /// in [`Rig::compute_weights`]. Allowed bones given in `options` become the list of each
+    /// listed layer that has none. `options` become the rig's weight options (those
+    /// [`Rig::move_bone`] re-weights with); the other layers keep the weights their own
+    /// options made. A layer listed twice is weighted once; an empty list changes nothing.
+    ///
+    /// For an editor whose user changes one layer's bones, or adds a layer, while the
+    /// others hold painted weights. Right after it, with the same options as the other
+    /// layers' last weighting, [`Rig::move_bone`] still takes its fast path.
+    ///
+    /// # Errors
+    /// [`RigError::NotFound`] for a layer index past the last layer (naming it); otherwise
+    /// as [`Rig::compute_weights`]. The rig is then unchanged.
+    pub fn compute_layer_weights(
+        &mut self,
+        layers: &[usize],
+        options: &WeightOptions,
+    ) -> Result<(), RigError> {
+        let mut chosen = vec![false; self.doc.layers.len()];
+        for &i in layers {
+            self.layer_at(i)?;
+            if let Some(c) = chosen.get_mut(i) {
+                *c = true;
+            }
+        }
+        if !chosen.contains(&true) {
+            return Ok(());
+        }
+        if !chosen.contains(&false) {
+            return self.compute_weights(options);
+        }
+        let locked = self.locked_indices()?;
+        let threshold = self
+            .mesh_options
+            .threshold
+            .unwrap_or(crate::DEFAULT_THRESHOLD);
+        let mut results = Vec::new();
+        for (i, layer) in self.doc.layers.iter().enumerate() {
+            if chosen.get(i) != Some(&true) {
+                continue;
+            }
+            let (mask, layer_options) = self.weighting_inputs(i, layer, threshold, options)?;
+            let (weights, cache) = self.weigh_layer(layer, &mask, &layer_options, &locked)?;
+            results.push((i, weights, cache));
+        }
+        // The other layers' caches stay valid for moving a bone when they describe this
+        // skeleton and were made with these options; otherwise they go (a move then
+        // re-weights every layer, as after any other edit).
+        let n = self.doc.layers.len();
+        let stored = options.clone().with_allowed_bones(None);
+        let keep_others = locked.is_empty()
+            && self.caches.skeleton.as_ref() == Some(&self.doc.skeleton)
+            && self.weight_options.as_ref() == Some(&stored);
+        if !keep_others {
+            self.caches = Caches {
+                skeleton: locked.is_empty().then(|| self.doc.skeleton.clone()),
+                ..Caches::default()
+            };
+        }
+        self.caches.layers.resize_with(n, || None);
+        self.caches.weights.resize(n, None);
+        for (i, w, cache) in results {
+            let data = weight_data(&w);
+            if locked.is_empty() {
+                if let Some(slot) = self.caches.layers.get_mut(i) {
+                    *slot = cache;
+                }
+                if let Some(slot) = self.caches.weights.get_mut(i) {
+                    *slot = Some(data.clone());
+                }
+            }
+            if let Some(layer) = self.doc.layers.get_mut(i) {
+                layer.weights = Some(data);
+            }
+            if let Some(u) = self.unreachable.get_mut(i) {
+                *u = w.unreachable_vertices().to_vec();
+            }
+        }
+        self.remember_weight_options(options, Some(&chosen));
+        Ok(())
+    }
+
+    /// The skeleton indices of the locked bones.
+    fn locked_indices(&self) -> Result<Vec<u16>, RigError> {
+        self.locked
+            .iter()
+            .map(|name| {
+                self.doc
+                    .skeleton
+                    .index_of(name)
+                    .and_then(|i| u16::try_from(i).ok())
+                    .ok_or_else(|| RigError::NotFound(format!("no bone named \"{name}\"")))
+            })
+            .collect()
+    }
+
+    /// Weights one layer from its `mask` and `options` ([`Rig::weighting_inputs`]): with
+    /// `locked` bones and weights already there, those bones keep theirs
+    /// ([`recompute_with_locks`], no cache); otherwise in full, with the cache that moves a
+    /// bone.
+    fn weigh_layer(
+        &self,
+        layer: &Layer,
+        mask: &Mask,
+        options: &WeightOptions,
+        locked: &[u16],
+    ) -> Result<(Weights, Option<WeightCache>), RigError> {
+        let (vertices, triangles) = (positions(&layer.mesh), triangles(&layer.mesh));
+        match &layer.weights {
+            Some(data) if !locked.is_empty() => {
+                let previous = Weights::from_parts(
+                    usize::try_from(data.influences).unwrap_or(0),
+                    self.doc.skeleton.len(),
+                    data.bones.clone(),
+                    data.values.clone(),
+                )?;
+                let weights = recompute_with_locks(
+                    mask,
+                    &self.doc.skeleton,
+                    &vertices,
+                    &triangles,
+                    options,
+                    &previous,
+                    locked,
+                )?;
+                Ok((weights, None))
+            }
+            _ => {
+                let (weights, cache) = compute_weights_cached(
+                    mask,
+                    &self.doc.skeleton,
+                    &vertices,
+                    &triangles,
+                    options,
+                )?;
+                Ok((weights, cache))
+            }
+        }
     }
 
     /// The mask and options (with the layer's allowed bones) that weight layer `i`.
@@ -681,64 +822,20 @@ impl Rig {
         &self.locked
     }
 
-    /// [`Rig::compute_weights`] keeping the weights of the bones in `locked` (non-empty,
-    /// names checked by [`Rig::set_locked_bones`]): a layer without weights yet is weighted
+    /// [`Rig::compute_weights`] keeping the weights of the locked bones (some, names
+    /// checked by [`Rig::set_locked_bones`]): a layer without weights yet is weighted
     /// in full; a layer whose weights have another number of influences than `options` is
     /// refused (lock mismatch).
-    fn compute_weights_with_locks(
-        &mut self,
-        options: &WeightOptions,
-        locked: &[String],
-    ) -> Result<(), RigError> {
-        let locked = locked
-            .iter()
-            .map(|name| {
-                self.doc
-                    .skeleton
-                    .index_of(name)
-                    .and_then(|i| u16::try_from(i).ok())
-                    .ok_or_else(|| RigError::NotFound(format!("no bone named \"{name}\"")))
-            })
-            .collect::<Result<Vec<u16>, RigError>>()?;
+    fn compute_weights_with_locks(&mut self, options: &WeightOptions) -> Result<(), RigError> {
+        let locked = self.locked_indices()?;
         let threshold = self
             .mesh_options
             .threshold
             .unwrap_or(crate::DEFAULT_THRESHOLD);
-        let bone_count = self.doc.skeleton.len();
         let mut results = Vec::with_capacity(self.doc.layers.len());
         for (i, layer) in self.doc.layers.iter().enumerate() {
             let (mask, layer_options) = self.weighting_inputs(i, layer, threshold, options)?;
-            let (vertices, triangles) = (positions(&layer.mesh), triangles(&layer.mesh));
-            let weights = match &layer.weights {
-                Some(data) => {
-                    let previous = Weights::from_parts(
-                        usize::try_from(data.influences).unwrap_or(0),
-                        bone_count,
-                        data.bones.clone(),
-                        data.values.clone(),
-                    )?;
-                    recompute_with_locks(
-                        &mask,
-                        &self.doc.skeleton,
-                        &vertices,
-                        &triangles,
-                        &layer_options,
-                        &previous,
-                        &locked,
-                    )?
-                }
-                None => {
-                    compute_weights_cached(
-                        &mask,
-                        &self.doc.skeleton,
-                        &vertices,
-                        &triangles,
-                        &layer_options,
-                    )?
-                    .0
-                }
-            };
-            results.push(weights);
+            results.push(self.weigh_layer(layer, &mask, &layer_options, &locked)?.0);
         }
         for (i, w) in results.iter().enumerate() {
             if let Some(layer) = self.doc.layers.get_mut(i) {
@@ -750,7 +847,7 @@ impl Rig {
         }
         // The caches describe automatic weights only: moving a bone re-weights in full.
         self.caches = Caches::default();
-        self.remember_weight_options(options);
+        self.remember_weight_options(options, None);
         Ok(())
     }
 
@@ -758,15 +855,17 @@ impl Rig {
     /// given in the options become the allowed-bone list of each layer that has none (the
     /// layers were just weighted with them), and are not kept in the options: the document
     /// saves allowed bones per layer only, so a loaded rig re-weights as this one does.
-    fn remember_weight_options(&mut self, options: &WeightOptions) {
+    /// With `only`, just the layers it marks were weighted, and only they take the list.
+    fn remember_weight_options(&mut self, options: &WeightOptions, only: Option<&[bool]>) {
         if let Some(allowed) = &options.allowed_bones {
             let names: Vec<String> = allowed
                 .iter()
                 .filter_map(|&b| self.doc.skeleton.bone(usize::from(b)))
                 .map(|b| b.name.clone())
                 .collect();
-            for layer in &mut self.doc.layers {
-                if layer.bones.is_none() {
+            for (i, layer) in self.doc.layers.iter_mut().enumerate() {
+                let weighted = only.is_none_or(|marks| marks.get(i) == Some(&true));
+                if weighted && layer.bones.is_none() {
                     layer.bones = Some(names.clone());
                 }
             }

@@ -482,23 +482,17 @@ function subtreeLimits(skeleton) {
 }
 
 /** Re-weights the layers `layers` (indices) of the rig; every other layer keeps its weights,
- * painted ones included (the core weights every layer at once). */
+ * painted ones included. */
 function reweightLayers(layers) {
-  const kept = state.rig.toJSON().layers.map((l, i) => (layers.includes(i) ? null : (l.weights ?? null)));
-  reweight(state.rig);
-  if (!kept.some(Boolean)) return;
-  const doc = state.rig.toJSON();
-  kept.forEach((w, i) => {
-    if (w) doc.layers[i].weights = w;
-  });
-  replaceRig(doc);
-}
-
-/** Replaces the rig by the edited document `doc` (an object), through the core's checks. */
-function replaceRig(doc) {
-  const previous = state.rig;
-  update({ rig: Rig.fromJSON(JSON.stringify(doc)) });
-  previous.free();
+  const rig = state.rig;
+  syncLocks(rig);
+  if (!rig.skeleton().bones.length) return;
+  // The core weights these layers only: the others keep their weights, painted ones
+  // included, with their vertices no bone reaches. Layers without weights yet are weighted
+  // too, as a full weighting would.
+  const chosen = [];
+  for (let i = 0; i < rig.layerCount; i++) if (layers.includes(i) || !rig.weights(i)) chosen.push(i);
+  rig.computeLayerWeights(chosen, state.weightOptions);
 }
 
 /** The pose on screen: the clip at the playhead, or the edited pose. */

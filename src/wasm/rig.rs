@@ -665,6 +665,39 @@ impl Rig {
         self.core.compute_weights(&opts).map_err(|e| rig_error(&e))
     }
 
+    /// Computes the weights of the layers listed in `layers` (indices) only, as
+    /// `computeWeights` does for all: every other layer keeps its weights, painted ones
+    /// included, and its `unreachable` list. Locked bones keep their weights in the listed
+    /// layers. For a layer whose bones changed, or a layer just added, while the others
+    /// hold painted weights. A layer listed twice is weighted once; `[]` changes nothing.
+    ///
+    /// Throws `BAD_ARGUMENT` (anything but an array of whole numbers), `NOT_FOUND` (an index
+    /// past the last layer), and what `computeWeights` throws; the rig is then unchanged.
+    #[cfg(feature = "authoring")]
+    #[wasm_bindgen(js_name = computeLayerWeights)]
+    pub fn compute_layer_weights(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "number[]")] layers: &JsValue,
+        #[wasm_bindgen(js_name = weightOptions, unchecked_optional_param_type = "WeightOptions")]
+        weight_options: &JsValue,
+    ) -> Result<(), JsValue> {
+        let not_a_list = |detail: &str| {
+            js_error(
+                "BAD_ARGUMENT",
+                &format!("layers must be an array of layer indices{detail}"),
+            )
+        };
+        if !super::is_array("layers", layers)? {
+            return Err(not_a_list(""));
+        }
+        let list: Vec<usize> = json::from_str(&json_text("layers", layers)?)
+            .map_err(|e| not_a_list(&format!(": {e}")))?;
+        let opts = options::<WeightOptions>("weightOptions", weight_options)?;
+        self.core
+            .compute_layer_weights(&list, &opts)
+            .map_err(|e| rig_error(&e))
+    }
+
     /// The bones whose weights `computeWeights` and `moveBone` keep (painted ones included),
     /// the others sharing the rest. Editing state: not saved in the document.
     #[wasm_bindgen(getter, js_name = lockedBones)]

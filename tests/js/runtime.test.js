@@ -85,7 +85,7 @@ describe("sprite-rig/runtime", () => {
   test("has none of the authoring methods, and no wasm code for them", () => {
     for (const name of ["fromPng", "fromRgba"]) assert.equal(runtime.Rig[name], undefined, name);
     const rig = runtime.Rig.fromJSON(made("cat.png").save());
-    for (const name of ["remesh", "computeWeights", "moveBone", "paintWeights", "suggestSkeleton", "exportSpine", "exportGltf", "exportGlb", "renderPreview", "renderPose", "distanceField", "addLayerPng", "splitIslands", "setLayerBones", "setLockedBones"]) {
+    for (const name of ["remesh", "computeWeights", "computeLayerWeights", "moveBone", "paintWeights", "suggestSkeleton", "exportSpine", "exportGltf", "exportGlb", "renderPreview", "renderPose", "distanceField", "addLayerPng", "splitIslands", "setLayerBones", "setLockedBones"]) {
       assert.equal(typeof rig[name], "undefined", name);
     }
     assert.equal(runtime.maskFromRgba, undefined);
