@@ -15,6 +15,9 @@
 //!   (1,0), (1,1), (2,1), (3,1), (3,2) and their mirror images) with exact Euclidean step
 //!   lengths. Every cone between two neighbouring step directions is unimodular, so the
 //!   worst relative error against the true Euclidean geodesic is 1/cos(9.2°) - 1 = 1.3%.
+//!   Where every pixel within 9 px is opaque, a pixel spreads only along the step it was
+//!   reached by and its two neighbouring directions (any other is longer than a route from
+//!   the pixel before, by at least 0.044 px), with the same field to the bit.
 //! - [`Metric::Manhattan`]: the reference, 4 neighbours with a step of 1 (up to 41% too long
 //!   on diagonals).
 //! - [`Metric::StraightLine`]: the plain Euclidean distance to the segment, ignoring the

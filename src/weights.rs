@@ -46,6 +46,10 @@
 //! first) that refuse nine offers in ten; a pixel's `K + 1` label slots share one 32-byte
 //! block, and a shorter path for the label last pushed at a pixel lowers its queue entry in
 //! place instead of pushing a second one.
+//! A label settled at a pixel whose neighbourhood is opaque (9 px around) spreads along
+//! only the step it came by and the two neighbouring directions, 3 offers instead of 32: any
+//! other step is longer than a route from the pixel before, so the result is the same to the
+//! bit ([`crate::distance`]'s `Forward`; the chamfer pass does the same).
 //! The cost is about `K` labels per pixel whatever the number of bones, each a little
 //! dearer than one bone's pass per pixel: `bench/RESULTS.md` has the measured ratios.
 //!
