@@ -1200,21 +1200,22 @@ pub(crate) fn propagate(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::{BucketQueue, Entry};
+    use crate::mask::Mask;
 
     /// xorshift64: fixed seeds, the same stream on every target.
-    struct Rng(u64);
+    pub(crate) struct Rng(pub(crate) u64);
 
     impl Rng {
-        fn next(&mut self) -> u64 {
+        pub(crate) fn next(&mut self) -> u64 {
             self.0 ^= self.0 << 13;
             self.0 ^= self.0 >> 7;
             self.0 ^= self.0 << 17;
             self.0
         }
 
-        fn below(&mut self, n: u64) -> u64 {
+        pub(crate) fn below(&mut self, n: u64) -> u64 {
             self.next() % n
         }
 
@@ -1223,30 +1224,45 @@ mod tests {
         }
     }
 
+    /// A fixed-seed opaque blob, 48 to 107 px a side, with up to 8 transparent discs and
+    /// bars (holes, notches, narrow passages) and, in two of three, single transparent
+    /// specks (up to one pixel in 150) that block some routes near a pixel and not others.
+    pub(crate) fn blob_mask(rng: &mut Rng) -> Mask {
+        let (w, h) = (48 + rng.below(60) as u32, 48 + rng.below(60) as u32);
+        let mut alpha = vec![255u8; (w * h) as usize];
+        for _ in 0..rng.below(9) {
+            let (cx, cy) = (
+                rng.below(u64::from(w)) as i64,
+                rng.below(u64::from(h)) as i64,
+            );
+            let (rx, ry) = (1 + rng.below(12) as i64, 1 + rng.below(12) as i64);
+            let disc = rng.below(2) == 0;
+            for y in (cy - ry).max(0)..(cy + ry).min(i64::from(h)) {
+                for x in (cx - rx).max(0)..(cx + rx).min(i64::from(w)) {
+                    let (dx, dy) = ((x - cx) as f32 / rx as f32, (y - cy) as f32 / ry as f32);
+                    if !disc || dx * dx + dy * dy <= 1.0 {
+                        alpha[(y * i64::from(w) + x) as usize] = 0;
+                    }
+                }
+            }
+        }
+        for _ in 0..rng.below(3) * u64::from(w * h) / 300 {
+            let at = rng.below(u64::from(w * h)) as usize;
+            alpha[at] = 0;
+        }
+        Mask::from_alpha(w, h, alpha, 128).unwrap()
+    }
+
     crate::both_targets! {
         /// A chamfer field spreading along forward steps only from deep pixels equals the
         /// field spreading along every step from every pixel, to the bit, on fixed-seed
         /// blobs with holes, bars and single-pixel specks.
         fn forward_steps_give_the_same_chamfer_field() {
             use super::{propagate, Forward, Grid, Metric, Stencil};
-            use crate::mask::Mask;
             for seed in 1..=40u64 {
                 let mut rng = Rng(seed.wrapping_mul(0x2545_f491_4f6c_dd1d) | 1);
-                let (w, h) = (40 + rng.below(80) as u32, 40 + rng.below(80) as u32);
-                let mut alpha = vec![255u8; (w * h) as usize];
-                for _ in 0..rng.below(10) {
-                    let (cx, cy) = (rng.below(u64::from(w)), rng.below(u64::from(h)));
-                    let (rx, ry) = (1 + rng.below(10), 1 + rng.below(10));
-                    for y in cy.saturating_sub(ry)..(cy + ry).min(u64::from(h)) {
-                        for x in cx.saturating_sub(rx)..(cx + rx).min(u64::from(w)) {
-                            alpha[(y * u64::from(w) + x) as usize] = 0;
-                        }
-                    }
-                }
-                for _ in 0..rng.below(3) * u64::from(w * h) / 300 {
-                    alpha[rng.below(u64::from(w * h)) as usize] = 0;
-                }
-                let mask = Mask::from_alpha(w, h, alpha, 128).unwrap();
+                let mask = blob_mask(&mut rng);
+                let (w, h) = (mask.width(), mask.height());
                 let grid = Grid::new(&mask);
                 let stencil = Stencil::new(&grid, Metric::Chamfer);
                 let forward = Forward::new(&stencil);

@@ -3129,25 +3129,10 @@ impl crate::json::FromJson for ModeName {
 #[cfg(test)]
 mod tests {
     use super::{LocalBone, Propagation};
+    use crate::distance::tests::{blob_mask, Rng};
     use crate::distance::{distance_field, Forward, Grid, Metric, Stencil};
     use crate::mask::Mask;
     use glam::Vec2;
-
-    /// xorshift64: fixed seeds, the same stream on every target.
-    struct Rng(u64);
-
-    impl Rng {
-        fn next(&mut self) -> u64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            self.0
-        }
-
-        fn below(&mut self, n: u64) -> u64 {
-            self.next() % n
-        }
-    }
 
     crate::both_targets! {
         /// The chamfer stencil's forward steps: each direction and its two neighbours.
@@ -3193,30 +3178,8 @@ mod tests {
             let mut deep_pixels = 0usize;
             for seed in 1..=40u64 {
                 let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
-                let (w, h) = (48 + rng.below(60) as u32, 48 + rng.below(60) as u32);
-                let mut alpha = vec![255u8; (w * h) as usize];
-                for _ in 0..rng.below(9) {
-                    // Transparent discs and bars: holes, notches and narrow passages.
-                    let (cx, cy) = (rng.below(u64::from(w)) as i64, rng.below(u64::from(h)) as i64);
-                    let (rx, ry) = (1 + rng.below(12) as i64, 1 + rng.below(12) as i64);
-                    let disc = rng.below(2) == 0;
-                    for y in (cy - ry).max(0)..(cy + ry).min(i64::from(h)) {
-                        for x in (cx - rx).max(0)..(cx + rx).min(i64::from(w)) {
-                            let (dx, dy) = ((x - cx) as f32 / rx as f32, (y - cy) as f32 / ry as f32);
-                            if !disc || dx * dx + dy * dy <= 1.0 {
-                                alpha[(y * i64::from(w) + x) as usize] = 0;
-                            }
-                        }
-                    }
-                }
-                // Specks: single transparent pixels that block some routes near a pixel
-                // and not others.
-                let specks = rng.below(3) * u64::from(w * h) / 300;
-                for _ in 0..specks {
-                    let at = rng.below(u64::from(w * h)) as usize;
-                    alpha[at] = 0;
-                }
-                let mask = Mask::from_alpha(w, h, alpha, 128).unwrap();
+                let mask = blob_mask(&mut rng);
+                let (w, h) = (mask.width(), mask.height());
                 let n = 2 + rng.below(4) as usize;
                 let bones: Vec<LocalBone> = (0..n)
                     .map(|b| {
