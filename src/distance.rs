@@ -751,8 +751,22 @@ pub(crate) struct Forward {
 /// A skipped step must be at least this much longer (pixels) than the route replacing it.
 const FORWARD_MARGIN: f32 = 0.02;
 
+#[cfg(test)]
+thread_local! {
+    /// Tests only: when set, [`Forward::new`] keeps every step (the propagation before the
+    /// forward steps), the baseline the tests compare with.
+    pub(crate) static EVERY_STEP: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 impl Forward {
     pub(crate) fn new(stencil: &Stencil) -> Self {
+        #[cfg(test)]
+        if EVERY_STEP.with(std::cell::Cell::get) {
+            return Self {
+                sets: vec![u32::MAX; stencil.steps.len()],
+                radius: 0,
+            };
+        }
         let deltas: Vec<(i32, i32)> = stencil.steps.iter().map(|s| s.delta).collect();
         let lens: Vec<f32> = stencil.steps.iter().map(|s| s.len).collect();
         let all = (0..stencil.steps.len().min(32)).fold(0u32, |m, n| m | (1 << n));
@@ -1225,8 +1239,9 @@ pub(crate) mod tests {
     }
 
     /// A fixed-seed opaque blob, 48 to 107 px a side, with up to 8 transparent discs and
-    /// bars (holes, notches, narrow passages) and, in two of three, single transparent
-    /// specks (up to one pixel in 150) that block some routes near a pixel and not others.
+    /// bars (holes, notches, narrow passages), in two of three single transparent specks
+    /// (up to one pixel in 150) that block some routes near a pixel and not others, and up
+    /// to 6 one-pixel slits with a gap.
     pub(crate) fn blob_mask(rng: &mut Rng) -> Mask {
         let (w, h) = (48 + rng.below(60) as u32, 48 + rng.below(60) as u32);
         let mut alpha = vec![255u8; (w * h) as usize];
@@ -1249,6 +1264,23 @@ pub(crate) mod tests {
         for _ in 0..rng.below(3) * u64::from(w * h) / 300 {
             let at = rng.below(u64::from(w * h)) as usize;
             alpha[at] = 0;
+        }
+        // One-pixel slits along steps of the stencil, each with a one-pixel gap.
+        for _ in 0..rng.below(7) {
+            let (x0, y0) = (
+                rng.below(u64::from(w)) as i64,
+                rng.below(u64::from(h)) as i64,
+            );
+            let dir =
+                [(1i64, 0i64), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2)][rng.below(6) as usize];
+            let len = 3 + rng.below(40) as i64;
+            let gap = rng.below(len as u64) as i64;
+            for t in (0..len).filter(|&t| t != gap) {
+                let (x, y) = (x0 + dir.0 * t, y0 + dir.1 * t);
+                if x >= 0 && y >= 0 && x < i64::from(w) && y < i64::from(h) {
+                    alpha[(y * i64::from(w) + x) as usize] = 0;
+                }
+            }
         }
         Mask::from_alpha(w, h, alpha, 128).unwrap()
     }

@@ -1235,6 +1235,18 @@ impl Rig {
         self.doc.layers.splice(layer..=layer, parts);
         self.unreachable
             .splice(layer..=layer, std::iter::repeat_with(Vec::new).take(n));
+        // The caches stay in step with the layers (the new ones have none): only the
+        // weights check of `move_bone` kept a cache from being paired with another layer.
+        if layer < self.caches.layers.len() {
+            self.caches
+                .layers
+                .splice(layer..=layer, std::iter::repeat_with(|| None).take(n));
+        }
+        if layer < self.caches.weights.len() {
+            self.caches
+                .weights
+                .splice(layer..=layer, std::iter::repeat_with(|| None).take(n));
+        }
         Ok(n)
     }
 

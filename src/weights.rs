@@ -49,7 +49,8 @@
 //! A label settled at a pixel whose neighbourhood is opaque (9 px around) spreads along
 //! only the step it came by and the two neighbouring directions, 3 offers instead of 32: any
 //! other step is longer than a route from the pixel before, so the result is the same to the
-//! bit ([`crate::distance`]'s `Forward`; the chamfer pass does the same).
+//! bit ([`crate::distance`]'s `Forward`; the chamfer pass does the same; with the Manhattan
+//! metric only the step back is left out).
 //! The cost is about `K` labels per pixel whatever the number of bones, each a little
 //! dearer than one bone's pass per pixel: `bench/RESULTS.md` has the measured ratios.
 //!
@@ -1781,6 +1782,7 @@ impl<const N: usize> Fast<'_, N> {
 /// came by (0: none, a seed or a refilled label, which spreads along every step).
 #[inline(always)]
 fn step_tag(b: u16, n: usize) -> u32 {
+    const _: () = assert!(MAX_BONES <= 1 << 16, "a bone must fit a tag's low 16 bits");
     u32::from(b) | ((n as u32 + 1) << 16)
 }
 
@@ -3221,6 +3223,65 @@ mod tests {
                 }
             }
             assert!(deep_pixels > 10_000, "{deep_pixels} deep pixels");
+        }
+
+        /// With pruning (`K` below the bone count, the `epsilon` cut), more than 32 bones,
+        /// mixed smoothness, the Manhattan metric and moved bones, every pixel's settled
+        /// labels are the same to the bit as with every step taken from every pixel.
+        fn forward_steps_change_no_label_with_pruning_and_moved_bones() {
+            let labels = |prop: &Propagation| {
+                let mut out = Vec::new();
+                for i in 0..prop.grid.len() {
+                    let mut v = Vec::new();
+                    prop.labels.for_each_settled(i, |b, key| v.push((b, key.to_bits())));
+                    v.sort_unstable();
+                    out.push(v);
+                }
+                out
+            };
+            let run = |mask: &Mask, metric, bones: &[LocalBone], k, cut, every: bool| {
+                crate::distance::EVERY_STEP.with(|c| c.set(every));
+                let bones = bones
+                    .iter()
+                    .map(|b| LocalBone { index: b.index, head: b.head, tail: b.tail, smoothness: b.smoothness })
+                    .collect();
+                let prop = Propagation::run(mask, metric, bones, k, cut);
+                crate::distance::EVERY_STEP.with(|c| c.set(false));
+                prop
+            };
+            for seed in 1..=24u64 {
+                let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 3);
+                let mask = blob_mask(&mut rng);
+                let (w, h) = (mask.width(), mask.height());
+                let n = [3usize, 6, 12, 40][rng.below(4) as usize];
+                let s = [1.0f32, 0.37, 3.0][rng.below(3) as usize];
+                let mixed = seed % 6 == 5;
+                let point = |rng: &mut Rng| {
+                    Vec2::new(rng.below(u64::from(w)) as f32 + 0.5, rng.below(u64::from(h)) as f32 + 0.5)
+                };
+                let bones: Vec<LocalBone> = (0..n)
+                    .map(|b| LocalBone {
+                        index: b as u16,
+                        head: point(&mut rng),
+                        tail: point(&mut rng),
+                        smoothness: if mixed { 0.5 + (b % 3) as f32 } else { s },
+                    })
+                    .collect();
+                let k = 1 + rng.below(4) as usize;
+                let cut = if rng.below(2) == 0 { super::log_cut(1e-3) } else { f32::INFINITY };
+                let metric = if seed % 4 == 3 { Metric::Manhattan } else { Metric::Chamfer };
+                let mut fewer = run(&mask, metric, &bones, k, cut, false);
+                let mut every = run(&mask, metric, &bones, k, cut, true);
+                assert!(labels(&fewer) == labels(&every), "seed {seed}: n={n} k={k} cut={cut} {metric:?}");
+                for m in 0..3 {
+                    let bi = rng.below(n as u64) as usize;
+                    let head = point(&mut rng);
+                    let tail = head + Vec2::new(rng.below(20) as f32 - 10.0, rng.below(20) as f32 - 10.0);
+                    fewer.move_bone(bi, head, tail);
+                    every.move_bone(bi, head, tail);
+                    assert!(labels(&fewer) == labels(&every), "seed {seed}, move {m}");
+                }
+            }
         }
     }
 }
