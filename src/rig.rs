@@ -588,14 +588,7 @@ impl Rig {
         let mut results = Vec::with_capacity(self.doc.layers.len());
         for (i, layer) in self.doc.layers.iter().enumerate() {
             let (mask, layer_options) = self.weighting_inputs(i, layer, threshold, options)?;
-            let (weights, cache) = compute_weights_cached(
-                &mask,
-                &self.doc.skeleton,
-                &positions(&layer.mesh),
-                &triangles(&layer.mesh),
-                &layer_options,
-            )?;
-            results.push((weights, cache));
+            results.push(self.weigh_layer(layer, &mask, &layer_options, &[])?);
         }
         let mut caches = Caches {
             skeleton: Some(self.doc.skeleton.clone()),
