@@ -69,6 +69,7 @@ use crate::skeleton::{segment_distance, Bone};
 use glam::Vec2;
 use std::cmp::Ordering;
 use std::fmt;
+use std::sync::OnceLock;
 
 /// How distance is measured inside the mask.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -231,11 +232,11 @@ pub fn distance_field_within(
             let mut dist = vec![f32::INFINITY; grid.len()];
             // The Manhattan field is the seed's reference algorithm (issue 9's baseline): it
             // keeps every step.
-            let forward = (metric == Metric::Chamfer).then(|| Forward::new(&stencil));
+            let forward = (metric == Metric::Chamfer).then(|| Forward::of(metric, &stencil));
             propagate(
                 &grid,
                 &stencil,
-                forward.as_ref(),
+                forward,
                 &seeds,
                 max_distance,
                 &mut dist,
@@ -753,20 +754,32 @@ const FORWARD_MARGIN: f32 = 0.02;
 
 #[cfg(test)]
 thread_local! {
-    /// Tests only: when set, [`Forward::new`] keeps every step (the propagation before the
+    /// Tests only: when set, [`Forward::of`] keeps every step (the propagation before the
     /// forward steps), the baseline the tests compare with.
     pub(crate) static EVERY_STEP: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
 impl Forward {
-    pub(crate) fn new(stencil: &Stencil) -> Self {
+    /// The table of `metric`'s stencil, built on first use and kept: it depends only on the
+    /// stencil's steps, which depend only on the metric (building it takes milliseconds,
+    /// about as long as a 256² chamfer pass).
+    pub(crate) fn of(metric: Metric, stencil: &Stencil) -> &'static Self {
         #[cfg(test)]
         if EVERY_STEP.with(std::cell::Cell::get) {
-            return Self {
-                sets: vec![u32::MAX; stencil.steps.len()],
-                radius: 0,
-            };
+            // No sets: `after` then offers every step.
+            static EVERY: Forward = Forward { sets: Vec::new(), radius: 0 };
+            return &EVERY;
         }
+        static CHAMFER: OnceLock<Forward> = OnceLock::new();
+        static OTHER: OnceLock<Forward> = OnceLock::new();
+        let cell = if metric == Metric::Chamfer { &CHAMFER } else { &OTHER };
+        let table = cell.get_or_init(|| Self::new(stencil));
+        debug_assert_eq!(table.sets.len(), stencil.steps.len());
+        table
+    }
+
+    /// Builds the table of `stencil` (see [`Forward::of`] for the kept one).
+    pub(crate) fn new(stencil: &Stencil) -> Self {
         let deltas: Vec<(i32, i32)> = stencil.steps.iter().map(|s| s.delta).collect();
         let lens: Vec<f32> = stencil.steps.iter().map(|s| s.len).collect();
         let all = (0..stencil.steps.len().min(32)).fold(0u32, |m, n| m | (1 << n));

@@ -1850,7 +1850,7 @@ struct Propagation {
     labels: Labels,
     masks: Vec<u32>,
     steps: Vec<(isize, f32)>,
-    forward: Forward,
+    forward: &'static Forward,
     /// Longest stencil step, pixels.
     longest: f32,
     bones: Vec<LocalBone>,
@@ -1873,7 +1873,7 @@ impl Propagation {
         // exactly (`Propagation::move_bone`). With `K` slots a dropped `K`-th label's
         // distance is lost and the refill gets it wrong; the cache test catches that.
         let masks = step_masks(&grid, &stencil);
-        let forward = Forward::new(&stencil);
+        let forward = Forward::of(metric, &stencil);
         let deep = grid.interior(forward.radius.max(stencil.reach));
         let labels = Labels::new(
             &grid,
@@ -1992,7 +1992,7 @@ impl Propagation {
             .collect();
         let mut queue = BucketQueue::new(inv_s, self.longest * inv_s, initial).alternating();
         let (k, log_cut, bone_count) = (self.k, self.log_cut, self.bones.len());
-        let (masks, forward) = (&self.masks, &self.forward);
+        let (masks, forward) = (&self.masks, self.forward);
         with_fast!(&mut self.labels, |fast| {
             spread_uniform_in(
                 &mut fast, &mut queue, masks, &steps, forward, bone_count, k, log_cut,
@@ -3137,6 +3137,23 @@ mod tests {
     use glam::Vec2;
 
     crate::both_targets! {
+        /// The table a propagation uses is the one [`Forward::new`] builds for the metric's
+        /// stencil, built once and kept.
+        fn forward_table_is_built_once_per_metric() {
+            let mask = Mask::from_alpha(8, 8, vec![255; 64], 128).unwrap();
+            let grid = Grid::new(&mask);
+            for metric in [Metric::Chamfer, Metric::Manhattan] {
+                let stencil = Stencil::new(&grid, metric);
+                let kept = Forward::of(metric, &stencil);
+                let fresh = Forward::new(&stencil);
+                assert_eq!(kept.sets, fresh.sets, "{metric:?}");
+                assert_eq!(kept.radius, fresh.radius, "{metric:?}");
+                assert!(std::ptr::eq(kept, Forward::of(metric, &stencil)), "{metric:?}");
+            }
+            let chamfer = Stencil::new(&grid, Metric::Chamfer);
+            assert_eq!(Forward::of(Metric::Chamfer, &chamfer).sets.len(), 32);
+        }
+
         /// The chamfer stencil's forward steps: each direction and its two neighbours.
         fn forward_steps_are_a_direction_and_its_neighbours() {
             let mask = Mask::from_alpha(8, 8, vec![255; 64], 128).unwrap();
