@@ -37,7 +37,7 @@ const run = (script) => {
 function npmScriptStartMs() {
   try {
     const cmdline = readFileSync(`/proc/${process.ppid}/cmdline`, "utf8").split("\0").join(" ");
-    if (!cmdline.includes("bench/run.js") && !/\brun bench\b/.test(cmdline)) return null;
+    if (!cmdline.includes("bench/run.js") && !cmdline.includes("scripts/bench.sh") && !/\brun bench\b/.test(cmdline)) return null;
     const stat = readFileSync(`/proc/${process.ppid}/stat`, "utf8");
     const startTicks = Number(stat.slice(stat.lastIndexOf(")") + 2).split(" ")[19]); // field 22
     const hz = Number(execFileSync("getconf", ["CLK_TCK"], { encoding: "utf8" })) || 100;
@@ -54,7 +54,10 @@ const setupAndBuildSeconds = scriptStarted === null ? null : (Date.now() - scrip
 // Native criterion benches (mesh, weights, the auto-rig against the reference BFS), their
 // medians read back from criterion's own estimates (only those written by this run).
 const cargoBench = ["bench", "--bench", "mesh", "--bench", "weights"];
-part("native bench build (cargo bench --no-run)", () => execFileSync("cargo", [...cargoBench, "--bench", "ratios", "--no-run"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
+// Under `npm run bench` (scripts/bench.sh) the build already ran alongside the wasm build, so
+// this part only checks it is up to date.
+const builtAlongside = process.env.SPRITE_RIG_NATIVE_BUILT === "1";
+part(builtAlongside ? "native bench build check (built by scripts/bench.sh alongside the wasm build)" : "native bench build (cargo bench --no-run)", () => execFileSync("cargo", [...cargoBench, "--bench", "ratios", "--no-run"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
 const criterionStarted = Date.now();
 part("native criterion benches", () => execFileSync("cargo", [...cargoBench, "--", "--noplot"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
 const criterionDir = join(repo, "target/criterion/");
@@ -154,7 +157,7 @@ const md = [
   ...parts.map((p) => `| ${p.part} | ${f(p.seconds, 1)} |`),
   `| **bench/run.js total** | **${f(runSeconds, 1)}** |`,
   `| bench/run.js without the native bench build | ${f(wallTime.runJsWithoutNativeBuildSeconds, 1)} |`,
-  ...(setupAndBuildSeconds === null ? [] : [`| setup and wasm build before it (\`scripts/setup.sh\`, \`scripts/build.sh\`) | ${f(setupAndBuildSeconds, 1)} |`, `| **\`npm run bench\` total** | **${f(wallTime.npmRunBenchSeconds, 1)}** |`]),
+  ...(setupAndBuildSeconds === null ? [] : [`| setup and build before it (\`scripts/setup.sh\`, then \`scripts/build.sh\`${builtAlongside ? " and the native benches side by side" : ""}) | ${f(setupAndBuildSeconds, 1)} |`, `| **\`npm run bench\` total** | **${f(wallTime.npmRunBenchSeconds, 1)}** |`]),
   "",
   "## Meshing (wasm in node, each sprite at its size and upscaled)",
   "",
@@ -187,9 +190,11 @@ const md = [
   "",
   `64 bones against 32 on the same 1024² mask and mesh, timed in the same rounds as the 32-bone row: ${f(trex(1024, 32).moreBonesMs, 1)} ms, ${f(trex(1024, 32).moreBonesVsAll)}x (the 64-bone row is a separate scene, timed later).`,
   "",
+  `Rounds per scene: ${weights.weights.map((r) => `${r.size}² ${r.bones} bones ${r.runs}${r.warmUp ? " after an untimed one" : " (no warm-up: the scenes before ran the same code)"}`).join("; ")}. ${weights.weights.filter((r) => r.referencePassesTimed < r.bones).map((r) => `At ${r.size}² the reference is ${r.referencePassesTimed} of the ${r.bones} passes timed (every ${r.bones / r.referencePassesTimed}th bone's) and scaled to all: each pass covers the whole image, so passes cost alike.`).join(" ")}`,
+  "",
   "## Weights per sprite (wasm in node, 1024², 32 bones)",
   "",
-  "Each sprite upscaled to 1024² (nearest neighbour), meshed with the default options, its hand-placed skeleton (tests/skeletons) scaled and padded with point bones to 32; one smoothness for all bones (64 px). Same baselines as above.",
+  "Each sprite upscaled to 1024² (nearest neighbour), meshed with the default options, its hand-placed skeleton (tests/skeletons) scaled and padded with point bones to 32; one smoothness for all bones (64 px). Same baselines as above. Three rounds, no warm-up round (the t-rex scenes before ran the same code).",
   "",
   "| sprite | hand-placed bones | vertices | mesh ms | one pass ms | weights ms | reference ms | / one pass | / reference | (mesh + weights) / reference |",
   "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
@@ -205,7 +210,7 @@ const md = [
   `| \`Rig.fromRgba\` (PNG encoding + mesh) ms | ${f(scene.scene4096.fromRgbaMs, 0)} |`,
   `| mesh (\`remesh\`) ms | ${f(scene.scene4096.meshMs, 0)} |`,
   `| weights, ${scene.scene4096.bones} bones ms | ${f(scene.scene4096.weightsMs, 0)} |`,
-  `| reference (one 4-neighbour pass per bone) ms | ${f(scene.scene4096.referenceMs, 0)} |`,
+  `| reference (one 4-neighbour pass per bone; ${scene.scene4096.referencePassesTimed} of the ${scene.scene4096.bones} passes timed, scaled to all) ms | ${f(scene.scene4096.referenceMs, 0)} |`,
   `| weights / reference | ${f(scene.scene4096.ratioToReference)}x |`,
   `| peak RSS, scene child | ${mib(scene.scene4096.peakRssBytes)} |`,
   `| peak RSS, baseline child (wasm loaded, ${f(scene.scene4096.imageBytes / 2 ** 20, 0)} MiB image built) | ${mib(scene.scene4096.baselineRssBytes)} |`,

@@ -1,7 +1,7 @@
 // The 4096² scene, wasm in node: the t-rex upscaled to 4096² (nearest neighbour, aspect
 // kept, centred), meshed with the default options and weighted with 64 bones (its 8
 // hand-placed bones scaled, padded with point bones), one run each, then the reference
-// (one 4-neighbour pass per bone) for the ratio. Peak memory is measured in child
+// (one 4-neighbour pass per bone; every 8th bone's pass timed and scaled to 64) for the ratio. Peak memory is measured in child
 // processes: the scene's peak RSS (`process.resourceUsage().maxRSS`) minus that of a
 // baseline child that only loads the wasm and builds the same 4096² image, and the wasm
 // linear memory's size (it only grows, so its size after the weighting is its peak).
@@ -15,6 +15,8 @@ import { jsonOut, loadSkeleton, loadSprite, scaledSkeleton, upscaleSquare } from
 
 const SIDE = 4096;
 const BONES = 64;
+/** The reference's passes timed: every this many bones (scaled to all). */
+const REFERENCE_EVERY = 8;
 
 /** The wasm instance's linear memory in bytes: `initSync` returns the instance the package
  * entry already created (it only instantiates once). */
@@ -45,10 +47,13 @@ function child(kind) {
     out.weightsMs = ms(() => rig.computeWeights({ smoothness }));
     out.maxRssBytes = process.resourceUsage().maxRSS * 1024;
     out.wasmMemoryBytes = wasmMemoryBytes();
-    const names = rig.skeleton().bones.map((b) => b.name);
+    // Every 8th bone's pass, scaled to all 64: each pass covers the whole image, so passes
+    // cost alike, and all 64 took 66 s of the benchmark's 10 minutes on a slow host.
+    const names = rig.skeleton().bones.map((b) => b.name).filter((_, i) => i % REFERENCE_EVERY === 0);
+    out.referencePassesTimed = names.length;
     out.referenceMs = ms(() => {
       for (const name of names) rig.distanceField(name, 0, "manhattan");
-    });
+    }) * (BONES / names.length);
     rig.free();
   } else {
     out.maxRssBytes = process.resourceUsage().maxRSS * 1024;
@@ -78,6 +83,7 @@ if (childAt > 0) {
     meshMs: scene.meshMs,
     weightsMs: scene.weightsMs,
     referenceMs: scene.referenceMs,
+    referencePassesTimed: scene.referencePassesTimed,
     ratioToReference: scene.weightsMs / scene.referenceMs,
     peakRssBytes: scene.maxRssBytes,
     baselineRssBytes: baseline.maxRssBytes,

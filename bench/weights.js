@@ -16,11 +16,21 @@ import { writeFileSync } from "node:fs";
 import { Rig } from "sprite-rig";
 import { SPRITES, jsonOut, loadSkeleton, loadSprite, scaledSkeleton, time, timeInterleaved, upscaleSquare } from "./lib/scenes.js";
 
-/** ms of one reference weighting: one Manhattan pass per bone of the rig's skeleton. */
-function referencePasses(rig) {
-  const names = rig.skeleton().bones.map((b) => b.name);
-  return () => {
-    for (const name of names) rig.distanceField(name, 0, "manhattan");
+/**
+ * The reference weighting: one Manhattan pass per bone of the rig's skeleton. Returns the
+ * function to time and the factor its time is multiplied by: with `every` > 1 only every
+ * `every`-th bone's pass is run (each pass covers the whole image, so passes cost alike)
+ * and the time is scaled to all bones, to keep the 2048² scene's 64 passes short.
+ */
+function referencePasses(rig, every = 1) {
+  const names = rig.skeleton().bones.map((b) => b.name).filter((_, i) => i % every === 0);
+  const scale = rig.skeleton().bones.length / names.length;
+  return {
+    scale,
+    timed: names.length,
+    run: () => {
+      for (const name of names) rig.distanceField(name, 0, "manhattan");
+    },
   };
 }
 
@@ -34,8 +44,9 @@ function fieldCopyMs(side, runs) {
 const trex = loadSprite("t-rex");
 const trexBones = loadSkeleton("t-rex");
 const rows = [];
-// [side, bones, timed rounds, more bones timed in the same rounds on a second rig]
-for (const [side, count, runs, more] of [[256, 12, 15], [1024, 32, 5, 64], [1024, 64, 3], [2048, 64, 1]]) {
+// [side, bones, timed rounds, more bones timed in the same rounds on a second rig (0: none),
+// an untimed warm-up round first, every how many bones a reference pass is timed]
+for (const [side, count, runs, more, warmUp, every] of [[256, 12, 15, 0, true, 1], [1024, 32, 5, 64, true, 1], [1024, 64, 3, 0, false, 1], [2048, 64, 1, 0, true, 4]]) {
   const scene = upscaleSquare(trex, side);
   const smoothness = 16 * scene.scale;
   const rig = Rig.fromRgba(scene.rgba, side, side, { spacing: side / 32 });
@@ -52,6 +63,7 @@ for (const [side, count, runs, more] of [[256, 12, 15], [1024, 32, 5, 64], [1024
   // The bone-count comparison: the same image and mesh with `more` bones, in the same rounds.
   const bigger = more ? Rig.fromRgba(scene.rgba, side, side, { spacing: side / 32 }) : null;
   bigger?.setSkeleton(scaledSkeleton(trexBones, scene, more));
+  const reference = referencePasses(rig, every);
   const t = timeInterleaved({
     ...(bigger ? { more: () => bigger.computeWeights({ smoothness }) } : {}),
     pass: () => rig.distanceField("body"),
@@ -62,15 +74,17 @@ for (const [side, count, runs, more] of [[256, 12, 15], [1024, 32, 5, 64], [1024
       const d = flip * 3 * scene.scale;
       rig.moveBone(leg.name, [leg.head[0] + d, leg.head[1]], [leg.tail[0] + d, leg.tail[1]]);
     },
-    reference: referencePasses(rig),
-  }, runs);
-  rows.push({ size: side, bones: count, vertices, runs, onePassMs: t.pass, oneBoneWeightsMs: t.one, allBonesMs: t.all, referenceMs: t.reference, fieldCopyMs: fieldCopyMs(side, runs), moveOneBoneMs: t.move, ratioToPass: t.all / t.pass, ratioToOneBone: t.all / t.one, ratioToReference: t.all / t.reference, moveVsFull: t.move / t.all, ...(bigger ? { moreBones: more, moreBonesMs: t.more, moreBonesVsAll: t.more / t.all } : {}) });
+    reference: reference.run,
+  }, runs, { warmUp });
+  const referenceMs = t.reference * reference.scale;
+  rows.push({ size: side, bones: count, vertices, runs, warmUp, onePassMs: t.pass, oneBoneWeightsMs: t.one, allBonesMs: t.all, referenceMs, referencePassesTimed: reference.timed, fieldCopyMs: fieldCopyMs(side, runs), moveOneBoneMs: t.move, ratioToPass: t.all / t.pass, ratioToOneBone: t.all / t.one, ratioToReference: t.all / referenceMs, moveVsFull: t.move / t.all, ...(bigger ? { moreBones: more, moreBonesMs: t.more, moreBonesVsAll: t.more / t.all } : {}) });
   bigger?.free();
   single.free();
   rig.free();
 }
 
-// Each sprite at 1024², its own skeleton padded to 32 bones.
+// Each sprite at 1024², its own skeleton padded to 32 bones. No warm-up round: the t-rex
+// scenes above ran the same code at 1024² and larger.
 const perSprite = [];
 for (const name of SPRITES) {
   const scene = upscaleSquare(loadSprite(name), 1024);
@@ -85,8 +99,8 @@ for (const name of SPRITES) {
     mesh: () => rig.remesh({}),
     pass: () => rig.distanceField(first),
     all: () => rig.computeWeights({ smoothness }),
-    reference: referencePasses(rig),
-  }, 3);
+    reference: referencePasses(rig).run,
+  }, 3, { warmUp: false });
   const [mesh, pass, all, reference] = [t.mesh, t.pass, t.all, t.reference];
   perSprite.push({ sprite: name, size: 1024, bones: 32, handPlacedBones: loadSkeleton(name).bones.length, vertices, meshMs: mesh, onePassMs: pass, weightsMs: all, referenceMs: reference, ratioToPass: all / pass, ratioToReference: all / reference, autoRigVsReference: (mesh + all) / reference });
   rig.free();

@@ -7,7 +7,7 @@
 //!
 //! Prints a table; with `SPRITE_RIG_RATIOS_JSON=path` also writes the medians as JSON (read
 //! by `bench/run.js`). Run: `cargo bench --bench ratios` (`SPRITE_RIG_RATIOS_ROUNDS=n`,
-//! default 15).
+//! default 9, cut from 15 so `npm run bench` keeps within 10 minutes on a slow host).
 
 mod common;
 
@@ -42,7 +42,7 @@ fn main() {
     let rounds: usize = std::env::var("SPRITE_RIG_RATIOS_ROUNDS")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(15);
+        .unwrap_or(9);
     let mask = scaled_mask(1024);
     let verts = vertices(&mask);
     let options = WeightOptions::default().with_smoothness(64.0);

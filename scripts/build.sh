@@ -42,5 +42,22 @@ while (i < b.length) {
   printf 'build: %s %d bytes, %d gzipped\n' "$wasm" "$raw" "$gz"
 }
 
-wasm_package target pkg sprite_rig
-wasm_package target/runtime pkg/runtime sprite_rig_runtime --no-default-features
+# Both builds side by side: each ends in LTO and codegen on one thread (`codegen-units = 1`), so on
+# two cores together they take little longer than one. The runtime's output is held back and
+# printed after the full package's, so the two do not interleave.
+runtime_log=$(mktemp)
+trap 'rm -f "$runtime_log"' EXIT
+( wasm_package target pkg sprite_rig ) &
+full=$!
+( wasm_package target/runtime pkg/runtime sprite_rig_runtime --no-default-features ) >"$runtime_log" 2>&1 &
+runtime=$!
+full_status=0
+wait "$full" || full_status=$?
+runtime_status=0
+wait "$runtime" || runtime_status=$?
+cat "$runtime_log"
+if [ "$full_status" != 0 ] || [ "$runtime_status" != 0 ]; then
+  [ "$full_status" != 0 ] && echo "build: the package build (pkg/) failed" >&2
+  [ "$runtime_status" != 0 ] && echo "build: the runtime build (pkg/runtime/) failed" >&2
+  exit 1
+fi

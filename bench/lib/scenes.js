@@ -92,10 +92,12 @@ export function time(fn, runs) {
  * Median ms of each function in `fns` (an object of name -> function), the calls
  * interleaved round by round (one untimed warm-up round first), so a change in the shared
  * machine's load hits every figure alike and their ratios stay fair. Returns name -> ms.
+ * `warmUp: false` skips the untimed round, for scenes whose code paths (and wasm memory)
+ * an earlier scene of the same or larger size has already warmed.
  */
-export function timeInterleaved(fns, runs) {
+export function timeInterleaved(fns, runs, { warmUp = true } = {}) {
   const entries = Object.entries(fns);
-  for (const [, fn] of entries) fn();
+  if (warmUp) for (const [, fn] of entries) fn();
   const samples = Object.fromEntries(entries.map(([name]) => [name, []]));
   for (let i = 0; i < runs; i++) {
     for (const [name, fn] of entries) {

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# `npm run bench`: setup, then the wasm packages (scripts/build.sh) and the native benchmarks
+# built side by side (each build ends in LTO and codegen on one thread, so on two cores the
+# pair takes little longer than the longer one), then bench/run.js, which runs and reports.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+bash scripts/setup.sh
+native_log=$(mktemp)
+trap 'rm -f "$native_log"' EXIT
+# The same command bench/run.js runs first (then a no-op): keep the two lists alike.
+( cargo bench --bench mesh --bench weights --bench ratios --no-run ) >"$native_log" 2>&1 &
+native=$!
+wasm_status=0
+bash scripts/build.sh || wasm_status=$?
+native_status=0
+wait "$native" || native_status=$?
+cat "$native_log"
+if [ "$wasm_status" != 0 ]; then
+  echo "bench: the wasm build failed" >&2
+  exit 1
+fi
+if [ "$native_status" != 0 ]; then
+  echo "bench: the native bench build (cargo bench --no-run) failed" >&2
+  exit 1
+fi
+SPRITE_RIG_NATIVE_BUILT=1 exec node bench/run.js
