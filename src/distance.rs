@@ -233,14 +233,7 @@ pub fn distance_field_within(
             // The Manhattan field is the seed's reference algorithm (issue 9's baseline): it
             // keeps every step.
             let forward = (metric == Metric::Chamfer).then(|| Forward::of(metric, &stencil));
-            propagate(
-                &grid,
-                &stencil,
-                forward,
-                &seeds,
-                max_distance,
-                &mut dist,
-            );
+            propagate(&grid, &stencil, forward, &seeds, max_distance, &mut dist);
             grid.unpad(&dist)
         }
     };
@@ -767,12 +760,19 @@ impl Forward {
         #[cfg(test)]
         if EVERY_STEP.with(std::cell::Cell::get) {
             // No sets: `after` then offers every step.
-            static EVERY: Forward = Forward { sets: Vec::new(), radius: 0 };
+            static EVERY: Forward = Forward {
+                sets: Vec::new(),
+                radius: 0,
+            };
             return &EVERY;
         }
         static CHAMFER: OnceLock<Forward> = OnceLock::new();
         static OTHER: OnceLock<Forward> = OnceLock::new();
-        let cell = if metric == Metric::Chamfer { &CHAMFER } else { &OTHER };
+        let cell = if metric == Metric::Chamfer {
+            &CHAMFER
+        } else {
+            &OTHER
+        };
         let table = cell.get_or_init(|| Self::new(stencil));
         debug_assert_eq!(table.sets.len(), stencil.steps.len());
         table

@@ -1853,6 +1853,8 @@ struct Propagation {
     forward: &'static Forward,
     /// Longest stencil step, pixels.
     longest: f32,
+    /// The stencil's largest `|dx|` or `|dy|`, pixels.
+    reach: usize,
     bones: Vec<LocalBone>,
     /// Each local bone's seed pixels as [`Grid::seeds`] gave them (padded index, distance
     /// in pixels), kept from its last seeding for [`Propagation::move_bone`].
@@ -1892,6 +1894,7 @@ impl Propagation {
             steps,
             forward,
             longest,
+            reach: stencil.reach,
             seeds: vec![Vec::new(); bones.len()],
             bones,
             k,
@@ -2089,7 +2092,15 @@ impl Propagation {
         // 1. Drop b everywhere; the pixels that held it (settled or pushed) need refilling.
         let mut lost = Vec::new();
         let mut is_lost = vec![false; self.labels.pixels.len()];
+        // Each pixel's settled bits once `b` is dropped (0 off the mask), 4 bytes a pixel,
+        // for the refill below: which lost pixels' neighbourhoods hold no other bone, and
+        // the neighbours of the rest.
+        let mut settled_bits = vec![0u32; self.labels.pixels.len()];
         let cap = self.labels.cap;
+        let exact = self.labels.exact_bits;
+        // Only the uniform-smoothness settle sets the bits (the only propagation a
+        // `WeightCache` keeps to move bones in).
+        let bits_complete = exact && self.is_uniform();
         let b_bit = 1u32 << (b & 31);
         for (i, px) in self.labels.pixels.iter_mut().enumerate() {
             if px.cell == u32::MAX {
@@ -2098,7 +2109,29 @@ impl Propagation {
             let c = px.cell as usize;
             let mut had = false;
             let mut bits = 0u32;
-            if let Some(slots) = self.labels.slots.get_mut(c, cap) {
+            // Between propagations no slot is tentative (every pushed label has been
+            // settled or emptied), and settling sets the bone's bit, which with at most 32
+            // bones only this loop clears, for the moved bone alone: so then, without
+            // `b`'s bit no slot holds `b`, and the slots (a second cache line) are not
+            // read. With more bones the bits alias and clearing one clears another's.
+            let slots = if !bits_complete || px.settled & b_bit != 0 {
+                self.labels.slots.get_mut(c, cap)
+            } else {
+                #[cfg(debug_assertions)]
+                if let Some(slots) = self.labels.slots.get_mut(c, cap) {
+                    for s in slots.iter() {
+                        debug_assert!(
+                            s.bone() != b && s.state() != TENTATIVE,
+                            "pixel {i}: slot bone {} state {} (moving {b}), settled {:#b}",
+                            s.bone(),
+                            s.state(),
+                            px.settled
+                        );
+                    }
+                }
+                None
+            };
+            if let Some(slots) = slots {
                 for slot in slots.iter_mut() {
                     if slot.bone() == b {
                         had |= slot.state() == SETTLED;
@@ -2126,6 +2159,9 @@ impl Propagation {
                     *flag = true;
                 }
             }
+            if let Some(bits) = settled_bits.get_mut(i) {
+                *bits = px.settled;
+            }
         }
         // 2. Their bounds from what is left.
         let rule = Pruning {
@@ -2150,16 +2186,34 @@ impl Propagation {
         let mut best: Vec<(u16, f32)> = Vec::new();
         // With at most 32 bones the settled bits are exact: a neighbour whose bones the
         // pixel already has (or `b`) offers nothing new and its slots are not read.
-        let exact = self.labels.exact_bits;
         let without_b = !(1u32 << (b & 31));
-        for &(i, _) in &lost {
+        // A lost pixel whose whole stencil neighbourhood has its own settled bits has no
+        // neighbour with a bone it lacks: most lost pixels, found without visiting the
+        // neighbours one by one.
+        let lost_pixels: Vec<usize> = lost.iter().map(|&(i, _)| i).collect();
+        let uniform = if exact {
+            uniform_neighbourhoods(&settled_bits, self.grid.pw, self.reach, &lost_pixels)
+        } else {
+            Vec::new()
+        };
+        for (n, &(i, _)) in lost.iter().enumerate() {
+            if uniform.get(n) == Some(&true) {
+                continue;
+            }
             best.clear();
             let own = self.labels.pixels.get(i).map_or(0, |px| px.settled);
             for (j, len) in open_steps(&self.masks, &steps, i) {
+                if exact
+                    && settled_bits
+                        .get(j)
+                        .is_none_or(|&q| q & !own & without_b == 0)
+                {
+                    continue;
+                }
                 let Some(q) = self.labels.pixels.get(j) else {
                     continue;
                 };
-                if q.cell == u32::MAX || (exact && q.settled & !own & without_b == 0) {
+                if q.cell == u32::MAX {
                     continue;
                 }
                 for slot in self.labels.slots(q.cell as usize) {
@@ -2215,6 +2269,71 @@ impl Propagation {
         self.spread(initial);
         lost.len()
     }
+}
+
+/// For each of `pixels` (indices into a grid `pw` wide holding `bits`), whether every
+/// pixel within Chebyshev distance `reach` of it holds the same bits. Conservative: `false`
+/// for a pixel whose square reaches past the grid, and a difference just outside a square
+/// may also give `false`; `true` is exact. One pass of a summed-area table of "differs
+/// from the right or lower neighbour" over the pixels' bounding box.
+#[must_use]
+fn uniform_neighbourhoods(bits: &[u32], pw: usize, reach: usize, pixels: &[usize]) -> Vec<bool> {
+    let mut flags = vec![false; pixels.len()];
+    if pw == 0 || pixels.is_empty() {
+        return flags;
+    }
+    let ph = bits.len() / pw;
+    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+    for &i in pixels {
+        let (x, y) = (i % pw, i / pw);
+        x0 = x0.min(x);
+        y0 = y0.min(y);
+        x1 = x1.max(x);
+        y1 = y1.max(y);
+    }
+    let (x0, y0) = (x0.saturating_sub(reach), y0.saturating_sub(reach));
+    let (x1, y1) = (
+        (x1 + reach).min(pw - 1),
+        (y1 + reach).min(ph.saturating_sub(1)),
+    );
+    if x0 > x1 || y0 > y1 {
+        return flags;
+    }
+    let (bw, bh) = (x1 - x0 + 1, y1 - y0 + 1);
+    let at = |x: usize, y: usize| bits.get(y * pw + x).copied().unwrap_or(0);
+    // sums[(y + 1) * (bw + 1) + x + 1]: differing pixels in the box's [0, x] x [0, y].
+    let mut sums = vec![0u32; (bw + 1) * (bh + 1)];
+    for y in 0..bh {
+        let mut row = 0u32;
+        for x in 0..bw {
+            let v = at(x0 + x, y0 + y);
+            let right = x + 1 < bw && at(x0 + x + 1, y0 + y) != v;
+            let down = y + 1 < bh && at(x0 + x, y0 + y + 1) != v;
+            row += u32::from(right || down);
+            let above = sums.get(y * (bw + 1) + x + 1).copied().unwrap_or(0);
+            if let Some(cell) = sums.get_mut((y + 1) * (bw + 1) + x + 1) {
+                *cell = above + row;
+            }
+        }
+    }
+    let sum = |x: usize, y: usize| sums.get(y * (bw + 1) + x).copied().unwrap_or(0);
+    for (flag, &i) in flags.iter_mut().zip(pixels) {
+        let (x, y) = (i % pw, i / pw);
+        if x < x0 + reach || y < y0 + reach || x + reach > x1 || y + reach > y1 {
+            continue;
+        }
+        // The square [x - reach, x + reach] x [y - reach, y + reach] in box coordinates.
+        let (ax, ay, bx, by) = (
+            x - reach - x0,
+            y - reach - y0,
+            x + reach - x0 + 1,
+            y + reach - y0 + 1,
+        );
+        // Differences counted at the square's last row and column compare with pixels
+        // just outside it: conservative.
+        *flag = sum(bx, by) + sum(ax, ay) == sum(ax, by) + sum(bx, ay);
+    }
+    flags
 }
 
 /// The loop of [`Propagation::spread_uniform`] over one slot layout; `steps` in key units.
@@ -3130,13 +3249,55 @@ impl crate::json::FromJson for ModeName {
 
 #[cfg(test)]
 mod tests {
-    use super::{LocalBone, Propagation};
+    use super::{uniform_neighbourhoods, LocalBone, Propagation};
     use crate::distance::tests::{blob_mask, Rng};
     use crate::distance::{distance_field, Forward, Grid, Metric, Stencil};
     use crate::mask::Mask;
     use glam::Vec2;
 
     crate::both_targets! {
+        /// `uniform_neighbourhoods` against a look at every square, on fixed-seed grids of
+        /// patches with specks: `true` only where the whole square holds the pixel's bits,
+        /// and `true` wherever the square one pixel wider does too.
+        fn uniform_neighbourhoods_match_a_look_at_each_square() {
+            let (mut found, mut uniform_wider) = (0usize, 0usize);
+            for seed in 1..=40u64 {
+                let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
+                let (pw, ph) = (8 + rng.below(40) as usize, 8 + rng.below(40) as usize);
+                let (sx, sy) = (1 + rng.below(12) as usize, 1 + rng.below(12) as usize);
+                let mut bits: Vec<u32> = (0..pw * ph)
+                    .map(|i| ((i % pw / sx + 2 * (i / pw / sy)) % 3) as u32)
+                    .collect();
+                for _ in 0..rng.below(6) {
+                    let i = rng.below((pw * ph) as u64) as usize;
+                    bits[i] ^= 8;
+                }
+                let reach = 1 + rng.below(3) as usize;
+                let pixels: Vec<usize> = (0..pw * ph).filter(|_| rng.below(3) == 0).collect();
+                let flags = uniform_neighbourhoods(&bits, pw, reach, &pixels);
+                assert_eq!(flags.len(), pixels.len());
+                // Some(all equal) for a square inside the grid, None past its edge.
+                let square = |i: usize, r: usize| {
+                    let (x, y) = (i % pw, i / pw);
+                    if x < r || y < r || x + r >= pw || y + r >= ph {
+                        return None;
+                    }
+                    Some((y - r..=y + r).all(|yy| (x - r..=x + r).all(|xx| bits[yy * pw + xx] == bits[i])))
+                };
+                for (&i, &flag) in pixels.iter().zip(&flags) {
+                    if flag {
+                        assert_eq!(square(i, reach), Some(true), "seed {seed}, pixel {i}");
+                        found += 1;
+                    }
+                    if square(i, reach + 1) == Some(true) {
+                        assert!(flag, "seed {seed}, pixel {i}: a uniform square missed");
+                        uniform_wider += 1;
+                    }
+                }
+            }
+            assert!(found > 400 && uniform_wider > 200, "{found} {uniform_wider}");
+        }
+
         /// The table a propagation uses is the one [`Forward::new`] builds for the metric's
         /// stencil, built once and kept.
         fn forward_table_is_built_once_per_metric() {
