@@ -53,11 +53,11 @@ const setupAndBuildSeconds = scriptStarted === null ? null : (Date.now() - scrip
 
 // Native criterion benches (mesh, weights, the auto-rig against the reference BFS), their
 // medians read back from criterion's own estimates (only those written by this run).
-const cargoBench = ["bench", "--bench", "mesh", "--bench", "weights"];
+const cargoBench = ["bench", "--bench", "native"];
 // Under `npm run bench` (scripts/bench.sh) the build already ran alongside the wasm build, so
 // this part only checks it is up to date.
 const builtAlongside = process.env.SPRITE_RIG_NATIVE_BUILT === "1";
-part(builtAlongside ? "native bench build check (built by scripts/bench.sh alongside the wasm build)" : "native bench build (cargo bench --no-run)", () => execFileSync("cargo", [...cargoBench, "--bench", "ratios", "--no-run"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
+part(builtAlongside ? "native bench build check (built by scripts/bench.sh alongside the wasm build)" : "native bench build (cargo bench --no-run)", () => execFileSync("cargo", [...cargoBench, "--no-run"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
 const criterionStarted = Date.now();
 part("native criterion benches", () => execFileSync("cargo", [...cargoBench, "--", "--noplot"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
 const criterionDir = join(repo, "target/criterion/");
@@ -73,11 +73,11 @@ for (const group of readdirSync(criterionDir).filter((g) => g !== "report")) {
   }
 }
 
-// The native ratios the targets use, timed interleaved round by round (benches/ratios.rs):
+// The native ratios the targets use, timed interleaved round by round (benches/native/ratios.rs):
 // criterion times each benchmark in its own window, so load between windows skews a ratio.
-const nativeRatios = part("native interleaved ratios (benches/ratios.rs)", () => {
+const nativeRatios = part("native interleaved ratios (benches/native/ratios.rs)", () => {
   const out = join(dir, "ratios.json");
-  execFileSync("cargo", ["bench", "--bench", "ratios"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"], env: { ...process.env, SPRITE_RIG_RATIOS_JSON: out } });
+  execFileSync("cargo", [...cargoBench, "--", "--ratios"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"], env: { ...process.env, SPRITE_RIG_RATIOS_JSON: out } });
   return JSON.parse(readFileSync(out, "utf8"));
 });
 
@@ -231,7 +231,7 @@ const md = [
   `| default (\`--jobs ${batch.batch.defaultJobs}\`: a worker thread per core, at most 4) | ${f(batch.batch.defaultSeconds, 2)} | ${f(batch.batch.spritesPerSecond, 0)} |`,
   `| speed-up | ${f(batch.batch.speedup, 2)}x | |`,
   "",
-  `## Native ratios, interleaved (benches/ratios.rs: ${nativeRatios.rounds} rounds, medians; the targets above use these)`,
+  `## Native ratios, interleaved (benches/native/ratios.rs: ${nativeRatios.rounds} rounds, medians; the targets above use these)`,
   "",
   `1024² t-rex, ${nativeRatios.vertices} vertices, smoothness 64 px. Each round times every figure once, alternating forward and backward; a ratio is the median of the rounds' ratios.`,
   "",

@@ -6,12 +6,10 @@
 //! windows drifts with the load between them (1.15x to 1.70x for 64 against 32 bones).
 //!
 //! Prints a table; with `SPRITE_RIG_RATIOS_JSON=path` also writes the medians as JSON (read
-//! by `bench/run.js`). Run: `cargo bench --bench ratios` (`SPRITE_RIG_RATIOS_ROUNDS=n`,
+//! by `bench/run.js`). Run: `cargo bench --bench native -- --ratios` (`SPRITE_RIG_RATIOS_ROUNDS=n`,
 //! default 9, cut from 15 so `npm run bench` keeps within 10 minutes on a slow host).
 
-mod common;
-
-use common::{bones, scaled_mask, vertices};
+use crate::common::{bones, scaled_mask, vertices};
 use glam::Vec2;
 use sprite_rig::distance::distance_field;
 use sprite_rig::weights::compute_weights;
@@ -38,7 +36,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 const NAMES: [&str; 5] = ["onePass", "bones32", "bones64", "autoRig", "reference"];
 
-fn main() {
+/// Times the rounds and prints (and, with `SPRITE_RIG_RATIOS_JSON`, writes) the medians.
+pub fn run() {
     let rounds: usize = std::env::var("SPRITE_RIG_RATIOS_ROUNDS")
         .ok()
         .and_then(|s| s.parse().ok())

@@ -1,15 +1,14 @@
-//! Weights benchmarks: 256² with 12 bones, 1024² with 32 bones, 2048² with 64 bones, each
+//! Weights benchmarks: 256² with 12 bones and 1024² with 32 bones, each
 //! against one bone's full-image distance pass on the same mask (the baseline the issue
 //! asks the bone count to be compared with). Synthetic masks: the t-rex fixture upscaled.
-//! The bone-count growth (32 and 64 bones at 1024²) and the full auto-rig against the
-//! reference BFS are issue 9's targets, timed interleaved in `benches/ratios.rs` instead of
-//! in criterion windows of their own (the criterion copies took 30 s of `npm run bench`).
-//! Run: `cargo bench --bench weights` (filter with e.g. `-- 1024`).
+//! 64 bones (at 1024²), the bone-count growth and the full auto-rig against the reference
+//! BFS are timed interleaved in `ratios.rs` instead of in criterion windows of their own
+//! (those criterion copies and 2048² with 64 bones were most of criterion's time in
+//! `npm run bench`; the wasm benchmark times 2048² with 64 bones).
+//! Run: `cargo bench --bench native -- weights/` (filter further with e.g. `weights/.*1024`).
 
-mod common;
-
-use common::{bones, scaled_mask, vertices};
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use crate::common::{bones, scaled_mask, vertices};
+use criterion::{criterion_group, BenchmarkId, Criterion};
 use sprite_rig::distance::distance_field;
 use sprite_rig::weights::compute_weights;
 use sprite_rig::{Metric, WeightOptions};
@@ -25,7 +24,7 @@ fn bench(c: &mut Criterion) {
     group.sample_size(10);
     group.warm_up_time(WARM_UP);
     group.measurement_time(MEASUREMENT);
-    for (side, n) in [(256u32, 12usize), (1024, 32), (2048, 64)] {
+    for (side, n) in [(256u32, 12usize), (1024, 32)] {
         let mask = scaled_mask(side);
         let skel = bones(&mask, n);
         let verts = vertices(&mask);
@@ -46,4 +45,3 @@ fn bench(c: &mut Criterion) {
 }
 
 criterion_group!(benches, bench);
-criterion_main!(benches);

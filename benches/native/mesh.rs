@@ -1,21 +1,24 @@
 //! Meshing benchmark: each fixture sprite at default options, and t-rex upscaled to
 //! 2048x2048 (bilinear on alpha). Prints triangle counts and a quick timing table, then
-//! runs criterion with a small sample. `cargo bench --bench mesh`.
+//! runs criterion with a small sample. `cargo bench --bench native -- build_mesh`.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 use sprite_rig::{build_mesh, Mask, MeshOptions};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 const SPRITES: [(&str, &[u8]); 8] = [
-    ("cat", include_bytes!("../tests/fixtures/cat.png")),
-    ("crab", include_bytes!("../tests/fixtures/crab.png")),
-    ("dancer", include_bytes!("../tests/fixtures/dancer.png")),
-    ("fencer", include_bytes!("../tests/fixtures/fencer.png")),
-    ("flamingo", include_bytes!("../tests/fixtures/flamingo.png")),
-    ("horse", include_bytes!("../tests/fixtures/horse.png")),
-    ("lizard", include_bytes!("../tests/fixtures/lizard.png")),
-    ("t-rex", include_bytes!("../tests/fixtures/t-rex.png")),
+    ("cat", include_bytes!("../../tests/fixtures/cat.png")),
+    ("crab", include_bytes!("../../tests/fixtures/crab.png")),
+    ("dancer", include_bytes!("../../tests/fixtures/dancer.png")),
+    ("fencer", include_bytes!("../../tests/fixtures/fencer.png")),
+    (
+        "flamingo",
+        include_bytes!("../../tests/fixtures/flamingo.png"),
+    ),
+    ("horse", include_bytes!("../../tests/fixtures/horse.png")),
+    ("lizard", include_bytes!("../../tests/fixtures/lizard.png")),
+    ("t-rex", include_bytes!("../../tests/fixtures/t-rex.png")),
 ];
 
 fn load(png: &[u8]) -> Mask {
@@ -103,4 +106,3 @@ fn bench(c: &mut Criterion) {
 }
 
 criterion_group!(benches, bench);
-criterion_main!(benches);
