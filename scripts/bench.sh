@@ -8,8 +8,10 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 native_log=$(mktemp)
 trap 'rm -f "$native_log"' EXIT
-# The same command bench/run.js runs first (then a no-op): keep the two alike.
-( cargo bench --bench native --no-run ) >"$native_log" 2>&1 &
+# The same command bench/run.js runs first (then a no-op): keep the two alike. Niced, so the
+# two wasm builds (each ending on one thread) get the cores first and this larger build, whose
+# many dependencies compile in parallel, fills the gaps.
+( nice -n 10 cargo bench --bench native --no-run ) >"$native_log" 2>&1 &
 native=$!
 wasm_status=0
 bash scripts/build.sh || wasm_status=$?
