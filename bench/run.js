@@ -53,14 +53,17 @@ const setupAndBuildSeconds = scriptStarted === null ? null : (Date.now() - scrip
 
 // Native criterion benches (mesh, weights, the auto-rig against the reference BFS), their
 // medians read back from criterion's own estimates (only those written by this run).
-const cargoBench = ["bench", "--bench", "native"];
+// Their own target directory (as in scripts/bench.sh): cargo locks a target directory while it
+// builds, so in `target/` this build would wait for the wasm build instead of running beside it.
+const benchTarget = join(repo, "target/bench");
+const cargoBench = ["bench", "--bench", "native", "--target-dir", benchTarget];
 // Under `npm run bench` (scripts/bench.sh) the build already ran alongside the wasm build, so
 // this part only checks it is up to date.
 const builtAlongside = process.env.SPRITE_RIG_NATIVE_BUILT === "1";
 part(builtAlongside ? "native bench build check (built by scripts/bench.sh alongside the wasm build)" : "native bench build (cargo bench --no-run)", () => execFileSync("cargo", [...cargoBench, "--no-run"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
 const criterionStarted = Date.now();
 part("native criterion benches", () => execFileSync("cargo", [...cargoBench, "--", "--noplot"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
-const criterionDir = join(repo, "target/criterion/");
+const criterionDir = join(benchTarget, "criterion/");
 const criterion = {};
 for (const group of readdirSync(criterionDir).filter((g) => g !== "report")) {
   for (const bench of readdirSync(join(criterionDir, group)).filter((b) => b !== "report")) {
