@@ -62,8 +62,10 @@ const cargoBench = ["bench", "--bench", "native", "--target-dir", benchTarget];
 const builtAlongside = process.env.SPRITE_RIG_NATIVE_BUILT === "1";
 part(builtAlongside ? "native bench build check (built by scripts/bench.sh alongside the wasm build)" : "native bench build (cargo bench --no-run)", () => execFileSync("cargo", [...cargoBench, "--no-run"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
 const criterionStarted = Date.now();
-part("native criterion benches", () => execFileSync("cargo", [...cargoBench, "--", "--noplot"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] }));
+// Criterion writes under $CRITERION_HOME when set (else $CARGO_TARGET_DIR/criterion, else
+// target/criterion), whatever --target-dir says: named here so it is read from where it wrote.
 const criterionDir = join(benchTarget, "criterion/");
+part("native criterion benches", () => execFileSync("cargo", [...cargoBench, "--", "--noplot"], { cwd: repo, stdio: ["ignore", "inherit", "inherit"], env: { ...process.env, CRITERION_HOME: criterionDir } }));
 const criterion = {};
 for (const group of readdirSync(criterionDir).filter((g) => g !== "report")) {
   for (const bench of readdirSync(join(criterionDir, group)).filter((b) => b !== "report")) {

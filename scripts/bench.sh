@@ -10,13 +10,13 @@ native_log=$(mktemp)
 trap 'rm -f "$native_log"' EXIT
 # The same command bench/run.js runs first (then a no-op): keep the two alike. Its own target
 # directory: cargo locks a target directory while it builds, and in `target/` the two builds
-# took turns (the wasm build waited 3.5 minutes for this one). Niced, so the two wasm builds
-# (each ending on one thread) get the cores first and this larger build, whose many
-# dependencies compile in parallel, fills the gaps.
-( nice -n 10 cargo bench --bench native --target-dir target/bench --no-run ) >"$native_log" 2>&1 &
+# took turns (the wasm build waited 3.5 minutes for this one). The wasm builds are niced: this
+# one has the most work (about half the CPU time of the three builds) and the longest tail on
+# one thread (the crate, then LTO of the benchmark binary), so it gets the cores first.
+( cargo bench --bench native --target-dir target/bench --no-run ) >"$native_log" 2>&1 &
 native=$!
 wasm_status=0
-bash scripts/build.sh || wasm_status=$?
+nice -n 10 bash scripts/build.sh || wasm_status=$?
 native_status=0
 wait "$native" || native_status=$?
 cat "$native_log"
