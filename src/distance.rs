@@ -754,8 +754,8 @@ thread_local! {
 
 impl Forward {
     /// The table of `metric`'s stencil, built on first use and kept: it depends only on the
-    /// stencil's steps, which depend only on the metric (building it takes milliseconds,
-    /// about as long as a 256² chamfer pass).
+    /// stencil's steps, which depend only on the metric (building it took 3.7 ms natively,
+    /// more than half of a 256² chamfer pass).
     pub(crate) fn of(metric: Metric, stencil: &Stencil) -> &'static Self {
         #[cfg(test)]
         if EVERY_STEP.with(std::cell::Cell::get) {
