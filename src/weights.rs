@@ -2092,12 +2092,13 @@ impl Propagation {
         // 1. Drop b everywhere; the pixels that held it (settled or pushed) need refilling.
         let mut lost = Vec::new();
         let mut is_lost = vec![false; self.labels.pixels.len()];
-        // Each pixel's settled bits once `b` is dropped (0 off the mask), 4 bytes a pixel,
-        // for the refill below: which lost pixels' neighbourhoods hold no other bone, and
-        // the neighbours of the rest.
-        let mut settled_bits = vec![0u32; self.labels.pixels.len()];
         let cap = self.labels.cap;
         let exact = self.labels.exact_bits;
+        // Each pixel's settled bits once `b` is dropped (0 off the mask), 4 bytes a pixel,
+        // for the refill below: which lost pixels' neighbourhoods hold no other bone, and
+        // the neighbours of the rest. Only exact bits are of use there (at most 32 bones);
+        // with more, nothing is kept.
+        let mut settled_bits = vec![0u32; if exact { self.labels.pixels.len() } else { 0 }];
         // Only the uniform-smoothness settle sets the bits (the only propagation a
         // `WeightCache` keeps to move bones in).
         let bits_complete = exact && self.is_uniform();
